@@ -1,0 +1,32 @@
+# Each stage is a papermill-run notebook over library code in src/granular_impact.
+# Executed notebooks go to reports/notebooks/ (not outputs: papermill stamps them with times).
+stages:
+  synthesize:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/synthesize.ipynb reports/notebooks/synthesize.ipynb
+    deps:
+      - notebooks/synthesize.ipynb
+      - src/granular_impact/accelerometer.py
+      - src/granular_impact/camera.py
+      - src/granular_impact/campaign.py
+      - src/granular_impact/geometry.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/parallel.py
+      - src/granular_impact/params.py
+      - src/granular_impact/photron.py
+      - src/granular_impact/physics.py
+      - src/granular_impact/synthesis.py
+    params:
+      - synthesize
+      - campaigns
+      - intruder
+      - targets
+      - physics
+      - scatter
+      - camera
+      - accelerometer
+    outs:
+      - data/raw
+      - data/truth

@@ -1,0 +1,113 @@
+# Every knob of the pipeline, grouped by the stage that reads it.
+# Loading validates this file: an unknown key or a bad value stops with a message naming the key.
+
+synthesize:
+  campaign: paper          # which entry of `campaigns` the virtual experiment performs: paper | small
+  seed: 20261214           # master seed; each run derives its own stream from it and its run id
+  fluctuations: true       # sporadic-collision fluctuations of the drag along depth
+  scatter: true            # run-to-run scatter: packing density, release height, tilt
+  workers: 2               # worker processes for the independent runs (1 = in-process)
+
+campaigns:
+  # Each series is the cross product of its targets, widths, slopes and release heights.
+  # A run requested by several series is performed once and lists all of them.
+  paper:
+    shape:
+      targets: [sand]
+      widths_cm: [3.8]
+      slopes: [0.0, 0.2, 0.5, 1.0, 1.4, 1.7, 2.1]
+      heights_cm: [6, 10, 16, 25, 40, 60, 90, 140, 200]
+    width:
+      targets: [sand]
+      widths_cm: [2.2, 3.0, 3.8]
+      slopes: [1.0]
+      heights_cm: [6, 10, 16, 25, 40, 60, 90, 140, 200]
+    target:
+      targets: [sand, couscous]
+      widths_cm: [3.8]
+      slopes: [0.0]
+      heights_cm: [6, 10, 16, 25, 40, 60, 90, 140, 200]
+    repeatability:
+      targets: [couscous]
+      widths_cm: [3.8]
+      slopes: [1.0]
+      heights_cm: [40]
+      repeats: 5
+    accelerometer:
+      targets: [couscous]
+      widths_cm: [3.8]
+      slopes: [2.1]
+      heights_cm: [60]
+      accelerometer: true
+  small:
+    shape:
+      targets: [sand]
+      widths_cm: [3.8]
+      slopes: [0.0, 2.1]
+      heights_cm: [16, 90]
+    target:
+      targets: [couscous]
+      widths_cm: [3.8]
+      slopes: [0.0]
+      heights_cm: [90]
+    accelerometer:
+      targets: [couscous]
+      widths_cm: [3.8]
+      slopes: [2.1]
+      heights_cm: [40]
+      accelerometer: true
+
+intruder:
+  mass_kg: 0.101           # all intruders share this mass (the cone is hollowed to match)
+  rod_width_cm: 0.20       # tracking rod on top of the intruder, seen from the side
+  marker_height_cm: 0.40   # bright band painted on the dark rod; the tracked feature
+
+targets:
+  sand:
+    grain_density_g_cm3: 2.1
+    grain_diameter_mm: 0.3
+  couscous:
+    grain_density_g_cm3: 1.2
+    grain_diameter_mm: 2.0
+
+physics:
+  g_m_s2: 9.81
+  drag_coefficient: 0.80       # C in h = C rho_g w_eff^2 / (1 + s^2): collisions normal to the cone face
+  tip_coefficient: 0.045       # C_tip in the tip term C_tip rho_g w_eff^2 (1 - exp(-2 s))
+  static_coefficient: 3.6      # c in f = c rho_g g w_eff^2 z (Katsuragi-Durian k proportional to rho_g and area)
+  fluctuation_amplitude: 0.25  # relative std of the collisional drag along depth (log-normal field)
+  correlation_grains: 10       # correlation length of the fluctuations, in grain diameters
+  container_depth_cm: 20.0     # an intruder tip reaching this depth meets the floor
+  floor_stiffness_n_m: 1.0e7   # very stiff floor contact
+  floor_damping_n_s_m: 200.0   # energy lost in the floor contact
+  integrator: RK45             # chosen by benchmarks/integrators.py (error against cost)
+  rtol: 1.0e-8
+  atol_m: 1.0e-12
+
+scatter:
+  packing_rel: 0.01        # relative std of the bed density from run to run
+  height_cm: 0.2           # std of the release height
+  tilt_deg: 1.0            # std of the rod tilt seen by the camera
+
+camera:
+  frame_rate_hz: 30000
+  cm_per_px: 0.04
+  shutter_s: 2.0e-5        # exposure shorter than the frame: motion blur of v times this
+  bit_depth: 12            # 8 or 12 (12 is written packed, as Photron cameras do)
+  pretrigger_s: 0.003      # recorded before impact
+  record_after_impact_s: 0.1
+  roi_side_px: 5           # columns kept on each side of the (leaning) rod
+  roi_margin_px: 4         # rows kept above and below the marker's travel
+  psf_sigma_px: 0.7        # optical blur (Gaussian) including the pixel aperture
+  background_level: 0.80   # backlit background, fraction of full scale
+  rod_level: 0.12          # dark rod
+  marker_level: 0.65       # bright marker band
+  electrons_per_level: 20000  # photo-electrons at full scale (shot noise)
+  read_noise_levels: 0.004    # read noise, fraction of full scale
+
+accelerometer:
+  full_scale_g: 200.0      # ADXL377 range
+  bandwidth_hz: 200.0      # one-pole low-pass set by the output capacitor
+  sample_rate_hz: 500.0
+  noise_density_g_rthz: 0.0027
+  adc_bits: 12

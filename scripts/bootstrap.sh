@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Create or refresh the project's virtual environment (.venv) from the exact pins in
+# requirements.lock, then put it first on PATH. Sourced by scripts/rebuild.sh and scripts/test.sh.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+venv="$root/.venv"
+python_bin="$(command -v python3.11 || command -v python3)"
+if ! "$python_bin" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))'; then
+  echo "bootstrap: Python 3.11 is required, found $("$python_bin" --version 2>&1) at $python_bin" >&2
+  exit 1
+fi
+stamp="$venv/.requirements.sha256"
+wanted="$(cat "$root/requirements.lock" "$root/pyproject.toml" | sha256sum | cut -d' ' -f1)"
+if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$wanted" ]; then
+  echo "bootstrap: installing the pinned environment into $venv" >&2
+  "$python_bin" -m venv "$venv"
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.lock"
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps -e "$root"
+  echo "$wanted" > "$stamp"
+fi
+export PATH="$venv/bin:$PATH"
+export VIRTUAL_ENV="$venv"

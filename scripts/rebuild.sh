@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Rebuild the paper from the raw videos: environment, TeX, then every DVC stage.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+source scripts/bootstrap.sh
+scripts/install-tex.sh
+export SOURCE_DATE_EPOCH=0 FORCE_SOURCE_DATE=1
+dvc repro "$@"

@@ -1,0 +1,52 @@
+"""Spreading independent per-run work over processes, or over an existing Dask cluster."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import dask
+from dask.callbacks import Callback
+from tqdm.auto import tqdm
+
+
+class _TqdmCallback(Callback):
+    """Advance a progress bar each time one of the mapped tasks finishes."""
+
+    def __init__(self, bar: tqdm, keys: set) -> None:
+        super().__init__()
+        self._bar = bar
+        self._keys = keys
+
+    def _posttask(self, key: Any, result: Any, dsk: Any, state: Any, worker_id: Any) -> None:
+        if key in self._keys:
+            self._bar.update(1)
+
+
+def map_runs(
+    func: Callable[[Any], Any],
+    items: Sequence[Any],
+    *,
+    workers: int,
+    desc: str,
+    scheduler_address: str | None = None,
+) -> list[Any]:
+    """``[func(item) for item in items]`` in parallel, in order, with a progress bar.
+
+    Locally the work goes to ``workers`` processes (Dask's multiprocessing scheduler, nothing to
+    start); with ``scheduler_address`` it goes to that running Dask cluster.
+    """
+    tasks = [dask.delayed(func, pure=False)(item) for item in items]
+    with tqdm(total=len(tasks), desc=desc, unit="run") as bar:
+        if scheduler_address:
+            from distributed import Client, as_completed
+
+            with Client(scheduler_address) as client:
+                futures = client.compute(tasks)
+                for _ in as_completed(futures):
+                    bar.update(1)
+                return client.gather(futures)
+        keys = {task.key for task in tasks}
+        scheduler = "sync" if workers == 1 or len(tasks) < 2 else "processes"
+        with _TqdmCallback(bar, keys):
+            return list(dask.compute(*tasks, scheduler=scheduler, num_workers=workers))

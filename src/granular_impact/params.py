@@ -1,0 +1,272 @@
+"""Load and validate ``params.yaml``.
+
+Every section is a frozen dataclass whose field names are the YAML keys, so the schema, the
+defaults (only where a key is optional) and the checks live in one place. Validation happens
+before any work and stops at the first problem with a message naming the dotted key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+DEFAULT_PATH = Path("params.yaml")
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1e-5`` and ``1.0e7`` as numbers (YAML 1.1 wants ``1.0e+7``)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+class ParamsError(ValueError):
+    """A params file that cannot be used; the message names the file and the key."""
+
+
+def _num(
+    gt: float | None = None,
+    ge: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    default: Any = dataclasses.MISSING,
+) -> Any:
+    """A numeric field with bounds, checked on load."""
+    return field(default=default, metadata={"gt": gt, "ge": ge, "le": le, "lt": lt})
+
+
+def _choice(*choices: Any) -> Any:
+    return field(metadata={"choices": choices})
+
+
+@dataclass(frozen=True)
+class SynthesizeConfig:
+    campaign: str
+    seed: int = _num(ge=0)
+    fluctuations: bool
+    scatter: bool
+    workers: int = _num(ge=1, le=64)
+
+
+@dataclass(frozen=True)
+class SeriesConfig:
+    targets: list[str]
+    widths_cm: list[float] = _num(gt=0.0, le=20.0)
+    slopes: list[float] = _num(ge=0.0, le=20.0)
+    heights_cm: list[float] = _num(gt=0.0, le=5000.0)
+    repeats: int = _num(ge=1, le=1000, default=1)
+    accelerometer: bool = False
+
+
+@dataclass(frozen=True)
+class IntruderConfig:
+    mass_kg: float = _num(gt=0.0)
+    rod_width_cm: float = _num(gt=0.0)
+    marker_height_cm: float = _num(gt=0.0)
+
+
+@dataclass(frozen=True)
+class TargetConfig:
+    grain_density_g_cm3: float = _num(gt=0.0, le=25.0)
+    grain_diameter_mm: float = _num(gt=0.0, le=100.0)
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    g_m_s2: float = _num(ge=0.0)
+    drag_coefficient: float = _num(ge=0.0)
+    tip_coefficient: float = _num(ge=0.0)
+    static_coefficient: float = _num(ge=0.0)
+    fluctuation_amplitude: float = _num(ge=0.0, le=3.0)
+    correlation_grains: float = _num(gt=0.0)
+    container_depth_cm: float = _num(gt=0.0)
+    floor_stiffness_n_m: float = _num(gt=0.0)
+    floor_damping_n_s_m: float = _num(ge=0.0)
+    integrator: str = _choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
+    rtol: float = _num(gt=0.0, lt=1.0)
+    atol_m: float = _num(gt=0.0)
+
+
+@dataclass(frozen=True)
+class ScatterConfig:
+    packing_rel: float = _num(ge=0.0, lt=0.5)
+    height_cm: float = _num(ge=0.0)
+    tilt_deg: float = _num(ge=0.0, le=30.0)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    frame_rate_hz: float = _num(gt=0.0)
+    cm_per_px: float = _num(gt=0.0)
+    shutter_s: float = _num(gt=0.0)
+    bit_depth: int = _choice(8, 12)
+    pretrigger_s: float = _num(ge=0.0)
+    record_after_impact_s: float = _num(gt=0.0)
+    roi_side_px: int = _num(ge=1, le=4096)
+    roi_margin_px: int = _num(ge=0, le=4096)
+    psf_sigma_px: float = _num(gt=0.0, le=50.0)
+    background_level: float = _num(gt=0.0, le=1.0)
+    rod_level: float = _num(ge=0.0, le=1.0)
+    marker_level: float = _num(ge=0.0, le=1.0)
+    electrons_per_level: float = _num(gt=0.0)
+    read_noise_levels: float = _num(ge=0.0, lt=1.0)
+
+
+@dataclass(frozen=True)
+class AccelerometerConfig:
+    full_scale_g: float = _num(gt=0.0)
+    bandwidth_hz: float = _num(gt=0.0)
+    sample_rate_hz: float = _num(gt=0.0)
+    noise_density_g_rthz: float = _num(ge=0.0)
+    adc_bits: int = _num(ge=4, le=24)
+
+
+@dataclass(frozen=True)
+class Params:
+    synthesize: SynthesizeConfig
+    campaigns: dict[str, dict[str, SeriesConfig]]
+    intruder: IntruderConfig
+    targets: dict[str, TargetConfig]
+    physics: PhysicsConfig
+    scatter: ScatterConfig
+    camera: CameraConfig
+    accelerometer: AccelerometerConfig
+
+    def campaign(self) -> dict[str, SeriesConfig]:
+        """The series of the campaign selected by ``synthesize.campaign``."""
+        return self.campaigns[self.synthesize.campaign]
+
+
+def load(path: str | Path = DEFAULT_PATH) -> Params:
+    """Read and validate a params file; raise ParamsError naming the key on any problem."""
+    path = Path(path)
+    try:
+        raw = yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 - safe subclass
+    except FileNotFoundError:
+        raise ParamsError(f"{path}: no such params file") from None
+    except yaml.YAMLError as err:
+        raise ParamsError(f"{path}: not valid YAML: {err}") from None
+    try:
+        params = _build(Params, raw, "")
+        _check_references(params)
+    except ParamsError as err:
+        raise ParamsError(f"{path}: {err}") from None
+    return params
+
+
+def _check_references(params: Params) -> None:
+    if params.synthesize.campaign not in params.campaigns:
+        raise ParamsError(
+            f"synthesize.campaign = {params.synthesize.campaign!r} is not one of the campaigns "
+            f"({', '.join(sorted(params.campaigns))})"
+        )
+    for name, series in params.campaigns.items():
+        if not series:
+            raise ParamsError(f"campaigns.{name} has no series")
+        for sname, cfg in series.items():
+            for target in cfg.targets:
+                if target not in params.targets:
+                    raise ParamsError(
+                        f"campaigns.{name}.{sname}.targets: {target!r} is not defined under "
+                        f"targets ({', '.join(sorted(params.targets))})"
+                    )
+
+
+def _build(tp: Any, value: Any, key: str) -> Any:
+    """Convert a YAML value to the annotated type ``tp``, checking it on the way."""
+    if dataclasses.is_dataclass(tp):
+        return _build_dataclass(tp, value, key)
+    origin = typing.get_origin(tp)
+    if origin is dict:
+        _, item_tp = typing.get_args(tp)
+        if not isinstance(value, dict):
+            raise ParamsError(f"{key or 'top level'} must be a mapping, got {value!r}")
+        return {str(k): _build(item_tp, v, _join(key, str(k))) for k, v in value.items()}
+    if origin is list:
+        (item_tp,) = typing.get_args(tp)
+        if not isinstance(value, list) or not value:
+            raise ParamsError(f"{key} must be a non-empty list, got {value!r}")
+        return [_build(item_tp, v, f"{key}[{i}]") for i, v in enumerate(value)]
+    return _scalar(tp, value, key)
+
+
+def _build_dataclass(cls: Any, value: Any, key: str) -> Any:
+    if not isinstance(value, dict):
+        raise ParamsError(f"{key or 'top level'} must be a mapping, got {value!r}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    for name in value:
+        if name not in fields:
+            raise ParamsError(
+                f"unknown key {_join(key, str(name))!r}; allowed here: {', '.join(fields)}"
+            )
+    kwargs = {}
+    for name, f in fields.items():
+        sub = _join(key, name)
+        if name not in value:
+            if f.default is dataclasses.MISSING:
+                raise ParamsError(f"missing key {sub!r}")
+            continue
+        built = _build(hints[name], value[name], sub)
+        for item, item_key in _leaves(built, sub):
+            _check_bounds(f.metadata, item, item_key)
+        kwargs[name] = built
+    return cls(**kwargs)
+
+
+def _leaves(value: Any, key: str) -> list[tuple[Any, str]]:
+    if isinstance(value, list):
+        return [(v, f"{key}[{i}]") for i, v in enumerate(value)]
+    return [(value, key)]
+
+
+def _scalar(tp: Any, value: Any, key: str) -> Any:
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ParamsError(f"{key} must be true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParamsError(f"{key} must be an integer, got {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParamsError(f"{key} must be a number, got {value!r}")
+        if value != value or value in (float("inf"), float("-inf")):
+            raise ParamsError(f"{key} must be finite, got {value!r}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str) or not value:
+            raise ParamsError(f"{key} must be a non-empty string, got {value!r}")
+        return value
+    raise TypeError(f"unsupported field type for {key}: {tp}")
+
+
+def _check_bounds(meta: Any, value: Any, key: str) -> None:
+    choices = meta.get("choices")
+    if choices and value not in choices:
+        raise ParamsError(f"{key} = {value!r} is not allowed; choose one of {list(choices)}")
+    checks = [
+        ("gt", lambda b: value > b, ">"),
+        ("ge", lambda b: value >= b, ">="),
+        ("lt", lambda b: value < b, "<"),
+        ("le", lambda b: value <= b, "<="),
+    ]
+    for name, ok, symbol in checks:
+        bound = meta.get(name)
+        if bound is not None and not ok(bound):
+            raise ParamsError(f"{key} = {value!r} is out of range; it must be {symbol} {bound}")
+
+
+def _join(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
