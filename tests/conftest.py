@@ -35,10 +35,16 @@ def small_campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     params_path = write_params(base / "params.yaml", synthesize={"campaign": "small"})
     out = base / "executed.ipynb"
     papermill.execute_notebook(
-        str(ROOT / "notebooks" / "synthesize.ipynb"), str(out), kernel_name="python3",
-        cwd=str(ROOT / "notebooks"), progress_bar=False,
-        parameters={"params_path": str(params_path), "raw_dir": str(base / "raw"),
-                    "truth_dir": str(base / "truth")},
+        str(ROOT / "notebooks" / "synthesize.ipynb"),
+        str(out),
+        kernel_name="python3",
+        cwd=str(ROOT / "notebooks"),
+        progress_bar=False,
+        parameters={
+            "params_path": str(params_path),
+            "raw_dir": str(base / "raw"),
+            "truth_dir": str(base / "truth"),
+        },
     )
     yield {"params": params_path, "raw": base / "raw", "truth": base / "truth", "notebook": out}
     shutil.rmtree(base, ignore_errors=True)

@@ -22,8 +22,13 @@ def _edited(tmp_path: Path, edit) -> Path:
 
 def test_repository_params_load(repo_params: params.Params) -> None:
     assert repo_params.camera.frame_rate_hz == 30000
-    assert set(repo_params.campaign()) == {"shape", "width", "target", "repeatability",
-                                           "accelerometer"}
+    assert set(repo_params.campaign()) == {
+        "shape",
+        "width",
+        "target",
+        "repeatability",
+        "accelerometer",
+    }
 
 
 @pytest.mark.parametrize(
@@ -37,10 +42,14 @@ def test_repository_params_load(repo_params: params.Params) -> None:
         (lambda r: r["synthesize"].update(fluctuations="yes"), "synthesize.fluctuations must be"),
         (lambda r: r["synthesize"].update(campaign="huge"), "synthesize.campaign = 'huge'"),
         (lambda r: r["camera"].pop("shutter_s"), "missing key 'camera.shutter_s'"),
-        (lambda r: r["campaigns"]["small"]["shape"]["slopes"].append(-1),
-         "campaigns.small.shape.slopes[2] = -1.0 is out of range"),
-        (lambda r: r["campaigns"]["paper"]["width"].update(targets=["mud"]),
-         "campaigns.paper.width.targets: 'mud' is not defined"),
+        (
+            lambda r: r["campaigns"]["small"]["shape"]["slopes"].append(-1),
+            "campaigns.small.shape.slopes[2] = -1.0 is out of range",
+        ),
+        (
+            lambda r: r["campaigns"]["paper"]["width"].update(targets=["mud"]),
+            "campaigns.paper.width.targets: 'mud' is not defined",
+        ),
         (lambda r: r["physics"].update(integrator="Euler"), "physics.integrator = 'Euler'"),
     ],
 )

@@ -176,8 +176,9 @@ def test_byte_identical_reruns(tmp_path: Path, repo_params: params.Params) -> No
 
 
 def test_eight_bit_camera(tmp_path: Path, repo_params: params.Params) -> None:
-    cam8 = dataclasses.replace(repo_params, camera=dataclasses.replace(repo_params.camera,
-                                                                       bit_depth=8))
+    cam8 = dataclasses.replace(
+        repo_params, camera=dataclasses.replace(repo_params.camera, bit_depth=8)
+    )
     run = next(r for r in plan(cam8) if r.run_id == "sand_s0_w3.8_h16_1")
     synthesize_run(run, cam8, tmp_path / "raw", tmp_path / "truth")
     images, cih = pyMRAW.load_video(str(tmp_path / "raw" / run.video_path))

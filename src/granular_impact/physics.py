@@ -59,6 +59,15 @@ class DepthProfile:
     drag: np.ndarray
     static: np.ndarray
 
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.dz_m) and self.dz_m > 0.0):
+            raise PhysicsError(f"depth step must be finite and > 0, got {self.dz_m!r} m")
+        if self.drag.ndim != 1 or self.drag.size < 2 or self.drag.shape != self.static.shape:
+            raise PhysicsError(
+                f"drag and static force must be 1-D tables of one length (>= 2), got "
+                f"{self.drag.shape} and {self.static.shape}"
+            )
+
     @classmethod
     def tabulate(cls, law: ForceLaw, depth_m: float, dz_m: float) -> DepthProfile:
         """The mean law on a grid reaching ``depth_m``."""
@@ -134,6 +143,8 @@ class Trajectory:
         return self._evaluate(np.asarray(t, dtype=float), with_acceleration=True)
 
     def _evaluate(self, t: np.ndarray, with_acceleration: bool) -> tuple[np.ndarray, ...]:
+        if not np.all(np.isfinite(t)):
+            raise PhysicsError("state asked at a non-finite time")
         z, v, a = np.empty_like(t), np.empty_like(t), np.empty_like(t)
         before = t < 0.0
         z[before] = self.v_impact * t[before] + 0.5 * self.g * t[before] ** 2
@@ -188,6 +199,10 @@ def integrate(
     Once v reaches 0 the static friction holds the intruder (at that instant the resisting force
     exceeds m g, otherwise v would not have turned), so the motion ends there.
     """
+    if not (np.isfinite(mass_kg) and mass_kg > 0.0):
+        raise PhysicsError(f"mass must be finite and > 0, got {mass_kg!r} kg")
+    if not (np.isfinite(g) and g >= 0.0):
+        raise PhysicsError(f"gravity must be finite and >= 0, got {g!r} m/s^2")
     if not (np.isfinite(v_impact) and v_impact >= 0.0):
         raise PhysicsError(f"impact velocity must be finite and >= 0, got {v_impact!r} m/s")
     if not (np.isfinite(t_end) and t_end > 0.0):
