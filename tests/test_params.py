@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -74,3 +76,25 @@ def test_missing_file_and_bad_yaml(tmp_path: Path) -> None:
     broken.write_text("camera: [1, 2\n")
     with pytest.raises(params.ParamsError, match="not valid YAML"):
         params.load(broken)
+
+
+def test_command_line_refuses_bad_params_with_one_line(tmp_path: Path) -> None:
+    path = _edited(tmp_path, lambda r: r["physics"].update(rtol=2.0))
+    done = subprocess.run(
+        [sys.executable, "-m", "granular_impact.cli", "check-params", str(path)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"granular-impact check-params: error: {path}: physics.rtol = 2.0 is out of range; "
+        "it must be < 1.0"
+    ]
+    ok = subprocess.run(
+        [sys.executable, "-m", "granular_impact.cli", "check-params", str(ROOT / "params.yaml")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert ok.returncode == 0, ok.stderr
