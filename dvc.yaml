@@ -30,3 +30,20 @@ stages:
     outs:
       - data/raw
       - data/truth
+  track:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/track.ipynb reports/notebooks/track.ipynb
+    deps:
+      - notebooks/track.ipynb
+      - data/raw
+      - src/granular_impact/outputs.py
+      - src/granular_impact/parallel.py
+      - src/granular_impact/params.py
+      - src/granular_impact/photron.py
+      - src/granular_impact/tracking.py
+    params:
+      - tracking
+    outs:
+      - data/tracks

@@ -97,7 +97,7 @@ camera:
   pretrigger_s: 0.003      # recorded before impact
   record_after_impact_s: 0.1
   roi_side_px: 5           # columns kept on each side of the (leaning) rod
-  roi_margin_px: 4         # rows kept above and below the marker's travel
+  roi_margin_px: 8         # rows kept above and below the marker's travel
   psf_sigma_px: 0.7        # optical blur (Gaussian) including the pixel aperture
   background_level: 0.80   # backlit background, fraction of full scale
   rod_level: 0.12          # dark rod
@@ -111,3 +111,13 @@ accelerometer:
   sample_rate_hz: 500.0
   noise_density_g_rthz: 0.0027
   adc_bits: 12
+
+tracking:
+  workers: 2               # local worker processes, one video each
+  scheduler_address: ""    # a running Dask scheduler (e.g. tcp://10.0.0.5:8786); "" = local processes
+  method:
+    chunk_frames: 512          # frames read per block (memory map)
+    lost_correlation: 0.6      # normalised match below this: the marker is lost in that frame
+    template_step_px: 0.0625   # grid of the super-resolved marker template
+    cutoff_cycles_per_px: 0.75 # template band limit: sheds the one-pixel bias of self-calibration
+    rounds: 2                  # template rebuild and least-squares refinement passes

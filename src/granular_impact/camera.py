@@ -116,6 +116,29 @@ def _rod_table(scene: Scene, sigma: float, max_shift: float) -> tuple[np.ndarray
     return occupancy.astype(np.float32), float(shifts[0])
 
 
+def expected_signal(
+    scene: Scene,
+    cam: CameraConfig,
+    start: np.ndarray,
+    stop: np.ndarray,
+    table: tuple[np.ndarray, float] | None = None,
+) -> np.ndarray:
+    """Noise-free image (n, height, width) in units of full scale, for band-centre rows moving
+    from ``start`` to ``stop`` during each frame's exposure."""
+    sigma = cam.psf_sigma_px
+    rows = np.arange(scene.height_px, dtype=float)
+    tan = np.tan(scene.tilt_rad)
+    occupancy_table, first_shift = table or _rod_table(scene, sigma, abs(tan) * scene.height_px)
+    half_band = scene.marker_height_px / 2.0
+    band = _band_profile(scene.height_px, start, stop, half_band, half_band + 6.0 * sigma, sigma)
+    contrast = cam.marker_level - cam.rod_level
+    rod_level = (cam.rod_level + contrast * band).astype(np.float32)
+    shift = (rows[None, :] - 0.5 * (start + stop)[:, None]) * tan
+    index = np.rint((shift - first_shift) / _SHIFT_STEP_PX).astype(np.intp)
+    occupancy = occupancy_table[index]  # (n, rows, cols)
+    return cam.background_level - (cam.background_level - rod_level[:, :, None]) * occupancy
+
+
 def render(
     scene: Scene,
     cam: CameraConfig,
@@ -129,25 +152,17 @@ def render(
     ``band_rows(frames)`` gives the band-centre row at the start and at the end of each frame's
     exposure.
     """
-    sigma = cam.psf_sigma_px
     full = float(2**cam.bit_depth - 1)
-    rows = np.arange(scene.height_px, dtype=float)
-    tan = np.tan(scene.tilt_rad)
-    table, first_shift = _rod_table(scene, sigma, abs(tan) * scene.height_px)
-    half_band = scene.marker_height_px / 2.0
-    contrast = cam.marker_level - cam.rod_level
-    reach = half_band + 6.0 * sigma
+    table = _rod_table(scene, cam.psf_sigma_px, abs(np.tan(scene.tilt_rad)) * scene.height_px)
     for begin in range(0, n_frames, chunk):
-        frames = np.arange(begin, min(begin + chunk, n_frames))
-        start, stop = band_rows(frames)
-        band = _band_profile(scene.height_px, start, stop, half_band, reach, sigma)
-        rod_level = (cam.rod_level + contrast * band).astype(np.float32)
-        centre = 0.5 * (start + stop)
-        shift = (rows[None, :] - centre[:, None]) * tan
-        index = np.rint((shift - first_shift) / _SHIFT_STEP_PX).astype(np.intp)
-        occupancy = table[index]  # (n, rows, cols)
-        signal = cam.background_level - (cam.background_level - rod_level[:, :, None]) * occupancy
-        yield _expose(signal, cam, full, rng)
+        start, stop = band_rows(np.arange(begin, min(begin + chunk, n_frames)))
+        yield _expose(expected_signal(scene, cam, start, stop, table), cam, full, rng)
+
+
+def noise_variance(signal: np.ndarray, cam: CameraConfig) -> np.ndarray:
+    """Per-pixel noise variance in levels^2 for a signal in units of full scale."""
+    full = float(2**cam.bit_depth - 1)
+    return signal * (full * full / cam.electrons_per_level) + (cam.read_noise_levels * full) ** 2
 
 
 def _expose(
@@ -155,9 +170,7 @@ def _expose(
 ) -> np.ndarray:
     """Shot and read noise on a signal in units of full scale, then quantisation to levels."""
     noise = rng.standard_normal(signal.shape, dtype=np.float32)
-    # Variance in levels^2: shot noise grows with the signal, read noise is constant.
-    variance = signal * np.float32(full * full / cam.electrons_per_level)
-    variance += np.float32((cam.read_noise_levels * full) ** 2)
+    variance = noise_variance(signal, cam).astype(np.float32, copy=False)
     np.sqrt(variance, out=variance)
     noise *= variance
     signal *= np.float32(full)

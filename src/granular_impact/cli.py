@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from . import params
 from .photron import PhotronError
 from .physics import PhysicsError
+from .tracking import TrackingError
 
 
 def _check_params(args: argparse.Namespace) -> None:
@@ -22,6 +23,18 @@ def _synthesize(args: argparse.Namespace) -> None:
     config = params.load(args.params)
     summary = synthesize_campaign(config, args.raw, args.truth)
     print(f"wrote {len(summary)} runs to {args.raw} (truth in {args.truth})")
+
+
+def _track(args: argparse.Namespace) -> None:
+    from .outputs import write_csv
+    from .tracking import Roi, TrackerSettings, track_video
+
+    roi = Roi.parse(args.roi) if args.roi else None
+    settings = TrackerSettings(lost_correlation=args.lost_correlation)
+    track = track_video(args.video, args.cm_per_px, roi=roi, settings=settings)
+    write_csv(track, args.output)
+    counts = track["quality"].value_counts().to_dict()
+    print(f"{args.video}: {len(track)} frames -> {args.output} ({counts})")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,6 +61,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="output folder for the ground truth (default: %(default)s)",
     )
     synth.set_defaults(func=_synthesize)
+
+    track = commands.add_parser(
+        "track",
+        help="sub-pixel vertical position of a marker in every frame of a Photron video",
+        description="Track a rigid marker (rod band, ball, intruder edge) moving mostly "
+        "vertically. Writes frame, t_s (from the trigger frame), z_px, z_cm (down) and quality "
+        "(ok | lost | edge); positions of flagged frames are left empty.",
+    )
+    track.add_argument("video", help="the .cih or .cihx header (the .mraw sits beside it)")
+    track.add_argument("--cm-per-px", type=float, required=True, help="image scale")
+    track.add_argument(
+        "--roi",
+        help="region to analyse, 'row0:row1,col0:col1' (default: the "
+        "whole frame; the marker is found automatically)",
+    )
+    track.add_argument(
+        "--lost-correlation",
+        type=float,
+        default=0.6,
+        help="match below this flags the frame as lost (default: %(default)s)",
+    )
+    track.add_argument("-o", "--output", required=True, help="output CSV")
+    track.set_defaults(func=_track)
     return parser
 
 
@@ -56,7 +92,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         args.func(args)
-    except (params.ParamsError, PhotronError, PhysicsError, FileNotFoundError) as err:
+    except (
+        params.ParamsError,
+        PhotronError,
+        PhysicsError,
+        TrackingError,
+        FileNotFoundError,
+        ValueError,
+    ) as err:
         print(f"granular-impact {args.command}: error: {err}", file=sys.stderr)
         return 2
     return 0

@@ -16,6 +16,8 @@ from typing import Any
 
 import yaml
 
+from .tracking import TrackerSettings
+
 DEFAULT_PATH = Path("params.yaml")
 
 
@@ -132,6 +134,13 @@ class AccelerometerConfig:
 
 
 @dataclass(frozen=True)
+class TrackingConfig:
+    workers: int = _num(ge=1, le=64)
+    scheduler_address: str = field(default="", metadata={})  # running Dask scheduler, "" = local
+    method: TrackerSettings = field(default_factory=TrackerSettings)
+
+
+@dataclass(frozen=True)
 class Params:
     synthesize: SynthesizeConfig
     campaigns: dict[str, dict[str, SeriesConfig]]
@@ -141,6 +150,7 @@ class Params:
     scatter: ScatterConfig
     camera: CameraConfig
     accelerometer: AccelerometerConfig
+    tracking: TrackingConfig
 
     def campaign(self) -> dict[str, SeriesConfig]:
         """The series of the campaign selected by ``synthesize.campaign``."""
@@ -214,7 +224,7 @@ def _build_dataclass(cls: Any, value: Any, key: str) -> Any:
     for name, f in fields.items():
         sub = _join(key, name)
         if name not in value:
-            if f.default is dataclasses.MISSING:
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise ParamsError(f"missing key {sub!r}")
             continue
         built = _build(hints[name], value[name], sub)
@@ -246,8 +256,8 @@ def _scalar(tp: Any, value: Any, key: str) -> Any:
             raise ParamsError(f"{key} must be finite, got {value!r}")
         return float(value)
     if tp is str:
-        if not isinstance(value, str) or not value:
-            raise ParamsError(f"{key} must be a non-empty string, got {value!r}")
+        if not isinstance(value, str):
+            raise ParamsError(f"{key} must be a string, got {value!r}")
         return value
     raise TypeError(f"unsupported field type for {key}: {tp}")
 

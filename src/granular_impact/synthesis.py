@@ -205,6 +205,7 @@ def synthesize_run(run: Run, params: Params, raw_dir: Path, truth_dir: Path) -> 
         "roi_height_px": scene.height_px,
         "roi_width_px": scene.width_px,
         "marker_row_at_impact_px": scene.marker_row_at_impact,
+        "rod_col_px": scene.rod_col,
     }
 
 

@@ -1,0 +1,373 @@
+"""Speed and accuracy of our marker tracker against a plain read and two standard methods.
+
+Usage: python benchmarks/tracking.py [run]    (default run: sand_s0_w3.8_h200_1)
+
+Run from the repository root; the run must be listed in data/raw/runs.csv and have its truth in
+data/truth/runs/<run>.csv. On one video it measures, side by side:
+
+* ``ours``: ``granular_impact.tracking.track_video``;
+* ``plain read``: every pixel of every frame read through ``Video.iter_chunks`` (12-bit
+  unpacking included) and summed per frame, the ceiling any tracker reading the file can reach;
+* ``phase correlation``: ``skimage.registration.phase_cross_correlation`` of every frame (or a
+  strided subset, if all frames would take too long) against frame 0, upsample factor 100, with
+  its default spectrum whitening (``normalization='phase'``), and again with
+  ``normalization=None`` (plain cross-correlation): on these frames the whitened version locks
+  onto the long edges of the leaning rod instead of the band, so the second row is the fair
+  competitor;
+* ``OpenCV matchTemplate``: a template cut from frame 0 around the marker band, matched with
+  ``TM_CCOEFF_NORMED`` and refined by a 3-point parabola in each direction.
+
+It prints a table with the wall time (best of 3, or of 1 for the slow phase correlation), the
+throughput in MB (1e6 bytes) of .mraw file per second (scaled to the frames a method processed),
+the mean offset and the RMS error (after removing that offset) of the band-centre row against the
+truth ``marker_row_px``, and the fraction of frames flagged or NaN. The page cache is warmed
+first so that every method reads from memory. OpenCV and BLAS run on one thread (BLAS unless
+OPENBLAS_NUM_THREADS etc. are already set): the numbers are per core, and tiny multi-threaded
+matrix products do not stall when other processes share the 2 cores. Then it prints a
+Cramer-Rao-style reference (estimated from the frames where the rod is at rest), the throughput
+ratios the project targets with PASS/FAIL, and, when a speed target fails, a cProfile of
+``track_video``.
+
+Phase correlation measures shifts, so its positions are anchored at the frame-0 band row that
+the matchTemplate method also uses (a truth-independent constant); the RMS error never depends
+on that constant.
+"""
+
+from __future__ import annotations
+
+import os
+
+# Before numpy loads its BLAS: one thread per method (see the module docstring).
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+import cProfile  # noqa: E402
+import io  # noqa: E402
+import math  # noqa: E402
+import pstats  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable, Iterator  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from skimage.registration import phase_cross_correlation  # noqa: E402
+
+from granular_impact.photron import Video  # noqa: E402
+from granular_impact.tracking import track_video  # noqa: E402
+
+DEFAULT_RUN = "sand_s0_w3.8_h200_1"
+RAW = Path("data/raw")
+TRUTH = Path("data/truth/runs")
+CHUNK_FRAMES = 512
+REPEATS = 3
+#: Rows of the matchTemplate template on each side of the frame-0 band centre.
+TEMPLATE_HALF_ROWS = 8
+#: Columns cut from each side of frame 0 for the template, so the match can also move sideways.
+TEMPLATE_COL_MARGIN = 2
+PCC_UPSAMPLE = 100
+#: Phase correlation uses every frame if that is estimated to take at most this long.
+PCC_BUDGET_S = 45.0
+PCC_PROBE_FRAMES = 50
+#: Table name -> ``normalization`` argument of phase_cross_correlation.
+PCC_VARIANTS: dict[str, str | None] = {
+    "phase correlation": "phase",
+    "phase corr. norm=None": None,
+}
+TARGET_VS_READ = 0.5
+TARGET_VS_PCC = 10.0
+
+
+@dataclass
+class Result:
+    """One method's timing and its band-centre rows (NaN where flagged or not processed)."""
+
+    method: str
+    wall_s: float
+    frames_done: np.ndarray  # indices of the frames the method processed
+    z_px: np.ndarray | None  # per video frame; None for the plain read
+    flagged: np.ndarray | None = None  # per video frame; defaults to ~isfinite(z_px)
+    note: str = ""
+
+
+def best_time(func: Callable[[], object], repeats: int) -> tuple[float, object]:
+    """Shortest wall time of ``repeats`` calls and the last call's result."""
+    best, out = math.inf, None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        out = func()
+        best = min(best, time.perf_counter() - start)
+    return best, out
+
+
+def strided_chunks(video: Video, stride: int) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """(frame indices, uint16 block) over every ``stride``-th frame, bounded memory."""
+    n = len(video)
+    span = CHUNK_FRAMES * stride
+    for start in range(0, n, span):
+        frames = slice(start, min(start + span, n), stride)
+        yield np.arange(n)[frames], video.read(frames=frames)
+
+
+def band_centre_row(frame: np.ndarray) -> int:
+    """Centre of the run of rows around the brightest row of the column-mean profile."""
+    profile = frame.astype(float).mean(axis=1)
+    peak = int(np.argmax(profile))
+    threshold = 0.5 * (np.median(profile) + profile[peak])
+    top = bottom = peak
+    while top > 0 and profile[top - 1] > threshold:
+        top -= 1
+    while bottom < profile.size - 1 and profile[bottom + 1] > threshold:
+        bottom += 1
+    return int(round(0.5 * (top + bottom)))
+
+
+def parabola_offset(left: float, centre: float, right: float) -> float:
+    """Sub-pixel offset of the vertex of the parabola through three samples at -1, 0, 1."""
+    curvature = left - 2.0 * centre + right
+    return 0.5 * (left - right) / curvature if curvature < 0 else 0.0
+
+
+def run_ours(header_path: Path, cm_per_px: float) -> pd.DataFrame:
+    """The project's tracker."""
+    return track_video(header_path, cm_per_px)
+
+
+def run_plain_read(video: Video) -> np.ndarray:
+    """Sum of all pixels of every frame, read chunk by chunk through the memory map."""
+    sums = np.empty(len(video), dtype=np.uint64)
+    for first, block in video.iter_chunks(CHUNK_FRAMES):
+        sums[first : first + len(block)] = block.sum(axis=(1, 2), dtype=np.uint64)
+    return sums
+
+
+def run_match_template(video: Video) -> tuple[np.ndarray, np.ndarray]:
+    """Band-centre row per frame (NaN when the peak is on the search edge) and that flag."""
+    frame0 = video.read(frames=slice(0, 1))[0]
+    height, width = frame0.shape
+    centre = band_centre_row(frame0)
+    top = max(centre - TEMPLATE_HALF_ROWS, 0)
+    bottom = min(centre + TEMPLATE_HALF_ROWS + 1, height)
+    margin = TEMPLATE_COL_MARGIN if width > 2 * TEMPLATE_COL_MARGIN + 2 else 0
+    template = np.ascontiguousarray(frame0[top:bottom, margin : width - margin], np.float32)
+    z = np.full(len(video), np.nan)
+    for first, block in video.iter_chunks(CHUNK_FRAMES):
+        frames = block.astype(np.float32)
+        for i, frame in enumerate(frames):
+            score = cv2.matchTemplate(frame, template, cv2.TM_CCOEFF_NORMED)
+            _, _, _, (x, y) = cv2.minMaxLoc(score)
+            if not 0 < y < score.shape[0] - 1:
+                continue
+            dy = parabola_offset(score[y - 1, x], score[y, x], score[y + 1, x])
+            # The sideways offset is fitted as asked, but only the vertical position is scored.
+            if 0 < x < score.shape[1] - 1:
+                parabola_offset(score[y, x - 1], score[y, x], score[y, x + 1])
+            z[first + i] = y + dy + (centre - top)
+    return z, ~np.isfinite(z)
+
+
+def run_phase_correlation(
+    video: Video, stride: int, normalization: str | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Frames processed and their band-centre rows, from shifts against frame 0."""
+    frame0 = video.read(frames=slice(0, 1))[0]
+    reference = frame0.astype(float)
+    done, shifts = [], []
+    for frames, block in strided_chunks(video, stride):
+        for index, frame in zip(frames, block, strict=True):
+            shift, _, _ = phase_cross_correlation(
+                reference,
+                frame.astype(float),
+                upsample_factor=PCC_UPSAMPLE,
+                normalization=normalization,
+            )
+            done.append(index)
+            shifts.append(shift[0])
+    # The shift registers the frame onto frame 0: a band moved down by d gives -d. Shifts are
+    # circular (modulo the frame height), so unwrap them along the monotonic-enough motion.
+    moved = np.unwrap(-np.asarray(shifts), period=frame0.shape[0])
+    z = np.full(len(video), np.nan)
+    z[np.asarray(done)] = band_centre_row(frame0) + moved
+    return np.asarray(done), z
+
+
+def pcc_stride(video: Video, normalization: str | None) -> tuple[int, float]:
+    """Stride keeping phase correlation within its budget, and the probed seconds per frame."""
+    probe = video.read(frames=slice(0, PCC_PROBE_FRAMES)).astype(float)
+    start = time.perf_counter()
+    for frame in probe:
+        phase_cross_correlation(
+            probe[0], frame, upsample_factor=PCC_UPSAMPLE, normalization=normalization
+        )
+    per_frame = (time.perf_counter() - start) / len(probe)
+    return max(1, math.ceil(per_frame * len(video) / PCC_BUDGET_S)), per_frame
+
+
+def cramer_rao(video: Video, truth: pd.DataFrame) -> tuple[float, float, int] | None:
+    """Cramer-Rao bound (px) on the band row of one frame, from the frames at rest.
+
+    The mean of the resting frames is the noiseless image, their per-pixel variance the noise
+    (shot, read, quantisation). The row derivative is spectral (ramp removed per column) since a
+    central difference underestimates the slope of edges blurred by a sub-pixel PSF. Returns the
+    bound with the position alone unknown, with a free offset and gain per frame as well (as
+    our tracker fits), and the number of resting frames; None without 100 resting frames.
+    """
+    at_rest = (truth["v_m_s"].to_numpy() == 0) & (truth["a_m_s2"].to_numpy() == 0)
+    changes = np.flatnonzero(np.diff(np.r_[0, at_rest.astype(int), 0]))
+    if changes.size == 0:
+        return None
+    runs = changes.reshape(-1, 2)
+    first, stop = runs[np.argmax(runs[:, 1] - runs[:, 0])]
+    if stop - first < 100:
+        return None
+    frames = video.read(frames=slice(int(first), int(stop))).astype(float)
+    mean = frames.mean(axis=0)
+    var = frames.var(axis=0, ddof=1)
+    rows = mean.shape[0]
+    ramp = np.linspace(0.0, 1.0, rows)[:, None] * (mean[-1] - mean[0])[None, :] + mean[0]
+    spectrum = np.fft.rfft(mean - ramp, axis=0)
+    spectrum *= (2j * np.pi * np.fft.rfftfreq(rows))[:, None]
+    slope = np.fft.irfft(spectrum, rows, axis=0) + (mean[-1] - mean[0])[None, :] / (rows - 1)
+    weight = 1.0 / np.maximum(var, 1e-12)
+    jac = np.stack([np.ones_like(mean), mean, -slope], axis=-1).reshape(-1, 3)
+    fisher = jac.T @ (jac * weight.reshape(-1, 1))
+    alone = 1.0 / math.sqrt(fisher[2, 2])
+    with_gain = math.sqrt(np.linalg.inv(fisher)[2, 2])
+    return alone, with_gain, int(stop - first)
+
+
+def profile_ours(header_path: Path, cm_per_px: float, top: int = 12) -> str:
+    """cProfile of one ``track_video`` call, the top entries by own time."""
+    profiler = cProfile.Profile()
+    profiler.enable()
+    run_ours(header_path, cm_per_px)
+    profiler.disable()
+    out = io.StringIO()
+    pstats.Stats(profiler, stream=out).sort_stats("tottime").print_stats(top)
+    lines = out.getvalue().splitlines()
+    start = next(i for i, line in enumerate(lines) if "ncalls" in line)
+    root = str(Path.cwd()) + "/"
+    return "\n".join(line.replace(root, "") for line in lines[start:] if line.strip())
+
+
+def error_stats(z: np.ndarray, truth_px: np.ndarray, done: np.ndarray) -> tuple[float, float]:
+    """Mean offset and RMS error after removing it, over processed frames with a position."""
+    err = (z - truth_px)[done]
+    err = err[np.isfinite(err)]
+    if err.size == 0:
+        return math.nan, math.nan
+    offset = float(err.mean())
+    return offset, float(np.sqrt(np.mean((err - offset) ** 2)))
+
+
+def main() -> None:
+    run = sys.argv[1] if len(sys.argv) > 1 else DEFAULT_RUN
+    runs = pd.read_csv(RAW / "runs.csv").set_index("run")
+    if run not in runs.index:
+        sys.exit(f"run {run!r} is not listed in {RAW / 'runs.csv'}")
+    header_path = RAW / runs.at[run, "video"]
+    cm_per_px = float(runs.at[run, "cm_per_px"])
+    truth = pd.read_csv(TRUTH / f"{run}.csv")
+    video = Video(header_path)
+    h = video.header
+    n = len(video)
+    truth_px = truth.set_index("frame")["marker_row_px"].reindex(np.arange(n)).to_numpy()
+    mraw_bytes = h.mraw_path.stat().st_size
+    all_frames = np.arange(n)
+
+    cv2.setNumThreads(1)
+    run_plain_read(video)  # warm the page cache: every method then reads from memory
+    results: list[Result] = []
+
+    wall, track = best_time(lambda: run_ours(header_path, cm_per_px), REPEATS)
+    assert isinstance(track, pd.DataFrame)
+    results.append(
+        Result(
+            "ours",
+            wall,
+            all_frames,
+            track["z_px"].to_numpy(float),
+            (track["quality"] != "ok").to_numpy(),
+        )
+    )
+
+    wall, _ = best_time(lambda: run_plain_read(video), REPEATS)
+    results.append(Result("plain read", wall, all_frames, None))
+
+    probes: list[str] = []
+    for method, normalization in PCC_VARIANTS.items():
+        stride, per_frame = pcc_stride(video, normalization)
+        probes.append(f"{method}: {per_frame * 1e3:.2f} ms")
+        start = time.perf_counter()
+        done, z = run_phase_correlation(video, stride, normalization)
+        wall = time.perf_counter() - start
+        note = "all frames" if stride == 1 else f"every {stride}th frame ({len(done)} of {n})"
+        results.append(Result(method, wall, done, z, note=f"1 run, {note}"))
+
+    wall, (z, flagged) = best_time(lambda: run_match_template(video), REPEATS)
+    results.append(Result("OpenCV matchTemplate", wall, all_frames, z, flagged))
+
+    print(
+        f"run {run}: {h.header_path.name} {n} frames of {h.width}x{h.height} px, "
+        f"{h.color_bit}-bit, .mraw {mraw_bytes / 1e6:.2f} MB; band row "
+        f"{np.nanmin(truth_px):.1f}..{np.nanmax(truth_px):.1f} px"
+    )
+    print(
+        f"wall time: best of {REPEATS} (phase correlation: 1); MB = 1e6 bytes of .mraw, "
+        f"scaled to the frames processed; errors in px against truth marker_row_px\n"
+    )
+    head = (
+        f"{'method':<22}{'frames':>7}{'wall s':>9}{'MB/s':>9}{'offset px':>11}"
+        f"{'RMS px':>9}{'flagged':>9}  note"
+    )
+    print(head)
+    print("-" * len(head))
+    throughput: dict[str, float] = {}
+    rms: dict[str, float] = {}
+    for r in results:
+        mb_s = mraw_bytes * len(r.frames_done) / n / r.wall_s / 1e6
+        throughput[r.method] = mb_s
+        if r.z_px is None:
+            cols = f"{'-':>11}{'-':>9}{'-':>9}"
+        else:
+            offset, rms[r.method] = error_stats(r.z_px, truth_px, r.frames_done)
+            flags = r.flagged if r.flagged is not None else ~np.isfinite(r.z_px)
+            cols = f"{offset:>+11.4f}{rms[r.method]:>9.4f}{flags[r.frames_done].mean():>9.2%}"
+        print(f"{r.method:<22}{len(r.frames_done):>7}{r.wall_s:>9.3f}{mb_s:>9.1f}{cols}  {r.note}")
+    print(f"(probed per frame: {'; '.join(probes)}; load average {os.getloadavg()[0]:.2f})")
+
+    bound = cramer_rao(video, truth)
+    if bound is None:
+        print("\nCramer-Rao reference: skipped (fewer than 100 frames at rest)")
+    else:
+        alone, with_gain, n_rest = bound
+        print(
+            f"\nCramer-Rao reference (noise and image from {n_rest} frames at rest, all pixels): "
+            f"{alone:.4f} px per frame with only the row unknown, {with_gain:.4f} px with a free "
+            f"offset and gain; ours is {rms['ours'] / with_gain:.2f}x the latter"
+        )
+
+    vs_read = throughput["ours"] / throughput["plain read"]
+    speed_ok = vs_read >= TARGET_VS_READ
+    print("\ntargets (throughput ratios)")
+    print(
+        f"  ours / plain read             {vs_read:8.3f}  (>= {TARGET_VS_READ})   "
+        f"{'PASS' if speed_ok else 'FAIL'}"
+    )
+    for method in PCC_VARIANTS:
+        ratio = throughput["ours"] / throughput[method]
+        ok = ratio >= TARGET_VS_PCC and rms["ours"] <= rms[method]
+        print(
+            f"  ours / {method:<22}{ratio:8.1f}  (>= {TARGET_VS_PCC:g}), RMS "
+            f"{rms['ours']:.4f} <= {rms[method]:.4f} px   {'PASS' if ok else 'FAIL'}"
+        )
+    if not speed_ok:
+        print("\ncProfile of one track_video call (top entries by own time):\n")
+        print(profile_ours(header_path, cm_per_px))
+
+
+if __name__ == "__main__":
+    main()

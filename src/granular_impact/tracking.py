@@ -1,0 +1,401 @@
+"""Sub-pixel vertical position of a rigid marker in every frame of a high-speed video.
+
+The method assumes only that the marker (our rod's painted band, a ball, the top of an
+intruder) keeps its look while it moves mostly vertically:
+
+1. In a reference frame, find the rows where the image has vertical structure (the marker's
+   edges) and the columns that carry it; weight the columns by their contrast (a matched
+   filter) so each frame becomes one row profile, reading only those columns.
+2. Locate the marker's profile in every frame by normalised cross-correlation: an integer peak
+   with a parabolic refinement. The correlation also says whether the marker is there at all.
+3. Build a super-resolved template by stacking the frames' profiles at their estimated
+   sub-pixel positions, then refine every position by Gauss-Newton least squares against it,
+   with a free offset and gain per frame (flicker does not bias the position). Repeat once.
+
+Frames where the match is poor, or where the marker leaves the region of interest, are flagged
+in ``quality`` and their position is left empty, never filled in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .outputs import staged_directory, write_csv
+from .parallel import map_runs
+from .photron import Video
+
+#: Rows kept beyond the outermost marker edge in the template window: covers the optical blur.
+EDGE_PAD_PX = 3
+#: Column weights below this fraction of the strongest are dropped (and those columns not read).
+MIN_WEIGHT = 0.15
+TRACK_COLUMNS = ["frame", "t_s", "z_px", "z_cm", "quality"]
+
+
+class TrackingError(ValueError):
+    """A video in which no marker can be tracked; the message names the file."""
+
+
+def _setting(default: float, **bounds: float) -> Any:
+    return field(default=default, metadata=bounds)
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    """Knobs of the tracker (``tracking.method`` in params.yaml); the defaults suit most videos."""
+
+    chunk_frames: int = _setting(512, ge=1)  # frames read per block
+    lost_correlation: float = _setting(0.6, gt=0.0, lt=1.0)  # match below this: marker lost
+    template_step_px: float = _setting(1.0 / 16.0, gt=0.0, le=0.5)
+    cutoff_cycles_per_px: float = _setting(0.75, gt=0.0)  # template band limit
+    rounds: int = _setting(2, ge=1, le=10)  # template rebuild + refine passes
+
+
+@dataclass(frozen=True)
+class Roi:
+    """Rows and columns of the frame to analyse (half-open, in pixels)."""
+
+    row_start: int
+    row_stop: int
+    col_start: int
+    col_stop: int
+
+    @classmethod
+    def parse(cls, text: str) -> Roi:
+        """``'r0:r1,c0:c1'`` as on the command line."""
+        try:
+            rows, cols = text.split(",")
+            r0, r1 = (int(v) for v in rows.split(":"))
+            c0, c1 = (int(v) for v in cols.split(":"))
+        except ValueError:
+            raise ValueError(f"--roi {text!r}: expected 'row0:row1,col0:col1'") from None
+        return cls(r0, r1, c0, c1)
+
+    def check(self, height: int, width: int, where: str) -> None:
+        ok = 0 <= self.row_start < self.row_stop <= height and 0 <= self.col_start < self.col_stop
+        if not ok or self.col_stop > width:
+            raise TrackingError(
+                f"{where}: region of interest {self} is outside the {height} x {width} frame"
+            )
+
+
+@dataclass(frozen=True)
+class Marker:
+    """What the tracker locked onto, in region-of-interest coordinates."""
+
+    window: tuple[int, int]  # rows of the marker in the reference frame
+    col_start: int  # first column read
+    weights: np.ndarray  # per column from col_start
+
+
+def _auto_roi(video: Video) -> Roi:
+    """The whole frame: the tracker itself finds where the marker is."""
+    return Roi(0, video.header.height, 0, video.header.width)
+
+
+def find_marker(frame: np.ndarray, where: str) -> Marker:
+    """Rows with vertical structure and the contrast-weighted columns that carry it."""
+    image = frame.astype(float)
+    grad = np.diff(image, axis=0)
+    energy = np.convolve((grad**2).sum(axis=1), np.ones(3) / 3.0, mode="same")
+    floor = np.median(energy)
+    peak = energy.max()
+    if not peak > 4.0 * floor + 1e-12:
+        raise TrackingError(
+            f"{where}: no marker found (the reference frame has no vertical "
+            f"structure above the noise)"
+        )
+    strong = np.flatnonzero(energy > floor + 0.25 * (peak - floor))
+    top = max(int(strong[0]) - EDGE_PAD_PX, 0)
+    bottom = min(int(strong[-1]) + 1 + EDGE_PAD_PX, image.shape[0])
+    inside = grad[top : bottom - 1]
+    noise = np.median(grad**2, axis=0) * inside.shape[0]
+    contrast = np.sqrt(np.clip((inside**2).sum(axis=0) - noise, 0.0, None))
+    reference = inside @ contrast
+    signs = np.sign(inside.T @ reference)
+    weights = contrast * np.where(signs == 0, 1.0, signs)
+    keep = np.flatnonzero(np.abs(weights) >= MIN_WEIGHT * np.abs(weights).max())
+    c0, c1 = int(keep[0]), int(keep[-1]) + 1
+    w = weights[c0:c1]
+    return Marker((top, bottom), c0, w / np.abs(w).sum())
+
+
+def row_profiles(video: Video, roi: Roi, marker: Marker, chunk: int) -> np.ndarray:
+    """(frames, rows) matched-filter profiles, reading only the marker's columns."""
+    rows = slice(roi.row_start, roi.row_stop)
+    cols = slice(
+        roi.col_start + marker.col_start, roi.col_start + marker.col_start + marker.weights.size
+    )
+    out = np.empty((len(video), roi.row_stop - roi.row_start))
+    weights = marker.weights.astype(np.float32)
+    for first, block in video.iter_chunks(chunk, rows=rows, cols=cols):
+        out[first : first + len(block)] = block.astype(np.float32) @ weights
+    return out
+
+
+def _ncc(profiles: np.ndarray, template: np.ndarray) -> np.ndarray:
+    """Normalised cross-correlation (frames, shifts) of a template along each profile."""
+    n = template.size
+    t = template - template.mean()
+    t /= np.sqrt(np.sum(t * t))
+    length = profiles.shape[1] + n - 1
+    size = 1 << int(np.ceil(np.log2(length)))
+    spectrum = np.fft.rfft(profiles, size, axis=1) * np.conj(np.fft.rfft(t, size))
+    corr = np.fft.irfft(spectrum, size, axis=1)[:, : profiles.shape[1] - n + 1]
+    csum = np.cumsum(np.pad(profiles, ((0, 0), (1, 0))), axis=1)
+    csum2 = np.cumsum(np.pad(profiles * profiles, ((0, 0), (1, 0))), axis=1)
+    local = csum[:, n:] - csum[:, :-n]
+    local2 = csum2[:, n:] - csum2[:, :-n]
+    spread = np.sqrt(np.clip(local2 - local * local / n, 1e-12, None))
+    return corr / spread
+
+
+def coarse_positions(profiles: np.ndarray, window: tuple[int, int]) -> tuple[np.ndarray, ...]:
+    """Shift of the reference window in each frame (px), its correlation, and an edge flag."""
+    top, bottom = window
+    ncc = _ncc(profiles, profiles[0, top:bottom])
+    best = np.argmax(ncc, axis=1)
+    rows = np.arange(len(profiles))
+    peak = ncc[rows, best]
+    inner = (best > 0) & (best < ncc.shape[1] - 1)
+    left = ncc[rows, np.clip(best - 1, 0, None)]
+    right = ncc[rows, np.clip(best + 1, None, ncc.shape[1] - 1)]
+    curvature = left - 2.0 * peak + right
+    offset = np.where(
+        inner & (curvature < 0),
+        0.5 * (left - right) / np.where(curvature < 0, curvature, -1.0),
+        0.0,
+    )
+    return best + offset - top, peak, ~inner
+
+
+@dataclass(frozen=True)
+class Template:
+    """The marker's profile on a fine grid of positions relative to the reference frame."""
+
+    start: float
+    step: float
+    values: np.ndarray
+    slope: np.ndarray
+
+    def __call__(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = np.clip((u - self.start) / self.step, 0.0, self.values.size - 1.000001)
+        i = x.astype(np.intp)
+        f = x - i
+        value = self.values[i] * (1 - f) + self.values[i + 1] * f
+        slope = self.slope[i] * (1 - f) + self.slope[i + 1] * f
+        return value, slope
+
+    @property
+    def centre(self) -> float:
+        """Centroid of the squared slope: the centre of a symmetric marker, edges weighted."""
+        u = self.start + self.step * np.arange(self.values.size)
+        w = self.slope**2
+        return float(np.sum(u * w) / np.sum(w))
+
+
+def _frame_rows(shift: np.ndarray, window: tuple[int, int], height: int) -> tuple[np.ndarray, ...]:
+    """Integer rows around the marker in each frame, and whether they left the profile."""
+    top, bottom = window
+    rows = np.rint(shift)[:, None].astype(np.intp) + np.arange(top, bottom)[None, :]
+    clipped = (rows[:, 0] < 0) | (rows[:, -1] >= height)
+    return np.clip(rows, 0, height - 1), clipped
+
+
+def build_template(
+    profiles: np.ndarray,
+    shift: np.ndarray,
+    good: np.ndarray,
+    window: tuple[int, int],
+    step: float,
+    cutoff: float,
+) -> Template:
+    """Stack good frames at their sub-pixel positions into a fine-grid mean profile.
+
+    Frames are weighted so that every sub-pixel phase counts equally: a marker at rest gives
+    thousands of frames at one phase, and letting them dominate their bins would lock the
+    template (and so the positions) to the first estimate's bias at that phase. Each bin's mean
+    sits at the weighted mean position of its samples rather than at the bin centre.
+    """
+    d = shift[good]
+    phase_bins = int(round(1.0 / step))
+    phase = np.floor(np.mod(d, 1.0) * phase_bins).astype(np.intp) % phase_bins
+    weight = 1.0 / np.bincount(phase, minlength=phase_bins)[phase]
+    rows, _ = _frame_rows(d, window, profiles.shape[1])
+    u = (rows - d[:, None]).ravel()
+    values = np.take_along_axis(profiles[good], rows, axis=1).ravel()
+    w = np.repeat(weight, rows.shape[1])
+    start = window[0] - 1.0
+    bins = int(np.ceil((window[1] - window[0] + 2.0) / step)) + 1
+    index = np.clip(np.rint((u - start) / step).astype(np.intp), 0, bins - 1)
+    total = np.bincount(index, w, minlength=bins)
+    filled = total > 0
+    mean_u = np.bincount(index, w * u, minlength=bins)[filled] / total[filled]
+    mean_v = np.bincount(index, w * values, minlength=bins)[filled] / total[filled]
+    grid = start + step * np.arange(bins)
+    regular = _band_limit(np.interp(grid, mean_u, mean_v), step, cutoff)
+    return Template(start, step, regular, np.gradient(regular, step))
+
+
+def _band_limit(values: np.ndarray, step: float, cutoff: float) -> np.ndarray:
+    """Remove spatial frequencies above ``cutoff`` (cycles/px) from a fine-grid profile.
+
+    A template learned from the frames themselves can absorb a periodic, one-pixel bias of the
+    positions it was stacked with; that distortion lives near 1 cycle/px and above, where the
+    optics leave no signal, so cutting it lets successive rounds shed the bias. The linear trend
+    between the ends is taken out first so that the FFT sees no jump.
+    """
+    ramp = np.linspace(values[0], values[-1], values.size)
+    spectrum = np.fft.rfft(values - ramp)
+    spectrum[np.fft.rfftfreq(values.size, step) > cutoff] = 0.0
+    return np.fft.irfft(spectrum, values.size) + ramp
+
+
+def refine_positions(
+    profiles: np.ndarray,
+    shift: np.ndarray,
+    template: Template,
+    window: tuple[int, int],
+    iterations: int = 4,
+) -> tuple[np.ndarray, ...]:
+    """Gauss-Newton fit of p(r) = a + b T(r - d) per frame (all frames at once).
+
+    Returns the shift d, the gain b, the size of the last shift update and whether the frame's
+    rows left the profile.
+    """
+    top, bottom = window
+    inner = (top + 1, bottom - 1)  # stay inside the template grid while d moves sub-pixel
+    rows, clipped = _frame_rows(shift, inner, profiles.shape[1])
+    data = np.take_along_axis(profiles, rows, axis=1)
+    d = shift.copy()
+    offset = np.zeros_like(d)
+    gain = np.ones_like(d)
+    step = np.zeros_like(d)
+    for _ in range(iterations):
+        value, slope = template(rows - d[:, None])
+        residual = data - offset[:, None] - gain[:, None] * value
+        jac = np.stack([np.ones_like(value), value, -gain[:, None] * slope], axis=2)
+        normal = np.einsum("nki,nkj->nij", jac, jac)
+        rhs = np.einsum("nki,nk->ni", jac, residual)
+        delta = np.linalg.solve(normal, rhs[..., None])[..., 0]
+        offset += delta[:, 0]
+        gain += delta[:, 1]
+        step = np.clip(delta[:, 2], -0.5, 0.5)
+        d += step
+    return d, gain, np.abs(step), clipped
+
+
+def track_video(
+    path: str | Path,
+    cm_per_px: float,
+    roi: Roi | None = None,
+    settings: TrackerSettings = TrackerSettings(),
+) -> pd.DataFrame:
+    """The track of one video: ``frame, t_s, z_px, z_cm, quality`` (z down, in ROI rows)."""
+    video = Video(path)
+    header = video.header
+    where = str(header.header_path)
+    roi = roi or _auto_roi(video)
+    roi.check(header.height, header.width, where)
+    reference = video.read(
+        frames=slice(0, 1),
+        rows=slice(roi.row_start, roi.row_stop),
+        cols=slice(roi.col_start, roi.col_stop),
+    )[0]
+    marker = find_marker(reference, where)
+    profiles = row_profiles(video, roi, marker, settings.chunk_frames)
+    shift, match, at_edge = coarse_positions(profiles, marker.window)
+    found = (match >= settings.lost_correlation) & ~at_edge
+    if found.sum() < 2:
+        raise TrackingError(f"{where}: the marker matches in fewer than two frames")
+    d = shift
+    for _ in range(settings.rounds):
+        template = build_template(
+            profiles,
+            d,
+            found,
+            marker.window,
+            settings.template_step_px,
+            settings.cutoff_cycles_per_px,
+        )
+        d, gain, last_step, clipped = refine_positions(profiles, d, template, marker.window)
+    quality = np.full(len(d), "ok", dtype=object)
+    # A true match reproduces the template at about its own contrast; a noise peak does not.
+    quality[(gain < 0.5) | (gain > 2.0) | (last_step > 0.05)] = "lost"
+    quality[~found] = "lost"
+    quality[clipped | at_edge] = "edge"
+    z_px = np.where(quality == "ok", roi.row_start + template.centre + d, np.nan)
+    frames = np.arange(len(d))
+    return pd.DataFrame(
+        {
+            "frame": frames,
+            "t_s": (frames - header.trigger_frame) / header.frame_rate,
+            "z_px": z_px,
+            "z_cm": z_px * cm_per_px,
+            "quality": quality,
+        }
+    )
+
+
+def _track_run(job: tuple[str, Path, float], settings: TrackerSettings, out_dir: Path) -> dict:
+    """Track one run's video into ``out_dir/<run>.csv``; return its quality counts."""
+    run_id, video, cm_per_px = job
+    track = track_video(video, cm_per_px, settings=settings)
+    write_csv(track, out_dir / f"{run_id}.csv")
+    counts = track["quality"].value_counts()
+    return {
+        "run": run_id,
+        "frames": len(track),
+        **{q: int(counts.get(q, 0)) for q in ("ok", "lost", "edge")},
+    }
+
+
+def read_runs(raw_dir: Path) -> pd.DataFrame:
+    """``runs.csv`` of a raw folder, checked for the columns tracking needs."""
+    path = raw_dir / "runs.csv"
+    if not path.exists():
+        raise TrackingError(f"{path}: no runs table")
+    runs = pd.read_csv(path)
+    missing = [c for c in ("run", "video", "cm_per_px") if c not in runs.columns]
+    if missing:
+        raise TrackingError(f"{path}: missing column(s) {', '.join(missing)}")
+    bad = runs[~(pd.to_numeric(runs["cm_per_px"], errors="coerce") > 0)]
+    if len(bad):
+        raise TrackingError(
+            f"{path}: run {bad['run'].iloc[0]!r} has cm_per_px "
+            f"{bad['cm_per_px'].iloc[0]!r}; it must be a number > 0"
+        )
+    if not runs["run"].is_unique:
+        raise TrackingError(f"{path}: run ids are not unique")
+    return runs
+
+
+def track_campaign(
+    raw_dir: str | Path,
+    tracks_dir: str | Path,
+    settings: TrackerSettings,
+    workers: int,
+    scheduler_address: str | None = None,
+) -> pd.DataFrame:
+    """Track every video of ``raw_dir/runs.csv``; the folder appears complete or not at all."""
+    raw_dir = Path(raw_dir)
+    runs = read_runs(raw_dir)
+    jobs = [(r.run, raw_dir / r.video, float(r.cm_per_px)) for r in runs.itertuples()]
+    for run_id, video, _ in jobs:
+        if not video.exists():
+            raise TrackingError(
+                f"{raw_dir / 'runs.csv'}: run {run_id!r} lists {video}, which does not exist"
+            )
+    with staged_directory(tracks_dir) as out:
+        work = partial(_track_run, settings=settings, out_dir=out)
+        rows = map_runs(
+            work, jobs, workers=workers, desc="track", scheduler_address=scheduler_address
+        )
+        summary = pd.DataFrame(rows)
+        write_csv(summary, out / "summary.csv")
+    return summary
