@@ -120,4 +120,4 @@ tracking:
     lost_correlation: 0.6      # normalised match below this: the marker is lost in that frame
     template_step_px: 0.0625   # grid of the super-resolved marker template
     cutoff_cycles_per_px: 0.75 # template band limit: sheds the one-pixel bias of self-calibration
-    rounds: 2                  # template rebuild and least-squares refinement passes
+    rounds: 1                  # template rebuild and least-squares refinement passes

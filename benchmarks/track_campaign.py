@@ -40,13 +40,17 @@ def main() -> None:
     for count in sorted({min(24, len(runs)), min(48, len(runs)), len(runs)}):
         with tempfile.TemporaryDirectory() as tmp:
             subset = _subset(raw, runs.head(count), Path(tmp) / "raw")
-            size = sum((raw / v).with_suffix(".mraw").stat().st_size for v in runs.head(count).video)
+            size = sum(
+                (raw / v).with_suffix(".mraw").stat().st_size for v in runs.head(count).video
+            )
             with PeakMemory() as memory:
                 start = time.perf_counter()
                 track_campaign(subset, Path(tmp) / "tracks", config.method, config.workers)
                 wall = time.perf_counter() - start
-        print(f"{count:>6} {size / 1e6:>8.0f} {wall:>8.1f} {wall / count:>8.3f} "
-              f"{memory.peak_bytes / 2**30:>9.2f}")
+        print(
+            f"{count:>6} {size / 1e6:>8.0f} {wall:>8.1f} {wall / count:>8.3f} "
+            f"{memory.peak_bytes / 2**30:>9.2f}"
+        )
 
 
 if __name__ == "__main__":

@@ -320,8 +320,8 @@ def read_header(path: str | Path) -> VideoHeader:
 # --------------------------------------------------------------------------------------------
 
 
-def _unpack12(packed: np.ndarray) -> np.ndarray:
-    """(..., k, 3) uint8 byte triplets -> (..., 2k) uint16 pixels.
+def _unpack12(packed: np.ndarray, dtype: np.dtype | type = np.uint16) -> np.ndarray:
+    """(..., k, 3) uint8 byte triplets -> (..., 2k) pixels of ``dtype``.
 
     Reads straight from `packed` (e.g. a memory map); only its last axis must be contiguous.
     """
@@ -330,9 +330,10 @@ def _unpack12(packed: np.ndarray) -> np.ndarray:
     # bits and px1 in the low 12 bits: one shift or mask per pixel, no temporaries.
     px0_word = packed[..., 0:2].view(">u2")[..., 0]
     px1_word = packed[..., 1:3].view(">u2")[..., 0]
-    out = np.empty(packed.shape[:-1] + (2,), dtype=np.uint16)
-    np.right_shift(px0_word, 4, out=out[..., 0])
-    np.bitwise_and(px1_word, 0x0FFF, out=out[..., 1])
+    out = np.empty(packed.shape[:-1] + (2,), dtype=dtype)
+    # Writing straight into a float output spares the caller a second pass to convert.
+    np.right_shift(px0_word, 4, out=out[..., 0], casting="unsafe")
+    np.bitwise_and(px1_word, 0x0FFF, out=out[..., 1], casting="unsafe")
     return out.reshape(packed.shape[:-2] + (2 * packed.shape[-2],))
 
 
@@ -428,8 +429,9 @@ class Video:
         frames: slice = slice(None),
         rows: slice = slice(None),
         cols: slice = slice(None),
+        dtype: np.dtype | type = np.uint16,
     ) -> np.ndarray:
-        """Frames[frames, rows, cols] as uint16 (n, h, w), touching only the bytes needed.
+        """Frames[frames, rows, cols] as (n, h, w) ``dtype``, touching only the bytes needed.
 
         For 12-bit packed data only the byte range of the requested rows/cols is unpacked.
         """
@@ -441,16 +443,18 @@ class Video:
         rr = range(*rs.indices(h.height))
         cr = range(*cs.indices(h.width))
         if not (fr and rr and cr):
-            return np.zeros((len(fr), len(rr), len(cr)), dtype=np.uint16)
+            return np.zeros((len(fr), len(rr), len(cr)), dtype=dtype)
         mm = self._memmap()
         if h.color_bit != 12:
-            return np.array(mm[fs, rs, cs], dtype=np.uint16)
+            return np.array(mm[fs, rs, cs], dtype=dtype)
         if h.width % 2 == 0:
             first_pair = min(cr) // 2
             last_pair = max(cr) // 2
-            pixels = _unpack12(mm[fs, rs, first_pair : last_pair + 1])
-            return np.ascontiguousarray(pixels[:, :, _local_slice(cr, 2 * first_pair)])
-        return self._read12_gather(mm[fs], rr, cr)
+            # Gathering the strided triplets first is faster than unpacking through the stride.
+            pixels = _unpack12(np.ascontiguousarray(mm[fs, rs, first_pair : last_pair + 1]), dtype)
+            # A view into the freshly unpacked block (never into the file): no copy needed.
+            return pixels[:, :, _local_slice(cr, 2 * first_pair)]
+        return self._read12_gather(mm[fs], rr, cr).astype(dtype, copy=False)
 
     def _read12_gather(self, mm: np.ndarray, rr: range, cr: range) -> np.ndarray:
         # Odd widths put rows at half-triplet offsets, so gather each pixel's two bytes.
@@ -468,12 +472,13 @@ class Video:
         chunk_frames: int,
         rows: slice = slice(None),
         cols: slice = slice(None),
+        dtype: np.dtype | type = np.uint16,
     ) -> Iterator[tuple[int, np.ndarray]]:
         """(first frame index, block) over the whole record, bounded memory."""
         if chunk_frames <= 0:
             raise ValueError(f"chunk_frames must be positive, got {chunk_frames}")
         for start in range(0, self.header.n_frames, chunk_frames):
-            yield start, self.read(slice(start, start + chunk_frames), rows, cols)
+            yield start, self.read(slice(start, start + chunk_frames), rows, cols, dtype)
 
 
 # --------------------------------------------------------------------------------------------

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy import fft as sp_fft
 
 from .outputs import staged_directory, write_csv
 from .parallel import map_runs
@@ -53,7 +54,7 @@ class TrackerSettings:
     lost_correlation: float = _setting(0.6, gt=0.0, lt=1.0)  # match below this: marker lost
     template_step_px: float = _setting(1.0 / 16.0, gt=0.0, le=0.5)
     cutoff_cycles_per_px: float = _setting(0.75, gt=0.0)  # template band limit
-    rounds: int = _setting(2, ge=1, le=10)  # template rebuild + refine passes
+    rounds: int = _setting(1, ge=1, le=10)  # template rebuild + refine passes
 
 
 @dataclass(frozen=True)
@@ -126,52 +127,62 @@ def find_marker(frame: np.ndarray, where: str) -> Marker:
 
 
 def row_profiles(video: Video, roi: Roi, marker: Marker, chunk: int) -> np.ndarray:
-    """(frames, rows) matched-filter profiles, reading only the marker's columns."""
+    """(frames, rows) matched-filter profiles, reading only the marker's columns.
+
+    The column range is widened to even bounds (zero weight) so that 12-bit packed pairs are
+    unpacked whole, straight into floats, with no copy to select columns.
+    """
+    first = roi.col_start + marker.col_start
+    start = first - first % 2
+    stop = min(first + marker.weights.size + (first + marker.weights.size) % 2, roi.col_stop)
+    weights = np.zeros(stop - start, dtype=np.float32)
+    weights[first - start : first - start + marker.weights.size] = marker.weights
     rows = slice(roi.row_start, roi.row_stop)
-    cols = slice(
-        roi.col_start + marker.col_start, roi.col_start + marker.col_start + marker.weights.size
-    )
     out = np.empty((len(video), roi.row_stop - roi.row_start))
-    weights = marker.weights.astype(np.float32)
-    for first, block in video.iter_chunks(chunk, rows=rows, cols=cols):
-        out[first : first + len(block)] = block.astype(np.float32) @ weights
+    for at, block in video.iter_chunks(chunk, rows=rows, cols=slice(start, stop), dtype=np.float32):
+        out[at : at + len(block)] = block @ weights
     return out
 
 
-def _ncc(profiles: np.ndarray, template: np.ndarray) -> np.ndarray:
-    """Normalised cross-correlation (frames, shifts) of a template along each profile."""
+def _correlate(profiles: np.ndarray, template: np.ndarray) -> np.ndarray:
+    """Cross-correlation (frames, shifts) of a zero-mean template along each profile (FFT)."""
     n = template.size
+    t = (template - template.mean()).astype(np.float32)
+    size = 1 << int(np.ceil(np.log2(profiles.shape[1] + n - 1)))
+    spectrum = sp_fft.rfft(profiles.astype(np.float32), size, axis=1)
+    spectrum *= np.conj(sp_fft.rfft(t, size))
+    return sp_fft.irfft(spectrum, size, axis=1)[:, : profiles.shape[1] - n + 1]
+
+
+def _match(profiles: np.ndarray, template: np.ndarray, best: np.ndarray) -> np.ndarray:
+    """Normalised correlation of the template with each frame's window at offset ``best``."""
+    windows = np.take_along_axis(profiles, best[:, None] + np.arange(template.size), axis=1)
+    windows = windows - windows.mean(axis=1, keepdims=True)
     t = template - template.mean()
-    t /= np.sqrt(np.sum(t * t))
-    length = profiles.shape[1] + n - 1
-    size = 1 << int(np.ceil(np.log2(length)))
-    spectrum = np.fft.rfft(profiles, size, axis=1) * np.conj(np.fft.rfft(t, size))
-    corr = np.fft.irfft(spectrum, size, axis=1)[:, : profiles.shape[1] - n + 1]
-    csum = np.cumsum(np.pad(profiles, ((0, 0), (1, 0))), axis=1)
-    csum2 = np.cumsum(np.pad(profiles * profiles, ((0, 0), (1, 0))), axis=1)
-    local = csum[:, n:] - csum[:, :-n]
-    local2 = csum2[:, n:] - csum2[:, :-n]
-    spread = np.sqrt(np.clip(local2 - local * local / n, 1e-12, None))
-    return corr / spread
+    norm = np.sqrt((windows * windows).sum(axis=1) * np.sum(t * t))
+    return (windows @ t) / np.maximum(norm, 1e-300)
 
 
 def coarse_positions(profiles: np.ndarray, window: tuple[int, int]) -> tuple[np.ndarray, ...]:
-    """Shift of the reference window in each frame (px), its correlation, and an edge flag."""
+    """Shift of the reference window in each frame (px), its match, and an edge flag.
+
+    The peak of the plain correlation (a zero-mean template ignores the background level) is
+    refined by a parabola; the normalised correlation is computed at the peak only, to judge
+    whether the marker is there at all.
+    """
     top, bottom = window
-    ncc = _ncc(profiles, profiles[0, top:bottom])
-    best = np.argmax(ncc, axis=1)
+    template = profiles[0, top:bottom]
+    corr = _correlate(profiles, template)
+    best = np.argmax(corr, axis=1)
     rows = np.arange(len(profiles))
-    peak = ncc[rows, best]
-    inner = (best > 0) & (best < ncc.shape[1] - 1)
-    left = ncc[rows, np.clip(best - 1, 0, None)]
-    right = ncc[rows, np.clip(best + 1, None, ncc.shape[1] - 1)]
+    inner = (best > 0) & (best < corr.shape[1] - 1)
+    peak = corr[rows, best]
+    left = corr[rows, np.clip(best - 1, 0, None)]
+    right = corr[rows, np.clip(best + 1, None, corr.shape[1] - 1)]
     curvature = left - 2.0 * peak + right
-    offset = np.where(
-        inner & (curvature < 0),
-        0.5 * (left - right) / np.where(curvature < 0, curvature, -1.0),
-        0.0,
-    )
-    return best + offset - top, peak, ~inner
+    concave = inner & (curvature < 0)
+    offset = np.where(concave, 0.5 * (left - right) / np.where(concave, curvature, -1.0), 0.0)
+    return best + offset - top, _match(profiles, template, best), ~inner
 
 
 @dataclass(frozen=True)
@@ -276,12 +287,24 @@ def refine_positions(
     offset = np.zeros_like(d)
     gain = np.ones_like(d)
     step = np.zeros_like(d)
+    count = float(rows.shape[1])
     for _ in range(iterations):
         value, slope = template(rows - d[:, None])
         residual = data - offset[:, None] - gain[:, None] * value
-        jac = np.stack([np.ones_like(value), value, -gain[:, None] * slope], axis=2)
-        normal = np.einsum("nki,nkj->nij", jac, jac)
-        rhs = np.einsum("nki,nk->ni", jac, residual)
+        # Normal equations of the columns (1, T, -b T') written out: cheaper than einsum.
+        bs = -gain[:, None] * slope
+        s_t, s_s = value.sum(axis=1), bs.sum(axis=1)
+        normal = np.empty((len(d), 3, 3))
+        normal[:, 0, 0] = count
+        normal[:, 0, 1] = normal[:, 1, 0] = s_t
+        normal[:, 0, 2] = normal[:, 2, 0] = s_s
+        normal[:, 1, 1] = (value * value).sum(axis=1)
+        normal[:, 1, 2] = normal[:, 2, 1] = (value * bs).sum(axis=1)
+        normal[:, 2, 2] = (bs * bs).sum(axis=1)
+        rhs = np.stack(
+            [residual.sum(axis=1), (value * residual).sum(axis=1), (bs * residual).sum(axis=1)],
+            axis=1,
+        )
         delta = np.linalg.solve(normal, rhs[..., None])[..., 0]
         offset += delta[:, 0]
         gain += delta[:, 1]
