@@ -96,6 +96,8 @@ camera:
   bit_depth: 12            # 8 or 12 (12 is written packed, as Photron cameras do)
   pretrigger_s: 0.003      # recorded before impact
   record_after_impact_s: 0.1
+  rest_after_stop_s: 0.03        # a slow run is recorded until this long after its stop...
+  max_record_after_impact_s: 0.5 # ...but never longer than this
   roi_side_px: 5           # columns kept on each side of the (leaning) rod
   roi_margin_px: 8         # rows kept above and below the marker's travel
   psf_sigma_px: 0.7        # optical blur (Gaussian) including the pixel aperture

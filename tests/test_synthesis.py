@@ -67,12 +67,15 @@ def test_videos_load_with_pymraw_and_match_the_truth(
     small_campaign: dict[str, Path], repo_params: params.Params
 ) -> None:
     cam = repo_params.camera
-    before, total = camera.frame_count(cam)
+    before = round(cam.pretrigger_s * cam.frame_rate_hz)
+    summary = pd.read_csv(small_campaign["truth"] / "runs.csv").set_index("run")
     band_px = repo_params.intruder.marker_height_cm / cam.cm_per_px
     heights = set()
     for run in _runs(small_campaign).itertuples():
         images, cih = pyMRAW.load_video(str(small_campaign["raw"] / run.video))
+        total = camera.frame_count(cam, summary.loc[run.run, "t_stop_s"])[1]
         assert images.shape[0] == total == cih["Total Frame"]
+        assert total == before + 3000 or summary.loc[run.run, "t_stop_s"] > 0.07
         assert cih["Record Rate(fps)"] == 30000
         assert cih["Color Bit"] == 12
         assert images.max() <= 4095

@@ -38,11 +38,17 @@ class Scene:
         return self.marker_row_at_impact + np.asarray(z_m) * 100.0 / cm_per_px
 
 
-def frame_count(cam: CameraConfig) -> tuple[int, int]:
-    """(frames before impact, total frames) of a record."""
+def frame_count(cam: CameraConfig, t_stop: float) -> tuple[int, int]:
+    """(frames before impact, total frames) of a record that also holds the stop.
+
+    The operator records ``record_after_impact_s``, longer when the intruder is still moving
+    then (a slow, narrow cone), so that ``rest_after_stop_s`` of rest follows the stop; never
+    more than ``max_record_after_impact_s``.
+    """
     before = int(round(cam.pretrigger_s * cam.frame_rate_hz))
-    after = int(round(cam.record_after_impact_s * cam.frame_rate_hz))
-    return before, before + after
+    after_s = max(cam.record_after_impact_s, t_stop + cam.rest_after_stop_s)
+    after_s = min(after_s, cam.max_record_after_impact_s)
+    return before, before + int(round(after_s * cam.frame_rate_hz))
 
 
 def plan_scene(

@@ -114,6 +114,8 @@ class CameraConfig:
     bit_depth: int = _choice(8, 12)
     pretrigger_s: float = _num(ge=0.0)
     record_after_impact_s: float = _num(gt=0.0)
+    rest_after_stop_s: float = _num(ge=0.0)
+    max_record_after_impact_s: float = _num(gt=0.0, le=10.0)
     roi_side_px: int = _num(ge=1, le=4096)
     roi_margin_px: int = _num(ge=0, le=4096)
     psf_sigma_px: float = _num(gt=0.0, le=50.0)

@@ -104,23 +104,24 @@ def run_profile(
 def simulate(
     params: Params, run: Run, real: Realisation, profile: DepthProfile
 ) -> tuple[Trajectory, np.ndarray]:
-    """Integrate the drop; return it with the true mid-exposure time of every frame."""
+    """Integrate the drop; return it with the true mid-exposure time of every recorded frame."""
     cam = params.camera
-    before, total = camera.frame_count(cam)
-    times = (np.arange(total) - before + real.impact_phase) / cam.frame_rate_hz
     g = params.physics.g_m_s2
     v_impact = float(np.sqrt(2.0 * g * real.release_height_cm / 100.0))
+    horizon = cam.max_record_after_impact_s + 2.0 / cam.frame_rate_hz + cam.shutter_s
     trajectory = integrate(
         profile,
         run.intruder.mass_kg,
         g,
         v_impact,
-        times[-1] + cam.shutter_s,
+        horizon,
         container_floor(params),
         params.physics.rtol,
         params.physics.atol_m,
         method=params.physics.integrator,
     )
+    before, total = camera.frame_count(cam, trajectory.t_stop)
+    times = (np.arange(total) - before + real.impact_phase) / cam.frame_rate_hz
     return trajectory, times
 
 
@@ -149,7 +150,7 @@ def synthesize_run(run: Run, params: Params, raw_dir: Path, truth_dir: Path) -> 
             scene.marker_row(z_close[frames], cam.cm_per_px),
         )
 
-    before = camera.frame_count(cam)[0]
+    before = int(round(cam.pretrigger_s * cam.frame_rate_hz))
     video = raw_dir / run.video_path
     video.parent.mkdir(parents=True, exist_ok=True)
     photron.write_video(

@@ -1,0 +1,251 @@
+"""From a track z(t) to velocity, acceleration, impact and stop.
+
+v(t) and a(t) are the derivatives of z(t) convolved with a Gaussian whose window (+-3 sigma)
+spans a fraction of the record, as in the reference (2.5 %). Smoothing moves the velocity peak
+ahead of the true impact and rounds the stop, so both events are then located by least-squares
+fits of the raw track around the smoothed estimates:
+
+- impact: z is one polynomial before (free fall) and another after (penetration), joined with
+  continuous z and v at t_impact; the impact velocity is that common v;
+- stop: before t_stop, z approaches z_stop as a decelerating polynomial with v = 0 at t_stop;
+  after it, z stays at z_stop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy.ndimage import gaussian_filter1d
+from scipy.optimize import minimize_scalar
+
+KINEMATICS_COLUMNS = ["t_s", "z_cm", "v_m_s", "a_m_s2", "quality"]
+
+
+class KinematicsError(ValueError):
+    """A track that cannot give kinematics; the message names the file or run."""
+
+
+def _setting(default: float, **bounds: float) -> Any:
+    return field(default=default, metadata=bounds)
+
+
+@dataclass(frozen=True)
+class SmoothingConfig:
+    """The ``smoothing`` section of params.yaml."""
+
+    width_fraction: float = _setting(0.025, gt=0.0, lt=1.0)  # Gaussian window / record length
+    fit_frames: int = _setting(24, ge=4, le=10000)  # frames each side in impact and stop fits
+    max_gap_frames: int = _setting(0, ge=0)  # lost frames bridged by interpolation (0: refuse)
+
+
+@dataclass(frozen=True)
+class Events:
+    """Impact and stop of one run (times on the camera clock, positions in metres)."""
+
+    t_impact: float
+    z_impact: float
+    v_impact: float
+    t_stop: float  # NaN when the intruder is still moving at the end of the record
+    z_stop: float
+
+    @property
+    def stopped(self) -> bool:
+        return bool(np.isfinite(self.t_stop))
+
+
+def sigma_frames(n_frames: int, width_fraction: float) -> float:
+    """Gaussian sigma (frames) of a window spanning ``width_fraction`` of the record."""
+    return max(width_fraction * n_frames / 6.0, 0.5)
+
+
+def smooth_derivatives(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarray, ...]:
+    """z, v, a convolved with a Gaussian of ``sigma`` frames.
+
+    The record is extended by odd reflection about its ends, which continues their trends
+    (free fall at the start, rest at the end) instead of inventing a stop there.
+    """
+    if sigma * 6.0 >= z.size:
+        raise KinematicsError(
+            f"the smoothing window ({6 * sigma:.0f} frames) is not shorter than the record "
+            f"({z.size} frames)"
+        )
+    pad = int(np.ceil(4.0 * sigma)) + 1
+    padded = np.pad(z, pad, mode="reflect", reflect_type="odd")
+    out = [
+        gaussian_filter1d(padded, sigma, order=k, mode="nearest", truncate=4.0)[pad:-pad]
+        for k in range(3)
+    ]
+    return out[0], out[1] / dt, out[2] / dt**2
+
+
+def onset_order(slope: float) -> int:
+    """Leading power of the departure from free fall after impact.
+
+    A flat face meets its full drag at once (the acceleration jumps: tau^2 in z); a cone's
+    penetrated width grows like z, its drag like z^2 (acceleration ~ tau^2, so tau^4 in z).
+    """
+    return 2 if slope == 0.0 else 4
+
+
+def _impact_model(g: float, order: int):
+    """Free fall (known g) throughout, plus a departure c1 tau^p + c2 tau^(p+1) after the join."""
+
+    def design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        after = np.maximum(tau, 0.0)
+        columns = [np.ones_like(tau), tau, after**order, after ** (order + 1)]
+        return np.column_stack(columns), 0.5 * g * tau**2
+
+    return design
+
+
+def _stop_design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A decelerating cubic reaching v = 0 at the join, then rest."""
+    before = tau < 0.0
+    columns = [np.ones_like(tau)] + [np.where(before, tau**k, 0.0) for k in (2, 3)]
+    return np.column_stack(columns), np.zeros_like(tau)
+
+
+def _change_point(t: np.ndarray, z: np.ndarray, window: slice, design) -> tuple[float, np.ndarray]:
+    """Join time of a piecewise model fitted to the fixed ``window`` of the track.
+
+    Every candidate is judged on the same samples, so a join placed early or late must explain
+    the other regime with the wrong model and pays for it.
+    """
+    tw, zw = t[window], z[window]
+    if tw.size < 8:
+        raise KinematicsError("the record is too short around the event for the fit")
+
+    def fit(t_join: float) -> tuple[float, np.ndarray]:
+        matrix, known = design(tw - t_join)
+        coef, *_ = np.linalg.lstsq(matrix, zw - known, rcond=None)
+        residual = zw - known - matrix @ coef
+        return float(residual @ residual), coef
+
+    inner = np.arange(2, tw.size - 2)
+    costs = np.array([fit(tw[i])[0] for i in inner])
+    best = int(inner[np.argmin(costs)])
+    result = minimize_scalar(
+        lambda x: fit(x)[0],
+        bounds=(tw[best - 1], tw[best + 1]),
+        method="bounded",
+        options={"xatol": (tw[1] - tw[0]) * 1e-4},
+    )
+    return float(result.x), fit(float(result.x))[1]
+
+
+def _departure_from_free_fall(t: np.ndarray, z: np.ndarray, g: float, first: int) -> int:
+    """First frame where the track falls behind the free fall fitted to its opening frames.
+
+    The reference takes the impact at the peak of v(t); a sharp cone at low speed keeps
+    accelerating after touching the bed (its drag grows from zero), so its velocity peaks long
+    after impact. Leaving free fall marks the impact for every shape.
+    """
+    n = min(first, t.size // 4)
+    fall = z[:n] - 0.5 * g * t[:n] ** 2
+    coef = np.polyfit(t[:n], fall, 1)
+    residual = z - (np.polyval(coef, t) + 0.5 * g * t**2)
+    noise = max(float(np.std(residual[:n])), 1e-12)
+    behind = residual < -6.0 * noise
+    lasting = behind[:-2] & behind[1:-1] & behind[2:]
+    if not lasting.any():
+        raise KinematicsError("the track never leaves free fall: no impact in the record")
+    return int(np.argmax(lasting))
+
+
+def find_events(
+    t: np.ndarray,
+    z: np.ndarray,
+    v_smooth: np.ndarray,
+    sigma: float,
+    fit_frames: int,
+    g: float,
+    order: int,
+) -> Events:
+    """Impact where the track leaves free fall, stop near where the smoothed velocity first
+    reaches zero; both located by change-point fits of the raw track."""
+    reach = int(np.ceil(4.0 * sigma))
+    guess = _departure_from_free_fall(t, z, g, fit_frames)
+    # A cone's departure grows like tau^4 and is detected late: the fit reaches back to the
+    # start of the record.
+    window = slice(0, min(guess + fit_frames, t.size))
+    t_impact, coef = _change_point(t, z, window, _impact_model(g, order))
+    z_impact, v_impact = float(coef[0]), float(coef[1])
+    # The smoothed ramp to rest stays above zero by about a sigma / sqrt(2 pi); a tenth of a
+    # per cent of the impact speed is crossed within a sigma or two of the stop.
+    slow = np.flatnonzero((t > t_impact) & (v_smooth <= 1e-3 * v_impact))
+    if slow.size == 0 or slow[0] + reach >= t.size:
+        return Events(t_impact, z_impact, v_impact, float("nan"), float(z[-1]))
+    guess = int(slow[0])
+    window = slice(max(guess - 2 * reach - fit_frames, 0), min(guess + reach, t.size))
+    t_stop, coef = _change_point(t, z, window, _stop_design)
+    return Events(t_impact, z_impact, v_impact, t_stop, float(coef[0]))
+
+
+def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
+    """t (s), z (m) and the bridged-frame mask of a checked track CSV.
+
+    Frames without a position are bridged by linear interpolation only when allowed, and marked.
+    """
+    path = Path(path)
+    try:
+        track = pd.read_csv(path)
+    except FileNotFoundError:
+        raise KinematicsError(f"{path}: no such track") from None
+    missing = [c for c in ("t_s", "z_cm", "quality") if c not in track.columns]
+    if missing:
+        raise KinematicsError(f"{path}: missing column(s) {', '.join(missing)}")
+    if len(track) < 10 or not np.all(np.diff(track["t_s"].to_numpy()) > 0):
+        raise KinematicsError(f"{path}: t_s must increase over at least 10 frames")
+    z = pd.to_numeric(track["z_cm"], errors="coerce").to_numpy() / 100.0
+    bad = ~np.isfinite(z) | (track["quality"].to_numpy() != "ok")
+    if bad.any():
+        runs = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
+        starts, stops = np.flatnonzero(runs == 1), np.flatnonzero(runs == -1)
+        longest = int(np.max(stops - starts))
+        if longest > max_gap_frames or bad[0] or bad[-1]:
+            raise KinematicsError(
+                f"{path}: {int(bad.sum())} frames without a position (longest gap {longest} "
+                f"frames, from frame {int(starts[np.argmax(stops - starts)])}); "
+                f"smoothing.max_gap_frames = {max_gap_frames} allows bridging gaps up to that "
+                f"length inside the record"
+            )
+    t = track["t_s"].to_numpy(dtype=float)
+    z[bad] = np.interp(t[bad], t[~bad], z[~bad])
+    return t, z, bad
+
+
+def kinematics(
+    track_path: str | Path, mass_kg: float, slope: float, config: SmoothingConfig, g: float
+) -> tuple[pd.DataFrame, dict]:
+    """Per-frame kinematics (t and z from impact) and the run's events."""
+    t, z, bridged = read_track(track_path, config.max_gap_frames)
+    dt = float(np.median(np.diff(t)))
+    sigma = sigma_frames(t.size, config.width_fraction)
+    try:
+        z_s, v, a = smooth_derivatives(z, dt, sigma)
+        events = find_events(t, z, v, sigma, config.fit_frames, g, onset_order(slope))
+    except KinematicsError as err:
+        raise KinematicsError(f"{track_path}: {err}") from None
+    frame = pd.DataFrame(
+        {
+            "t_s": t - events.t_impact,
+            "z_cm": (z_s - events.z_impact) * 100.0,
+            "v_m_s": v,
+            "a_m_s2": a,
+            "quality": np.where(bridged, "bridged", "ok"),
+        }
+    )
+    summary = {
+        "t_impact_s": events.t_impact,
+        "v_i_m_s": events.v_impact,
+        "K_i_J": 0.5 * mass_kg * events.v_impact**2,
+        "t_stop_s": events.t_stop - events.t_impact,
+        "z_stop_cm": (events.z_stop - events.z_impact) * 100.0,
+        "stopped": events.stopped,
+        "sigma_frames": sigma,
+    }
+    return frame, summary
