@@ -47,3 +47,36 @@ stages:
       - tracking
     outs:
       - data/tracks
+  kinematics:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/kinematics.ipynb reports/notebooks/kinematics.ipynb
+    deps:
+      - notebooks/kinematics.ipynb
+      - data/raw/runs.csv
+      - data/tracks
+      - src/granular_impact/kinematics.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+    params:
+      - smoothing
+      - physics.g_m_s2
+    outs:
+      - data/kinematics
+  drag:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/drag.ipynb reports/notebooks/drag.ipynb
+    deps:
+      - notebooks/drag.ipynb
+      - data/raw/runs.csv
+      - data/kinematics
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+    params:
+      - drag
+    outs:
+      - data/drag

@@ -123,3 +123,14 @@ tracking:
     template_step_px: 0.0625   # grid of the super-resolved marker template
     cutoff_cycles_per_px: 0.75 # template band limit: sheds the one-pixel bias of self-calibration
     rounds: 1                  # template rebuild and least-squares refinement passes
+
+smoothing:
+  width_fraction: 0.025    # Gaussian window (+-3 sigma) for v(t), a(t), as a fraction of the record
+  fit_frames: 24           # frames on each side in the impact and stop fits of the raw track
+  max_gap_frames: 0        # lost frames bridged by interpolation (0: a track with gaps is refused)
+
+drag:
+  dz_cm: 0.02              # step of the common depth grid of K(z)
+  kp_cutoff: 0.05          # K_p below this is not used: ln K_p amplifies its noise
+  min_relative_dk: 0.2     # pairs whose K_i differ by less than this fraction of their mean are dropped
+  h_smoothing_cm: 0.3      # Gaussian sigma of the derivative that turns int h dz into h(z)

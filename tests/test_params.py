@@ -37,7 +37,9 @@ def test_repository_params_load(repo_params: params.Params) -> None:
     ("edit", "message"),
     [
         (lambda r: r["camera"].update(frame_rte_hz=1), "unknown key 'camera.frame_rte_hz'"),
-        (lambda r: r.update(smoothing={}), "unknown key 'smoothing'"),
+        (lambda r: r.update(smoothng={}), "unknown key 'smoothng'"),
+        (lambda r: r["smoothing"].update(width_fraction=1.5), "smoothing.width_fraction = 1.5"),
+        (lambda r: r["smoothing"].update(width_fraction=-0.1), "smoothing.width_fraction = -0.1"),
         (lambda r: r["camera"].update(cm_per_px="0.04"), "camera.cm_per_px must be a number"),
         (lambda r: r["camera"].update(cm_per_px=-0.04), "camera.cm_per_px = -0.04 is out of range"),
         (lambda r: r["camera"].update(bit_depth=10), "camera.bit_depth = 10 is not allowed"),

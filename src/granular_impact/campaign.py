@@ -28,6 +28,7 @@ RUNS_COLUMNS = [
     "release_height_cm",
     "frame_rate_hz",
     "cm_per_px",
+    "contact_row_px",
     "shutter_s",
     "instruments",
     "video",
@@ -99,8 +100,12 @@ def plan(params: Params) -> list[Run]:
     ]
 
 
-def runs_table(runs: list[Run], params: Params) -> pd.DataFrame:
-    """The ``runs.csv`` table: one row per run, units in the column names."""
+def runs_table(runs: list[Run], params: Params, contact_rows: dict[str, float]) -> pd.DataFrame:
+    """The ``runs.csv`` table: one row per run, units in the column names.
+
+    ``contact_rows`` holds each run's calibration: the image row of the marker while the tip
+    rests on the bed surface (a still taken before the drop), which fixes z = 0.
+    """
     cam = params.camera
     rows = []
     for run in runs:
@@ -119,6 +124,7 @@ def runs_table(runs: list[Run], params: Params) -> pd.DataFrame:
                 "release_height_cm": run.release_height_cm,
                 "frame_rate_hz": cam.frame_rate_hz,
                 "cm_per_px": cam.cm_per_px,
+                "contact_row_px": round(contact_rows[run.run_id], 2),
                 "shutter_s": cam.shutter_s,
                 "instruments": "camera+accelerometer" if run.accelerometer else "camera",
                 "video": run.video_path,

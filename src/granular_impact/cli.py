@@ -5,11 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from . import params
-from .photron import PhotronError
-from .physics import PhysicsError
-from .tracking import TrackingError
 
 
 def _check_params(args: argparse.Namespace) -> None:
@@ -35,6 +33,47 @@ def _track(args: argparse.Namespace) -> None:
     write_csv(track, args.output)
     counts = track["quality"].value_counts().to_dict()
     print(f"{args.video}: {len(track)} frames -> {args.output} ({counts})")
+
+
+def _kinematics(args: argparse.Namespace) -> None:
+    from .kinematics import SmoothingConfig, kinematics
+    from .outputs import write_csv
+
+    config = SmoothingConfig(width_fraction=args.width_fraction)
+    contact = None if args.contact_cm is None else args.contact_cm
+    frame, summary = kinematics(args.track, args.mass_kg, args.slope, config, args.g, contact)
+    write_csv(frame, args.output)
+    print(", ".join(f"{k} = {v:.6g}" for k, v in summary.items()))
+
+
+def _drag(args: argparse.Namespace) -> None:
+    import numpy as np
+    import pandas as pd
+
+    from .drag import DragConfig, energy_on_grid, integral_of_drag
+    from .outputs import write_csv
+
+    config = DragConfig(kp_cutoff=args.kp_cutoff)
+    events = pd.read_csv(args.summary).set_index("run")
+    runs = [Path(p) for p in args.kinematics]
+    stops = [float(events.loc[p.stem, "z_stop_cm"]) for p in runs]
+    grid = np.arange(int(np.floor(max(stops) / config.dz_cm)) + 1) * config.dz_cm / 100.0
+    energies = np.array(
+        [
+            energy_on_grid(
+                pd.read_csv(p),
+                args.mass_kg,
+                float(events.loc[p.stem, "K_i_J"]),
+                float(events.loc[p.stem, "t_stop_s"]),
+                grid,
+            )
+            for p in runs
+        ]
+    )
+    k_i = events.loc[[p.stem for p in runs], "K_i_J"].to_numpy()
+    table, stats = integral_of_drag(energies, k_i, args.mass_kg, config)
+    write_csv(table, args.output)
+    print(", ".join(f"{k} = {v}" for k, v in stats.items()))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -84,6 +123,47 @@ def build_parser() -> argparse.ArgumentParser:
     )
     track.add_argument("-o", "--output", required=True, help="output CSV")
     track.set_defaults(func=_track)
+
+    kin = commands.add_parser(
+        "kinematics",
+        help="velocity, acceleration, impact and stop from a track",
+        description="Smooth z(t) of a track CSV (frame, t_s, z_cm, quality) into v(t), a(t); "
+        "locate impact and stop. Writes t_s, z_cm (both from impact), v_m_s, a_m_s2, quality and "
+        "prints t_impact_s, v_i_m_s, K_i_J, t_stop_s, z_stop_cm.",
+    )
+    kin.add_argument("track", help="track CSV from 'granular-impact track'")
+    kin.add_argument("--mass-kg", type=float, required=True)
+    kin.add_argument("--slope", type=float, default=0.0, help="cone slope s (0: flat)")
+    kin.add_argument(
+        "--contact-cm",
+        type=float,
+        help="the track's z_cm with the tip resting on "
+        "the bed surface (calibration); without it the impact is where the track "
+        "leaves free fall",
+    )
+    kin.add_argument(
+        "--width-fraction",
+        type=float,
+        default=0.025,
+        help="Gaussian window / record length (default: %(default)s)",
+    )
+    kin.add_argument("--g", type=float, default=9.81, help="gravity, m/s^2 (default: %(default)s)")
+    kin.add_argument("-o", "--output", required=True)
+    kin.set_defaults(func=_kinematics)
+
+    drag = commands.add_parser(
+        "drag",
+        help="integral of h dz from pairs of runs of one intruder in one target",
+        description="Pair the kinematics CSVs of runs of one intruder in one target (file stem = "
+        "run id in the summary CSV with K_i_J, t_stop_s, z_stop_cm) into int h dz = "
+        "-(m/2) ln K_p. Writes z_cm, int_h_kg, int_h_std_kg, n_pairs, h_kg_m.",
+    )
+    drag.add_argument("kinematics", nargs="+", help="kinematics CSVs, at least two")
+    drag.add_argument("--summary", required=True, help="summary CSV of those runs' events")
+    drag.add_argument("--mass-kg", type=float, required=True)
+    drag.add_argument("--kp-cutoff", type=float, default=0.05)
+    drag.add_argument("-o", "--output", required=True)
+    drag.set_defaults(func=_drag)
     return parser
 
 
@@ -92,14 +172,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         args.func(args)
-    except (
-        params.ParamsError,
-        PhotronError,
-        PhysicsError,
-        TrackingError,
-        FileNotFoundError,
-        ValueError,
-    ) as err:
+    except (ValueError, FileNotFoundError, KeyError) as err:  # every refusal here is one
         print(f"granular-impact {args.command}: error: {err}", file=sys.stderr)
         return 2
     return 0

@@ -19,8 +19,11 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.ndimage import gaussian_filter1d
+from scipy.ndimage import correlate1d
 from scipy.optimize import minimize_scalar
+from tqdm.auto import tqdm
+
+from .outputs import staged_directory, write_csv
 
 KINEMATICS_COLUMNS = ["t_s", "z_cm", "v_m_s", "a_m_s2", "quality"]
 
@@ -65,8 +68,9 @@ def sigma_frames(n_frames: int, width_fraction: float) -> float:
 def smooth_derivatives(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarray, ...]:
     """z, v, a convolved with a Gaussian of ``sigma`` frames.
 
-    The record is extended by odd reflection about its ends, which continues their trends
-    (free fall at the start, rest at the end) instead of inventing a stop there.
+    The record is extended at each end by the parabola fitted to its last 3 sigma of samples,
+    which continues the motion there (free fall at the start, rest at the end) instead of
+    inventing a stop or a bounce.
     """
     if sigma * 6.0 >= z.size:
         raise KinematicsError(
@@ -74,12 +78,33 @@ def smooth_derivatives(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarr
             f"({z.size} frames)"
         )
     pad = int(np.ceil(4.0 * sigma)) + 1
-    padded = np.pad(z, pad, mode="reflect", reflect_type="odd")
+    n = max(int(np.ceil(3.0 * sigma)), 3)
+    ahead = np.arange(-pad, 0)
+    behind = np.arange(z.size, z.size + pad)
+    head = np.polyval(np.polyfit(np.arange(n), z[:n], 2), ahead)
+    tail = np.polyval(np.polyfit(np.arange(z.size - n, z.size), z[-n:], 2), behind)
+    padded = np.concatenate([head, z, tail])
     out = [
-        gaussian_filter1d(padded, sigma, order=k, mode="nearest", truncate=4.0)[pad:-pad]
-        for k in range(3)
+        correlate1d(padded, kernel, mode="nearest")[pad:-pad]
+        for kernel in _gaussian_kernels(sigma, pad - 1)
     ]
     return out[0], out[1] / dt, out[2] / dt**2
+
+
+def _gaussian_kernels(sigma: float, radius: int) -> tuple[np.ndarray, ...]:
+    """Truncated Gaussian smoothing, first- and second-derivative kernels with exact moments.
+
+    Truncation leaves plain sampled derivative kernels with a small sum, which the 1/dt^2 of
+    the acceleration turns into a large offset; fixing the moments makes all three exact on
+    any parabola.
+    """
+    k = np.arange(-radius, radius + 1, dtype=float)
+    w = np.exp(-0.5 * (k / sigma) ** 2)
+    w /= w.sum()
+    first = k * w / np.sum(k * k * w)
+    second = (k * k - np.sum(k * k * w)) * w
+    second *= 2.0 / np.sum(k * k * second)
+    return w, first, second
 
 
 def onset_order(slope: float) -> int:
@@ -156,6 +181,25 @@ def _departure_from_free_fall(t: np.ndarray, z: np.ndarray, g: float, first: int
     return int(np.argmax(lasting))
 
 
+def impact_at_contact(
+    t: np.ndarray, z: np.ndarray, z_contact: float, g: float, fit_frames: int
+) -> tuple[float, float]:
+    """Time and speed at which the free fall before contact reaches the calibrated surface."""
+    crossing = int(np.argmax(z >= z_contact))
+    if z[crossing] < z_contact or crossing < 3:
+        raise KinematicsError(
+            f"the marker does not cross its contact row ({z_contact * 100:.4f} cm) after the "
+            f"record starts: no free fall before impact to fit"
+        )
+    window = slice(max(crossing - 2 * fit_frames, 0), crossing)
+    tw = t[window]
+    coef = np.polyfit(tw, z[window] - 0.5 * g * tw**2, 1)
+    roots = np.roots([0.5 * g, coef[0], coef[1] - z_contact])  # leading zero dropped if g = 0
+    real = [r.real for r in roots if abs(r.imag) < 1e-12]
+    t_impact = float(min(real, key=lambda r: abs(r - t[crossing])))
+    return t_impact, float(coef[0] + g * t_impact)
+
+
 def find_events(
     t: np.ndarray,
     z: np.ndarray,
@@ -164,16 +208,25 @@ def find_events(
     fit_frames: int,
     g: float,
     order: int,
+    z_contact: float | None,
 ) -> Events:
-    """Impact where the track leaves free fall, stop near where the smoothed velocity first
-    reaches zero; both located by change-point fits of the raw track."""
+    """Impact and stop of a track (camera clock, metres).
+
+    Impact: where the free fall reaches the calibrated contact position, when the run has one;
+    otherwise where the track leaves free fall (change-point fit). Stop: near where the smoothed
+    velocity first reaches zero, located by a change-point fit of the raw track.
+    """
     reach = int(np.ceil(4.0 * sigma))
-    guess = _departure_from_free_fall(t, z, g, fit_frames)
-    # A cone's departure grows like tau^4 and is detected late: the fit reaches back to the
-    # start of the record.
-    window = slice(0, min(guess + fit_frames, t.size))
-    t_impact, coef = _change_point(t, z, window, _impact_model(g, order))
-    z_impact, v_impact = float(coef[0]), float(coef[1])
+    if z_contact is not None:
+        t_impact, v_impact = impact_at_contact(t, z, z_contact, g, fit_frames)
+        z_impact = z_contact
+    else:
+        guess = _departure_from_free_fall(t, z, g, fit_frames)
+        # A cone's departure grows like tau^4 and is detected late: the fit reaches back to
+        # the start of the record.
+        window = slice(0, min(guess + fit_frames, t.size))
+        t_impact, coef = _change_point(t, z, window, _impact_model(g, order))
+        z_impact, v_impact = float(coef[0]), float(coef[1])
     # The smoothed ramp to rest stays above zero by about a sigma / sqrt(2 pi); a tenth of a
     # per cent of the impact speed is crossed within a sigma or two of the stop.
     slow = np.flatnonzero((t > t_impact) & (v_smooth <= 1e-3 * v_impact))
@@ -219,15 +272,24 @@ def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
 
 
 def kinematics(
-    track_path: str | Path, mass_kg: float, slope: float, config: SmoothingConfig, g: float
+    track_path: str | Path,
+    mass_kg: float,
+    slope: float,
+    config: SmoothingConfig,
+    g: float,
+    z_contact_cm: float | None = None,
 ) -> tuple[pd.DataFrame, dict]:
-    """Per-frame kinematics (t and z from impact) and the run's events."""
+    """Per-frame kinematics (t and z from impact) and the run's events.
+
+    ``z_contact_cm``: the track's z when the tip rests on the bed surface (calibration), if known.
+    """
     t, z, bridged = read_track(track_path, config.max_gap_frames)
     dt = float(np.median(np.diff(t)))
     sigma = sigma_frames(t.size, config.width_fraction)
     try:
         z_s, v, a = smooth_derivatives(z, dt, sigma)
-        events = find_events(t, z, v, sigma, config.fit_frames, g, onset_order(slope))
+        contact = None if z_contact_cm is None else z_contact_cm / 100.0
+        events = find_events(t, z, v, sigma, config.fit_frames, g, onset_order(slope), contact)
     except KinematicsError as err:
         raise KinematicsError(f"{track_path}: {err}") from None
     frame = pd.DataFrame(
@@ -249,3 +311,50 @@ def kinematics(
         "sigma_frames": sigma,
     }
     return frame, summary
+
+
+def kinematics_campaign(
+    raw_dir: str | Path,
+    tracks_dir: str | Path,
+    out_dir: str | Path,
+    config: SmoothingConfig,
+    g: float,
+) -> pd.DataFrame:
+    """Kinematics of every run of ``raw_dir/runs.csv`` from its track; summary per run."""
+    raw_dir, tracks_dir = Path(raw_dir), Path(tracks_dir)
+    runs = _read_runs(raw_dir / "runs.csv")
+    rows = []
+    with staged_directory(out_dir) as out:
+        for run in tqdm(runs.itertuples(), total=len(runs), desc="kinematics", unit="run"):
+            contact = (
+                run.contact_row_px * run.cm_per_px if np.isfinite(run.contact_row_px) else None
+            )
+            frame, summary = kinematics(
+                tracks_dir / f"{run.run}.csv", run.mass_kg, run.slope, config, g, contact
+            )
+            write_csv(frame, out / f"{run.run}.csv")
+            rows.append({"run": run.run, **summary})
+        table = pd.DataFrame(rows)
+        write_csv(table, out / "summary.csv")
+    return table
+
+
+def _read_runs(path: Path) -> pd.DataFrame:
+    """The columns of runs.csv kinematics needs, checked; ``contact_row_px`` may be empty."""
+    if not path.exists():
+        raise KinematicsError(f"{path}: no runs table")
+    runs = pd.read_csv(path)
+    if "contact_row_px" not in runs.columns:
+        runs["contact_row_px"] = np.nan
+    for column in ("run", "mass_kg", "slope", "cm_per_px"):
+        if column not in runs.columns:
+            raise KinematicsError(f"{path}: missing column {column}")
+    for column in ("mass_kg", "cm_per_px"):
+        values = pd.to_numeric(runs[column], errors="coerce")
+        bad = runs.loc[~(values > 0), "run"]
+        if len(bad):
+            raise KinematicsError(
+                f"{path}: run {bad.iloc[0]!r} has a bad {column} "
+                f"({runs.loc[bad.index[0], column]!r}); it must be > 0"
+            )
+    return runs

@@ -16,6 +16,8 @@ from typing import Any
 
 import yaml
 
+from .drag import DragConfig
+from .kinematics import SmoothingConfig
 from .tracking import TrackerSettings
 
 DEFAULT_PATH = Path("params.yaml")
@@ -153,6 +155,8 @@ class Params:
     camera: CameraConfig
     accelerometer: AccelerometerConfig
     tracking: TrackingConfig
+    smoothing: SmoothingConfig
+    drag: DragConfig
 
     def campaign(self) -> dict[str, SeriesConfig]:
         """The series of the campaign selected by ``synthesize.campaign``."""

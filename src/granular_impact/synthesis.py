@@ -229,7 +229,6 @@ def synthesize_campaign(params: Params, raw_dir: str | Path, truth_dir: str | Pa
     """Perform the selected campaign; both directories appear complete or not at all."""
     runs = plan(params)
     with staged_directory(raw_dir) as raw, staged_directory(truth_dir) as truth:
-        write_csv(runs_table(runs, params), raw / "runs.csv")
         models = {(run.target, run.intruder.label): (run.target, run.intruder) for run in runs}
         for (target, label), (_, intruder) in sorted(models.items()):
             write_csv(
@@ -239,5 +238,7 @@ def synthesize_campaign(params: Params, raw_dir: str | Path, truth_dir: str | Pa
         work = partial(synthesize_run, params=params, raw_dir=raw, truth_dir=truth)
         rows = map_runs(work, runs, workers=params.synthesize.workers, desc="synthesize")
         summary = pd.DataFrame(rows)
+        contact = dict(zip(summary["run"], summary["marker_row_at_impact_px"], strict=True))
+        write_csv(runs_table(runs, params, contact), raw / "runs.csv")
         write_csv(summary, truth / "runs.csv")
     return summary

@@ -1,0 +1,159 @@
+"""Kinematics and pair analysis against exact inputs, and the pairing's invariances."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+from granular_impact.drag import DragConfig, integral_of_drag, pair_ratio, usable_pairs
+from granular_impact.kinematics import (
+    KinematicsError,
+    SmoothingConfig,
+    kinematics,
+    smooth_derivatives,
+)
+
+MASS = 0.101
+G = 9.81
+
+
+def _h(z: np.ndarray) -> np.ndarray:
+    """A depth-dependent drag (kg/m): a cone-like rise then a plateau."""
+    return 2.0 * np.minimum(z / 0.02, 1.0) ** 2 + 0.3
+
+
+def _f(z: np.ndarray) -> np.ndarray:
+    return 120.0 * z
+
+
+def _exact_energy(k_i: float, z: np.ndarray) -> np.ndarray:
+    """K(z) from dK/dz = m g - f - (2/m) h K, integrated to machine precision."""
+    sol = solve_ivp(
+        lambda zz, k: MASS * G - _f(zz) - 2.0 / MASS * _h(zz) * k,
+        (0, z[-1]),
+        [k_i],
+        t_eval=z,
+        rtol=1e-12,
+        atol=1e-14,
+        method="DOP853",
+    )
+    return sol.y[0]
+
+
+def test_integral_of_drag_from_exact_energies() -> None:
+    z = np.arange(0, 301) * 2e-4  # 0..6 cm on the 0.02 cm grid
+    k_i = np.array([0.4, 0.9, 1.5, 2.0])
+    energies = np.array([_exact_energy(k, z) for k in k_i])
+    energies[energies <= 0] = np.nan
+    table, stats = integral_of_drag(energies, k_i, MASS, DragConfig())
+    truth = np.interp(
+        table["z_cm"] / 100,
+        z,
+        np.concatenate([[0], np.cumsum(0.5 * (_h(z[1:]) + _h(z[:-1])) * np.diff(z))]),
+    )
+    deep = table["z_cm"] > 0.2
+    rel = np.abs(table["int_h_kg"][deep] - truth[deep]) / truth[deep]
+    assert rel.max() < 1e-3
+    assert stats["pairs_used"] == 6 and stats["pairs_dropped_ill_conditioned"] == 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    ka=st.floats(0.05, 3.0),
+    kb=st.floats(0.05, 3.0),
+    scale=st.floats(1e-3, 1e3),
+    profile=st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5),
+)
+def test_pairing_is_symmetric_and_unit_free(ka, kb, scale, profile) -> None:
+    if abs(ka - kb) < 1e-3:
+        return
+    k_a = ka * np.array(profile)
+    k_b = kb * np.array(profile[::-1])
+    forward = pair_ratio(k_a, ka, k_b, kb)
+    assert np.allclose(forward, pair_ratio(k_b, kb, k_a, ka))
+    assert np.allclose(forward, pair_ratio(scale * k_a, scale * ka, scale * k_b, scale * kb))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(0.05, 3.0), min_size=2, max_size=8), st.floats(1e-2, 1e2))
+def test_pair_selection_ignores_energy_unit(k_i, scale) -> None:
+    k = np.array(k_i)
+    assert usable_pairs(k, 0.2) == usable_pairs(scale * k, 0.2)
+
+
+def test_equal_impact_energies_are_dropped_and_counted() -> None:
+    kept, dropped = usable_pairs(np.array([1.0, 1.01, 2.0]), 0.2)
+    assert kept == [(0, 2), (1, 2)] and dropped == 1
+
+
+def _write_track(path: Path, t: np.ndarray, z_m: np.ndarray, quality=None) -> Path:
+    pd.DataFrame(
+        {
+            "frame": np.arange(t.size),
+            "t_s": t,
+            "z_px": z_m * 2500,
+            "z_cm": z_m * 100,
+            "quality": quality if quality is not None else "ok",
+        }
+    ).to_csv(path, index=False)
+    return path
+
+
+def _constant_drag_track(v_i: float, t_i: float) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Exact track of constant f and b (eqs. 3 and 4), impact at t_i, 30 kHz."""
+    f, b = 6.0, 2.0
+    t = np.arange(-0.003, 0.1, 1 / 30000) + 1e-9
+    z = np.empty_like(t)
+    before = t < t_i
+    tau = t[before] - t_i
+    z[before] = v_i * tau + 0.5 * G * tau**2
+    c = (f - MASS * G) / b
+    w = b * np.sqrt(c) / MASS
+    t_stop = np.arctan(v_i / np.sqrt(c)) / w
+    z_stop = MASS / (2 * b) * np.log(1 + v_i**2 / c)
+    tau = np.minimum(t[~before] - t_i, t_stop)
+    z[~before] = MASS / b * np.log(np.cos(w * (t_stop - tau)) / np.cos(w * t_stop))
+    return t, z, {"t_stop": t_stop, "z_stop": z_stop}
+
+
+def test_events_from_an_exact_track(tmp_path: Path) -> None:
+    t, z, truth = _constant_drag_track(3.0, 1.3e-5)
+    path = _write_track(tmp_path / "track.csv", t, z)
+    frame, summary = kinematics(path, MASS, 0.0, SmoothingConfig(), G, z_contact_cm=0.0)
+    assert summary["t_impact_s"] == pytest.approx(1.3e-5, abs=1e-7)
+    assert summary["v_i_m_s"] == pytest.approx(3.0, rel=1e-6)
+    assert summary["t_stop_s"] == pytest.approx(truth["t_stop"], abs=1 / 30000)
+    assert summary["z_stop_cm"] == pytest.approx(truth["z_stop"] * 100, abs=1e-4)
+    without_contact = kinematics(path, MASS, 0.0, SmoothingConfig(), G)[1]
+    assert without_contact["t_impact_s"] == pytest.approx(1.3e-5, abs=1 / 30000)
+    assert list(frame.columns) == ["t_s", "z_cm", "v_m_s", "a_m_s2", "quality"]
+
+
+def test_smoothing_is_exact_on_a_parabola() -> None:
+    t = np.arange(3000) / 30000
+    z = 0.5 - 2.0 * t + 4.0 * t**2
+    z_s, v, a = smooth_derivatives(z, 1 / 30000, 12.0)
+    assert np.allclose(v, -2.0 + 8.0 * t, atol=1e-6) and np.allclose(a, 8.0, atol=1e-3)
+
+
+def test_gaps_are_refused_unless_allowed(tmp_path: Path) -> None:
+    t, z, _ = _constant_drag_track(3.0, 0.0)
+    quality = np.full(t.size, "ok", dtype=object)
+    quality[500:505] = "lost"
+    z[500:505] = np.nan
+    path = _write_track(tmp_path / "gappy.csv", t, z, quality)
+    with pytest.raises(KinematicsError, match=r"gappy.csv: 5 frames without a position"):
+        kinematics(path, MASS, 0.0, SmoothingConfig(), G)
+    frame, _ = kinematics(path, MASS, 0.0, SmoothingConfig(max_gap_frames=5), G)
+    assert (frame["quality"].iloc[500:505] == "bridged").all()
+
+
+def test_filter_wider_than_the_record_is_refused() -> None:
+    with pytest.raises(KinematicsError, match="not shorter than the record"):
+        smooth_derivatives(np.zeros(100), 1 / 30000, 100 / 5)
