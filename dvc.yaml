@@ -15,6 +15,7 @@ stages:
       - src/granular_impact/outputs.py
       - src/granular_impact/parallel.py
       - src/granular_impact/params.py
+      - src/granular_impact/settings.py
       - src/granular_impact/photron.py
       - src/granular_impact/physics.py
       - src/granular_impact/synthesis.py
@@ -41,6 +42,7 @@ stages:
       - src/granular_impact/outputs.py
       - src/granular_impact/parallel.py
       - src/granular_impact/params.py
+      - src/granular_impact/settings.py
       - src/granular_impact/photron.py
       - src/granular_impact/tracking.py
     params:
@@ -59,6 +61,7 @@ stages:
       - src/granular_impact/kinematics.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/settings.py
     params:
       - smoothing
       - physics.g_m_s2
@@ -76,6 +79,7 @@ stages:
       - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/settings.py
     params:
       - drag
     outs:

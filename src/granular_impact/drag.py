@@ -8,16 +8,16 @@ K_p = (K_b - K_a) / (K_b,i - K_a,i) gives int h dz = -(m / 2) ln K_p without kno
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import combinations
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 from scipy.ndimage import gaussian_filter1d
 
 from .outputs import staged_directory, write_csv
+from .settings import bounded
 
 DRAG_COLUMNS = ["z_cm", "int_h_kg", "int_h_std_kg", "n_pairs", "h_kg_m"]
 
@@ -26,18 +26,14 @@ class DragError(ValueError):
     """Runs that cannot be paired; the message names the group or the file."""
 
 
-def _setting(default: float, **bounds: float) -> Any:
-    return field(default=default, metadata=bounds)
-
-
 @dataclass(frozen=True)
 class DragConfig:
     """The ``drag`` section of params.yaml."""
 
-    dz_cm: float = _setting(0.02, gt=0.0, le=1.0)  # step of the common depth grid
-    kp_cutoff: float = _setting(0.05, gt=0.0, lt=1.0)  # K_p below this is not used
-    min_relative_dk: float = _setting(0.2, ge=0.0, lt=2.0)  # |dK_i| / mean K_i to keep a pair
-    h_smoothing_cm: float = _setting(0.3, gt=0.0)  # Gaussian sigma of the derivative giving h
+    dz_cm: float = bounded(0.02, gt=0.0, le=1.0)  # step of the common depth grid
+    kp_cutoff: float = bounded(0.05, gt=0.0, lt=1.0)  # K_p below this is not used
+    min_relative_dk: float = bounded(0.2, ge=0.0, lt=2.0)  # |dK_i| / mean K_i to keep a pair
+    h_smoothing_cm: float = bounded(0.3, gt=0.0)  # Gaussian sigma of the derivative giving h
 
 
 def energy_on_grid(

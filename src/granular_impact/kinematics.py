@@ -13,9 +13,8 @@ fits of the raw track around the smoothed estimates:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -24,6 +23,7 @@ from scipy.optimize import minimize_scalar
 from tqdm.auto import tqdm
 
 from .outputs import staged_directory, write_csv
+from .settings import bounded
 
 KINEMATICS_COLUMNS = ["t_s", "z_cm", "v_m_s", "a_m_s2", "quality"]
 
@@ -32,17 +32,13 @@ class KinematicsError(ValueError):
     """A track that cannot give kinematics; the message names the file or run."""
 
 
-def _setting(default: float, **bounds: float) -> Any:
-    return field(default=default, metadata=bounds)
-
-
 @dataclass(frozen=True)
 class SmoothingConfig:
     """The ``smoothing`` section of params.yaml."""
 
-    width_fraction: float = _setting(0.025, gt=0.0, lt=1.0)  # Gaussian window / record length
-    fit_frames: int = _setting(24, ge=4, le=10000)  # frames each side in impact and stop fits
-    max_gap_frames: int = _setting(0, ge=0)  # lost frames bridged by interpolation (0: refuse)
+    width_fraction: float = bounded(0.025, gt=0.0, lt=1.0)  # Gaussian window / record length
+    fit_frames: int = bounded(24, ge=4, le=10000)  # frames each side in impact and stop fits
+    max_gap_frames: int = bounded(0, ge=0)  # lost frames bridged by interpolation (0: refuse)
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ import yaml
 
 from .drag import DragConfig
 from .kinematics import SmoothingConfig
+from .settings import bounded, choice
 from .tracking import TrackerSettings
 
 DEFAULT_PATH = Path("params.yaml")
@@ -38,108 +39,93 @@ class ParamsError(ValueError):
     """A params file that cannot be used; the message names the file and the key."""
 
 
-def _num(
-    gt: float | None = None,
-    ge: float | None = None,
-    le: float | None = None,
-    lt: float | None = None,
-    default: Any = dataclasses.MISSING,
-) -> Any:
-    """A numeric field with bounds, checked on load."""
-    return field(default=default, metadata={"gt": gt, "ge": ge, "le": le, "lt": lt})
-
-
-def _choice(*choices: Any) -> Any:
-    return field(metadata={"choices": choices})
-
-
 @dataclass(frozen=True)
 class SynthesizeConfig:
     campaign: str
-    seed: int = _num(ge=0)
+    seed: int = bounded(ge=0)
     fluctuations: bool
     scatter: bool
-    workers: int = _num(ge=1, le=64)
+    workers: int = bounded(ge=1, le=64)
 
 
 @dataclass(frozen=True)
 class SeriesConfig:
     targets: list[str]
-    widths_cm: list[float] = _num(gt=0.0, le=20.0)
-    slopes: list[float] = _num(ge=0.0, le=20.0)
-    heights_cm: list[float] = _num(gt=0.0, le=5000.0)
-    repeats: int = _num(ge=1, le=1000, default=1)
+    widths_cm: list[float] = bounded(gt=0.0, le=20.0)
+    slopes: list[float] = bounded(ge=0.0, le=20.0)
+    heights_cm: list[float] = bounded(gt=0.0, le=5000.0)
+    repeats: int = bounded(ge=1, le=1000, default=1)
     accelerometer: bool = False
 
 
 @dataclass(frozen=True)
 class IntruderConfig:
-    mass_kg: float = _num(gt=0.0)
-    rod_width_cm: float = _num(gt=0.0)
-    marker_height_cm: float = _num(gt=0.0)
+    mass_kg: float = bounded(gt=0.0)
+    rod_width_cm: float = bounded(gt=0.0)
+    marker_height_cm: float = bounded(gt=0.0)
 
 
 @dataclass(frozen=True)
 class TargetConfig:
-    grain_density_g_cm3: float = _num(gt=0.0, le=25.0)
-    grain_diameter_mm: float = _num(gt=0.0, le=100.0)
+    grain_density_g_cm3: float = bounded(gt=0.0, le=25.0)
+    grain_diameter_mm: float = bounded(gt=0.0, le=100.0)
 
 
 @dataclass(frozen=True)
 class PhysicsConfig:
-    g_m_s2: float = _num(ge=0.0)
-    drag_coefficient: float = _num(ge=0.0)
-    tip_coefficient: float = _num(ge=0.0)
-    static_coefficient: float = _num(ge=0.0)
-    fluctuation_amplitude: float = _num(ge=0.0, le=3.0)
-    correlation_grains: float = _num(gt=0.0)
-    container_depth_cm: float = _num(gt=0.0)
-    floor_stiffness_n_m: float = _num(gt=0.0)
-    floor_damping_n_s_m: float = _num(ge=0.0)
-    integrator: str = _choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
-    rtol: float = _num(gt=0.0, lt=1.0)
-    atol_m: float = _num(gt=0.0)
+    g_m_s2: float = bounded(ge=0.0)
+    drag_coefficient: float = bounded(ge=0.0)
+    tip_coefficient: float = bounded(ge=0.0)
+    static_coefficient: float = bounded(ge=0.0)
+    fluctuation_amplitude: float = bounded(ge=0.0, le=3.0)
+    correlation_grains: float = bounded(gt=0.0)
+    container_depth_cm: float = bounded(gt=0.0)
+    floor_stiffness_n_m: float = bounded(gt=0.0)
+    floor_damping_n_s_m: float = bounded(ge=0.0)
+    integrator: str = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
+    rtol: float = bounded(gt=0.0, lt=1.0)
+    atol_m: float = bounded(gt=0.0)
 
 
 @dataclass(frozen=True)
 class ScatterConfig:
-    packing_rel: float = _num(ge=0.0, lt=0.5)
-    height_cm: float = _num(ge=0.0)
-    tilt_deg: float = _num(ge=0.0, le=30.0)
+    packing_rel: float = bounded(ge=0.0, lt=0.5)
+    height_cm: float = bounded(ge=0.0)
+    tilt_deg: float = bounded(ge=0.0, le=30.0)
 
 
 @dataclass(frozen=True)
 class CameraConfig:
-    frame_rate_hz: float = _num(gt=0.0)
-    cm_per_px: float = _num(gt=0.0)
-    shutter_s: float = _num(gt=0.0)
-    bit_depth: int = _choice(8, 12)
-    pretrigger_s: float = _num(ge=0.0)
-    record_after_impact_s: float = _num(gt=0.0)
-    rest_after_stop_s: float = _num(ge=0.0)
-    max_record_after_impact_s: float = _num(gt=0.0, le=10.0)
-    roi_side_px: int = _num(ge=1, le=4096)
-    roi_margin_px: int = _num(ge=0, le=4096)
-    psf_sigma_px: float = _num(gt=0.0, le=50.0)
-    background_level: float = _num(gt=0.0, le=1.0)
-    rod_level: float = _num(ge=0.0, le=1.0)
-    marker_level: float = _num(ge=0.0, le=1.0)
-    electrons_per_level: float = _num(gt=0.0)
-    read_noise_levels: float = _num(ge=0.0, lt=1.0)
+    frame_rate_hz: float = bounded(gt=0.0)
+    cm_per_px: float = bounded(gt=0.0)
+    shutter_s: float = bounded(gt=0.0)
+    bit_depth: int = choice(8, 12)
+    pretrigger_s: float = bounded(ge=0.0)
+    record_after_impact_s: float = bounded(gt=0.0)
+    rest_after_stop_s: float = bounded(ge=0.0)
+    max_record_after_impact_s: float = bounded(gt=0.0, le=10.0)
+    roi_side_px: int = bounded(ge=1, le=4096)
+    roi_margin_px: int = bounded(ge=0, le=4096)
+    psf_sigma_px: float = bounded(gt=0.0, le=50.0)
+    background_level: float = bounded(gt=0.0, le=1.0)
+    rod_level: float = bounded(ge=0.0, le=1.0)
+    marker_level: float = bounded(ge=0.0, le=1.0)
+    electrons_per_level: float = bounded(gt=0.0)
+    read_noise_levels: float = bounded(ge=0.0, lt=1.0)
 
 
 @dataclass(frozen=True)
 class AccelerometerConfig:
-    full_scale_g: float = _num(gt=0.0)
-    bandwidth_hz: float = _num(gt=0.0)
-    sample_rate_hz: float = _num(gt=0.0)
-    noise_density_g_rthz: float = _num(ge=0.0)
-    adc_bits: int = _num(ge=4, le=24)
+    full_scale_g: float = bounded(gt=0.0)
+    bandwidth_hz: float = bounded(gt=0.0)
+    sample_rate_hz: float = bounded(gt=0.0)
+    noise_density_g_rthz: float = bounded(ge=0.0)
+    adc_bits: int = bounded(ge=4, le=24)
 
 
 @dataclass(frozen=True)
 class TrackingConfig:
-    workers: int = _num(ge=1, le=64)
+    workers: int = bounded(ge=1, le=64)
     scheduler_address: str = field(default="", metadata={})  # running Dask scheduler, "" = local
     method: TrackerSettings = field(default_factory=TrackerSettings)
 

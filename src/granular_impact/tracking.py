@@ -18,10 +18,9 @@ in ``quality`` and their position is left empty, never filled in.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -30,6 +29,7 @@ from scipy import fft as sp_fft
 from .outputs import staged_directory, write_csv
 from .parallel import map_runs
 from .photron import Video
+from .settings import bounded
 
 #: Rows kept beyond the outermost marker edge in the template window: covers the optical blur.
 EDGE_PAD_PX = 3
@@ -42,19 +42,15 @@ class TrackingError(ValueError):
     """A video in which no marker can be tracked; the message names the file."""
 
 
-def _setting(default: float, **bounds: float) -> Any:
-    return field(default=default, metadata=bounds)
-
-
 @dataclass(frozen=True)
 class TrackerSettings:
     """Knobs of the tracker (``tracking.method`` in params.yaml); the defaults suit most videos."""
 
-    chunk_frames: int = _setting(512, ge=1)  # frames read per block
-    lost_correlation: float = _setting(0.6, gt=0.0, lt=1.0)  # match below this: marker lost
-    template_step_px: float = _setting(1.0 / 16.0, gt=0.0, le=0.5)
-    cutoff_cycles_per_px: float = _setting(0.75, gt=0.0)  # template band limit
-    rounds: int = _setting(1, ge=1, le=10)  # template rebuild + refine passes
+    chunk_frames: int = bounded(512, ge=1)  # frames read per block
+    lost_correlation: float = bounded(0.6, gt=0.0, lt=1.0)  # match below this: marker lost
+    template_step_px: float = bounded(1.0 / 16.0, gt=0.0, le=0.5)
+    cutoff_cycles_per_px: float = bounded(0.75, gt=0.0)  # template band limit
+    rounds: int = bounded(1, ge=1, le=10)  # template rebuild + refine passes
 
 
 @dataclass(frozen=True)
