@@ -84,3 +84,25 @@ stages:
       - drag
     outs:
       - data/drag
+  collapse:
+    cmd: >-
+      mkdir -p reports/notebooks metrics &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/collapse.ipynb reports/notebooks/collapse.ipynb
+    deps:
+      - notebooks/collapse.ipynb
+      - data/raw/runs.csv
+      - data/kinematics
+      - data/drag
+      - src/granular_impact/collapse.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - collapse
+      - physics.g_m_s2
+    outs:
+      - data/collapse
+    metrics:
+      - metrics/collapse.json:
+          cache: false

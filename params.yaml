@@ -134,3 +134,13 @@ drag:
   kp_cutoff: 0.05          # K_p below this is not used: ln K_p amplifies its noise
   min_relative_dk: 0.2     # pairs whose K_i differ by less than this fraction of their mean are dropped
   h_smoothing_cm: 0.3      # Gaussian sigma of the derivative that turns int h dz into h(z)
+
+collapse:
+  shape_target: sand       # the shape family: every slope in this target at this width
+  shape_width_cm: 3.8
+  width_target: sand       # the width family: every width in this target at this slope
+  width_slope: 1.0
+  density_slope: 0.0       # the density family: every target at this slope and width
+  density_width_cm: 3.8
+  plateau_energy_j: 0.5    # rho_g^(1/2) t_stop is compared above this K_i
+  tip_slope: 1.0           # cones sharper than this get a tip term in the shape collapse

@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from .collapse import CollapseConfig
 from .drag import DragConfig
 from .kinematics import SmoothingConfig
 from .settings import bounded, choice
@@ -143,6 +144,7 @@ class Params:
     tracking: TrackingConfig
     smoothing: SmoothingConfig
     drag: DragConfig
+    collapse: CollapseConfig
 
     def campaign(self) -> dict[str, SeriesConfig]:
         """The series of the campaign selected by ``synthesize.campaign``."""
