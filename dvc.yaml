@@ -106,3 +106,23 @@ stages:
     metrics:
       - metrics/collapse.json:
           cache: false
+  validation:
+    cmd: >-
+      mkdir -p reports/notebooks metrics &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/validation.ipynb reports/notebooks/validation.ipynb
+    deps:
+      - notebooks/validation.ipynb
+      - data/raw/runs.csv
+      - data/truth
+      - data/kinematics
+      - data/drag
+      - src/granular_impact/collapse.py
+      - src/granular_impact/validation.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - collapse
+    metrics:
+      - metrics/validation.json:
+          cache: false
