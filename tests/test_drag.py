@@ -157,3 +157,79 @@ def test_gaps_are_refused_unless_allowed(tmp_path: Path) -> None:
 def test_filter_wider_than_the_record_is_refused() -> None:
     with pytest.raises(KinematicsError, match="not shorter than the record"):
         smooth_derivatives(np.zeros(100), 1 / 30000, 100 / 5)
+
+
+def test_command_line_kinematics_then_drag(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    outputs, events = [], []
+    for v_i in (1.5, 3.0, 4.5):
+        t, z, _ = _constant_drag_track(v_i, 0.0)
+        track = _write_track(tmp_path / f"track{v_i}.csv", t, z)
+        out, event = tmp_path / f"run{v_i}.csv", tmp_path / f"events{v_i}.csv"
+        done = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "granular_impact.cli",
+                "kinematics",
+                str(track),
+                "--mass-kg",
+                str(MASS),
+                "--contact-cm",
+                "0",
+                "-o",
+                str(out),
+                "--events",
+                str(event),
+            ],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert done.returncode == 0, done.stderr
+        outputs.append(str(out))
+        events.append(str(event))
+    drag_out = tmp_path / "drag.csv"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "granular_impact.cli",
+            "drag",
+            *outputs,
+            "--events",
+            *events,
+            "--mass-kg",
+            str(MASS),
+            "-o",
+            str(drag_out),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    table = pd.read_csv(drag_out)
+    deep = table[table["z_cm"] > 1.0]
+    assert np.allclose(deep["int_h_kg"], 2.0 * deep["z_cm"] / 100, rtol=0.02)
+    bad = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "granular_impact.cli",
+            "drag",
+            *outputs,
+            "--events",
+            events[0],
+            "--mass-kg",
+            str(MASS),
+            "-o",
+            str(drag_out),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert bad.returncode == 2 and "no events for run(s)" in bad.stderr

@@ -36,13 +36,18 @@ def _track(args: argparse.Namespace) -> None:
 
 
 def _kinematics(args: argparse.Namespace) -> None:
+    import pandas as pd
+
     from .kinematics import SmoothingConfig, kinematics
     from .outputs import write_csv
 
     config = SmoothingConfig(width_fraction=args.width_fraction)
-    contact = None if args.contact_cm is None else args.contact_cm
-    frame, summary = kinematics(args.track, args.mass_kg, args.slope, config, args.g, contact)
+    frame, summary = kinematics(
+        args.track, args.mass_kg, args.slope, config, args.g, args.contact_cm
+    )
     write_csv(frame, args.output)
+    if args.events:
+        write_csv(pd.DataFrame([{"run": Path(args.output).stem, **summary}]), args.events)
     print(", ".join(f"{k} = {v:.6g}" for k, v in summary.items()))
 
 
@@ -54,24 +59,23 @@ def _drag(args: argparse.Namespace) -> None:
     from .outputs import write_csv
 
     config = DragConfig(kp_cutoff=args.kp_cutoff)
-    events = pd.read_csv(args.summary).set_index("run")
-    runs = [Path(p) for p in args.kinematics]
-    stops = [float(events.loc[p.stem, "z_stop_cm"]) for p in runs]
-    grid = np.arange(int(np.floor(max(stops) / config.dz_cm)) + 1) * config.dz_cm / 100.0
+    events = pd.concat([pd.read_csv(p) for p in args.events]).set_index("run")
+    runs = [Path(p).stem for p in args.kinematics]
+    missing = [r for r in runs if r not in events.index]
+    if missing:
+        raise ValueError(f"no events for run(s) {', '.join(missing)} in {', '.join(args.events)}")
+    chosen = events.loc[runs]
+    grid = np.arange(int(np.floor(chosen["z_stop_cm"].max() / config.dz_cm)) + 1)
+    grid = grid * config.dz_cm / 100.0
     energies = np.array(
         [
             energy_on_grid(
-                pd.read_csv(p),
-                args.mass_kg,
-                float(events.loc[p.stem, "K_i_J"]),
-                float(events.loc[p.stem, "t_stop_s"]),
-                grid,
+                pd.read_csv(path), args.mass_kg, float(row.K_i_J), float(row.t_stop_s), grid
             )
-            for p in runs
+            for path, row in zip(args.kinematics, chosen.itertuples(), strict=True)
         ]
     )
-    k_i = events.loc[[p.stem for p in runs], "K_i_J"].to_numpy()
-    table, stats = integral_of_drag(energies, k_i, args.mass_kg, config)
+    table, stats = integral_of_drag(energies, chosen["K_i_J"].to_numpy(), args.mass_kg, config)
     write_csv(table, args.output)
     print(", ".join(f"{k} = {v}" for k, v in stats.items()))
 
@@ -149,6 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     kin.add_argument("--g", type=float, default=9.81, help="gravity, m/s^2 (default: %(default)s)")
     kin.add_argument("-o", "--output", required=True)
+    kin.add_argument("--events", help="also write the events as a one-row CSV (run = output stem)")
     kin.set_defaults(func=_kinematics)
 
     drag = commands.add_parser(
@@ -159,7 +164,12 @@ def build_parser() -> argparse.ArgumentParser:
         "-(m/2) ln K_p. Writes z_cm, int_h_kg, int_h_std_kg, n_pairs, h_kg_m.",
     )
     drag.add_argument("kinematics", nargs="+", help="kinematics CSVs, at least two")
-    drag.add_argument("--summary", required=True, help="summary CSV of those runs' events")
+    drag.add_argument(
+        "--events",
+        nargs="+",
+        required=True,
+        help="events CSVs of those runs ('kinematics --events', or the stage's summary.csv)",
+    )
     drag.add_argument("--mass-kg", type=float, required=True)
     drag.add_argument("--kp-cutoff", type=float, default=0.05)
     drag.add_argument("-o", "--output", required=True)
