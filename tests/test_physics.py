@@ -335,3 +335,14 @@ def test_static_grows_with_depth(slope: float) -> None:
     assert np.all(f > 0.0)
     assert np.all(np.diff(f) > 0.0)
     np.testing.assert_array_equal(law.static(np.array([-0.01, 0.0])), 0.0)
+
+
+def test_silhouette_matches_the_geometry() -> None:
+    """Figure 1 draws intruders from the same shape the force law uses."""
+    from granular_impact.geometry import Intruder
+
+    cone = Intruder(1.4, 3.8, 0.101)
+    x, y = cone.silhouette_cm(body_height_cm=2.0)
+    assert np.isclose(x.max() - x.min(), cone.width_cm)
+    assert np.isclose(y[np.argmax(x)], cone.tip_length_cm)
+    assert cone.effective_width_m(cone.tip_length_cm / 100) == pytest.approx(0.038)

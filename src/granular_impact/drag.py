@@ -19,8 +19,6 @@ from scipy.ndimage import gaussian_filter1d
 from .outputs import staged_directory, write_csv
 from .settings import bounded
 
-DRAG_COLUMNS = ["z_cm", "int_h_kg", "int_h_std_kg", "n_pairs", "h_kg_m"]
-
 
 class DragError(ValueError):
     """Runs that cannot be paired; the message names the group or the file."""

@@ -25,8 +25,6 @@ from tqdm.auto import tqdm
 from .outputs import staged_directory, write_csv
 from .settings import bounded
 
-KINEMATICS_COLUMNS = ["t_s", "z_cm", "v_m_s", "a_m_s2", "quality"]
-
 
 class KinematicsError(ValueError):
     """A track that cannot give kinematics; the message names the file or run."""

@@ -74,10 +74,6 @@ class DepthProfile:
         z = np.arange(int(np.ceil(depth_m / dz_m)) + 2) * dz_m
         return cls(dz_m, law.drag(z), law.static(z))
 
-    @property
-    def depth_m(self) -> np.ndarray:
-        return np.arange(self.drag.size) * self.dz_m
-
     def scaled(self, drag_factor: np.ndarray | float, static_factor: float) -> DepthProfile:
         """A realisation: drag multiplied pointwise, static force by a constant."""
         return DepthProfile(self.dz_m, self.drag * drag_factor, self.static * static_factor)
