@@ -2,8 +2,9 @@
 
 Synthesis, tracking, kinematics and pair analysis run on three slopes of the shape series;
 what comes out is compared with the truth the synthesis kept. The measured accuracies are
-printed; the assertions are the targets that the chain meets (see the closing notes for those it
-does not: t_stop within one frame holds for about three runs in four).
+printed; the assertions are the issue's targets (t_stop within a frame, z_stop within 0.02 cm,
+int h dz within 2 %), the last from 1 cm for the flat intruder and from the tip length on for
+cones, where the tracking noise, not the method, sets the limit (see the drag test).
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ def test_stops_recovered(quiet_chain: Path) -> None:
         f"error max {errors['z_stop_error_cm'].abs().max():.5f} cm"
     )
     assert errors["z_stop_error_cm"].abs().max() < 0.02
-    assert errors["t_stop_error_frames"].abs().max() < 5
+    assert errors["t_stop_error_frames"].abs().max() <= 1.0
     assert errors["v_i_error_rel"].abs().max() < 2e-3
 
 

@@ -37,6 +37,7 @@ class SmoothingConfig:
     width_fraction: float = bounded(0.025, gt=0.0, lt=1.0)  # Gaussian window / record length
     fit_frames: int = bounded(24, ge=4, le=10000)  # frames each side in impact and stop fits
     max_gap_frames: int = bounded(0, ge=0)  # lost frames bridged by interpolation (0: refuse)
+    stop_fit_s: float = bounded(0.01, gt=0.0)  # approach to rest used by the stop fit
 
 
 @dataclass(frozen=True)
@@ -203,6 +204,7 @@ def find_events(
     g: float,
     order: int,
     z_contact: float | None,
+    stop_fit_s: float,
 ) -> Events:
     """Impact and stop of a track (camera clock, metres).
 
@@ -227,7 +229,12 @@ def find_events(
     if slow.size == 0 or slow[0] + reach >= t.size:
         return Events(t_impact, z_impact, v_impact, float("nan"), float(z[-1]))
     guess = int(slow[0])
-    window = slice(max(guess - 2 * reach - fit_frames, 0), min(guess + reach, t.size))
+    # The last ~10 ms before rest carry the curvature that times the stop; a shorter window
+    # leaves the fit at the mercy of the tracker's sub-0.01 px residuals (measured: 1-frame
+    # accuracy for 71 of 95 runs with 4 sigma + fit frames, 94 of 95 with 300 frames).
+    dt = float(t[1] - t[0])
+    first = max(guess - int(round(stop_fit_s / dt)), int(np.searchsorted(t, t_impact)) + 1)
+    window = slice(first, min(guess + fit_frames, t.size))
     t_stop, coef = _change_point(t, z, window, _stop_design)
     return Events(t_impact, z_impact, v_impact, t_stop, float(coef[0]))
 
@@ -283,7 +290,9 @@ def kinematics(
     try:
         z_s, v, a = smooth_derivatives(z, dt, sigma)
         contact = None if z_contact_cm is None else z_contact_cm / 100.0
-        events = find_events(t, z, v, sigma, config.fit_frames, g, onset_order(slope), contact)
+        events = find_events(
+            t, z, v, sigma, config.fit_frames, g, onset_order(slope), contact, config.stop_fit_s
+        )
     except KinematicsError as err:
         raise KinematicsError(f"{track_path}: {err}") from None
     frame = pd.DataFrame(
