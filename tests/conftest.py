@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import papermill
@@ -48,3 +50,13 @@ def small_campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     )
     yield {"params": params_path, "raw": base / "raw", "truth": base / "truth", "notebook": out}
     shutil.rmtree(base, ignore_errors=True)
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    """``granular-impact ARGS`` in a fresh interpreter, as a user would run it."""
+    return subprocess.run(
+        [sys.executable, "-m", "granular_impact.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )

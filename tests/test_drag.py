@@ -19,6 +19,8 @@ from granular_impact.kinematics import (
     smooth_derivatives,
 )
 
+from .conftest import run_cli
+
 MASS = 0.101
 G = 9.81
 
@@ -160,76 +162,22 @@ def test_filter_wider_than_the_record_is_refused() -> None:
 
 
 def test_command_line_kinematics_then_drag(tmp_path: Path) -> None:
-    import subprocess
-    import sys
-
     outputs, events = [], []
     for v_i in (1.5, 3.0, 4.5):
         t, z, _ = _constant_drag_track(v_i, 0.0)
         track = _write_track(tmp_path / f"track{v_i}.csv", t, z)
         out, event = tmp_path / f"run{v_i}.csv", tmp_path / f"events{v_i}.csv"
-        done = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "granular_impact.cli",
-                "kinematics",
-                str(track),
-                "--mass-kg",
-                str(MASS),
-                "--contact-cm",
-                "0",
-                "-o",
-                str(out),
-                "--events",
-                str(event),
-            ],
-            capture_output=True,
-            text=True,
-            check=False,
+        done = run_cli(
+            "kinematics", track, "--mass-kg", MASS, "--contact-cm", 0, "-o", out, "--events", event
         )
         assert done.returncode == 0, done.stderr
-        outputs.append(str(out))
-        events.append(str(event))
+        outputs.append(out)
+        events.append(event)
     drag_out = tmp_path / "drag.csv"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "granular_impact.cli",
-            "drag",
-            *outputs,
-            "--events",
-            *events,
-            "--mass-kg",
-            str(MASS),
-            "-o",
-            str(drag_out),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    done = run_cli("drag", *outputs, "--events", *events, "--mass-kg", MASS, "-o", drag_out)
     assert done.returncode == 0, done.stderr
     table = pd.read_csv(drag_out)
     deep = table[table["z_cm"] > 1.0]
     assert np.allclose(deep["int_h_kg"], 2.0 * deep["z_cm"] / 100, rtol=0.02)
-    bad = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "granular_impact.cli",
-            "drag",
-            *outputs,
-            "--events",
-            events[0],
-            "--mass-kg",
-            str(MASS),
-            "-o",
-            str(drag_out),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    bad = run_cli("drag", *outputs, "--events", events[0], "--mass-kg", MASS, "-o", drag_out)
     assert bad.returncode == 2 and "no events for run(s)" in bad.stderr

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -11,7 +9,7 @@ import yaml
 
 from granular_impact import params
 
-from .conftest import ROOT
+from .conftest import ROOT, run_cli
 
 
 def _edited(tmp_path: Path, edit) -> Path:
@@ -82,21 +80,11 @@ def test_missing_file_and_bad_yaml(tmp_path: Path) -> None:
 
 def test_command_line_refuses_bad_params_with_one_line(tmp_path: Path) -> None:
     path = _edited(tmp_path, lambda r: r["physics"].update(rtol=2.0))
-    done = subprocess.run(
-        [sys.executable, "-m", "granular_impact.cli", "check-params", str(path)],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    done = run_cli("check-params", path)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
         f"granular-impact check-params: error: {path}: physics.rtol = 2.0 is out of range; "
         "it must be < 1.0"
     ]
-    ok = subprocess.run(
-        [sys.executable, "-m", "granular_impact.cli", "check-params", str(ROOT / "params.yaml")],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    ok = run_cli("check-params", ROOT / "params.yaml")
     assert ok.returncode == 0, ok.stderr

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +20,7 @@ from granular_impact.tracking import (
     track_video,
 )
 
-from .conftest import ROOT
+from .conftest import ROOT, run_cli
 
 SAMPLES = ROOT / "tests" / "data" / "photron-samples"
 
@@ -179,25 +177,10 @@ def test_campaign_refuses_a_missing_video(small_campaign, tmp_path: Path) -> Non
 def test_command_line(small_campaign, tmp_path: Path) -> None:
     video = small_campaign["raw"] / "videos" / "sand_s0_w3.8_h16_1.cih"
     out = tmp_path / "track.csv"
-    command = [
-        sys.executable,
-        "-m",
-        "granular_impact.cli",
-        "track",
-        str(video),
-        "--cm-per-px",
-        "0.04",
-        "-o",
-        str(out),
-    ]
-    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    args = ["track", video, "--cm-per-px", 0.04]
+    done = run_cli(*args, "-o", out)
     assert done.returncode == 0, done.stderr
     assert list(pd.read_csv(out).columns) == TRACK_COLUMNS
-    bad = subprocess.run(
-        [*command[:-2], "--roi", "5:1,0:4", "-o", str(out)],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    bad = run_cli(*args, "--roi", "5:1,0:4", "-o", out)
     assert bad.returncode == 2
     assert "region of interest" in bad.stderr and str(video) in bad.stderr

@@ -52,30 +52,20 @@ def _kinematics(args: argparse.Namespace) -> None:
 
 
 def _drag(args: argparse.Namespace) -> None:
-    import numpy as np
     import pandas as pd
 
-    from .drag import DragConfig, energy_on_grid, integral_of_drag
+    from .drag import DragConfig, pair_runs
     from .outputs import write_csv
 
-    config = DragConfig(kp_cutoff=args.kp_cutoff)
     events = pd.concat([pd.read_csv(p) for p in args.events]).set_index("run")
     runs = [Path(p).stem for p in args.kinematics]
     missing = [r for r in runs if r not in events.index]
     if missing:
         raise ValueError(f"no events for run(s) {', '.join(missing)} in {', '.join(args.events)}")
-    chosen = events.loc[runs]
-    grid = np.arange(int(np.floor(chosen["z_stop_cm"].max() / config.dz_cm)) + 1)
-    grid = grid * config.dz_cm / 100.0
-    energies = np.array(
-        [
-            energy_on_grid(
-                pd.read_csv(path), args.mass_kg, float(row.K_i_J), float(row.t_stop_s), grid
-            )
-            for path, row in zip(args.kinematics, chosen.itertuples(), strict=True)
-        ]
+    paths = [Path(p) for p in args.kinematics]
+    table, stats = pair_runs(
+        paths, events.loc[runs], args.mass_kg, DragConfig(kp_cutoff=args.kp_cutoff)
     )
-    table, stats = integral_of_drag(energies, chosen["K_i_J"].to_numpy(), args.mass_kg, config)
     write_csv(table, args.output)
     print(", ".join(f"{k} = {v}" for k, v in stats.items()))
 

@@ -177,20 +177,23 @@ def group_drag(
     group: pd.DataFrame, summary: pd.DataFrame, kin_dir: Path, config: DragConfig
 ) -> tuple[pd.DataFrame, dict]:
     """Pair analysis of the runs of one intruder in one target."""
-    mass = float(group["mass_kg"].iloc[0])
-    stopped = summary.loc[group["run"]]
-    z_max = float(np.nanmax(stopped["z_stop_cm"])) / 100.0
-    z_grid = np.arange(int(np.floor(z_max * 100.0 / config.dz_cm)) + 1) * config.dz_cm / 100.0
+    paths = [kin_dir / f"{run}.csv" for run in group["run"]]
+    return pair_runs(paths, summary.loc[group["run"]], float(group["mass_kg"].iloc[0]), config)
+
+
+def pair_runs(
+    kinematics: list[Path], events: pd.DataFrame, mass_kg: float, config: DragConfig
+) -> tuple[pd.DataFrame, dict]:
+    """int h dz from runs' kinematics CSVs and their events (``K_i_J``, ``t_stop_s``,
+    ``z_stop_cm``, one row per file, in the same order)."""
+    z_max_cm = float(np.nanmax(events["z_stop_cm"]))
+    z_grid = np.arange(int(np.floor(z_max_cm / config.dz_cm)) + 1) * config.dz_cm / 100.0
     energies = np.array(
         [
             energy_on_grid(
-                pd.read_csv(kin_dir / f"{run}.csv"),
-                mass,
-                float(summary.loc[run, "K_i_J"]),
-                float(summary.loc[run, "t_stop_s"]),
-                z_grid,
+                pd.read_csv(path), mass_kg, float(row.K_i_J), float(row.t_stop_s), z_grid
             )
-            for run in group["run"]
+            for path, row in zip(kinematics, events.itertuples(), strict=True)
         ]
     )
-    return integral_of_drag(energies, stopped["K_i_J"].to_numpy(), mass, config)
+    return integral_of_drag(energies, events["K_i_J"].to_numpy(), mass_kg, config)
