@@ -11,7 +11,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from granular_impact.drag import DragConfig, integral_of_drag, pair_ratio, usable_pairs
+from granular_impact.drag import (
+    DragConfig,
+    energy_regression,
+    integral_of_drag,
+    pair_ratio,
+    usable_pairs,
+)
 from granular_impact.kinematics import (
     KinematicsError,
     SmoothingConfig,
@@ -181,3 +187,29 @@ def test_command_line_kinematics_then_drag(tmp_path: Path) -> None:
     assert np.allclose(deep["int_h_kg"], 2.0 * deep["z_cm"] / 100, rtol=0.02)
     bad = run_cli("drag", *outputs, "--events", events[0], "--mass-kg", MASS, "-o", drag_out)
     assert bad.returncode == 2 and "no events for run(s)" in bad.stderr
+
+
+def test_energy_regression_band_covers_the_truth() -> None:
+    """Nine runs whose K(z) carry a run-to-run relative drag error (as the fluctuating bed gives)
+    plus a velocity-noise term: the 2-sigma band holds the true K_p in about 95 % of draws."""
+    rng = np.random.default_rng(7)
+    k_i = np.array([0.06, 0.1, 0.16, 0.25, 0.4, 0.6, 0.9, 1.4, 2.0])
+    kp_true, f_true = 0.5, 0.04
+    inside = []
+    for _ in range(2000):
+        relative = 1.0 + 0.05 * rng.standard_normal(k_i.size)
+        k = k_i * kp_true * relative - f_true + 2e-4 * rng.standard_normal(k_i.size)
+        kp, error = energy_regression(k, k_i)
+        inside.append(abs(kp - kp_true) <= 2.0 * error)
+    coverage = float(np.mean(inside))
+    print(f"\n2-sigma coverage of the regression band: {coverage:.3f}")
+    assert 0.9 <= coverage <= 0.99
+
+
+def test_energy_regression_is_exact_on_a_line_and_unit_free() -> None:
+    k_i = np.array([0.3, 0.8, 1.1, 2.5])
+    k = 0.37 * k_i - 0.05
+    kp, error = energy_regression(k, k_i)
+    assert kp == pytest.approx(0.37, rel=1e-12) and error == pytest.approx(0.0, abs=1e-12)
+    assert energy_regression(1e3 * k, 1e3 * k_i)[0] == pytest.approx(kp, rel=1e-12)
+    assert np.isnan(energy_regression(k[:2], k_i[:2])[1])

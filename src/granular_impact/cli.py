@@ -151,7 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="integral of h dz from pairs of runs of one intruder in one target",
         description="Pair the kinematics CSVs of runs of one intruder in one target (file stem = "
         "run id in the summary CSV with K_i_J, t_stop_s, z_stop_cm) into int h dz = "
-        "-(m/2) ln K_p. Writes z_cm, int_h_kg, int_h_std_kg, n_pairs, h_kg_m.",
+        "-(m/2) ln K_p. Writes z_cm, int_h_kg, int_h_std_kg, n_runs, h_kg_m, kp, the pairs' "
+        "kp_pairs_mean, kp_pairs_std and n_pairs.",
     )
     drag.add_argument("kinematics", nargs="+", help="kinematics CSVs, at least two")
     drag.add_argument(

@@ -4,6 +4,8 @@ With m z'' = m g - f(z) - h(z) z'^2, the kinetic energy K = m v^2 / 2 obeys the 
 dK/dz = m g - f(z) - (2 / m) h(z) K. Two runs of one intruder in one target share f and h, so
 their difference decays as K_b - K_a = (K_b,i - K_a,i) exp(-(2/m) int_0^z h dz'): the ratio
 K_p = (K_b - K_a) / (K_b,i - K_a,i) gives int h dz = -(m / 2) ln K_p without knowing f.
+All runs of a group are combined at each depth by one least-squares line (``energy_regression``)
+of which every pair's K_p is the two-run case.
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ def usable_pairs(k_i: np.ndarray, min_relative_dk: float) -> tuple[list[tuple[in
     """Pairs whose impact energies differ enough to condition K_p, and how many were dropped.
 
     The error of K_p scales as 1 / |K_b,i - K_a,i|: pairs closer than ``min_relative_dk`` of
-    their mean energy are dropped; the rest are weighted by (K_b,i - K_a,i)^2.
+    their mean energy are dropped (from the pair curves; the regression weighs them by itself).
     """
     kept, dropped = [], 0
     for a, b in combinations(range(k_i.size), 2):
@@ -67,54 +69,88 @@ def usable_pairs(k_i: np.ndarray, min_relative_dk: float) -> tuple[list[tuple[in
     return kept, dropped
 
 
-def integral_of_drag(
-    energies: np.ndarray, k_i: np.ndarray, mass_kg: float, config: DragConfig
-) -> tuple[pd.DataFrame, dict]:
-    """Weighted mean and spread over pairs of int h dz = -(m/2) ln K_p on the common grid.
+def energy_regression(k: np.ndarray, k_i: np.ndarray) -> tuple[float, float]:
+    """K_p and its standard error at one depth, from the runs that reach it.
 
-    ``energies`` is (runs, grid) K(z); ``k_i`` the impact energies.
+    Dividing K = K_i K_p - F by K_i gives y = K / K_i = K_p - F / K_i: a straight line in
+    x = 1 / K_i whose intercept is K_p. The line through two runs is that pair's K_p, so the fit
+    over all runs is the least-squares combination of the pairs. The drag fluctuations of a run
+    shift its y by K_p times a relative error that does not grow with K_i, so the runs are
+    equally weighted in y; the standard error is the leverage-corrected sandwich (HC3) because
+    the F term's fluctuations and the velocity noise still make y's scatter differ by run. With
+    two runs the line is exact and the error unknown (NaN).
     """
+    x, y = 1.0 / k_i, k / k_i
+    design = np.column_stack([np.ones_like(x), x])
+    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+    if x.size < 3:
+        return float(coef[0]), float("nan")
+    bread = np.linalg.inv(design.T @ design)
+    leverage = np.einsum("ij,jk,ik->i", design, bread, design)
+    residual = y - design @ coef
+    meat = (design.T * (residual / (1.0 - leverage)) ** 2) @ design
+    return float(coef[0]), float(np.sqrt((bread @ meat @ bread)[0, 0]))
+
+
+def pair_curves(
+    energies: np.ndarray, k_i: np.ndarray, config: DragConfig
+) -> tuple[np.ndarray, int]:
+    """K_p(z) of every usable pair (pairs, grid), NaN past the pair's first unusable depth,
+    and how many ill-conditioned pairs were dropped."""
     pairs, dropped = usable_pairs(k_i, config.min_relative_dk)
-    if not pairs:
-        raise DragError(f"no usable pair among {k_i.size} runs (K_i = {np.round(k_i, 3)})")
-    n_grid = energies.shape[1]
-    values = np.full((len(pairs), n_grid), np.nan)
-    weights = np.empty(len(pairs))
+    curves = np.full((len(pairs), energies.shape[1]), np.nan)
     for p, (a, b) in enumerate(pairs):
         ratio = pair_ratio(energies[a], k_i[a], energies[b], k_i[b])
         valid = np.isfinite(ratio) & (ratio > config.kp_cutoff)
-        # Past its first invalid depth a pair says nothing more (K_p only decreases).
-        first_bad = np.argmin(valid) if not valid.all() else n_grid
-        values[p, :first_bad] = -0.5 * mass_kg * np.log(ratio[:first_bad])
-        weights[p] = (k_i[b] - k_i[a]) ** 2
-    present = np.isfinite(values)
-    w = np.where(present, weights[:, None], 0.0)
-    total = w.sum(axis=0)
-    mean = np.where(
-        total > 0,
-        np.nansum(np.where(present, values, 0.0) * w, axis=0) / np.where(total > 0, total, 1.0),
-        np.nan,
-    )
-    spread = np.sqrt(
-        np.where(
-            total > 0,
-            np.nansum(np.where(present, (values - mean) ** 2, 0.0) * w, axis=0)
-            / np.where(total > 0, total, 1.0),
-            np.nan,
-        )
-    )
-    counts = present.sum(axis=0)
-    end = int(np.argmin(counts > 0)) if (counts == 0).any() else n_grid
-    z_cm = np.arange(n_grid) * config.dz_cm
-    mean, spread, counts, z_cm = mean[:end], spread[:end], counts[:end], z_cm[:end]
+        first_bad = np.argmin(valid) if not valid.all() else ratio.size  # K_p only decreases
+        curves[p, :first_bad] = ratio[:first_bad]
+    return curves, dropped
+
+
+def integral_of_drag(
+    energies: np.ndarray, k_i: np.ndarray, mass_kg: float, config: DragConfig
+) -> tuple[pd.DataFrame, dict]:
+    """int h dz = -(m/2) ln K_p on the common grid, its standard error, h(z), and the pairs'
+    K_p mean and spread (the reference's way of showing them).
+
+    ``energies`` is (runs, grid) K(z), NaN where a run has stopped; ``k_i`` the impact
+    energies. K_p comes from :func:`energy_regression` over the usable runs at each depth; the
+    curve ends where fewer than two runs with distinct K_i remain or K_p falls below the cutoff.
+    """
+    pairs, dropped = pair_curves(energies, k_i, config)
+    if not pairs.size:
+        raise DragError(f"no usable pair among {k_i.size} runs (K_i = {np.round(k_i, 3)})")
+    n_grid = energies.shape[1]
+    kp, kp_error, n_runs = np.full(n_grid, np.nan), np.full(n_grid, np.nan), np.zeros(n_grid, int)
+    for j in range(n_grid):
+        present = np.isfinite(energies[:, j])
+        if not np.isfinite(pairs[:, j]).any():
+            break
+        kp[j], kp_error[j] = energy_regression(energies[present, j], k_i[present])
+        n_runs[j] = present.sum()
+        if not kp[j] > config.kp_cutoff:
+            break
+    end = int(np.argmin(kp > config.kp_cutoff)) if not (kp > config.kp_cutoff).all() else n_grid
+    int_h = -0.5 * mass_kg * np.log(kp[:end])
     sigma_cells = config.h_smoothing_cm / config.dz_cm
     h = (
-        gaussian_filter1d(mean, sigma_cells, order=1, mode="nearest") / (config.dz_cm / 100.0)
-        if mean.size > 1
-        else np.full_like(mean, np.nan)
+        gaussian_filter1d(int_h, sigma_cells, order=1, mode="nearest") / (config.dz_cm / 100.0)
+        if end > 1
+        else np.full(end, np.nan)
     )
+    live = pairs[:, :end]
     table = pd.DataFrame(
-        {"z_cm": z_cm, "int_h_kg": mean, "int_h_std_kg": spread, "n_pairs": counts, "h_kg_m": h}
+        {
+            "z_cm": np.arange(end) * config.dz_cm,
+            "int_h_kg": int_h,
+            "int_h_std_kg": 0.5 * mass_kg * kp_error[:end] / kp[:end],
+            "n_runs": n_runs[:end],
+            "h_kg_m": h,
+            "kp": kp[:end],
+            "kp_pairs_mean": _column_stat(live, np.nanmean),
+            "kp_pairs_std": _column_stat(live, np.nanstd),
+            "n_pairs": np.isfinite(live).sum(axis=0),
+        }
     )
     stats = {
         "runs": int(k_i.size),
@@ -123,6 +159,14 @@ def integral_of_drag(
         "pairs_dropped_ill_conditioned": dropped,
     }
     return table, stats
+
+
+def _column_stat(values: np.ndarray, stat) -> np.ndarray:
+    """``stat`` over the rows of each column, NaN for an all-NaN column (without a warning)."""
+    out = np.full(values.shape[1], np.nan)
+    some = np.isfinite(values).any(axis=0)
+    out[some] = stat(values[:, some], axis=0)
+    return out
 
 
 def group_label(target: str, slope: float, width_cm: float) -> str:

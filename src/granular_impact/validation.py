@@ -3,7 +3,7 @@
 - per run: t_stop (in frames) and z_stop errors;
 - per intruder and target: the largest relative error of int h dz from ``from_cm`` to the end
   of the recovered curve, and the fraction of that range where the truth lies inside the
-  reported +-2 spread band;
+  reported 2-sigma band;
 - the collapse numbers of the recovered curves beside the same numbers of the true model, cut to
   the same depth ranges.
 """
@@ -48,18 +48,32 @@ def drag_errors(recovered: pd.DataFrame, model: pd.DataFrame, from_cm: float) ->
             "to_cm": float(z[-1]),
             "max_rel_error": float("nan"),
             "median_rel_error": float("nan"),
-            "coverage_2_spread": float("nan"),
+            "coverage_2_sigma": float("nan"),
+            "banded_points": 0,
         }
     error = (recovered["int_h_kg"].to_numpy() - true)[keep]
     rel = error / true[keep]
     band = 2.0 * recovered["int_h_std_kg"].to_numpy()[keep]
+    banded = np.isfinite(band)  # a two-run group has no error estimate
     return {
         "from_cm": from_cm,
         "to_cm": float(z[-1]),
         "max_rel_error": float(np.max(np.abs(rel))),
         "median_rel_error": float(np.median(rel)),
-        "coverage_2_spread": float(np.mean(np.abs(error) <= band)),
+        "coverage_2_sigma": (
+            float(np.mean(np.abs(error[banded]) <= band[banded])) if banded.any() else float("nan")
+        ),
+        "banded_points": int(banded.sum()),
     }
+
+
+def _pooled_coverage(drag: dict) -> float:
+    """Fraction of every group's banded depths where the truth is inside the 2-sigma band."""
+    points = sum(d["banded_points"] for d in drag.values())
+    inside = sum(
+        d["coverage_2_sigma"] * d["banded_points"] for d in drag.values() if d["banded_points"]
+    )
+    return inside / points if points else float("nan")
 
 
 def _truncate(model: pd.DataFrame, like: pd.DataFrame) -> pd.DataFrame:
@@ -146,6 +160,7 @@ def validate(
             "v_i_max_abs_error_rel": float(stops["v_i_error_rel"].abs().max()),
         },
         "drag": drag,
+        "drag_coverage_2_sigma_all_groups": _pooled_coverage(drag),
         "collapse": collapse_side_by_side(drag_dir, truth_dir / "models", runs, config),
     }
     with atomic_path(metrics_path) as tmp:
