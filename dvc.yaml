@@ -126,3 +126,190 @@ stages:
     metrics:
       - metrics/validation.json:
           cache: false
+  figure_1:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/figure_1.ipynb reports/notebooks/figure_1.ipynb
+    deps:
+      - notebooks/figure_1.ipynb
+      - data/raw/runs.csv
+      - src/granular_impact/figures/common.py
+      - src/granular_impact/figures/fig1_setup.py
+      - src/granular_impact/geometry.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - collapse.shape_target
+      - collapse.shape_width_cm
+    outs:
+      - paper/figures/fig1.pdf
+  figure_2:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/figure_2.ipynb reports/notebooks/figure_2.ipynb
+    deps:
+      - notebooks/figure_2.ipynb
+      - data/raw/runs.csv
+      - data/kinematics
+      - src/granular_impact/figures/common.py
+      - src/granular_impact/figures/fig2_dynamics.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    outs:
+      - paper/figures/fig2.pdf
+  figure_3:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/figure_3.ipynb reports/notebooks/figure_3.ipynb
+    deps:
+      - notebooks/figure_3.ipynb
+      - data/raw/runs.csv
+      - data/raw/accel
+      - data/kinematics
+      - src/granular_impact/figures/common.py
+      - src/granular_impact/figures/fig3_accelerometer.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - physics.g_m_s2
+    outs:
+      - paper/figures/fig3.pdf
+  figure_4:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/figure_4.ipynb reports/notebooks/figure_4.ipynb
+    deps:
+      - notebooks/figure_4.ipynb
+      - data/raw/runs.csv
+      - data/kinematics
+      - data/collapse/fits.csv
+      - src/granular_impact/figures/common.py
+      - src/granular_impact/figures/fig4_shape_stops.py
+      - src/granular_impact/collapse.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - collapse.shape_target
+      - collapse.shape_width_cm
+      - figures.trajectory_height_cm
+      - physics.g_m_s2
+    outs:
+      - paper/figures/fig4.pdf
+  figure_5:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/figure_5.ipynb reports/notebooks/figure_5.ipynb
+    deps:
+      - notebooks/figure_5.ipynb
+      - data/raw/runs.csv
+      - data/kinematics
+      - data/drag
+      - src/granular_impact/figures/common.py
+      - src/granular_impact/figures/fig5_pairs.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - drag
+      - figures.pairs_target
+      - figures.pairs_slope
+      - figures.pairs_width_cm
+    outs:
+      - paper/figures/fig5.pdf
+  figure_6:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/figure_6.ipynb reports/notebooks/figure_6.ipynb
+    deps:
+      - notebooks/figure_6.ipynb
+      - data/raw/runs.csv
+      - data/drag
+      - data/collapse/tip.csv
+      - src/granular_impact/figures/common.py
+      - src/granular_impact/figures/fig6_shape_drag.py
+      - src/granular_impact/collapse.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - collapse.shape_target
+      - collapse.shape_width_cm
+    outs:
+      - paper/figures/fig6.pdf
+  figure_7:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/figure_7.ipynb reports/notebooks/figure_7.ipynb
+    deps:
+      - notebooks/figure_7.ipynb
+      - data/raw/runs.csv
+      - data/drag
+      - src/granular_impact/figures/common.py
+      - src/granular_impact/figures/fig7_width.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - collapse.width_target
+      - collapse.width_slope
+    outs:
+      - paper/figures/fig7.pdf
+  figure_8:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/figure_8.ipynb reports/notebooks/figure_8.ipynb
+    deps:
+      - notebooks/figure_8.ipynb
+      - data/raw/runs.csv
+      - data/kinematics/summary.csv
+      - src/granular_impact/figures/common.py
+      - src/granular_impact/figures/fig8_density_stops.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - collapse.density_slope
+      - collapse.density_width_cm
+      - collapse.plateau_energy_j
+    outs:
+      - paper/figures/fig8.pdf
+  figure_9:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/figure_9.ipynb reports/notebooks/figure_9.ipynb
+    deps:
+      - notebooks/figure_9.ipynb
+      - data/raw/runs.csv
+      - data/drag
+      - src/granular_impact/figures/common.py
+      - src/granular_impact/figures/fig9_density_drag.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - collapse.density_slope
+      - collapse.density_width_cm
+    outs:
+      - paper/figures/fig9.pdf

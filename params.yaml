@@ -135,6 +135,7 @@ drag:
   kp_cutoff: 0.05          # K_p below this is not used: ln K_p amplifies its noise
   min_relative_dk: 0.2     # pairs whose K_i differ by less than this fraction of their mean are dropped
   h_smoothing_cm: 0.3      # Gaussian sigma of the derivative that turns int h dz into h(z)
+  taper_cm: 0.5            # a run fades out of the fit over this depth before its stop (no jumps in int h dz)
 
 collapse:
   shape_target: sand       # the shape family: every slope in this target at this width
@@ -145,3 +146,9 @@ collapse:
   density_width_cm: 3.8
   plateau_energy_j: 0.5    # rho_g^(1/2) t_stop is compared above this K_i
   tip_slope: 1.0           # cones sharper than this get a tip term in the shape collapse
+
+figures:
+  trajectory_height_cm: 90  # figure 4 (a, b): the cones' drops from this release height
+  pairs_target: sand        # figure 5: the intruder whose pairs are shown
+  pairs_slope: 0.0
+  pairs_width_cm: 3.8

@@ -110,6 +110,12 @@ def plateau_slope(z_cm: np.ndarray, integral: np.ndarray, from_cm: float) -> flo
     return float(np.polyfit(z_cm[beyond] / 100.0, integral[beyond], 1)[0])
 
 
+def tip_factor(slope: float, h_side: float, h_tip: float) -> float:
+    """What int h dz of a cone is multiplied by to collapse with the others once its tip term is
+    counted: (1 + s^2) / (1 + h_tip / h_side), with h_side = the face term C rho w^2 / (1 + s^2)."""
+    return (1 + slope * slope) / (1 + h_tip / h_side)
+
+
 def shape_collapse(
     curves: dict[float, pd.DataFrame], width_cm: float, tip_slope: float
 ) -> tuple[dict, pd.DataFrame]:
@@ -124,7 +130,7 @@ def shape_collapse(
     for s, c in sorted(curves.items()):
         z, y = c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy()
         tip = plateau[s] - side / (1 + s * s) if s > tip_slope else 0.0
-        factor = (1 + s * s) / (1 + (1 + s * s) * tip / side)
+        factor = tip_factor(s, side / (1 + s * s), tip)
         rows.append(
             {
                 "slope": s,

@@ -34,6 +34,7 @@ class DragConfig:
     kp_cutoff: float = bounded(0.05, gt=0.0, lt=1.0)  # K_p below this is not used
     min_relative_dk: float = bounded(0.2, ge=0.0, lt=2.0)  # |dK_i| / mean K_i to keep a pair
     h_smoothing_cm: float = bounded(0.3, gt=0.0)  # Gaussian sigma of the derivative giving h
+    taper_cm: float = bounded(0.5, ge=0.0)  # a run's weight fades to 0 over this before its end
 
 
 def energy_on_grid(
@@ -69,7 +70,9 @@ def usable_pairs(k_i: np.ndarray, min_relative_dk: float) -> tuple[list[tuple[in
     return kept, dropped
 
 
-def energy_regression(k: np.ndarray, k_i: np.ndarray) -> tuple[float, float]:
+def energy_regression(
+    k: np.ndarray, k_i: np.ndarray, weights: np.ndarray | None = None
+) -> tuple[float, float]:
     """K_p and its standard error at one depth, from the runs that reach it.
 
     Dividing K = K_i K_p - F by K_i gives y = K / K_i = K_p - F / K_i: a straight line in
@@ -78,10 +81,12 @@ def energy_regression(k: np.ndarray, k_i: np.ndarray) -> tuple[float, float]:
     shift its y by K_p times a relative error that does not grow with K_i, so the runs are
     equally weighted in y; the standard error is the leverage-corrected sandwich (HC3) because
     the F term's fluctuations and the velocity noise still make y's scatter differ by run. With
-    two runs the line is exact and the error unknown (NaN).
+    two runs the line is exact and the error unknown (NaN). ``weights`` (default 1) let a run
+    fade out near its stop instead of leaving the fit at once.
     """
-    x, y = 1.0 / k_i, k / k_i
-    design = np.column_stack([np.ones_like(x), x])
+    root_w = np.sqrt(np.ones_like(k) if weights is None else weights)
+    x, y = 1.0 / k_i, root_w * k / k_i
+    design = np.column_stack([np.ones_like(x), x]) * root_w[:, None]
     coef, *_ = np.linalg.lstsq(design, y, rcond=None)
     if x.size < 3:
         return float(coef[0]), float("nan")
@@ -107,6 +112,17 @@ def pair_curves(
     return curves, dropped
 
 
+def fade_out(energies: np.ndarray, taper_cells: float) -> np.ndarray:
+    """Weight of each run at each depth: 1, falling as (distance to its last depth / taper)^2
+    to 0 there. A run leaving the fit at once would make int h dz jump; near its stop the
+    smoothed velocity is also least accurate."""
+    cells = np.arange(energies.shape[1])
+    last = np.array([np.flatnonzero(np.isfinite(row)).max(initial=-1) for row in energies])
+    if taper_cells <= 0:
+        return np.where(cells[None, :] <= last[:, None], 1.0, 0.0)
+    return np.clip((last[:, None] - cells[None, :]) / taper_cells, 0.0, 1.0) ** 2
+
+
 def integral_of_drag(
     energies: np.ndarray, k_i: np.ndarray, mass_kg: float, config: DragConfig
 ) -> tuple[pd.DataFrame, dict]:
@@ -121,12 +137,15 @@ def integral_of_drag(
     if not pairs.size:
         raise DragError(f"no usable pair among {k_i.size} runs (K_i = {np.round(k_i, 3)})")
     n_grid = energies.shape[1]
+    weights = fade_out(energies, config.taper_cm / config.dz_cm)
     kp, kp_error, n_runs = np.full(n_grid, np.nan), np.full(n_grid, np.nan), np.zeros(n_grid, int)
     for j in range(n_grid):
-        present = np.isfinite(energies[:, j])
-        if not np.isfinite(pairs[:, j]).any():
+        present = weights[:, j] > 0
+        if not np.isfinite(pairs[:, j]).any() or np.unique(k_i[present]).size < 2:
             break
-        kp[j], kp_error[j] = energy_regression(energies[present, j], k_i[present])
+        kp[j], kp_error[j] = energy_regression(
+            energies[present, j], k_i[present], weights[present, j]
+        )
         n_runs[j] = present.sum()
         if not kp[j] > config.kp_cutoff:
             break
@@ -225,13 +244,13 @@ def group_drag(
     return pair_runs(paths, summary.loc[group["run"]], float(group["mass_kg"].iloc[0]), config)
 
 
-def pair_runs(
-    kinematics: list[Path], events: pd.DataFrame, mass_kg: float, config: DragConfig
-) -> tuple[pd.DataFrame, dict]:
-    """int h dz from runs' kinematics CSVs and their events (``K_i_J``, ``t_stop_s``,
-    ``z_stop_cm``, one row per file, in the same order)."""
+def energies_on_grid(
+    kinematics: list[Path], events: pd.DataFrame, mass_kg: float, dz_cm: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The common depth grid (m) down to the deepest stop and every run's K(z) on it (runs,
+    grid), from the kinematics CSVs and their events (one row per file, in the same order)."""
     z_max_cm = float(np.nanmax(events["z_stop_cm"]))
-    z_grid = np.arange(int(np.floor(z_max_cm / config.dz_cm)) + 1) * config.dz_cm / 100.0
+    z_grid = np.arange(int(np.floor(z_max_cm / dz_cm)) + 1) * dz_cm / 100.0
     energies = np.array(
         [
             energy_on_grid(
@@ -240,4 +259,13 @@ def pair_runs(
             for path, row in zip(kinematics, events.itertuples(), strict=True)
         ]
     )
+    return z_grid, energies
+
+
+def pair_runs(
+    kinematics: list[Path], events: pd.DataFrame, mass_kg: float, config: DragConfig
+) -> tuple[pd.DataFrame, dict]:
+    """int h dz from runs' kinematics CSVs and their events (``K_i_J``, ``t_stop_s``,
+    ``z_stop_cm``, one row per file, in the same order)."""
+    _, energies = energies_on_grid(kinematics, events, mass_kg, config.dz_cm)
     return integral_of_drag(energies, events["K_i_J"].to_numpy(), mass_kg, config)

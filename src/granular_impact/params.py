@@ -132,6 +132,16 @@ class TrackingConfig:
 
 
 @dataclass(frozen=True)
+class FiguresConfig:
+    """The ``figures`` section: which drops the single-intruder figures show."""
+
+    trajectory_height_cm: float = bounded(90.0, gt=0.0)  # figure 4 (a, b): release height
+    pairs_target: str = "sand"  # figure 5: the intruder whose pair analysis is shown
+    pairs_slope: float = bounded(0.0, ge=0.0)
+    pairs_width_cm: float = bounded(3.8, gt=0.0)
+
+
+@dataclass(frozen=True)
 class Params:
     synthesize: SynthesizeConfig
     campaigns: dict[str, dict[str, SeriesConfig]]
@@ -145,6 +155,7 @@ class Params:
     smoothing: SmoothingConfig
     drag: DragConfig
     collapse: CollapseConfig
+    figures: FiguresConfig
 
     def campaign(self) -> dict[str, SeriesConfig]:
         """The series of the campaign selected by ``synthesize.campaign``."""

@@ -1,0 +1,48 @@
+"""Figure 9: int h dz of the flat intruder in both targets (inset) and divided by rho_g."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+from matplotlib.figure import Figure
+
+from .. import params
+from .common import COLUMN_IN, TARGET_COLORS, drag_curve, figure, group_runs, save
+
+
+def draw(curves: dict[str, pd.DataFrame], density: dict[str, float], slope: float) -> Figure:
+    """``curves``: the drag table of each target; ``density``: its grain density (g/cm^3)."""
+    fig, axes = figure(COLUMN_IN, 2.8)
+    ax = axes[0, 0]
+    inset = ax.inset_axes([0.58, 0.1, 0.38, 0.4])
+    for target, curve in sorted(curves.items()):
+        color = TARGET_COLORS.get(target, "tab:gray")
+        ax.plot(
+            curve["z_cm"],
+            curve["int_h_kg"] / density[target],
+            color=color,
+            label=rf"{target}, $\rho_g$={density[target]:g} g/cm$^3$",
+        )
+        inset.plot(curve["z_cm"], curve["int_h_kg"], color=color)
+    ax.set(xlabel="$z$ (cm)", ylabel=r"$\int h\,dz\,/\,\rho_g$ (kg cm$^3$/g)")
+    ax.legend(frameon=False, loc="upper left")
+    ax.set_title(f"$s$={slope:g}", fontsize=7)
+    inset.set_xlabel("$z$ (cm)", fontsize=6, labelpad=1)
+    inset.set_ylabel(r"$\int h\,dz$ (kg)", fontsize=6, labelpad=1)
+    inset.tick_params(labelsize=5)
+    return fig
+
+
+def make(params_path: str, raw_dir: str, drag_dir: str, output: str, notebook: str) -> Figure:
+    """Figure 9 for the density family named in ``collapse``."""
+    config = params.load(params_path).collapse
+    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    family = group_runs(runs, None, config.density_slope, config.density_width_cm)
+    density = dict(zip(family["target"], family["grain_density_g_cm3"], strict=False))
+    paths = {
+        t: drag_curve(drag_dir, t, config.density_slope, config.density_width_cm) for t in density
+    }
+    fig = draw({t: pd.read_csv(p) for t, p in paths.items()}, density, config.density_slope)
+    save(fig, output, notebook, [Path(raw_dir) / "runs.csv", *paths.values()])
+    return fig
