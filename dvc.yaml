@@ -114,6 +114,7 @@ stages:
     deps:
       - notebooks/validation.ipynb
       - data/raw/runs.csv
+      - data/tracks
       - data/truth
       - data/kinematics
       - data/drag
@@ -313,3 +314,85 @@ stages:
       - collapse.density_width_cm
     outs:
       - paper/figures/fig9.pdf
+  manuscript:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/manuscript.ipynb reports/notebooks/manuscript.ipynb
+    deps:
+      - notebooks/manuscript.ipynb
+      - paper/main.tex
+      - paper/references.bib
+      - paper/figures/fig1.pdf
+      - paper/figures/fig2.pdf
+      - paper/figures/fig3.pdf
+      - paper/figures/fig4.pdf
+      - paper/figures/fig5.pdf
+      - paper/figures/fig6.pdf
+      - paper/figures/fig7.pdf
+      - paper/figures/fig8.pdf
+      - paper/figures/fig9.pdf
+      - data/raw/runs.csv
+      - data/kinematics/summary.csv
+      - data/drag/summary.csv
+      - data/collapse/fits.csv
+      - metrics/collapse.json
+      - metrics/validation.json
+      - src/granular_impact/manuscript.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/params.py
+      - src/granular_impact/settings.py
+    params:
+      - targets
+      - camera.bit_depth
+      - physics.container_depth_cm
+      - physics.drag_coefficient
+      - physics.tip_coefficient
+      - physics.static_coefficient
+      - physics.fluctuation_amplitude
+      - physics.correlation_grains
+      - scatter.packing_rel
+      - scatter.tilt_deg
+      - smoothing.width_fraction
+      - smoothing.stop_fit_s
+      - drag
+      - collapse.plateau_energy_j
+      - collapse.density_slope
+      - collapse.density_width_cm
+      - accelerometer.full_scale_g
+      - accelerometer.bandwidth_hz
+      - accelerometer.sample_rate_hz
+    outs:
+      - paper/values.tex
+      - paper/provenance.tex
+      - paper/main.pdf
+
+# Key curves for `dvc plots show` / `dvc plots diff` between experiments.
+plots:
+  - trajectory:
+      template: linear
+      x: t_s
+      y:
+        data/kinematics/sand_s0_w3.8_h90_1.csv: z_cm
+  - velocity:
+      template: linear
+      x: t_s
+      y:
+        data/kinematics/sand_s0_w3.8_h90_1.csv: v_m_s
+  - integral_of_drag:
+      template: linear
+      x: z_cm
+      y:
+        data/drag/sand_s0_w3.8.csv: int_h_kg
+        data/drag/sand_s2.1_w3.8.csv: int_h_kg
+        data/drag/couscous_s0_w3.8.csv: int_h_kg
+  - stopping_depth:
+      template: scatter
+      x: K_i_J
+      y:
+        data/kinematics/summary.csv: z_stop_cm
+  - shape_collapse:
+      template: linear
+      x: slope
+      y:
+        data/collapse/tip.csv: [h_plateau_kg_m, h_scaled_1_plus_s2_kg_m, h_scaled_with_tip_kg_m]

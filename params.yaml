@@ -45,11 +45,23 @@ campaigns:
       widths_cm: [3.8]
       slopes: [0.0, 2.1]
       heights_cm: [16, 90]
+    # Just enough for every figure: two drops per intruder, so each has a pair.
+    width:
+      targets: [sand]
+      widths_cm: [2.2, 3.8]
+      slopes: [1.0]
+      heights_cm: [16, 90]
     target:
       targets: [couscous]
       widths_cm: [3.8]
       slopes: [0.0]
-      heights_cm: [90]
+      heights_cm: [16, 90]
+    repeatability:
+      targets: [couscous]
+      widths_cm: [3.8]
+      slopes: [1.0]
+      heights_cm: [40]
+      repeats: 2
     accelerometer:
       targets: [couscous]
       widths_cm: [3.8]

@@ -46,7 +46,7 @@ def marker_rows(frames: np.ndarray, band_px: float) -> np.ndarray:
 def test_runs_table(small_campaign: dict[str, Path], repo_params: params.Params) -> None:
     runs = _runs(small_campaign)
     assert list(runs.columns) == RUNS_COLUMNS
-    assert len(runs) == 6
+    assert len(runs) == 13
     assert runs["run"].is_unique
     assert set(runs["frame_rate_hz"]) == {30000}
     assert set(runs["cm_per_px"]) == {0.04}

@@ -138,6 +138,8 @@ def shape_collapse(
                 "h_plateau_kg_m": plateau[s],
                 "h_side_kg_m": side / (1 + s * s),
                 "h_tip_kg_m": tip,
+                "h_scaled_1_plus_s2_kg_m": plateau[s] * (1 + s * s),
+                "h_scaled_with_tip_kg_m": plateau[s] * factor,
             }
         )
         raw.append((z, y))
@@ -200,6 +202,17 @@ def stop_scaling(events: pd.DataFrame, density: dict[str, float], plateau_energy
         },
         "t_stop_plateau": {"spread_unscaled": rel(t_raw), "spread_rho_half": rel(t_scaled)},
     }
+
+
+def _fit_columns(fits: list[dict]) -> list[str]:
+    """The fits table's columns, the same with no group fitted (a campaign too small to fit)."""
+    fixed = ["group", "runs"] + [
+        f"{law}_{key}"
+        for law in ("eq3", "eq4")
+        for key in ("b_kg_m", "b_err", "f_N", "f_err", "rms_rel", "at_bound")
+    ]
+    extra = sorted({key for row in fits for key in row} - set(fixed))
+    return fixed + extra
 
 
 def collapse_campaign(
@@ -273,7 +286,7 @@ def collapse_campaign(
         "fits": {row["group"]: {k: v for k, v in row.items() if k != "group"} for row in fits},
     }
     with staged_directory(out_dir) as out:
-        write_csv(pd.DataFrame(fits), out / "fits.csv")
+        write_csv(pd.DataFrame(fits, columns=_fit_columns(fits)), out / "fits.csv")
         write_csv(tip_table, out / "tip.csv")
     with atomic_path(metrics_path) as tmp:
         tmp.write_text(json.dumps(metrics, indent=2, sort_keys=True, default=float) + "\n")

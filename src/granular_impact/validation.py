@@ -1,6 +1,7 @@
 """What the analysis recovered against the virtual experiment's truth (the only reader of it).
 
-- per run: t_stop (in frames) and z_stop errors;
+- per run: the tracking error (px) against the rendered marker, and the t_stop (in frames) and
+  z_stop errors;
 - per intruder and target: the largest relative error of int h dz from ``from_cm`` to the end
   of the recovered curve, and the fraction of that range where the truth lies inside the
   reported 2-sigma band;
@@ -19,6 +20,29 @@ import pandas as pd
 from .collapse import CollapseConfig, scaled_spread, shape_collapse
 from .drag import group_label
 from .outputs import atomic_path
+
+
+def track_errors(tracks_dir: Path, truth_dir: Path, runs: pd.Series) -> pd.DataFrame:
+    """RMS and largest error (px) of every run's tracked marker row against the rendered truth,
+    over the frames the tracker kept; the bias is reported apart (a constant offset is harmless:
+    the contact row calibrates it away)."""
+    rows = []
+    for run in runs:
+        track = pd.read_csv(tracks_dir / f"{run}.csv")
+        truth = pd.read_csv(truth_dir / "runs" / f"{run}.csv")
+        both = track.merge(truth[["frame", "marker_row_px"]], on="frame")
+        kept = both[both["quality"] == "ok"]
+        error = (kept["z_px"] - kept["marker_row_px"]).to_numpy()
+        rows.append(
+            {
+                "run": run,
+                "frames": len(both),
+                "frames_kept": len(kept),
+                "bias_px": float(error.mean()),
+                "rms_px": float(np.sqrt(np.mean((error - error.mean()) ** 2))),
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 def stop_errors(
@@ -127,6 +151,7 @@ def collapse_side_by_side(
 
 def validate(
     raw_dir: str | Path,
+    tracks_dir: str | Path,
     truth_dir: str | Path,
     kin_dir: str | Path,
     drag_dir: str | Path,
@@ -151,7 +176,15 @@ def validate(
         )
         for g in groups.loc[groups["pairs_used"] > 0, "group"]
     }
+    tracks = track_errors(Path(tracks_dir), truth_dir, runs["run"])
     metrics = {
+        "tracking": {
+            "runs": len(tracks),
+            "rms_px_median": float(tracks["rms_px"].median()),
+            "rms_px_max": float(tracks["rms_px"].max()),
+            "abs_bias_px_max": float(tracks["bias_px"].abs().max()),
+            "frames_kept_fraction": float(tracks["frames_kept"].sum() / tracks["frames"].sum()),
+        },
         "stops": {
             "runs": len(stops),
             "t_stop_max_abs_error_frames": float(stops["t_stop_error_frames"].abs().max()),

@@ -27,7 +27,8 @@ from .common import (
 
 def _fit_curve(fits: pd.DataFrame, group: str, law: str, k: np.ndarray, m: float, g: float):
     """The fitted law of ``group`` on energies ``k`` (NaN if the group was not fitted)."""
-    row = fits.set_index("group").loc[group] if group in set(fits["group"]) else None
+    known = "group" in fits.columns and group in set(fits["group"])
+    row = fits.set_index("group").loc[group] if known else None
     if row is None or not np.isfinite(row.get(f"{law}_b_kg_m", np.nan)):
         return np.full_like(k, np.nan), False
     func = z_stop_law if law == "eq3" else t_stop_law

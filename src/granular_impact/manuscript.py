@@ -1,0 +1,294 @@
+"""The generated parts of the manuscript and its build.
+
+- ``values.tex``: every number the text quotes, as macros (``\\NRuns`` ...), computed from the
+  stage outputs and metrics, so no number is typed by hand;
+- ``provenance.tex``: for each figure, the notebook that drew it and the short DVC hashes of the
+  data it read, as recorded in ``dvc.lock`` (``\\provenance{4}`` prints the note);
+- the PDF, built by latexmk with fixed dates and no random trailer ID.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from . import params as params_module
+from .outputs import atomic_path
+
+
+class ManuscriptError(RuntimeError):
+    """The manuscript could not be built; the message names the file and the first error."""
+
+
+def _number(value: float, digits: int) -> str:
+    """``value`` with ``digits`` decimals; NaN (nothing measured) prints as a dash."""
+    return "--" if not np.isfinite(value) else f"{value:.{digits}f}"
+
+
+def _percent(fraction: float, digits: int = 0) -> str:
+    return _number(100.0 * fraction, digits)
+
+
+def _list(values: list[float]) -> str:
+    return ", ".join(f"{v:g}" for v in values)
+
+
+def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
+    """What was dropped, into what, and how it was filmed."""
+    both = runs.merge(summary, on="run")
+    return {
+        "NRuns": str(len(runs)),
+        "NIntruders": str(runs.groupby(["slope", "width_cm"]).ngroups),
+        "SlopeList": _list(sorted(runs["slope"].unique())),
+        "WidthList": _list(sorted(runs["width_cm"].unique())),
+        "HeightMin": f"{runs['release_height_cm'].min():g}",
+        "HeightMax": f"{runs['release_height_cm'].max():g}",
+        "KiMin": _number(both["K_i_J"].min(), 2),
+        "KiMax": _number(both["K_i_J"].max(), 1),
+        "MassG": f"{1000 * runs['mass_kg'].iloc[0]:g}",
+        "FrameRate": f"{runs['frame_rate_hz'].iloc[0]:,.0f}".replace(",", "\\,"),
+        "CmPerPx": f"{runs['cm_per_px'].iloc[0]:g}",
+        "ShutterUs": f"{1e6 * runs['shutter_s'].iloc[0]:g}",
+        "FrameUs": _number(1e6 / runs["frame_rate_hz"].iloc[0], 1),
+        "BitDepth": str(config.camera.bit_depth),
+        "ContainerDepthCm": f"{config.physics.container_depth_cm:g}",
+        "DragCoefficient": f"{config.physics.drag_coefficient:g}",
+        "TipCoefficient": f"{config.physics.tip_coefficient:g}",
+        "StaticCoefficient": f"{config.physics.static_coefficient:g}",
+        "FluctuationPct": f"{100 * config.physics.fluctuation_amplitude:g}",
+        "CorrelationGrains": f"{config.physics.correlation_grains:g}",
+        "PackingPct": f"{100 * config.scatter.packing_rel:g}",
+        "TiltDeg": f"{config.scatter.tilt_deg:g}",
+        "SmoothingPct": f"{100 * config.smoothing.width_fraction:g}",
+        "StopFitMs": f"{1000 * config.smoothing.stop_fit_s:g}",
+        "KpCutoff": f"{config.drag.kp_cutoff:g}",
+        "MinRelativeDkPct": f"{100 * config.drag.min_relative_dk:g}",
+        "TaperCm": f"{config.drag.taper_cm:g}",
+        "HSmoothingCm": f"{config.drag.h_smoothing_cm:g}",
+        "DzCm": f"{config.drag.dz_cm:g}",
+        "PlateauEnergy": f"{config.collapse.plateau_energy_j:g}",
+        "AccelRangeG": f"{config.accelerometer.full_scale_g:g}",
+        "AccelBandwidthHz": f"{config.accelerometer.bandwidth_hz:g}",
+        "AccelRateHz": f"{config.accelerometer.sample_rate_hz:g}",
+    }
+
+
+def target_values(config) -> dict[str, str]:
+    """Grain density (g/cm^3) and diameter (mm) of each target, e.g. ``\\RhoSand``."""
+    out = {}
+    for name, target in config.targets.items():
+        label = name.capitalize()
+        out[f"Rho{label}"] = f"{target.grain_density_g_cm3:g}"
+        out[f"Grain{label}Mm"] = f"{target.grain_diameter_mm:g}"
+    return out
+
+
+def drag_values(drag_summary: pd.DataFrame, validation: dict) -> dict[str, str]:
+    """How many pairs, and how well int h dz came back."""
+    used = drag_summary[drag_summary["pairs_used"] > 0]
+    groups = validation["drag"]
+    coverage = {g: d["coverage_2_sigma"] for g, d in groups.items() if d["banded_points"]}
+    errors = [abs(d["median_rel_error"]) for d in groups.values()]
+    worst = min(coverage, key=coverage.get)
+    return {
+        "NDragGroups": str(len(used)),
+        "PairsUsed": str(int(used["pairs_used"].sum())),
+        "PairsDropped": str(int(used["pairs_dropped_ill_conditioned"].sum())),
+        "NoPairGroups": str(int((drag_summary["pairs_used"] == 0).sum())),
+        "CoverageAll": _percent(validation["drag_coverage_2_sigma_all_groups"]),
+        "CoverageMin": _percent(coverage[worst]),
+        "CoverageMinGroup": worst.replace("_", " "),
+        "GroupsBelowNinety": str(sum(c < 0.9 for c in coverage.values())),
+        "DragMedianErrorMin": _percent(min(errors), 1),
+        "DragMedianErrorMax": _percent(max(errors), 1),
+    }
+
+
+def validation_values(validation: dict) -> dict[str, str]:
+    """Tracking and stop errors against the truth of the virtual experiment."""
+    track, stops = validation["tracking"], validation["stops"]
+    return {
+        "TrackRmsMedianPx": _number(track["rms_px_median"], 3),
+        "TrackRmsMaxPx": _number(track["rms_px_max"], 3),
+        "TrackBiasMaxPx": _number(track["abs_bias_px_max"], 2),
+        "TrackKeptPct": _percent(track["frames_kept_fraction"], 1),
+        "NStopRuns": str(stops["runs"]),
+        "NOtherRuns": str(track["runs"] - stops["runs"]),
+        "TstopWithinFramePct": _percent(stops["t_stop_within_1_frame"]),
+        "TstopMaxErrorFrames": _number(stops["t_stop_max_abs_error_frames"], 1),
+        "ZstopMaxErrorCm": _number(stops["z_stop_max_abs_error_cm"], 3),
+        "ViMaxErrorPct": _percent(stops["v_i_max_abs_error_rel"], 2),
+    }
+
+
+def collapse_values(collapse: dict, validation: dict, fits: pd.DataFrame) -> dict[str, str]:
+    """Collapse spreads (recovered, and the same number on the true model) and the fits."""
+    shape, width, rho = collapse["shape_1_plus_s2"], collapse["width_w2"], collapse["density_rho"]
+    true = validation["collapse"]
+    stops = collapse["density_stops"]
+    out = {
+        "ShapeSpreadRaw": _percent(shape["spread_unscaled"]),
+        "ShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
+        "ShapeSpreadTip": _percent(shape["spread_with_tip"]),
+        "ShapeHSpreadRaw": _percent(shape["h_spread_unscaled"]),
+        "ShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
+        "ShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
+        "TrueShapeHSpreadScaled": _percent(true["shape_1_plus_s2"]["true"]["h_spread_1_plus_s2"]),
+        "TrueShapeHSpreadTip": _percent(true["shape_1_plus_s2"]["true"]["h_spread_with_tip"]),
+        "TrueShapeSpreadScaled": _percent(true["shape_1_plus_s2"]["true"]["spread_1_plus_s2"]),
+        "ShapeRangeLo": _number(shape["range_cm"][0], 1),
+        "ShapeRangeHi": _number(shape["range_cm"][1], 1),
+        "WidthSpreadRaw": _percent(width["spread_unscaled"]),
+        "WidthSpreadScaled": _percent(width["spread_scaled"]),
+        "TrueWidthSpreadScaled": _percent(true["width_w2"]["true"]["spread_scaled"]),
+        "DensitySpreadRaw": _percent(rho["spread_unscaled"]),
+        "DensitySpreadScaled": _percent(rho["spread_scaled"]),
+        "TrueDensitySpreadScaled": _percent(true["density_rho"]["true"]["spread_scaled"]),
+        "ZstopSpreadRaw": _percent(stops["z_stop"]["spread_unscaled"]),
+        "ZstopSpreadRho": _percent(stops["z_stop"]["spread_rho"]),
+        "TstopSpreadRaw": _percent(stops["t_stop_plateau"]["spread_unscaled"]),
+        "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
+    }
+    fitted = fits[fits["eq3_b_kg_m"].notna()]
+    out["NFitGroups"] = str(len(fitted))
+    out["EqFourPinned"] = str(int(fitted["eq4_at_bound"].astype(bool).sum()))
+    flat = fitted[fitted["group"].str.match(r"sand_s0_w")]
+    if not flat.empty:
+        row = flat.iloc[0]
+        out |= {
+            "EqThreeB": _number(row["eq3_b_kg_m"], 1),
+            "EqThreeBErr": _number(row["eq3_b_err"], 1),
+            "EqThreeF": _number(row["eq3_f_N"], 2),
+            "EqThreeFErr": _number(row["eq3_f_err"], 2),
+            "EqThreeRmsPct": _percent(row["eq3_rms_rel"], 1),
+            "EqFourRmsPct": _percent(row["eq4_rms_rel"], 1),
+        }
+    return out
+
+
+def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
+    """Mean t_stop above the plateau energy of the flat intruder, per target (ms)."""
+    both = runs.merge(summary, on="run")
+    flat = both[
+        np.isclose(both["slope"], config.collapse.density_slope)
+        & np.isclose(both["width_cm"], config.collapse.density_width_cm)
+        & both["stopped"]
+        & (both["K_i_J"] > config.collapse.plateau_energy_j)
+    ]
+    return {
+        f"TstopPlateau{target.capitalize()}Ms": _number(1000 * rows["t_stop_s"].mean(), 1)
+        for target, rows in flat.groupby("target")
+    }
+
+
+def write_values(values: dict[str, str], path: str | Path) -> None:
+    """One ``\\newcommand`` per value, sorted by name."""
+    for name in values:
+        if not re.fullmatch(r"[A-Za-z]+", name):
+            raise ManuscriptError(f"{path}: macro name {name!r} must be letters only")
+    lines = ["% Generated by granular_impact.manuscript: every number the text quotes."]
+    lines += [f"\\newcommand{{\\{k}}}{{{values[k]}}}" for k in sorted(values)]
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+
+
+def collect_values(
+    params_path: str | Path,
+    raw_dir: str | Path,
+    kin_dir: str | Path,
+    drag_dir: str | Path,
+    collapse_dir: str | Path,
+    metrics_dir: str | Path,
+) -> dict[str, str]:
+    """Every macro of values.tex from the stage outputs."""
+    config = params_module.load(params_path)
+    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    summary = pd.read_csv(Path(kin_dir) / "summary.csv")
+    metrics = {
+        name: json.loads((Path(metrics_dir) / f"{name}.json").read_text())
+        for name in ("collapse", "validation")
+    }
+    return (
+        campaign_values(runs, summary, config)
+        | target_values(config)
+        | drag_values(pd.read_csv(Path(drag_dir) / "summary.csv"), metrics["validation"])
+        | validation_values(metrics["validation"])
+        | collapse_values(
+            metrics["collapse"],
+            metrics["validation"],
+            pd.read_csv(Path(collapse_dir) / "fits.csv"),
+        )
+        | plateau_values(runs, summary, config)
+    )
+
+
+def figure_provenance(lock_path: str | Path, figures: list[int]) -> dict[int, str]:
+    """Per figure: its notebook and the first 8 hex digits of each data input's hash in
+    dvc.lock (code inputs are left out; they are in the same file for whoever wants them)."""
+    lock = yaml.safe_load(Path(lock_path).read_text())
+    notes = {}
+    for number in figures:
+        stage = lock.get("stages", {}).get(f"figure_{number}")
+        if stage is None:
+            raise ManuscriptError(f"{lock_path}: no stage figure_{number}; run dvc repro")
+        data = [
+            f"{d['path']} {d['md5'][:8]}"
+            for d in stage["deps"]
+            if not d["path"].startswith(("src/", "notebooks/"))
+        ]
+        notes[number] = f"notebooks/figure_{number}.ipynb; " + ", ".join(data)
+    return notes
+
+
+def write_provenance(notes: dict[int, str], path: str | Path) -> None:
+    """``\\provenance{N}`` prints figure N's note in small type."""
+    lines = [
+        "% Generated by granular_impact.manuscript from dvc.lock.",
+        "\\makeatletter",
+        *(f"\\@namedef{{provenance@{n}}}{{{_tex_escape(text)}}}" for n, text in notes.items()),
+        "\\newcommand{\\provenance}[1]{\\par\\vspace{2pt}{\\tiny\\ttfamily drawn by "
+        "\\@nameuse{provenance@#1}\\par}}",
+        "\\makeatother",
+    ]
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+
+
+def _tex_escape(text: str) -> str:
+    return text.replace("\\", "/").replace("_", "\\_").replace("%", "\\%").replace("#", "\\#")
+
+
+def build_pdf(paper_dir: str | Path, tex_name: str = "main.tex") -> Path:
+    """latexmk in ``paper_dir/build`` with dates pinned (SOURCE_DATE_EPOCH), the PDF renamed
+    into ``paper_dir`` only when the build succeeded."""
+    paper_dir = Path(paper_dir)
+    build = paper_dir / "build"
+    if shutil.which("latexmk") is None:
+        raise ManuscriptError("latexmk not found: run scripts/install-tex.sh (or rebuild.sh)")
+    env = os.environ | {"SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1", "TZ": "UTC"}
+    command = [
+        "latexmk",
+        "-pdf",
+        "-interaction=nonstopmode",
+        "-halt-on-error",
+        "-file-line-error",
+        f"-outdir={build.name}",
+        tex_name,
+    ]
+    done = subprocess.run(command, cwd=paper_dir, env=env, capture_output=True, text=True)
+    if done.returncode != 0:
+        errors = [line for line in done.stdout.splitlines() if ".tex:" in line or "!" in line]
+        first = errors[0] if errors else done.stdout.strip().splitlines()[-1]
+        raise ManuscriptError(f"{paper_dir / tex_name}: latexmk failed: {first}")
+    pdf = paper_dir / Path(tex_name).with_suffix(".pdf").name
+    with atomic_path(pdf) as tmp:
+        shutil.copyfile(build / pdf.name, tmp)
+    return pdf
