@@ -145,3 +145,19 @@ collapse:
   density_width_cm: 3.8
   plateau_energy_j: 0.5    # rho_g^(1/2) t_stop is compared above this K_i
   tip_slope: 1.0           # cones sharper than this get a tip term in the shape collapse
+
+numerics:
+  # Work-precision of the forward model (cost: force-law evaluations; the default of `physics`
+  # must be on this grid: atol_m = rtol * 1e-4)
+  methods: [RK45, DOP853, Radau, BDF, LSODA]
+  rtols: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9, 1.0e-10]
+  reference_method: DOP853     # high-accuracy reference of the full model
+  reference_rtol: 1.0e-12
+  max_evaluations: 12000       # a method's tighter rtols are skipped once one costs more
+  runs: [sand_s0_w3.8_h200_1, sand_s2.1_w3.8_h90_1]  # drops of the full model (and stability)
+  # Error of the analysis chain against the truth
+  groups: [sand_s0_w3.8, sand_s2.1_w3.8]  # intruder and target whose runs are re-analysed
+  width_fractions: [0.005, 0.01, 0.015, 0.02, 0.025, 0.035, 0.05, 0.07, 0.1]
+  decimations: [1, 2, 4]       # keep every n-th frame: 30000, 15000, 7500 frames/s
+  subsets: 12                  # random subsets of runs per number of runs
+  seed: 6

@@ -56,11 +56,14 @@ def usable_pairs(k_i: np.ndarray, min_relative_dk: float) -> tuple[list[tuple[in
     """Pairs whose impact energies differ enough to condition K_p, and how many were dropped.
 
     The error of K_p scales as 1 / |K_b,i - K_a,i|: pairs closer than ``min_relative_dk`` of
-    their mean energy are dropped; the rest are weighted by (K_b,i - K_a,i)^2.
+    their mean energy (and pairs of equal energy) are dropped; the rest are weighted by
+    (K_b,i - K_a,i)^2.
     """
     kept, dropped = [], 0
     for a, b in combinations(range(k_i.size), 2):
-        if abs(k_i[b] - k_i[a]) >= min_relative_dk * 0.5 * (k_i[a] + k_i[b]):
+        difference = abs(k_i[b] - k_i[a])
+        # Equal energies leave K_p = 0 / 0 at every depth, even when min_relative_dk = 0.
+        if difference > 0.0 and difference >= min_relative_dk * 0.5 * (k_i[a] + k_i[b]):
             kept.append((a, b))
         else:
             dropped += 1
@@ -76,7 +79,11 @@ def integral_of_drag(
     """
     pairs, dropped = usable_pairs(k_i, config.min_relative_dk)
     if not pairs:
-        raise DragError(f"no usable pair among {k_i.size} runs (K_i = {np.round(k_i, 3)})")
+        raise DragError(
+            f"no usable pair among {k_i.size} runs (K_i = {np.round(k_i, 3)} J): a pair needs "
+            f"impact energies that differ by at least drag.min_relative_dk = "
+            f"{config.min_relative_dk:g} of their mean"
+        )
     n_grid = energies.shape[1]
     values = np.full((len(pairs), n_grid), np.nan)
     weights = np.empty(len(pairs))
@@ -186,14 +193,19 @@ def pair_runs(
 ) -> tuple[pd.DataFrame, dict]:
     """int h dz from runs' kinematics CSVs and their events (``K_i_J``, ``t_stop_s``,
     ``z_stop_cm``, one row per file, in the same order)."""
+    return pair_frames([pd.read_csv(path) for path in kinematics], events, mass_kg, config)
+
+
+def pair_frames(
+    kinematics: list[pd.DataFrame], events: pd.DataFrame, mass_kg: float, config: DragConfig
+) -> tuple[pd.DataFrame, dict]:
+    """``pair_runs`` on kinematics tables already read."""
     z_max_cm = float(np.nanmax(events["z_stop_cm"]))
     z_grid = np.arange(int(np.floor(z_max_cm / config.dz_cm)) + 1) * config.dz_cm / 100.0
     energies = np.array(
         [
-            energy_on_grid(
-                pd.read_csv(path), mass_kg, float(row.K_i_J), float(row.t_stop_s), z_grid
-            )
-            for path, row in zip(kinematics, events.itertuples(), strict=True)
+            energy_on_grid(frame, mass_kg, float(row.K_i_J), float(row.t_stop_s), z_grid)
+            for frame, row in zip(kinematics, events.itertuples(), strict=True)
         ]
     )
     return integral_of_drag(energies, events["K_i_J"].to_numpy(), mass_kg, config)

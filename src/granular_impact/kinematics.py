@@ -70,7 +70,7 @@ def smooth_derivatives(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarr
     if sigma * 6.0 >= z.size:
         raise KinematicsError(
             f"the smoothing window ({6 * sigma:.0f} frames) is not shorter than the record "
-            f"({z.size} frames)"
+            f"({z.size} frames): lower smoothing.width_fraction"
         )
     pad = int(np.ceil(4.0 * sigma)) + 1
     n = max(int(np.ceil(3.0 * sigma)), 3)
@@ -226,8 +226,15 @@ def find_events(
     # The smoothed ramp to rest stays above zero by about a sigma / sqrt(2 pi); a tenth of a
     # per cent of the impact speed is crossed within a sigma or two of the stop.
     slow = np.flatnonzero((t > t_impact) & (v_smooth <= 1e-3 * v_impact))
-    if slow.size == 0 or slow[0] + reach >= t.size:
+    if slow.size == 0:
         return Events(t_impact, z_impact, v_impact, float("nan"), float(z[-1]))
+    if slow[0] + reach >= t.size:
+        # Reported as "still moving", a wide filter would hide a stop it merely smeared out.
+        raise KinematicsError(
+            f"the smoothed velocity reaches zero {t.size - slow[0]} frames before the end of "
+            f"the record, within the smoothing reach ({reach} frames): the stop cannot be "
+            f"located; lower smoothing.width_fraction"
+        )
     guess = int(slow[0])
     # The last ~10 ms before rest carry the curvature that times the stop; a shorter window
     # leaves the fit at the mercy of the tracker's sub-0.01 px residuals (measured: 1-frame
@@ -285,6 +292,21 @@ def kinematics(
     ``z_contact_cm``: the track's z when the tip rests on the bed surface (calibration), if known.
     """
     t, z, bridged = read_track(track_path, config.max_gap_frames)
+    return track_kinematics(t, z, bridged, mass_kg, slope, config, g, z_contact_cm, track_path)
+
+
+def track_kinematics(
+    t: np.ndarray,
+    z: np.ndarray,
+    bridged: np.ndarray,
+    mass_kg: float,
+    slope: float,
+    config: SmoothingConfig,
+    g: float,
+    z_contact_cm: float | None,
+    where: str | Path,
+) -> tuple[pd.DataFrame, dict]:
+    """``kinematics`` of a track already read (t in s, z in m); errors name ``where``."""
     dt = float(np.median(np.diff(t)))
     sigma = sigma_frames(t.size, config.width_fraction)
     try:
@@ -294,7 +316,7 @@ def kinematics(
             t, z, v, sigma, config.fit_frames, g, onset_order(slope), contact, config.stop_fit_s
         )
     except KinematicsError as err:
-        raise KinematicsError(f"{track_path}: {err}") from None
+        raise KinematicsError(f"{where}: {err}") from None
     frame = pd.DataFrame(
         {
             "t_s": t - events.t_impact,

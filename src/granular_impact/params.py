@@ -132,6 +132,23 @@ class TrackingConfig:
 
 
 @dataclass(frozen=True)
+class NumericsConfig:
+    """The ``numerics`` section: the grids of the numerics report (never the analysis knobs)."""
+
+    methods: list[str] = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
+    rtols: list[float] = bounded(gt=0.0, lt=1.0)
+    reference_method: str = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
+    reference_rtol: float = bounded(gt=0.0, lt=1.0)
+    max_evaluations: int = bounded(ge=100)
+    runs: list[str]
+    groups: list[str]
+    width_fractions: list[float] = bounded(gt=0.0, lt=1.0)
+    decimations: list[int] = bounded(ge=1, le=64)
+    subsets: int = bounded(ge=1, le=1000)
+    seed: int = bounded(ge=0)
+
+
+@dataclass(frozen=True)
 class Params:
     synthesize: SynthesizeConfig
     campaigns: dict[str, dict[str, SeriesConfig]]
@@ -145,6 +162,7 @@ class Params:
     smoothing: SmoothingConfig
     drag: DragConfig
     collapse: CollapseConfig
+    numerics: NumericsConfig
 
     def campaign(self) -> dict[str, SeriesConfig]:
         """The series of the campaign selected by ``synthesize.campaign``."""

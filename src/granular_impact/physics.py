@@ -125,6 +125,7 @@ class Trajectory:
     z_stop: float  # depth at t_stop (or at the end of the integration)
     outcome: str  # 'stopped' | 'floor' | 'moving'
     t_end: float
+    rhs_evaluations: int  # force-law evaluations, Jacobians included: a deterministic cost
     _solution: object
     _profile: DepthProfile
     _mass: float
@@ -237,5 +238,16 @@ def integrate(
     else:
         t_stop, z_stop, outcome = np.inf, float(sol.y[0, -1]), "moving"
     return Trajectory(
-        v_impact, g, t_stop, z_stop, outcome, float(sol.t[-1]), sol.sol, profile, mass_kg, floor
+        v_impact,
+        g,
+        t_stop,
+        z_stop,
+        outcome,
+        float(sol.t[-1]),
+        # Implicit methods build the Jacobian by finite differences, one call per state variable.
+        int(sol.nfev + 2 * sol.njev),
+        sol.sol,
+        profile,
+        mass_kg,
+        floor,
     )
