@@ -151,13 +151,15 @@ numerics:
   # must be on this grid: atol_m = rtol * 1e-4)
   methods: [RK45, DOP853, Radau, BDF, LSODA]
   rtols: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9, 1.0e-10]
-  reference_method: DOP853     # high-accuracy reference of the full model
+  reference_method: LSODA      # reference of the full model (ODEPACK: apart from the RK family)
   reference_rtol: 1.0e-12
-  max_evaluations: 12000       # a method's tighter rtols are skipped once one costs more
-  runs: [sand_s0_w3.8_h200_1, sand_s2.1_w3.8_h90_1]  # drops of the full model (and stability)
+  max_evaluations: 5000        # a method's tighter rtols are skipped once one costs more
+  # Full-model drops (the second meets the floor); the first's video and track also feed the
+  # stability cases, so dvc.yaml's numerics stage lists that video among its deps.
+  runs: [sand_s0_w3.8_h200_1, sand_s1_w2.2_h200_1]
   # Error of the analysis chain against the truth
   groups: [sand_s0_w3.8, sand_s2.1_w3.8]  # intruder and target whose runs are re-analysed
-  width_fractions: [0.005, 0.01, 0.015, 0.02, 0.025, 0.035, 0.05, 0.07, 0.1]
+  width_fractions: [0.005, 0.01, 0.015, 0.02, 0.025, 0.035, 0.05, 0.1]
   decimations: [1, 2, 4]       # keep every n-th frame: 30000, 15000, 7500 frames/s
   subsets: 12                  # random subsets of runs per number of runs
   seed: 6

@@ -99,9 +99,7 @@ def analyse(
         frames.append(frame)
         rows.append({"run": row.run, **summary})
     events = pd.DataFrame(rows)
-    return ChainResult(
-        frames, events, a_errors, score(group, frames, events, drag, a_errors)
-    )
+    return ChainResult(frames, events, a_errors, score(group, frames, events, drag, a_errors))
 
 
 def score(

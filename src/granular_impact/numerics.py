@@ -97,7 +97,7 @@ def spring_stop(m: float, g: float, h: float, k: float, v_i: float) -> tuple[flo
         0.0,
         1.0,
         epsabs=0.0,
-        epsrel=1e-13,
+        epsrel=1e-12,
         limit=200,
     )[0]
     return float(z_stop), float(t_stop)
