@@ -222,6 +222,7 @@ def work_precision(
 
 def pareto_mask(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
     """True where no other point is at most as costly and as inaccurate, and better in one."""
+    cost, error = np.asarray(cost, dtype=float), np.asarray(error, dtype=float)
     done = np.isfinite(cost) & np.isfinite(error)
     front = np.zeros(cost.size, dtype=bool)
     for i in np.flatnonzero(done):

@@ -140,18 +140,20 @@ def case_large_h(ctx: Context) -> CaseResult:
 
 
 def case_never_stops(ctx: Context) -> CaseResult:
-    """f < m g in a deep container: the intruder sinks at its terminal speed and never stops."""
+    """f < m g in a deep container: the intruder sinks towards its terminal speed, never stops."""
     m, g, b, _, v_i = closed_form_inputs(ctx.params)
-    force = 0.5 * m * g
-    traj = _integrate(ctx, constant_profile(b, force), v_i, NO_FLOOR, t_end=0.5)
-    v_end = float(traj.state(np.array([0.5]))[1][0])
-    v_terminal = np.sqrt((m * g - force) / b)
+    force, t_end = 0.5 * m * g, 0.5
+    traj = _integrate(ctx, constant_profile(b, force), v_i, NO_FLOOR, t_end=t_end)
+    v_end = float(traj.state(np.array([t_end]))[1][0])
+    # m v' = (m g - F) - b v^2 from v_i > v_t: v = v_t coth(b v_t t / m + arcoth(v_i / v_t))
+    v_t = np.sqrt((m * g - force) / b)
+    v_exact = v_t / np.tanh(b * v_t * t_end / m + np.arctanh(v_t / v_i))
     return CaseResult(
         "f < m g",
-        f"f = mg/2, h = {b:.3g} kg/m, v_i = {v_i:.2f} m/s, no floor, 0.5 s",
+        f"f = mg/2, h = {b:.3g} kg/m, v_i = {v_i:.2f} m/s, no floor, {t_end:g} s",
         traj.outcome,
-        abs(v_end / v_terminal - 1.0),
-        "rel. final v vs terminal speed",
+        abs(v_end / v_exact - 1.0),
+        f"rel. v({t_end:g} s) vs closed form",
     )
 
 
