@@ -29,8 +29,8 @@ def draw(
 ) -> Figure:
     """``group``: events of one intruder in one target; ``curve``: its drag-stage table."""
     m = float(group["mass_kg"].iloc[0])
-    paths = [Path(kin_dir) / f"{run}.csv" for run in group["run"]]
-    z_grid, energies = energies_on_grid(paths, group, m, config.dz_cm)
+    frames = [pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in group["run"]]
+    z_grid, energies = energies_on_grid(frames, group, m, config.dz_cm)
     k_i = group["K_i_J"].to_numpy()
     pairs, _ = pair_curves(energies, k_i, config)
     z_cm = 100.0 * z_grid
