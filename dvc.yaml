@@ -338,6 +338,8 @@ stages:
       - data/collapse/fits.csv
       - metrics/collapse.json
       - metrics/validation.json
+      - metrics/numerics.json
+      - reports/numerics
       - src/granular_impact/manuscript.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py

@@ -189,6 +189,54 @@ def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[st
     }
 
 
+def _scientific(value: float) -> str:
+    """``value`` as m\\times 10^{e} for math mode, two significant digits."""
+    mantissa, exponent = f"{value:.1e}".split("e")
+    return f"{mantissa}\\times 10^{{{int(exponent)}}}"
+
+
+def numerics_values(numerics: dict) -> dict[str, str]:
+    """Work-precision of the default integrator and the analysis chain's error budget."""
+    full = numerics["work_precision"]["full_model"]["default"]
+    smooth = numerics["work_precision"]["constant_f_h"]["default"]
+    chain = numerics["chain"]
+    widths = chain["at_width_fraction"]
+    optimum = chain["optimal_width_fraction"]
+    rates = chain["frame_rate_hz"]
+    runs = chain["runs_per_group_median"]
+    fewest, most = min(runs, key=int), max(runs, key=int)
+    stability = numerics["stability"]
+    return {
+        "DefaultMethod": full["method"],
+        "DefaultRtol": _scientific(full["rtol"]),
+        "FullModelEvaluations": f"{full['evaluations']:.0f}",
+        "FullModelError": _scientific(full["error"]),
+        "FullModelOnFront": "on" if full["on_pareto_front"] else "off",
+        "ClosedFormEvaluations": f"{smooth['evaluations']:.0f}",
+        "ClosedFormError": _scientific(smooth["error"]),
+        "ClosedFormOnFront": "on" if smooth["on_pareto_front"] else "off",
+        "OptimalWidthIntHPct": _percent(optimum["int_h_max_rel_error"], 1),
+        "OptimalWidthAccelPct": _percent(optimum["a_rms_rel_error"], 1),
+        "IntHErrorAtOptimumPct": _percent(
+            widths[f"{optimum['int_h_max_rel_error']:g}"]["int_h_max_rel_error"]
+        ),
+        "AccelErrorAtOptimumPct": _percent(
+            widths[f"{optimum['a_rms_rel_error']:g}"]["a_rms_rel_error"]
+        ),
+        "IntHErrorHalfRatePct": _percent(rates["15000"]["int_h_max_rel_error"]),
+        "IntHErrorQuarterRatePct": _percent(rates["7500"]["int_h_max_rel_error"]),
+        "TstopErrorFullRateFrames": _number(rates["30000"]["t_stop_rms_frames"], 2),
+        "TstopErrorQuarterRateFrames": _number(rates["7500"]["t_stop_rms_frames"], 2),
+        "ChainGroups": ", ".join(g.replace("_", " ") for g in chain["groups"]),
+        "FewestRuns": fewest,
+        "MostRuns": most,
+        "IntHErrorFewestRunsPct": _percent(runs[fewest]["int_h_max_rel_error"]),
+        "IntHErrorMostRunsPct": _percent(runs[most]["int_h_max_rel_error"]),
+        "NStabilityCases": str(len(stability)),
+        "NStabilityRefused": str(sum(c["outcome"] == "refused" for c in stability.values())),
+    }
+
+
 def write_values(values: dict[str, str], path: str | Path) -> None:
     """One ``\\newcommand`` per value, sorted by name."""
     for name in values:
@@ -214,7 +262,7 @@ def collect_values(
     summary = pd.read_csv(Path(kin_dir) / "summary.csv")
     metrics = {
         name: json.loads((Path(metrics_dir) / f"{name}.json").read_text())
-        for name in ("collapse", "validation")
+        for name in ("collapse", "validation", "numerics")
     }
     return (
         campaign_values(runs, summary, config)
@@ -227,6 +275,7 @@ def collect_values(
             pd.read_csv(Path(collapse_dir) / "fits.csv"),
         )
         | plateau_values(runs, summary, config)
+        | numerics_values(metrics["numerics"])
     )
 
 
