@@ -336,11 +336,13 @@ stages:
       - data/kinematics/summary.csv
       - data/drag/summary.csv
       - data/collapse/fits.csv
+      - data/collapse/tip.csv
       - metrics/collapse.json
       - metrics/validation.json
       - metrics/numerics.json
       - reports/numerics
       - src/granular_impact/manuscript.py
+      - src/granular_impact/validation.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
       - src/granular_impact/settings.py
@@ -348,6 +350,8 @@ stages:
       - targets
       - camera.bit_depth
       - physics.container_depth_cm
+      - collapse.shape_target
+      - collapse.shape_width_cm
       - physics.drag_coefficient
       - physics.tip_coefficient
       - physics.static_coefficient
@@ -359,6 +363,7 @@ stages:
       - smoothing.stop_fit_s
       - drag
       - collapse.plateau_energy_j
+      - collapse.min_energy_ratio
       - collapse.density_slope
       - collapse.density_width_cm
       - accelerometer.full_scale_g

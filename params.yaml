@@ -158,6 +158,7 @@ collapse:
   density_width_cm: 3.8
   plateau_energy_j: 0.5    # rho_g^(1/2) t_stop is compared above this K_i
   tip_slope: 1.0           # cones sharper than this get a tip term in the shape collapse
+  min_energy_ratio: 2.0    # eq. 3/4 are fitted only where the largest K_i is at least this times the smallest
 
 figures:
   trajectory_height_cm: 90  # figure 4 (a, b): the cones' drops from this release height

@@ -42,6 +42,7 @@ class CollapseConfig:
     density_width_cm: float = bounded(3.8, gt=0.0)
     plateau_energy_j: float = bounded(0.5, ge=0.0)  # t_stop is compared above this K_i
     tip_slope: float = bounded(1.0, ge=0.0)  # cones sharper than this carry a tip term
+    min_energy_ratio: float = bounded(2.0, ge=1.0)  # a stopping-law fit needs K_i spanning this
 
 
 def z_stop_law(k_i: np.ndarray, b: float, f: float, m: float, g: float) -> np.ndarray:
@@ -238,7 +239,7 @@ def collapse_campaign(
     for (target, slope, width), rows in events.groupby(["target", "slope", "width_cm"]):
         m = float(rows["mass_kg"].iloc[0])
         k_i = rows["K_i_J"].to_numpy()
-        if np.unique(np.round(k_i, 3)).size < 3:
+        if np.unique(np.round(k_i, 3)).size < 3 or k_i.max() < config.min_energy_ratio * k_i.min():
             continue
         row = {"group": group_label(target, slope, width), "runs": len(rows)}
         for name, law, column in (

@@ -22,6 +22,7 @@ import yaml
 
 from . import params as params_module
 from .outputs import atomic_path
+from .validation import FROM_CM
 
 
 class ManuscriptError(RuntimeError):
@@ -47,6 +48,10 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
     return {
         "NRuns": str(len(runs)),
         "NIntruders": str(runs.groupby(["slope", "width_cm"]).ngroups),
+        "NHeights": str(runs["release_height_cm"].nunique()),
+        "NRepeats": str(
+            int(runs["series"].str.split("+").apply(lambda s: "repeatability" in s).sum())
+        ),
         "SlopeList": _list(sorted(runs["slope"].unique())),
         "WidthList": _list(sorted(runs["width_cm"].unique())),
         "HeightMin": f"{runs['release_height_cm'].min():g}",
@@ -75,6 +80,7 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
         "HSmoothingCm": f"{config.drag.h_smoothing_cm:g}",
         "DzCm": f"{config.drag.dz_cm:g}",
         "PlateauEnergy": f"{config.collapse.plateau_energy_j:g}",
+        "MinEnergyRatio": f"{config.collapse.min_energy_ratio:g}",
         "AccelRangeG": f"{config.accelerometer.full_scale_g:g}",
         "AccelBandwidthHz": f"{config.accelerometer.bandwidth_hz:g}",
         "AccelRateHz": f"{config.accelerometer.sample_rate_hz:g}",
@@ -116,6 +122,7 @@ def validation_values(validation: dict) -> dict[str, str]:
     """Tracking and stop errors against the truth of the virtual experiment."""
     track, stops = validation["tracking"], validation["stops"]
     return {
+        "ValidationFromCm": f"{FROM_CM:g}",
         "TrackRmsMedianPx": _number(track["rms_px_median"], 3),
         "TrackRmsMaxPx": _number(track["rms_px_max"], 3),
         "TrackBiasMaxPx": _number(track["abs_bias_px_max"], 2),
@@ -144,6 +151,7 @@ def collapse_values(collapse: dict, validation: dict, fits: pd.DataFrame) -> dic
         "TrueShapeHSpreadScaled": _percent(true["shape_1_plus_s2"]["true"]["h_spread_1_plus_s2"]),
         "TrueShapeHSpreadTip": _percent(true["shape_1_plus_s2"]["true"]["h_spread_with_tip"]),
         "TrueShapeSpreadScaled": _percent(true["shape_1_plus_s2"]["true"]["spread_1_plus_s2"]),
+        "TrueShapeSpreadTip": _percent(true["shape_1_plus_s2"]["true"]["spread_with_tip"]),
         "ShapeRangeLo": _number(shape["range_cm"][0], 1),
         "ShapeRangeHi": _number(shape["range_cm"][1], 1),
         "WidthSpreadRaw": _percent(width["spread_unscaled"]),
@@ -172,6 +180,21 @@ def collapse_values(collapse: dict, validation: dict, fits: pd.DataFrame) -> dic
             "EqFourRmsPct": _percent(row["eq4_rms_rel"], 1),
         }
     return out
+
+
+def flat_drag_values(tips: pd.DataFrame, config) -> dict[str, str]:
+    """h of the flat intruder in the shape family's target: recovered (slope of int h dz) and the
+    model's C rho_g w^2 it was built with (kg/m)."""
+    flat = tips[np.isclose(tips["slope"], 0.0)]
+    rho = 1000.0 * config.targets[config.collapse.shape_target].grain_density_g_cm3
+    width = config.collapse.shape_width_cm / 100.0
+    label = config.collapse.shape_target.capitalize()
+    return {
+        f"HPlateauFlat{label}": _number(float(flat["h_plateau_kg_m"].iloc[0]), 2)
+        if not flat.empty
+        else "--",
+        f"TrueHFlat{label}": _number(config.physics.drag_coefficient * rho * width**2, 2),
+    }
 
 
 def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
@@ -275,6 +298,7 @@ def collect_values(
             pd.read_csv(Path(collapse_dir) / "fits.csv"),
         )
         | plateau_values(runs, summary, config)
+        | flat_drag_values(pd.read_csv(Path(collapse_dir) / "tip.csv"), config)
         | numerics_values(metrics["numerics"])
     )
 

@@ -21,6 +21,10 @@ from .collapse import CollapseConfig, scaled_spread, shape_collapse
 from .drag import group_label
 from .outputs import atomic_path
 
+#: Depth (cm) from which int h dz is compared with the truth: above it the curve is a few grams
+#: and any relative error is large (see the cones' tip in the injection-recovery test).
+FROM_CM = 1.0
+
 
 def track_errors(tracks_dir: Path, truth_dir: Path, runs: pd.Series) -> pd.DataFrame:
     """RMS and largest error (px) of every run's tracked marker row against the rendered truth,
@@ -157,7 +161,7 @@ def validate(
     drag_dir: str | Path,
     metrics_path: str | Path,
     config: CollapseConfig,
-    from_cm: float = 1.0,
+    from_cm: float = FROM_CM,
 ) -> dict:
     """Write the validation metrics (JSON) and return them."""
     raw_dir, truth_dir, drag_dir = Path(raw_dir), Path(truth_dir), Path(drag_dir)

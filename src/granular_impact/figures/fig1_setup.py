@@ -56,18 +56,18 @@ def draw_collision(ax: Axes, slope: float = 1.0) -> None:
     )
     normal = np.array([slope, -1.0]) / np.hypot(slope, 1.0)
     contact = np.array([0.5 * half, 0.5 * tip])
-    chain_center = contact + 0.55 * normal
+    chain_center = contact + 0.45 * normal
     angle = np.degrees(np.arctan2(normal[1], normal[0]))
-    ax.add_patch(Ellipse(chain_center, 1.0, 0.32, angle=angle, color="tab:orange", alpha=0.8))
+    ax.add_patch(Ellipse(chain_center, 0.9, 0.3, angle=angle, color="tab:orange", alpha=0.8))
     for k in range(4):
-        ax.add_patch(Circle(contact + (0.15 + 0.25 * k) * normal, 0.1, fill=False, lw=0.5))
+        ax.add_patch(Circle(contact + (0.12 + 0.22 * k) * normal, 0.1, fill=False, lw=0.5))
     _arrow(ax, contact, contact + 0.7 * normal, color="black")
     ax.text(*(contact + 0.8 * normal + [0.05, 0.0]), r"$\hat n$")
     _arrow(ax, (-0.45, tip + 0.2), (-0.45, tip - 0.6), color="tab:red")
     ax.text(-0.4, tip - 0.55, r"$\vec v$", color="tab:red")
     ax.plot([contact[0], contact[0]], [contact[1], contact[1] - 0.6], color="black", lw=0.6, ls=":")
     ax.text(contact[0] + 0.08, contact[1] - 0.3, r"$\theta$")
-    ax.set(xlim=(-1.2, 1.8), ylim=(-0.9, tip + 0.8), aspect="equal")
+    ax.set(xlim=(-1.2, 1.9), ylim=(-0.8, tip + 0.8), aspect="equal")
     ax.axis("off")
 
 

@@ -76,7 +76,11 @@ def draw(
         ax.legend(frameon=False, loc="lower right" if ax is ax_zs else "lower left")
     ax_z.set_title(f"{target}, $w$={width:g} cm, drops from {height_cm:g} cm", fontsize=7)
     for ax, letter in zip(axes.ravel(), "abcd", strict=True):
-        panel_label(ax, letter, "upper right" if letter in "bd" else "upper left")
+        panel_label(
+            ax,
+            letter,
+            {"a": "lower left", "b": "upper right", "c": "upper left", "d": "upper right"}[letter],
+        )
     slope_colorbar(fig, axes, norm)
     return fig
 

@@ -62,7 +62,7 @@ def draw(
         fontsize=7,
     )
     for ax, letter in zip(axes[:, 0], "abc", strict=True):
-        panel_label(ax, letter, "upper left" if letter == "a" else "lower right")
+        panel_label(ax, letter, "lower right")
     return fig
 
 

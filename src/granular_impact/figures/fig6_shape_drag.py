@@ -39,7 +39,7 @@ def draw(
         ax_tip.plot(z, y * tip_factor(s, row["h_side_kg_m"], row["h_tip_kg_m"]), color=color)
     ax_raw.set_ylabel(r"$\int h\,dz$ (kg)")
     ax_scaled.set_ylabel(r"$(1+s^2)\int h\,dz$ (kg)")
-    ax_tip.set_ylabel(r"tip-corrected (kg)")
+    ax_tip.set_ylabel(r"$\frac{1+s^2}{1+h_{tip}/h_{side}}\int h\,dz$ (kg)")
     ax_tip.set_xlabel("$z$ (cm)")
     ax_raw.set_title(f"{target}, $w$={width_cm:g} cm", fontsize=7)
     for ax, letter in zip(axes[:, 0], "abc", strict=True):

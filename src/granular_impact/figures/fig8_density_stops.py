@@ -50,7 +50,7 @@ def draw(family: pd.DataFrame, plateau_energy_j: float) -> Figure:
     ax_tr.set_ylabel(r"$\rho_g^{1/2}\,t_{stop}$ (s g$^{1/2}$ cm$^{-3/2}$)")
     ax_zr.legend(frameon=False, loc="lower right")
     for ax, letter in zip(axes.ravel(), "abcd", strict=True):
-        panel_label(ax, letter)
+        panel_label(ax, letter, "upper left" if letter in "ab" else "upper right")
     return fig
 
 
