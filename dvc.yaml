@@ -127,6 +127,59 @@ stages:
     metrics:
       - metrics/validation.json:
           cache: false
+  numerics:
+    cmd: >-
+      mkdir -p reports/notebooks metrics &&
+      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/numerics.ipynb reports/notebooks/numerics.ipynb
+    deps:
+      - notebooks/numerics.ipynb
+      - data/raw/runs.csv
+      - data/raw/videos
+      - data/tracks
+      - data/truth
+      - src/granular_impact/accelerometer.py
+      - src/granular_impact/camera.py
+      - src/granular_impact/campaign.py
+      - src/granular_impact/chain_accuracy.py
+      - src/granular_impact/collapse.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/geometry.py
+      - src/granular_impact/kinematics.py
+      - src/granular_impact/numerics.py
+      - src/granular_impact/numerics_report.py
+      - src/granular_impact/outputs.py
+      - src/granular_impact/parallel.py
+      - src/granular_impact/params.py
+      - src/granular_impact/photron.py
+      - src/granular_impact/physics.py
+      - src/granular_impact/settings.py
+      - src/granular_impact/stability.py
+      - src/granular_impact/synthesis.py
+      - src/granular_impact/tracking.py
+      - src/granular_impact/validation.py
+    params:
+      - numerics
+      - physics
+      - intruder
+      - targets
+      - campaigns
+      - scatter
+      - camera
+      - synthesize.campaign
+      - synthesize.seed
+      - synthesize.fluctuations
+      - synthesize.scatter
+      - smoothing.fit_frames
+      - smoothing.max_gap_frames
+      - smoothing.stop_fit_s
+      - drag
+      - tracking.method
+    outs:
+      - reports/numerics
+    metrics:
+      - metrics/numerics.json:
+          cache: false
   figure_1:
     cmd: >-
       mkdir -p reports/notebooks &&
@@ -373,59 +426,6 @@ stages:
       - paper/values.tex
       - paper/provenance.tex
       - paper/main.pdf
-  numerics:
-    cmd: >-
-      mkdir -p reports/notebooks metrics &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/numerics.ipynb reports/notebooks/numerics.ipynb
-    deps:
-      - notebooks/numerics.ipynb
-      - data/raw/runs.csv
-      - data/raw/videos
-      - data/tracks
-      - data/truth
-      - src/granular_impact/accelerometer.py
-      - src/granular_impact/camera.py
-      - src/granular_impact/campaign.py
-      - src/granular_impact/chain_accuracy.py
-      - src/granular_impact/collapse.py
-      - src/granular_impact/drag.py
-      - src/granular_impact/geometry.py
-      - src/granular_impact/kinematics.py
-      - src/granular_impact/numerics.py
-      - src/granular_impact/numerics_report.py
-      - src/granular_impact/outputs.py
-      - src/granular_impact/parallel.py
-      - src/granular_impact/params.py
-      - src/granular_impact/photron.py
-      - src/granular_impact/physics.py
-      - src/granular_impact/settings.py
-      - src/granular_impact/stability.py
-      - src/granular_impact/synthesis.py
-      - src/granular_impact/tracking.py
-      - src/granular_impact/validation.py
-    params:
-      - numerics
-      - physics
-      - intruder
-      - targets
-      - campaigns
-      - scatter
-      - camera
-      - synthesize.campaign
-      - synthesize.seed
-      - synthesize.fluctuations
-      - synthesize.scatter
-      - smoothing.fit_frames
-      - smoothing.max_gap_frames
-      - smoothing.stop_fit_s
-      - drag
-      - tracking.method
-    outs:
-      - reports/numerics
-    metrics:
-      - metrics/numerics.json:
-          cache: false
 
 # Key curves for `dvc plots show` / `dvc plots diff` between experiments.
 plots:

@@ -31,7 +31,6 @@ SMALL = {
         "runs": ["sand_s0_w3.8_h90_1", "sand_s1_w2.2_h90_1"],
         "groups": ["sand_s0_w3.8"],
         "width_fractions": [0.02, 0.025],
-        "decimations": [1, 2],
         "subsets": 2,
     },
 }

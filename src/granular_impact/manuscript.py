@@ -102,19 +102,20 @@ def drag_values(drag_summary: pd.DataFrame, validation: dict) -> dict[str, str]:
     used = drag_summary[drag_summary["pairs_used"] > 0]
     groups = validation["drag"]
     coverage = {g: d["coverage_2_sigma"] for g, d in groups.items() if d["banded_points"]}
-    errors = [abs(d["median_rel_error"]) for d in groups.values()]
-    worst = min(coverage, key=coverage.get)
+    errors = [abs(d["median_rel_error"]) for d in groups.values()] or [float("nan")]
+    # A campaign of two-drop groups has no error band anywhere: its coverage is not defined.
+    worst = min(coverage, key=coverage.get) if coverage else None
     return {
         "NDragGroups": str(len(used)),
         "PairsUsed": str(int(used["pairs_used"].sum())),
         "PairsDropped": str(int(used["pairs_dropped_ill_conditioned"].sum())),
         "NoPairGroups": str(int((drag_summary["pairs_used"] == 0).sum())),
         "CoverageAll": _percent(validation["drag_coverage_2_sigma_all_groups"]),
-        "CoverageMin": _percent(coverage[worst]),
-        "CoverageMinGroup": worst.replace("_", " "),
+        "CoverageMin": _percent(coverage[worst]) if worst else "--",
+        "CoverageMinGroup": worst.replace("_", " ") if worst else "none",
         "GroupsBelowNinety": str(sum(c < 0.9 for c in coverage.values())),
-        "DragMedianErrorMin": _percent(min(errors), 1),
-        "DragMedianErrorMax": _percent(max(errors), 1),
+        "DragMedianErrorMin": _percent(np.nanmin(errors), 1) if np.isfinite(errors).any() else "--",
+        "DragMedianErrorMax": _percent(np.nanmax(errors), 1) if np.isfinite(errors).any() else "--",
     }
 
 
@@ -169,16 +170,16 @@ def collapse_values(collapse: dict, validation: dict, fits: pd.DataFrame) -> dic
     out["NFitGroups"] = str(len(fitted))
     out["EqFourPinned"] = str(int(fitted["eq4_at_bound"].astype(bool).sum()))
     flat = fitted[fitted["group"].str.match(r"sand_s0_w")]
-    if not flat.empty:
-        row = flat.iloc[0]
-        out |= {
-            "EqThreeB": _number(row["eq3_b_kg_m"], 1),
-            "EqThreeBErr": _number(row["eq3_b_err"], 1),
-            "EqThreeF": _number(row["eq3_f_N"], 2),
-            "EqThreeFErr": _number(row["eq3_f_err"], 2),
-            "EqThreeRmsPct": _percent(row["eq3_rms_rel"], 1),
-            "EqFourRmsPct": _percent(row["eq4_rms_rel"], 1),
-        }
+    # A campaign without that fit (too few energies) prints dashes rather than failing the text.
+    row = flat.iloc[0] if not flat.empty else pd.Series(dtype=float)
+    out |= {
+        "EqThreeB": _number(row.get("eq3_b_kg_m", np.nan), 1),
+        "EqThreeBErr": _number(row.get("eq3_b_err", np.nan), 1),
+        "EqThreeF": _number(row.get("eq3_f_N", np.nan), 2),
+        "EqThreeFErr": _number(row.get("eq3_f_err", np.nan), 2),
+        "EqThreeRmsPct": _percent(row.get("eq3_rms_rel", np.nan), 1),
+        "EqFourRmsPct": _percent(row.get("eq4_rms_rel", np.nan), 1),
+    }
     return out
 
 
@@ -207,8 +208,10 @@ def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[st
         & (both["K_i_J"] > config.collapse.plateau_energy_j)
     ]
     return {
-        f"TstopPlateau{target.capitalize()}Ms": _number(1000 * rows["t_stop_s"].mean(), 1)
-        for target, rows in flat.groupby("target")
+        f"TstopPlateau{target.capitalize()}Ms": _number(
+            1000 * flat.loc[flat["target"] == target, "t_stop_s"].mean(), 1
+        )
+        for target in config.targets
     }
 
 
