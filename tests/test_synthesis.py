@@ -60,7 +60,8 @@ def test_runs_table(small_campaign: dict[str, Path], repo_params: params.Params)
 def test_only_the_accelerometer_run_has_a_record(small_campaign: dict[str, Path]) -> None:
     files = sorted(p.name for p in (small_campaign["raw"] / "accel").iterdir())
     assert files == ["couscous_s2.1_w3.8_h40_1.csv"]
-    assert pd.isna(_runs(small_campaign)["accelerometer"]).sum() == 5
+    runs = _runs(small_campaign)
+    assert pd.isna(runs["accelerometer"]).sum() == len(runs) - 1
 
 
 def test_videos_load_with_pymraw_and_match_the_truth(
@@ -119,7 +120,9 @@ def test_calibration(small_campaign: dict[str, Path]) -> None:
 
 def test_true_models(small_campaign: dict[str, Path], repo_params: params.Params) -> None:
     models = sorted(p.stem for p in (small_campaign["truth"] / "models").iterdir())
-    assert models == ["couscous_s0_w3.8", "couscous_s2.1_w3.8", "sand_s0_w3.8", "sand_s2.1_w3.8"]
+    runs = _runs(small_campaign)
+    groups = {f"{r.target}_s{r.slope:g}_w{r.width_cm:g}" for r in runs.itertuples()}
+    assert models == sorted(groups), "one true model per intruder and target that was run"
     flat = pd.read_csv(small_campaign["truth"] / "models" / "sand_s0_w3.8.csv")
     ph = repo_params.physics
     expected = ph.drag_coefficient * 2100 * 0.038**2
