@@ -136,6 +136,9 @@ def _latex(text: str) -> str:
         "}": r"\}",
         "^": r"\^{}",
         "~": r"\~{}",
+        "<": r"$<$",  # OT1 text fonts print < > | as other glyphs
+        ">": r"$>$",
+        "|": r"$|$",
     }
     return "".join(table.get(c, c) for c in text)
 
