@@ -42,6 +42,7 @@ stages:
       - src/granular_impact/outputs.py
       - src/granular_impact/parallel.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
       - src/granular_impact/photron.py
       - src/granular_impact/tracking.py
@@ -61,6 +62,7 @@ stages:
       - src/granular_impact/kinematics.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - smoothing
@@ -79,6 +81,7 @@ stages:
       - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - drag
@@ -95,8 +98,10 @@ stages:
       - data/kinematics
       - data/drag
       - src/granular_impact/collapse.py
+      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - collapse
@@ -118,8 +123,11 @@ stages:
       - data/kinematics
       - data/drag
       - src/granular_impact/collapse.py
+      - src/granular_impact/drag.py
+      - src/granular_impact/outputs.py
       - src/granular_impact/validation.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - collapse

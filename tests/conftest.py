@@ -1,7 +1,10 @@
-"""Shared fixtures: the repository's params and a small campaign synthesised once per session."""
+"""Shared fixtures: the repository's params, a small campaign synthesised once per session, and a
+small copy of the repository built by ``dvc repro``."""
 
 from __future__ import annotations
 
+import hashlib
+import os
 import shutil
 import subprocess
 import sys
@@ -11,9 +14,19 @@ import papermill
 import pytest
 import yaml
 
+import granular_impact
 from granular_impact import params
 
 ROOT = Path(__file__).resolve().parents[1]
+if Path(granular_impact.__file__).resolve().parents[1] != ROOT / "src":
+    # An editable install of another checkout would test that checkout's code instead.
+    raise ImportError(
+        f"granular_impact is imported from {granular_impact.__file__}, not from {ROOT / 'src'}; "
+        "run scripts/test.sh or put src on PYTHONPATH"
+    )
+DVC = str(Path(sys.executable).with_name("dvc"))
+#: What scripts/rebuild.sh sets for reproducible PDFs.
+REBUILD_ENV = {**os.environ, "SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1"}
 
 
 @pytest.fixture(scope="session")
@@ -60,3 +73,63 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
         text=True,
         check=False,
     )
+
+
+def copy_repository(dest: Path, campaign: str = "small") -> Path:
+    """The repository's own files (no data, no DVC cache) in a fresh git repository at ``dest``,
+    with ``synthesize.campaign`` set to ``campaign``."""
+    listed = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT,
+        capture_output=True,
+        check=True,
+    ).stdout.decode()
+    for name in filter(None, listed.split("\0")):
+        if (ROOT / name).is_file():  # a file deleted but not yet staged is still listed
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, dest / name)
+    write_params(dest / "params.yaml", synthesize={"campaign": campaign})
+    for command in (["init", "-q"], ["add", "-A"]):
+        subprocess.run(["git", *command], cwd=dest, check=True)
+    return dest
+
+
+def dvc(repo: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+    """``dvc ARGS`` in ``repo`` with the environment scripts/rebuild.sh sets."""
+    done = subprocess.run(
+        [DVC, *args],
+        cwd=repo,
+        env=REBUILD_ENV,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if check and done.returncode != 0:
+        raise AssertionError(f"dvc {' '.join(args)} failed:\n{done.stdout}\n{done.stderr}")
+    return done
+
+
+def outputs_digest(repo: Path) -> dict[str, str]:
+    """sha256 of every file of every output recorded in ``repo/dvc.lock``, by path."""
+    lock = yaml.safe_load((repo / "dvc.lock").read_text())
+    digests = {}
+    for stage in lock["stages"].values():
+        for out in stage.get("outs", []):
+            path = repo / out["path"]
+            for file in sorted(path.rglob("*")) if path.is_dir() else [path]:
+                if file.is_file():
+                    digests[str(file.relative_to(repo))] = hashlib.sha256(
+                        file.read_bytes()
+                    ).hexdigest()
+    return digests
+
+
+@pytest.fixture(scope="session")
+def built_repo(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A copy of the repository on the small campaign, every stage built by ``dvc repro``.
+
+    Tests that change it work on a copy (``shutil.copytree(built_repo, ..., symlinks=True)``).
+    """
+    repo = copy_repository(tmp_path_factory.mktemp("built"))
+    dvc(repo, "repro")
+    return repo

@@ -1,56 +1,74 @@
-"""A stage killed mid-way leaves nothing a later stage could take for whole, and a re-run
-gives the same bytes as an uninterrupted run."""
+"""A pipeline interrupted mid-stage leaves nothing a later stage could take for whole, and the
+next ``dvc repro`` completes with the same bytes as an uninterrupted build.
+
+The interruption reaches the whole process group, as Ctrl-C (SIGINT) in a terminal or a killed
+job (SIGKILL) does: dvc, papermill and what they started.
+"""
 
 from __future__ import annotations
 
 import hashlib
+import json
+import os
+import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 
-SCRIPT = """
-import sys
-from granular_impact.tracking import TrackerSettings, track_campaign
-track_campaign(sys.argv[1], sys.argv[2], TrackerSettings(), workers=1)
-"""
+from .conftest import DVC, REBUILD_ENV, dvc, outputs_digest
 
 
 def _digest(folder: Path) -> dict[str, str]:
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.iterdir())}
 
 
-def _start(raw: Path, out: Path) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-c", SCRIPT, str(raw), str(out)],
+def _interrupt_tracking(repo: Path, sig: signal.Signals) -> None:
+    """Start the track stage and send ``sig`` once some of its runs are written, not all."""
+    process = subprocess.Popen(
+        [DVC, "repro", "--force", "--single-item", "track"],
+        cwd=repo,
+        env=REBUILD_ENV,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        start_new_session=True,
     )
-
-
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
-def test_killed_tracking_leaves_no_partial_output(small_campaign, tmp_path: Path, sig) -> None:
-    reference = tmp_path / "reference"
-    assert (
-        subprocess.run(
-            [sys.executable, "-c", SCRIPT, str(small_campaign["raw"]), str(reference)], check=False
-        ).returncode
-        == 0
-    )
-    out = tmp_path / "tracks"
-    process = _start(small_campaign["raw"], out)
-    staging = tmp_path / ".tracks.partial"
-    deadline = time.monotonic() + 60
+    staging = repo / "data" / ".tracks.partial"
+    deadline = time.monotonic() + 120
     while not any(staging.glob("*.csv")) and time.monotonic() < deadline:
-        time.sleep(0.02)  # kill it once some runs are written, before all are
-    process.send_signal(sig)
-    process.wait(timeout=60)
-    assert process.returncode != 0
-    assert not out.exists(), "an interrupted stage must not leave its output folder"
-    rerun = _start(small_campaign["raw"], out)
-    assert rerun.wait(timeout=120) == 0
-    assert _digest(out) == _digest(reference)
-    assert not staging.exists()
+        time.sleep(0.01)
+    assert process.poll() is None, "the stage ended before it could be interrupted"
+    started = psutil.Process(process.pid).children(recursive=True)  # the kernel and its workers
+    os.killpg(process.pid, sig)
+    assert process.wait(timeout=60) != 0
+    # The kernel runs in its own session: it must notice that papermill is gone and stop, with
+    # its workers, rather than finish the stage behind dvc's back.
+    _, alive = psutil.wait_procs(started, timeout=30)
+    assert not alive, f"processes outlived the interruption: {alive}"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_interrupted_stage_then_repro(built_repo: Path, tmp_path: Path, sig) -> None:
+    repo = tmp_path / "repo"
+    shutil.copytree(built_repo, repo, symlinks=True)
+    _interrupt_tracking(repo, sig)
+    tracks = repo / "data" / "tracks"
+    if tracks.exists():
+        # Killed papermill leaves the kernel up to a second before it notices; it may finish the
+        # stage in that time, and then only a whole output may appear.
+        assert sig == signal.SIGKILL, "an interrupted stage left its output folder"
+        assert _digest(tracks) == _digest(built_repo / "data" / "tracks"), "a partial output"
+    else:
+        status = json.loads(dvc(repo, "status", "--json").stdout)
+        assert "track" in status, "dvc must not take the interrupted stage for up to date"
+    # A plain repro would restore the tracks from the cache; forced, the stage really runs again
+    # over whatever the interruption left, and must give the bytes the lock records.
+    done = dvc(repo, "repro", "--force", "--single-item", "track")
+    assert "Running stage 'track'" in done.stdout
+    assert json.loads(dvc(repo, "status", "--json").stdout) == {}
+    assert outputs_digest(repo) == outputs_digest(built_repo)
+    assert (repo / "dvc.lock").read_bytes() == (built_repo / "dvc.lock").read_bytes()
+    assert not list((repo / "data").glob(".*.partial")), "staging left after the re-run"

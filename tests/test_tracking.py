@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from granular_impact import bounds, camera, params, photron
+from granular_impact.runs import RunsError
 from granular_impact.tracking import (
     TRACK_COLUMNS,
     Roi,
@@ -170,7 +171,7 @@ def test_campaign_refuses_a_missing_video(small_campaign, tmp_path: Path) -> Non
     assert not (tmp_path / "tracks").exists(), "no half-written output"
     runs = pd.read_csv(raw / "runs.csv").drop(columns="cm_per_px")
     runs.to_csv(raw / "runs.csv", index=False)
-    with pytest.raises(TrackingError, match="missing column.*cm_per_px"):
+    with pytest.raises(RunsError, match="missing column.*cm_per_px"):
         track_campaign(raw, tmp_path / "tracks", TrackerSettings(), workers=1)
 
 

@@ -8,6 +8,30 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import params
+from .drag import DragConfig
+from .kinematics import SmoothingConfig
+from .tracking import TrackerSettings
+
+#: Numeric options and the params.yaml key whose bounds they must meet (None: finite only).
+_OPTION_BOUNDS: dict[str, tuple[type, str] | None] = {
+    "cm_per_px": (params.CameraConfig, "cm_per_px"),
+    "lost_correlation": (TrackerSettings, "lost_correlation"),
+    "mass_kg": (params.IntruderConfig, "mass_kg"),
+    "slope": (params.SeriesConfig, "slopes"),
+    "contact_cm": None,
+    "width_fraction": (SmoothingConfig, "width_fraction"),
+    "g": (params.PhysicsConfig, "g_m_s2"),
+    "kp_cutoff": (DragConfig, "kp_cutoff"),
+}
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """Refuse a numeric option out of the range its params.yaml key allows, before any work."""
+    for dest, bound in _OPTION_BOUNDS.items():
+        value = getattr(args, dest, None)
+        if value is not None:
+            option = "--" + dest.replace("_", "-")
+            params.check_number(value, option, *(bound or ()))
 
 
 def _check_params(args: argparse.Namespace) -> None:
@@ -25,7 +49,7 @@ def _synthesize(args: argparse.Namespace) -> None:
 
 def _track(args: argparse.Namespace) -> None:
     from .outputs import write_csv
-    from .tracking import Roi, TrackerSettings, track_video
+    from .tracking import Roi, track_video
 
     roi = Roi.parse(args.roi) if args.roi else None
     settings = TrackerSettings(lost_correlation=args.lost_correlation)
@@ -38,7 +62,7 @@ def _track(args: argparse.Namespace) -> None:
 def _kinematics(args: argparse.Namespace) -> None:
     import pandas as pd
 
-    from .kinematics import SmoothingConfig, kinematics
+    from .kinematics import kinematics
     from .outputs import write_csv
 
     config = SmoothingConfig(width_fraction=args.width_fraction)
@@ -54,7 +78,7 @@ def _kinematics(args: argparse.Namespace) -> None:
 def _drag(args: argparse.Namespace) -> None:
     import pandas as pd
 
-    from .drag import DragConfig, pair_runs
+    from .drag import pair_runs
     from .outputs import write_csv
 
     events = pd.concat([pd.read_csv(p) for p in args.events]).set_index("run")
@@ -171,6 +195,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; a refused input prints one line naming the file or key and exits 2."""
     args = build_parser().parse_args(argv)
     try:
+        _check_options(args)
         args.func(args)
     except (ValueError, FileNotFoundError, KeyError) as err:  # every refusal here is one
         print(f"granular-impact {args.command}: error: {err}", file=sys.stderr)

@@ -13,7 +13,6 @@ is given beside it.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,7 +21,8 @@ import pandas as pd
 from scipy.optimize import curve_fit
 
 from .drag import group_label
-from .outputs import atomic_path, staged_directory, write_csv
+from .outputs import staged_directory, write_csv, write_metrics
+from .runs import read_runs
 from .settings import bounded
 
 
@@ -42,6 +42,14 @@ class CollapseConfig:
     density_width_cm: float = bounded(3.8, gt=0.0)
     plateau_energy_j: float = bounded(0.5, ge=0.0)  # t_stop is compared above this K_i
     tip_slope: float = bounded(1.0, ge=0.0)  # cones sharper than this carry a tip term
+
+
+#: Columns of fits.csv (a ``<law>_note`` column is added when a fit fails).
+FIT_COLUMNS = ["group", "runs"] + [
+    f"{law}_{key}"
+    for law in ("eq3", "eq4")
+    for key in ("b_kg_m", "b_err", "f_N", "f_err", "rms_rel", "at_bound")
+]
 
 
 def z_stop_law(k_i: np.ndarray, b: float, f: float, m: float, g: float) -> np.ndarray:
@@ -99,6 +107,9 @@ def spread(
 
 
 def _common_range(curves: list[tuple[np.ndarray, np.ndarray]], lo: float) -> tuple[float, float]:
+    """Depths every curve covers, from ``lo`` on; NaN for a family absent from the campaign."""
+    if not curves:
+        return float("nan"), float("nan")
     return max([lo] + [float(c[0][0]) for c in curves]), min(float(c[0][-1]) for c in curves)
 
 
@@ -206,7 +217,8 @@ def collapse_campaign(
     g: float,
 ) -> dict:
     """All fits and collapses; tables to ``out_dir``, numbers to the JSON ``metrics_path``."""
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    columns = ("target", "slope", "width_cm", "mass_kg", "grain_density_g_cm3")
+    runs = read_runs(Path(raw_dir) / "runs.csv", columns)
     events = runs.merge(pd.read_csv(Path(kin_dir) / "summary.csv"), on="run")
     events = events[events["stopped"]]
     drag_dir = Path(drag_dir)
@@ -267,8 +279,8 @@ def collapse_campaign(
         "fits": {row["group"]: {k: v for k, v in row.items() if k != "group"} for row in fits},
     }
     with staged_directory(out_dir) as out:
-        write_csv(pd.DataFrame(fits), out / "fits.csv")
+        table = pd.DataFrame(fits) if fits else pd.DataFrame(columns=FIT_COLUMNS)
+        write_csv(table, out / "fits.csv")
         write_csv(tip_table, out / "tip.csv")
-    with atomic_path(metrics_path) as tmp:
-        tmp.write_text(json.dumps(metrics, indent=2, sort_keys=True, default=float) + "\n")
+    write_metrics(metrics, metrics_path)
     return metrics

@@ -17,6 +17,7 @@ import pandas as pd
 from scipy.ndimage import gaussian_filter1d
 
 from .outputs import staged_directory, write_csv
+from .runs import read_runs
 from .settings import bounded
 
 
@@ -134,7 +135,7 @@ def drag_campaign(
     raw_dir: str | Path, kin_dir: str | Path, out_dir: str | Path, config: DragConfig
 ) -> pd.DataFrame:
     """int h dz and h(z) for every intruder and target with at least two runs."""
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    runs = read_runs(Path(raw_dir) / "runs.csv", ("target", "slope", "width_cm", "mass_kg"))
     summary = pd.read_csv(Path(kin_dir) / "summary.csv").set_index("run")
     rows = []
     with staged_directory(out_dir) as out:

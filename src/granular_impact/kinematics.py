@@ -23,6 +23,7 @@ from scipy.optimize import minimize_scalar
 from tqdm.auto import tqdm
 
 from .outputs import staged_directory, write_csv
+from .runs import read_runs
 from .settings import bounded
 
 
@@ -249,6 +250,8 @@ def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
         track = pd.read_csv(path)
     except FileNotFoundError:
         raise KinematicsError(f"{path}: no such track") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as err:
+        raise KinematicsError(f"{path}: not a readable CSV track ({err})") from None
     missing = [c for c in ("t_s", "z_cm", "quality") if c not in track.columns]
     if missing:
         raise KinematicsError(f"{path}: missing column(s) {', '.join(missing)}")
@@ -325,7 +328,9 @@ def kinematics_campaign(
 ) -> pd.DataFrame:
     """Kinematics of every run of ``raw_dir/runs.csv`` from its track; summary per run."""
     raw_dir, tracks_dir = Path(raw_dir), Path(tracks_dir)
-    runs = _read_runs(raw_dir / "runs.csv")
+    runs = read_runs(raw_dir / "runs.csv", ("mass_kg", "slope", "cm_per_px"))
+    if "contact_row_px" not in runs.columns:  # optional: the impact is then found in the track
+        runs["contact_row_px"] = np.nan
     rows = []
     with staged_directory(out_dir) as out:
         for run in tqdm(runs.itertuples(), total=len(runs), desc="kinematics", unit="run"):
@@ -340,24 +345,3 @@ def kinematics_campaign(
         table = pd.DataFrame(rows)
         write_csv(table, out / "summary.csv")
     return table
-
-
-def _read_runs(path: Path) -> pd.DataFrame:
-    """The columns of runs.csv kinematics needs, checked; ``contact_row_px`` may be empty."""
-    if not path.exists():
-        raise KinematicsError(f"{path}: no runs table")
-    runs = pd.read_csv(path)
-    if "contact_row_px" not in runs.columns:
-        runs["contact_row_px"] = np.nan
-    for column in ("run", "mass_kg", "slope", "cm_per_px"):
-        if column not in runs.columns:
-            raise KinematicsError(f"{path}: missing column {column}")
-    for column in ("mass_kg", "cm_per_px"):
-        values = pd.to_numeric(runs[column], errors="coerce")
-        bad = runs.loc[~(values > 0), "run"]
-        if len(bad):
-            raise KinematicsError(
-                f"{path}: run {bad.iloc[0]!r} has a bad {column} "
-                f"({runs.loc[bad.index[0], column]!r}); it must be > 0"
-            )
-    return runs

@@ -8,6 +8,8 @@ leaves either the previous complete output or nothing.
 from __future__ import annotations
 
 import contextlib
+import json
+import math
 import os
 import shutil
 from collections.abc import Iterator
@@ -33,6 +35,24 @@ def write_csv(frame: pd.DataFrame, path: str | Path, float_format: str = "%.10g"
     """Deterministic CSV (fixed float format, no index), written atomically."""
     with atomic_path(path) as tmp:
         frame.to_csv(tmp, index=False, float_format=float_format, lineterminator="\n")
+
+
+def write_metrics(metrics: dict, path: str | Path) -> None:
+    """Metrics as sorted JSON, written atomically; a number that cannot be given (NaN) is null."""
+    text = json.dumps(_finite_or_null(metrics), indent=2, sort_keys=True, default=float)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text + "\n")
+
+
+def _finite_or_null(value: object) -> object:
+    # NaN is not JSON: strict readers (jq, browsers) refuse the whole file over one of them.
+    if isinstance(value, dict):
+        return {k: _finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite_or_null(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 @contextlib.contextmanager

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -34,7 +35,9 @@ def map_runs(
     """``[func(item) for item in items]`` in parallel, in order, with a progress bar.
 
     Locally the work goes to ``workers`` processes (Dask's multiprocessing scheduler, nothing to
-    start); with ``scheduler_address`` it goes to that running Dask cluster.
+    start), started the platform's way (fork on Linux): Dask's own choice, spawn, re-imports
+    numpy, scipy and pandas in every worker, 1.5-3 s, as long as tracking a whole campaign takes
+    on one core. With ``scheduler_address`` it goes to that running Dask cluster.
     """
     tasks = [dask.delayed(func, pure=False)(item) for item in items]
     with tqdm(total=len(tasks), desc=desc, unit="run") as bar:
@@ -48,5 +51,6 @@ def map_runs(
                 return client.gather(futures)
         keys = {task.key for task in tasks}
         scheduler = "sync" if workers == 1 or len(tasks) < 2 else "processes"
-        with _TqdmCallback(bar, keys):
+        start_method = {"multiprocessing.context": multiprocessing.get_start_method()}
+        with _TqdmCallback(bar, keys), dask.config.set(start_method):
             return list(dask.compute(*tasks, scheduler=scheduler, num_workers=workers))

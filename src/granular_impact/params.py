@@ -168,6 +168,18 @@ def load(path: str | Path = DEFAULT_PATH) -> Params:
     return params
 
 
+def check_number(value: float, key: str, section: type | None = None, name: str = "") -> float:
+    """``value`` checked as params.yaml checks ``section.name``: a finite number within its bounds.
+
+    For numbers given elsewhere (command-line options); the message names ``key``.
+    """
+    number = _scalar(float, value, key)
+    if section is not None:
+        meta = next(f.metadata for f in dataclasses.fields(section) if f.name == name)
+        _check_bounds(meta, number, key)
+    return number
+
+
 def _check_references(params: Params) -> None:
     if params.synthesize.campaign not in params.campaigns:
         raise ParamsError(

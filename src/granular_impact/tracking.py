@@ -29,6 +29,7 @@ from scipy import fft as sp_fft
 from .outputs import staged_directory, write_csv
 from .parallel import map_runs
 from .photron import Video
+from .runs import read_runs
 from .settings import bounded
 
 #: Rows kept beyond the outermost marker edge in the template window: covers the optical blur.
@@ -374,26 +375,6 @@ def _track_run(job: tuple[str, Path, float], settings: TrackerSettings, out_dir:
     }
 
 
-def read_runs(raw_dir: Path) -> pd.DataFrame:
-    """``runs.csv`` of a raw folder, checked for the columns tracking needs."""
-    path = raw_dir / "runs.csv"
-    if not path.exists():
-        raise TrackingError(f"{path}: no runs table")
-    runs = pd.read_csv(path)
-    missing = [c for c in ("run", "video", "cm_per_px") if c not in runs.columns]
-    if missing:
-        raise TrackingError(f"{path}: missing column(s) {', '.join(missing)}")
-    bad = runs[~(pd.to_numeric(runs["cm_per_px"], errors="coerce") > 0)]
-    if len(bad):
-        raise TrackingError(
-            f"{path}: run {bad['run'].iloc[0]!r} has cm_per_px "
-            f"{bad['cm_per_px'].iloc[0]!r}; it must be a number > 0"
-        )
-    if not runs["run"].is_unique:
-        raise TrackingError(f"{path}: run ids are not unique")
-    return runs
-
-
 def track_campaign(
     raw_dir: str | Path,
     tracks_dir: str | Path,
@@ -403,7 +384,7 @@ def track_campaign(
 ) -> pd.DataFrame:
     """Track every video of ``raw_dir/runs.csv``; the folder appears complete or not at all."""
     raw_dir = Path(raw_dir)
-    runs = read_runs(raw_dir)
+    runs = read_runs(raw_dir / "runs.csv", ("video", "cm_per_px"))
     jobs = [(r.run, raw_dir / r.video, float(r.cm_per_px)) for r in runs.itertuples()]
     for run_id, video, _ in jobs:
         if not video.exists():

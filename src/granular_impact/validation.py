@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +17,8 @@ import pandas as pd
 
 from .collapse import CollapseConfig, scaled_spread, shape_collapse
 from .drag import group_label
-from .outputs import atomic_path
+from .outputs import write_metrics
+from .runs import read_runs
 
 
 def stop_errors(
@@ -122,7 +122,8 @@ def validate(
 ) -> dict:
     """Write the validation metrics (JSON) and return them."""
     raw_dir, truth_dir, drag_dir = Path(raw_dir), Path(truth_dir), Path(drag_dir)
-    runs = pd.read_csv(raw_dir / "runs.csv")
+    columns = ("target", "slope", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
+    runs = read_runs(raw_dir / "runs.csv", columns)
     stops = stop_errors(
         pd.read_csv(Path(kin_dir) / "summary.csv"),
         pd.read_csv(truth_dir / "runs.csv"),
@@ -148,6 +149,5 @@ def validate(
         "drag": drag,
         "collapse": collapse_side_by_side(drag_dir, truth_dir / "models", runs, config),
     }
-    with atomic_path(metrics_path) as tmp:
-        tmp.write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    write_metrics(metrics, metrics_path)
     return metrics

@@ -1,0 +1,111 @@
+"""Synthesis and tracking of a campaign 4 times the paper's, against the paper campaign.
+
+Usage: python benchmarks/scale.py [params.yaml] [--factor 4]
+
+The large campaign repeats every run of the paper campaign ``factor`` times (each series'
+``repeats`` multiplied), written as its own params file in a temporary folder; the repository's
+params.yaml is not touched. Prints wall time and peak memory (RSS of the process tree) of both
+campaigns: memory must not grow with the number of runs, time no faster than linearly. The
+paper campaign is also tracked with 1 and with 2 workers side by side: 2 must be at least 1.6
+times faster. All data go under the system temporary folder and are deleted afterwards. The
+machine's load average is printed with every figure: other work on the cores skews the times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import yaml
+from memory import PeakMemory
+
+from granular_impact import params
+from granular_impact.synthesis import synthesize_campaign
+from granular_impact.tracking import track_campaign
+
+
+@dataclasses.dataclass(frozen=True)
+class Measure:
+    wall_s: float
+    peak_gib: float
+    load: tuple[float, float, float]
+
+
+def measure(work: Callable[[], Any]) -> tuple[Any, Measure]:
+    """``work()`` with its wall time, peak process-tree memory and the load average after it."""
+    with PeakMemory() as memory:
+        start = time.perf_counter()
+        result = work()
+        wall = time.perf_counter() - start
+    return result, Measure(wall, memory.peak_bytes / 2**30, os.getloadavg())
+
+
+def scaled_params(source: Path, factor: int, folder: Path) -> params.Params:
+    """The paper campaign with every series' repeats multiplied by ``factor``, as a params file."""
+    raw = yaml.safe_load(source.read_text())
+    name = f"paper_x{factor}"
+    series = {k: dict(v) for k, v in raw["campaigns"]["paper"].items()}
+    for cfg in series.values():
+        cfg["repeats"] = cfg.get("repeats", 1) * factor
+    raw["campaigns"][name] = series
+    raw["synthesize"]["campaign"] = name
+    path = folder / "params.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    return params.load(path)
+
+
+def run_campaign(config: params.Params, folder: Path, workers: int) -> tuple[int, Measure, Measure]:
+    """Synthesise then track a campaign under ``folder``; (runs, synthesis, tracking)."""
+    raw = folder / "raw"
+    summary, synth = measure(lambda: synthesize_campaign(config, raw, folder / "truth"))
+    method = config.tracking.method
+    _, track = measure(lambda: track_campaign(raw, folder / "tracks", method, workers))
+    return len(summary), synth, track
+
+
+def _line(label: str, runs: int, m: Measure, base: Measure | None, base_runs: int) -> str:
+    text = f"{label:<22} {runs:>5} {m.wall_s:>8.1f} {m.wall_s / runs:>8.3f} {m.peak_gib:>9.2f}"
+    if base is not None:
+        text += f" {m.wall_s / base.wall_s:>7.2f}x time for {runs / base_runs:.0f}x runs,"
+        text += f" {m.peak_gib / base.peak_gib:.2f}x memory"
+    return text + f"   load {m.load[0]:.2f}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("params", nargs="?", default="params.yaml", type=Path)
+    parser.add_argument("--factor", type=int, default=4)
+    args = parser.parse_args()
+    paper = params.load(args.params)
+    paper = dataclasses.replace(
+        paper, synthesize=dataclasses.replace(paper.synthesize, campaign="paper")
+    )
+    print(f"cores {os.cpu_count()}, load average at start {os.getloadavg()}")
+    print(f"{'':<22} {'runs':>5} {'wall s':>8} {'s/run':>8} {'peak GiB':>9}")
+    with tempfile.TemporaryDirectory(prefix="scale-paper-") as tmp:
+        folder = Path(tmp)
+        runs, synth, track = run_campaign(paper, folder, workers=2)
+        print(_line("paper synthesis", runs, synth, None, runs))
+        print(_line("paper tracking 2 wkr", runs, track, None, runs))
+        method = paper.tracking.method
+        _, one = measure(lambda: track_campaign(folder / "raw", folder / "t1", method, 1))
+        print(_line("paper tracking 1 wkr", runs, one, None, runs))
+        speedup = one.wall_s / track.wall_s
+        verdict = "meets" if speedup >= 1.6 else "MISSES"
+        print(f"speedup with 2 workers: {speedup:.2f}x ({verdict} the 1.6x target)")
+    with tempfile.TemporaryDirectory(prefix="scale-large-") as tmp:
+        large = scaled_params(args.params, args.factor, Path(tmp))
+        big_runs, big_synth, big_track = run_campaign(large, Path(tmp), workers=2)
+        print(_line(f"x{args.factor} synthesis", big_runs, big_synth, synth, runs))
+        print(_line(f"x{args.factor} tracking 2 wkr", big_runs, big_track, track, runs))
+    print(f"load average at end {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()
