@@ -35,9 +35,9 @@ def map_runs(
     """``[func(item) for item in items]`` in parallel, in order, with a progress bar.
 
     Locally the work goes to ``workers`` processes (Dask's multiprocessing scheduler, nothing to
-    start), started the platform's way (fork on Linux): Dask's own choice, spawn, re-imports
-    numpy, scipy and pandas in every worker, 1.5-3 s, as long as tracking a whole campaign takes
-    on one core. With ``scheduler_address`` it goes to that running Dask cluster.
+    start), started the platform's way (fork on Linux): Dask's own default, spawn, re-imports
+    numpy, scipy and pandas in every worker (1.5-3 s, a third of what tracking the whole paper
+    campaign takes on one core). With ``scheduler_address`` it goes to that running Dask cluster.
     """
     tasks = [dask.delayed(func, pure=False)(item) for item in items]
     with tqdm(total=len(tasks), desc=desc, unit="run") as bar:

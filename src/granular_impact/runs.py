@@ -69,8 +69,9 @@ def _check_numbers(path: Path, runs: pd.DataFrame, column: str, rule: str) -> No
         ok &= (values > 0) if rule == ">" else (values >= 0)
     if not ok.all():
         row = int(np.argmin(ok))
+        cell = runs[column].iloc[row]
+        found = "empty" if pd.isna(cell) else f"= {str(cell)!r}"
         wanted = "a finite number" + ("" if rule == "finite" else f" {rule} 0")
         raise RunsError(
-            f"{path}: run {runs['run'].iloc[row]!r} has {column} = {runs[column].iloc[row]!r}; "
-            f"it must be {wanted}"
+            f"{path}: run {runs['run'].iloc[row]!r} has {column} {found}; it must be {wanted}"
         )
