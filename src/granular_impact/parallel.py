@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import multiprocessing
+import os
+import threading
+import time
 from collections.abc import Callable, Sequence
+from functools import partial
 from typing import Any
 
 import dask
@@ -37,7 +41,8 @@ def map_runs(
     Locally the work goes to ``workers`` processes (Dask's multiprocessing scheduler, nothing to
     start), started the platform's way (fork on Linux): Dask's own default, spawn, re-imports
     numpy, scipy and pandas in every worker (1.5-3 s, a third of what tracking the whole paper
-    campaign takes on one core). With ``scheduler_address`` it goes to that running Dask cluster.
+    campaign takes on one core). Workers exit when their parent is killed. With
+    ``scheduler_address`` the work goes to that running Dask cluster.
     """
     tasks = [dask.delayed(func, pure=False)(item) for item in items]
     with tqdm(total=len(tasks), desc=desc, unit="run") as bar:
@@ -50,7 +55,31 @@ def map_runs(
                     bar.update(1)
                 return client.gather(futures)
         keys = {task.key for task in tasks}
-        scheduler = "sync" if workers == 1 or len(tasks) < 2 else "processes"
-        start_method = {"multiprocessing.context": multiprocessing.get_start_method()}
-        with _TqdmCallback(bar, keys), dask.config.set(start_method):
-            return list(dask.compute(*tasks, scheduler=scheduler, num_workers=workers))
+        with _TqdmCallback(bar, keys):
+            if workers == 1 or len(tasks) < 2:
+                return list(dask.compute(*tasks, scheduler="sync"))
+            start_method = {"multiprocessing.context": multiprocessing.get_start_method()}
+            with dask.config.set(start_method):
+                return list(
+                    dask.compute(
+                        *tasks,
+                        scheduler="processes",
+                        num_workers=workers,
+                        initializer=partial(_exit_with_parent, os.getpid()),
+                    )
+                )
+
+
+def _exit_with_parent(parent: int) -> None:
+    """Worker initializer: exit once the process that started this worker is gone.
+
+    A pool worker waits on its task queue, whose other end it holds itself, so after its
+    parent's kill -9 it would wait forever; the parent's death shows as a change of parent.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
