@@ -5,10 +5,11 @@ Usage: python benchmarks/scale.py [params.yaml] [--factor 4]
 The large campaign repeats every run of the paper campaign ``factor`` times (each series'
 ``repeats`` multiplied), written as its own params file in a temporary folder; the repository's
 params.yaml is not touched. Prints wall time and peak memory (RSS of the process tree) of both
-campaigns: memory must not grow with the number of runs, time no faster than linearly. The
-paper campaign is also tracked with 1 and with 2 workers side by side: 2 must be at least 1.6
-times faster. All data go under the system temporary folder and are deleted afterwards. The
-machine's load average is printed with every figure: other work on the cores skews the times.
+campaigns: memory must not grow with the number of runs, time no faster than linearly. Both
+campaigns are also tracked with 1 worker beside the 2-worker run: 2 must be at least 1.6 times
+faster. CPU-only tasks through the same scheduler give the ceiling that other work on the
+machine leaves (the load average is printed with every figure). All data go under the system
+temporary folder and are deleted afterwards.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import yaml
 from memory import PeakMemory
 
 from granular_impact import params
+from granular_impact.parallel import map_runs
 from granular_impact.synthesis import synthesize_campaign
 from granular_impact.tracking import track_campaign
 
@@ -44,6 +46,19 @@ def measure(work: Callable[[], Any]) -> tuple[Any, Measure]:
         result = work()
         wall = time.perf_counter() - start
     return result, Measure(wall, memory.peak_bytes / 2**30, os.getloadavg())
+
+
+def burn(_: object) -> int:
+    """Pure CPU work with no I/O or memory traffic: what the cores themselves allow."""
+    return sum(range(4_000_000))
+
+
+def machine_speedup() -> float:
+    """1-worker over 2-worker time of CPU-only tasks through the same map_runs: the ceiling that
+    other work on the machine leaves for the tracking speedup."""
+    one = measure(lambda: map_runs(burn, range(16), workers=1, desc="cpu"))[1]
+    two = measure(lambda: map_runs(burn, range(16), workers=2, desc="cpu"))[1]
+    return one.wall_s / two.wall_s
 
 
 def scaled_params(source: Path, factor: int, folder: Path) -> params.Params:
@@ -77,6 +92,19 @@ def _line(label: str, runs: int, m: Measure, base: Measure | None, base_runs: in
     return text + f"   load {m.load[0]:.2f}"
 
 
+def speedup_line(label: str, raw: Path, out: Path, method, two: Measure) -> str:
+    """Track ``raw`` again with 1 worker, beside the 2-worker time ``two``, and the ceiling."""
+    ceiling = machine_speedup()
+    _, one = measure(lambda: track_campaign(raw, out, method, 1))
+    ratio = one.wall_s / two.wall_s
+    verdict = "meets" if ratio >= 1.6 else "MISSES"
+    return (
+        f"{label}: 1 worker {one.wall_s:.1f} s, 2 workers {two.wall_s:.1f} s, speedup "
+        f"{ratio:.2f}x ({verdict} the 1.6x target; CPU-only tasks reach {ceiling:.2f}x on this "
+        f"machine now, load {one.load[0]:.2f})"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("params", nargs="?", default="params.yaml", type=Path)
@@ -86,24 +114,27 @@ def main() -> None:
     paper = dataclasses.replace(
         paper, synthesize=dataclasses.replace(paper.synthesize, campaign="paper")
     )
+    method = paper.tracking.method
     print(f"cores {os.cpu_count()}, load average at start {os.getloadavg()}")
     print(f"{'':<22} {'runs':>5} {'wall s':>8} {'s/run':>8} {'peak GiB':>9}")
     with tempfile.TemporaryDirectory(prefix="scale-paper-") as tmp:
         folder = Path(tmp)
         runs, synth, track = run_campaign(paper, folder, workers=2)
         print(_line("paper synthesis", runs, synth, None, runs))
-        print(_line("paper tracking 2 wkr", runs, track, None, runs))
-        method = paper.tracking.method
-        _, one = measure(lambda: track_campaign(folder / "raw", folder / "t1", method, 1))
-        print(_line("paper tracking 1 wkr", runs, one, None, runs))
-        speedup = one.wall_s / track.wall_s
-        verdict = "meets" if speedup >= 1.6 else "MISSES"
-        print(f"speedup with 2 workers: {speedup:.2f}x ({verdict} the 1.6x target)")
+        print(_line("paper tracking", runs, track, None, runs))
+        paper_speedup = speedup_line("paper", folder / "raw", folder / "t1", method, track)
     with tempfile.TemporaryDirectory(prefix="scale-large-") as tmp:
-        large = scaled_params(args.params, args.factor, Path(tmp))
-        big_runs, big_synth, big_track = run_campaign(large, Path(tmp), workers=2)
+        folder = Path(tmp)
+        large = scaled_params(args.params, args.factor, folder)
+        big_runs, big_synth, big_track = run_campaign(large, folder, workers=2)
         print(_line(f"x{args.factor} synthesis", big_runs, big_synth, synth, runs))
-        print(_line(f"x{args.factor} tracking 2 wkr", big_runs, big_track, track, runs))
+        print(_line(f"x{args.factor} tracking", big_runs, big_track, track, runs))
+        big_speedup = speedup_line(
+            f"x{args.factor}", folder / "raw", folder / "t1", method, big_track
+        )
+    print("tracking with 2 workers against 1:")
+    print(f"  {paper_speedup}")
+    print(f"  {big_speedup}")
     print(f"load average at end {os.getloadavg()}")
 
 
