@@ -5,8 +5,10 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
 python_bin="$(command -v python3.11 || command -v python3)"
-if ! "$python_bin" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))'; then
-  echo "bootstrap: Python 3.11 is required, found $("$python_bin" --version 2>&1) at $python_bin" >&2
+# 3.11.5 at least: some pins in requirements.lock (soupsieve) require it; Debian 12 ships 3.11.2.
+if ! "$python_bin" -c 'import sys; sys.exit(not (3, 11, 5) <= sys.version_info[:3] < (3, 12))'; then
+  echo "bootstrap: Python 3.11.5 or a later 3.11 is required, found" \
+    "$("$python_bin" --version 2>&1) at $python_bin" >&2
   exit 1
 fi
 stamp="$venv/.requirements.sha256"
