@@ -27,7 +27,11 @@ def _digest(folder: Path) -> dict[str, str]:
 
 
 def _interrupt_tracking(repo: Path, sig: signal.Signals) -> None:
-    """Start the track stage and send ``sig`` once some of its runs are written, not all."""
+    """Start the track stage and send ``sig`` once it has begun writing its output.
+
+    The staging folder appears before the first video is tracked: waiting for a written track
+    instead lets the stage finish first on an idle machine (six videos take half a second).
+    """
     process = subprocess.Popen(
         [DVC, "repro", "--force", "--single-item", "track"],
         cwd=repo,
@@ -38,8 +42,8 @@ def _interrupt_tracking(repo: Path, sig: signal.Signals) -> None:
     )
     staging = repo / "data" / ".tracks.partial"
     deadline = time.monotonic() + 120
-    while not any(staging.glob("*.csv")) and time.monotonic() < deadline:
-        time.sleep(0.01)
+    while not staging.exists() and time.monotonic() < deadline:
+        time.sleep(0.005)
     assert process.poll() is None, "the stage ended before it could be interrupted"
     started = psutil.Process(process.pid).children(recursive=True)  # the kernel and its workers
     os.killpg(process.pid, sig)
