@@ -39,6 +39,9 @@ def _interrupt_tracking(repo: Path, sig: signal.Signals) -> None:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,
+        # A background job of a non-interactive shell (as CI runners start tests) inherits
+        # SIGINT ignored; give dvc the disposition it has in a terminal.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     staging = repo / "data" / ".tracks.partial"
     deadline = time.monotonic() + 120
