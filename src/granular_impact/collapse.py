@@ -13,7 +13,6 @@ is given beside it.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,7 +21,8 @@ import pandas as pd
 from scipy.optimize import curve_fit
 
 from .drag import group_label
-from .outputs import atomic_path, staged_directory, write_csv
+from .outputs import staged_directory, write_csv, write_metrics
+from .runs import read_runs
 from .settings import bounded
 
 
@@ -43,6 +43,15 @@ class CollapseConfig:
     plateau_energy_j: float = bounded(0.5, ge=0.0)  # t_stop is compared above this K_i
     tip_slope: float = bounded(1.0, ge=0.0)  # cones sharper than this carry a tip term
     min_energy_ratio: float = bounded(2.0, ge=1.0)  # a stopping-law fit needs K_i spanning this
+
+
+#: Columns of fits.csv (a ``<law>_note`` column is added when a fit fails), present even when
+#: no group could be fitted.
+FIT_COLUMNS = ["group", "runs"] + [
+    f"{law}_{key}"
+    for law in ("eq3", "eq4")
+    for key in ("b_kg_m", "b_err", "f_N", "f_err", "rms_rel", "at_bound")
+]
 
 
 def z_stop_law(k_i: np.ndarray, b: float, f: float, m: float, g: float) -> np.ndarray:
@@ -100,6 +109,9 @@ def spread(
 
 
 def _common_range(curves: list[tuple[np.ndarray, np.ndarray]], lo: float) -> tuple[float, float]:
+    """Depths every curve covers, from ``lo`` on; NaN for a family absent from the campaign."""
+    if not curves:
+        return float("nan"), float("nan")
     return max([lo] + [float(c[0][0]) for c in curves]), min(float(c[0][-1]) for c in curves)
 
 
@@ -207,13 +219,8 @@ def stop_scaling(events: pd.DataFrame, density: dict[str, float], plateau_energy
 
 def _fit_columns(fits: list[dict]) -> list[str]:
     """The fits table's columns, the same with no group fitted (a campaign too small to fit)."""
-    fixed = ["group", "runs"] + [
-        f"{law}_{key}"
-        for law in ("eq3", "eq4")
-        for key in ("b_kg_m", "b_err", "f_N", "f_err", "rms_rel", "at_bound")
-    ]
-    extra = sorted({key for row in fits for key in row} - set(fixed))
-    return fixed + extra
+    extra = sorted({key for row in fits for key in row} - set(FIT_COLUMNS))
+    return FIT_COLUMNS + extra
 
 
 def collapse_campaign(
@@ -226,7 +233,8 @@ def collapse_campaign(
     g: float,
 ) -> dict:
     """All fits and collapses; tables to ``out_dir``, numbers to the JSON ``metrics_path``."""
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    columns = ("target", "slope", "width_cm", "mass_kg", "grain_density_g_cm3")
+    runs = read_runs(Path(raw_dir) / "runs.csv", columns)
     events = runs.merge(pd.read_csv(Path(kin_dir) / "summary.csv"), on="run")
     events = events[events["stopped"]]
     drag_dir = Path(drag_dir)
@@ -289,6 +297,5 @@ def collapse_campaign(
     with staged_directory(out_dir) as out:
         write_csv(pd.DataFrame(fits, columns=_fit_columns(fits)), out / "fits.csv")
         write_csv(tip_table, out / "tip.csv")
-    with atomic_path(metrics_path) as tmp:
-        tmp.write_text(json.dumps(metrics, indent=2, sort_keys=True, default=float) + "\n")
+    write_metrics(metrics, metrics_path)
     return metrics

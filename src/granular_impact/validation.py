@@ -11,7 +11,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +18,8 @@ import pandas as pd
 
 from .collapse import CollapseConfig, scaled_spread, shape_collapse
 from .drag import group_label
-from .outputs import atomic_path
+from .outputs import write_metrics
+from .runs import read_runs
 
 #: Depth (cm) from which int h dz is compared with the truth: above it the curve is a few grams
 #: and any relative error is large (see the cones' tip in the injection-recovery test).
@@ -165,7 +165,8 @@ def validate(
 ) -> dict:
     """Write the validation metrics (JSON) and return them."""
     raw_dir, truth_dir, drag_dir = Path(raw_dir), Path(truth_dir), Path(drag_dir)
-    runs = pd.read_csv(raw_dir / "runs.csv")
+    columns = ("target", "slope", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
+    runs = read_runs(raw_dir / "runs.csv", columns)
     stops = stop_errors(
         pd.read_csv(Path(kin_dir) / "summary.csv"),
         pd.read_csv(truth_dir / "runs.csv"),
@@ -200,6 +201,5 @@ def validate(
         "drag_coverage_2_sigma_all_groups": _pooled_coverage(drag),
         "collapse": collapse_side_by_side(drag_dir, truth_dir / "models", runs, config),
     }
-    with atomic_path(metrics_path) as tmp:
-        tmp.write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    write_metrics(metrics, metrics_path)
     return metrics
