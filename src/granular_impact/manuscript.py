@@ -29,13 +29,13 @@ class ManuscriptError(RuntimeError):
     """The manuscript could not be built; the message names the file and the first error."""
 
 
-def _number(value: float, digits: int) -> str:
-    """``value`` with ``digits`` decimals; NaN (nothing measured) prints as a dash."""
-    return "--" if not np.isfinite(value) else f"{value:.{digits}f}"
+def _number(value: float | None, digits: int) -> str:
+    """``value`` with ``digits`` decimals; NaN or null (nothing measured) prints as a dash."""
+    return "--" if value is None or not np.isfinite(value) else f"{value:.{digits}f}"
 
 
-def _percent(fraction: float, digits: int = 0) -> str:
-    return _number(100.0 * fraction, digits)
+def _percent(fraction: float | None, digits: int = 0) -> str:
+    return _number(None if fraction is None else 100.0 * fraction, digits)
 
 
 def _list(values: list[float]) -> str:
@@ -102,7 +102,7 @@ def drag_values(drag_summary: pd.DataFrame, validation: dict) -> dict[str, str]:
     used = drag_summary[drag_summary["pairs_used"] > 0]
     groups = validation["drag"]
     coverage = {g: d["coverage_2_sigma"] for g, d in groups.items() if d["banded_points"]}
-    errors = [abs(d["median_rel_error"]) for d in groups.values()] or [float("nan")]
+    errors = [abs(d["median_rel_error"] or np.nan) for d in groups.values()] or [np.nan]
     # A campaign of two-drop groups has no error band anywhere: its coverage is not defined.
     worst = min(coverage, key=coverage.get) if coverage else None
     return {
