@@ -19,22 +19,27 @@ from granular_impact.numerics_report import stability_tex
 from granular_impact.params import ParamsError, load
 from granular_impact.physics import integrate
 from granular_impact.synthesis import container_floor
+from granular_impact.tracking import track_campaign
 
-from .conftest import ROOT, write_params
+from .conftest import ROOT, campaign_params, write_params
 
 DATA = ROOT / "data"
-PARAMS = load(ROOT / "params.yaml")
-needs_data = pytest.mark.skipif(
-    not (DATA / "tracks" / f"{PARAMS.numerics.runs[0]}.csv").exists(),
-    reason="data/ not checked out (dvc checkout)",
-)
 
 
 @pytest.fixture(scope="module")
-def ctx(tmp_path_factory: pytest.TempPathFactory) -> stability.Context:
-    return stability.Context(
-        PARAMS, DATA / "raw", DATA / "tracks", DATA / "truth", tmp_path_factory.mktemp("stab")
-    )
+def ctx(
+    tmp_path_factory: pytest.TempPathFactory, request: pytest.FixtureRequest
+) -> stability.Context:
+    """The paper campaign's data when checked out; otherwise (a clean clone, CI) the small
+    campaign, synthesised and tracked here, so the video and track cases always run."""
+    paper = load(ROOT / "params.yaml")
+    work = tmp_path_factory.mktemp("stab")
+    if (DATA / "tracks" / f"{paper.numerics.runs[0]}.csv").exists():
+        return stability.Context(paper, DATA / "raw", DATA / "tracks", DATA / "truth", work)
+    small = request.getfixturevalue("small_campaign")
+    params = load(write_params(work / "params.yaml", **campaign_params("small")))
+    track_campaign(small["raw"], work / "tracks", params.tracking.method, workers=2)
+    return stability.Context(params, small["raw"], work / "tracks", small["truth"], work)
 
 
 #: case, expected outcome, largest error allowed (the default integrator at rtol 1e-8).
@@ -61,8 +66,8 @@ def test_finite_within_its_error(ctx, case, outcome: str, bound: float) -> None:
 
 def test_floor_overlap_is_what_the_contact_allows(ctx) -> None:
     """At rest on the floor, the overlap is below the static compression m g / k x 2."""
-    m, g = PARAMS.intruder.mass_kg, PARAMS.physics.g_m_s2
-    floor = container_floor(PARAMS)
+    m, g = ctx.params.intruder.mass_kg, ctx.params.physics.g_m_s2
+    floor = container_floor(ctx.params)
     traj = stability._integrate(ctx, numerics.constant_profile(0.01, 0.5 * m * g), 5.0, floor)
     overlap = traj.z_stop - floor.depth_m
     # The impact at ~4 m/s compresses the floor by about v sqrt(m / k), far more than m g / k.
@@ -86,19 +91,17 @@ def test_equal_energies_refused_even_without_the_guard(ctx) -> None:
     assert "no usable pair" in result.message and "drag.min_relative_dk" in result.message
 
 
-@needs_data
 def test_filter_wider_than_the_record_refused(ctx, tmp_path: Path) -> None:
     result = stability.case_wide_filter(ctx)
     assert result.outcome == "refused"
     assert "smoothing.width_fraction" in result.message
-    assert result.message.startswith(f"{ctx.run_id}.csv:")
+    assert f"{ctx.run_id}.csv:" in result.message  # names the track file
     # params.yaml never lets it that far
     bad = write_params(tmp_path / "params.yaml", smoothing={"width_fraction": 1.5})
     with pytest.raises(ParamsError, match="smoothing.width_fraction"):
         load(bad)
 
 
-@needs_data
 def test_filter_hiding_the_stop_is_refused_not_reported_moving(ctx) -> None:
     """A window of 90 % of the record smears the stop into the record's end: refuse."""
     track = ctx.tracks_dir / f"{ctx.run_id}.csv"
@@ -106,7 +109,6 @@ def test_filter_hiding_the_stop_is_refused_not_reported_moving(ctx) -> None:
         stability._kinematics(ctx, track, width_fraction=0.9)
 
 
-@needs_data
 def test_marker_lost_refused_then_bridged(ctx) -> None:
     refused = stability.case_marker_lost(ctx)
     assert refused.outcome == "refused"
@@ -116,7 +118,6 @@ def test_marker_lost_refused_then_bridged(ctx) -> None:
     assert bridged.outcome == "finite" and bridged.error <= 1.0  # t_stop within a frame
 
 
-@needs_data
 def test_saturated_pixels_still_tracked(ctx) -> None:
     result = stability.case_saturated(ctx)
     assert result.outcome == "finite"
