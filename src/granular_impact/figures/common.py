@@ -76,6 +76,26 @@ def band(ax: Axes, x: np.ndarray, mean: np.ndarray, std: np.ndarray, **line) -> 
     ax.plot(x, mean, zorder=2, **{"color": "black", **line})
 
 
+def scaled_with_inset(
+    series: list[tuple[str, str, pd.DataFrame, float]], ylabel: str, title: str
+) -> Figure:
+    """int h dz of each (label, colour, drag table, scale) divided by its scale (main panel) and
+    unscaled (inset): a collapse and what it collapses."""
+    fig, axes = figure(COLUMN_IN, 2.8)
+    ax = axes[0, 0]
+    inset = ax.inset_axes([0.58, 0.1, 0.38, 0.4])
+    for label, color, curve, scale in series:
+        ax.plot(curve["z_cm"], curve["int_h_kg"] / scale, color=color, label=label)
+        inset.plot(curve["z_cm"], curve["int_h_kg"], color=color)
+    ax.set(xlabel="$z$ (cm)", ylabel=ylabel)
+    ax.legend(frameon=False, loc="upper left")
+    ax.set_title(title, fontsize=7)
+    inset.set_xlabel("$z$ (cm)", fontsize=6, labelpad=1)
+    inset.set_ylabel(r"$\int h\,dz$ (kg)", fontsize=6, labelpad=1)
+    inset.tick_params(labelsize=5)
+    return fig
+
+
 def panel_label(ax: Axes, letter: str, corner: str = "upper left") -> None:
     """(a), (b), ... in a corner of the panel."""
     vertical, horizontal = corner.split()

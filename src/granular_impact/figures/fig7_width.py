@@ -8,26 +8,19 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .. import params
-from .common import COLUMN_IN, drag_curve, figure, group_runs, save
+from .common import drag_curve, group_runs, save, scaled_with_inset
 
 WIDTH_COLORS = ["tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange"]
 
 
 def draw(curves: dict[float, pd.DataFrame], target: str, slope: float) -> Figure:
     """``curves``: the drag table of each width (cm)."""
-    fig, axes = figure(COLUMN_IN, 2.8)
-    ax = axes[0, 0]
-    inset = ax.inset_axes([0.58, 0.1, 0.38, 0.4])
-    for (w, curve), color in zip(sorted(curves.items()), WIDTH_COLORS, strict=False):
-        ax.plot(curve["z_cm"], curve["int_h_kg"] / w**2, color=color, label=f"$w$={w:g} cm")
-        inset.plot(curve["z_cm"], curve["int_h_kg"], color=color)
-    ax.set(xlabel="$z$ (cm)", ylabel=r"$\int h\,dz\,/\,w^2$ (kg/cm$^2$)")
-    ax.legend(frameon=False, loc="upper left")
-    ax.set_title(f"$s$={slope:g} into {target}", fontsize=7)
-    inset.set_xlabel("$z$ (cm)", fontsize=6, labelpad=1)
-    inset.set_ylabel(r"$\int h\,dz$ (kg)", fontsize=6, labelpad=1)
-    inset.tick_params(labelsize=5)
-    return fig
+    series = [
+        (f"$w$={w:g} cm", color, curve, w**2)
+        for (w, curve), color in zip(sorted(curves.items()), WIDTH_COLORS, strict=False)
+    ]
+    ylabel = r"$\int h\,dz\,/\,w^2$ (kg/cm$^2$)"
+    return scaled_with_inset(series, ylabel, f"$s$={slope:g} into {target}")
 
 
 def make(params_path: str, raw_dir: str, drag_dir: str, output: str, notebook: str) -> Figure:

@@ -8,30 +8,22 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .. import params
-from .common import COLUMN_IN, TARGET_COLORS, drag_curve, figure, group_runs, save
+from .common import TARGET_COLORS, drag_curve, group_runs, save, scaled_with_inset
 
 
 def draw(curves: dict[str, pd.DataFrame], density: dict[str, float], slope: float) -> Figure:
     """``curves``: the drag table of each target; ``density``: its grain density (g/cm^3)."""
-    fig, axes = figure(COLUMN_IN, 2.8)
-    ax = axes[0, 0]
-    inset = ax.inset_axes([0.58, 0.1, 0.38, 0.4])
-    for target, curve in sorted(curves.items()):
-        color = TARGET_COLORS.get(target, "tab:gray")
-        ax.plot(
-            curve["z_cm"],
-            curve["int_h_kg"] / density[target],
-            color=color,
-            label=rf"{target}, $\rho_g$={density[target]:g} g/cm$^3$",
+    series = [
+        (
+            rf"{target}, $\rho_g$={density[target]:g} g/cm$^3$",
+            TARGET_COLORS.get(target, "tab:gray"),
+            curve,
+            density[target],
         )
-        inset.plot(curve["z_cm"], curve["int_h_kg"], color=color)
-    ax.set(xlabel="$z$ (cm)", ylabel=r"$\int h\,dz\,/\,\rho_g$ (kg cm$^3$/g)")
-    ax.legend(frameon=False, loc="upper left")
-    ax.set_title(f"$s$={slope:g}", fontsize=7)
-    inset.set_xlabel("$z$ (cm)", fontsize=6, labelpad=1)
-    inset.set_ylabel(r"$\int h\,dz$ (kg)", fontsize=6, labelpad=1)
-    inset.tick_params(labelsize=5)
-    return fig
+        for target, curve in sorted(curves.items())
+    ]
+    ylabel = r"$\int h\,dz\,/\,\rho_g$ (kg cm$^3$/g)"
+    return scaled_with_inset(series, ylabel, f"$s$={slope:g}")
 
 
 def make(params_path: str, raw_dir: str, drag_dir: str, output: str, notebook: str) -> Figure:
