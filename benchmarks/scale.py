@@ -1,15 +1,20 @@
 """Synthesis and tracking of a campaign 4 times the paper's, against the paper campaign.
 
-Usage: python benchmarks/scale.py [params.yaml] [--factor 4]
+Usage: python benchmarks/scale.py [params.yaml] [--factor 4] [--repeats 2]
 
 The large campaign repeats every run of the paper campaign ``factor`` times (each series'
 ``repeats`` multiplied), written as its own params file in a temporary folder; the repository's
 params.yaml is not touched. Prints wall time and peak memory (RSS of the process tree) of both
-campaigns: memory must not grow with the number of runs, time no faster than linearly. Both
-campaigns are also tracked with 1 worker beside the 2-worker run: 2 must be at least 1.6 times
-faster. CPU-only tasks through the same scheduler give the ceiling that other work on the
-machine leaves (the load average is printed with every figure). All data go under the system
-temporary folder and are deleted afterwards.
+campaigns: memory must not grow with the number of runs, time no faster than linearly.
+
+Synthesis is timed until its videos are on disk (``os.sync`` inside the timing): otherwise the
+paper campaign's 2 GiB would fit in the page cache's dirty limit and the large campaign's 8 GiB
+would not, and the two would measure different things. Tracking then reads from the page cache.
+Each campaign is tracked ``repeats`` times with 1 worker and with 2, alternately, so that a
+change of load hits both; the speedup is the ratio of the fastest of each, and every time is
+printed. 2 workers must be at least 1.6 times faster than 1. CPU-only tasks through the same
+scheduler give the ceiling that other work on the machine leaves (the load average is printed
+with every figure). All data go under the system temporary folder and are deleted afterwards.
 """
 
 from __future__ import annotations
@@ -75,13 +80,11 @@ def scaled_params(source: Path, factor: int, folder: Path) -> params.Params:
     return params.load(path)
 
 
-def run_campaign(config: params.Params, folder: Path, workers: int) -> tuple[int, Measure, Measure]:
-    """Synthesise then track a campaign under ``folder``; (runs, synthesis, tracking)."""
-    raw = folder / "raw"
-    summary, synth = measure(lambda: synthesize_campaign(config, raw, folder / "truth"))
-    method = config.tracking.method
-    _, track = measure(lambda: track_campaign(raw, folder / "tracks", method, workers))
-    return len(summary), synth, track
+def synthesize_to_disk(config: params.Params, folder: Path) -> int:
+    """Synthesise a campaign under ``folder`` and wait until its files are on disk; its runs."""
+    summary = synthesize_campaign(config, folder / "raw", folder / "truth")
+    os.sync()
+    return len(summary)
 
 
 def _line(label: str, runs: int, m: Measure, base: Measure | None, base_runs: int) -> str:
@@ -92,49 +95,71 @@ def _line(label: str, runs: int, m: Measure, base: Measure | None, base_runs: in
     return text + f"   load {m.load[0]:.2f}"
 
 
-def speedup_line(label: str, raw: Path, out: Path, method, two: Measure) -> str:
-    """Track ``raw`` again with 1 worker, beside the 2-worker time ``two``, and the ceiling."""
+def track_alternately(raw: Path, out: Path, method, repeats: int) -> dict[int, list[Measure]]:
+    """Track ``raw`` ``repeats`` times with 1 worker and with 2, alternately."""
+    times: dict[int, list[Measure]] = {1: [], 2: []}
+    for _ in range(repeats):
+        for workers in (1, 2):
+            times[workers].append(
+                measure(lambda w=workers: track_campaign(raw, out / f"w{w}", method, w))[1]
+            )
+    return times
+
+
+def fastest(measures: list[Measure]) -> Measure:
+    return min(measures, key=lambda m: m.wall_s)
+
+
+def speedup_line(label: str, times: dict[int, list[Measure]]) -> str:
+    """1-worker over 2-worker time (fastest of each), every time, and the machine's ceiling."""
     ceiling = machine_speedup()
-    _, one = measure(lambda: track_campaign(raw, out, method, 1))
+    one, two = fastest(times[1]), fastest(times[2])
     ratio = one.wall_s / two.wall_s
     verdict = "meets" if ratio >= 1.6 else "MISSES"
+    every = "; ".join(
+        f"{w} worker(s) " + " ".join(f"{m.wall_s:.1f}" for m in times[w]) for w in (1, 2)
+    )
     return (
         f"{label}: 1 worker {one.wall_s:.1f} s, 2 workers {two.wall_s:.1f} s, speedup "
         f"{ratio:.2f}x ({verdict} the 1.6x target; CPU-only tasks reach {ceiling:.2f}x on this "
-        f"machine now, load {one.load[0]:.2f})"
+        f"machine now, load {os.getloadavg()[0]:.2f}); every run: {every}"
     )
+
+
+def campaign(
+    label: str, config: params.Params, folder: Path, repeats: int
+) -> tuple[int, Measure, Measure, str]:
+    """Synthesise and track one campaign: (runs, synthesis, 2-worker tracking, speedup line)."""
+    runs, synth = measure(lambda: synthesize_to_disk(config, folder))
+    times = track_alternately(folder / "raw", folder / "tracks", config.tracking.method, repeats)
+    return runs, synth, fastest(times[2]), speedup_line(label, times)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("params", nargs="?", default="params.yaml", type=Path)
     parser.add_argument("--factor", type=int, default=4)
+    parser.add_argument("--repeats", type=int, default=2, help="tracking runs per worker count")
     args = parser.parse_args()
     paper = params.load(args.params)
     paper = dataclasses.replace(
         paper, synthesize=dataclasses.replace(paper.synthesize, campaign="paper")
     )
-    method = paper.tracking.method
     print(f"cores {os.cpu_count()}, load average at start {os.getloadavg()}")
     print(f"{'':<22} {'runs':>5} {'wall s':>8} {'s/run':>8} {'peak GiB':>9}")
     with tempfile.TemporaryDirectory(prefix="scale-paper-") as tmp:
-        folder = Path(tmp)
-        runs, synth, track = run_campaign(paper, folder, workers=2)
+        runs, synth, track, paper_speedup = campaign("paper", paper, Path(tmp), args.repeats)
         print(_line("paper synthesis", runs, synth, None, runs))
         print(_line("paper tracking", runs, track, None, runs))
-        paper_speedup = speedup_line("paper", folder / "raw", folder / "t1", method, track)
     with tempfile.TemporaryDirectory(prefix="scale-large-") as tmp:
         folder = Path(tmp)
         large = scaled_params(args.params, args.factor, folder)
-        big_runs, big_synth, big_track = run_campaign(large, folder, workers=2)
-        print(_line(f"x{args.factor} synthesis", big_runs, big_synth, synth, runs))
-        print(_line(f"x{args.factor} tracking", big_runs, big_track, track, runs))
-        big_speedup = speedup_line(
-            f"x{args.factor}", folder / "raw", folder / "t1", method, big_track
-        )
-    print("tracking with 2 workers against 1:")
+        big = campaign(f"x{args.factor}", large, folder, args.repeats)
+        print(_line(f"x{args.factor} synthesis", big[0], big[1], synth, runs))
+        print(_line(f"x{args.factor} tracking", big[0], big[2], track, runs))
+    print("tracking with 2 workers against 1 (fastest of each):")
     print(f"  {paper_speedup}")
-    print(f"  {big_speedup}")
+    print(f"  {big[3]}")
     print(f"load average at end {os.getloadavg()}")
 
 
