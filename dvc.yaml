@@ -61,6 +61,7 @@ stages:
       - data/tracks
       - src/granular_impact/kinematics.py
       - src/granular_impact/outputs.py
+      - src/granular_impact/parallel.py
       - src/granular_impact/params.py
       - src/granular_impact/runs.py
       - src/granular_impact/settings.py

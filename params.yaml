@@ -141,6 +141,7 @@ smoothing:
   fit_frames: 24           # frames on each side in the impact and stop fits of the raw track
   max_gap_frames: 0        # lost frames bridged by interpolation (0: a track with gaps is refused)
   stop_fit_s: 0.01         # approach to rest (before the stop) used by the stop fit
+  workers: 2               # processes over the runs (1 = in-process); the results do not depend on it
 
 drag:
   dz_cm: 0.02              # step of the common depth grid of K(z)

@@ -9,11 +9,15 @@ folder), then measures, one after the other:
 2. `dvc repro` after editing `smoothing.width_fraction` (at most 45 s),
 3. a no-op `dvc repro` (at most 5 s),
 
-and prints each with the stages that ran and the peak RSS of the process tree.
+and prints each with the peak RSS of the process tree and the stages that ran, with seconds.
+Last, the fixed cost of one notebook stage: papermill running a notebook whose one cell imports
+what a figure stage imports, and does nothing else. Times the number of stages the smoothing
+edit ran, it is the part of that rebuild that no change to the analysis code can remove.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -43,23 +47,55 @@ def checkout(destination: Path) -> None:
     subprocess.run(["git", "init", "-q"], cwd=destination, check=True)
 
 
-def repro(workdir: Path) -> tuple[float, float, list[str]]:
-    """Wall seconds, peak GiB and the stages run by one `dvc repro`."""
+def repro(workdir: Path) -> tuple[float, float, dict[str, float]]:
+    """Wall seconds, peak GiB and the seconds of each stage run by one `dvc repro`.
+
+    A stage's time runs from DVC's "Running stage" line to the next one (or to the end), so it
+    includes DVC's own hashing and caching of that stage's outputs.
+    """
     env = os.environ | {"PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    marks: list[tuple[str, float]] = []
+    lines: list[str] = []
     start = time.perf_counter()
-    with PeakMemory() as memory:
-        done = subprocess.run(
+    with (
+        PeakMemory() as memory,
+        subprocess.Popen(
             [sys.executable, "-m", "dvc", "repro"],
             cwd=workdir,
             env=env,
-            capture_output=True,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
             text=True,
-        )
+        ) as process,
+    ):
+        for line in process.stdout:
+            lines.append(line)
+            if found := re.search(r"Running stage '([^']+)'", line):
+                marks.append((found.group(1), time.perf_counter()))
     wall = time.perf_counter() - start
-    if done.returncode != 0:
-        sys.exit(f"dvc repro failed in {workdir}:\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}")
-    stages = re.findall(r"Running stage '([^']+)'", done.stdout)
+    if process.returncode != 0:
+        sys.exit(f"dvc repro failed in {workdir}:\n{''.join(lines)[-4000:]}")
+    ends = [t for _, t in marks[1:]] + [start + wall] if marks else []
+    stages = {name: end - begin for (name, begin), end in zip(marks, ends, strict=True)}
     return wall, memory.peak_bytes / 2**30, stages
+
+
+def stage_floor(workdir: Path, repeats: int = 3) -> float:
+    """Fastest of ``repeats`` papermill runs of a notebook that only imports the figure code."""
+    source = workdir / "floor.ipynb"
+    cell = {"cell_type": "code", "metadata": {}, "outputs": [], "execution_count": None}
+    cell["source"] = "import granular_impact.figures.common"
+    notebook = {"cells": [cell], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}
+    source.write_text(json.dumps(notebook))
+    command = [sys.executable, "-m", "papermill", "--no-progress-bar", "-k", "python3"]
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        subprocess.run(
+            [*command, source, workdir / "floor-out.ipynb"], check=True, capture_output=True
+        )
+        times.append(time.perf_counter() - start)
+    return min(times)
 
 
 def edit_smoothing(workdir: Path) -> None:
@@ -76,15 +112,20 @@ def main() -> None:
     workdir = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp(prefix="rebuild-"))
     checkout(workdir)
     print(f"workdir {workdir}, load average {os.getloadavg()[0]:.1f}, {os.cpu_count()} cores")
-    results = {}
-    results["full rebuild"] = repro(workdir)
-    edit_smoothing(workdir)
-    results["smoothing edit"] = repro(workdir)
-    results["no-op"] = repro(workdir)
-    print(f"{'build':<16}{'wall s':>9}{'target s':>10}{'peak GiB':>10}  stages run")
-    for name, (wall, peak, stages) in results.items():
-        ran = ", ".join(stages) if stages else "none"
-        print(f"{name:<16}{wall:>9.1f}{TARGETS_S[name]:>10.0f}{peak:>10.2f}  {ran}")
+    print(f"{'build':<16}{'wall s':>9}{'target s':>10}{'peak GiB':>10}  stages run (s)", flush=True)
+    for name in TARGETS_S:
+        if name == "smoothing edit":
+            edit_smoothing(workdir)
+        wall, peak, stages = repro(workdir)
+        ran = ", ".join(f"{n} {t:.1f}" for n, t in stages.items()) if stages else "none"
+        print(f"{name:<16}{wall:>9.1f}{TARGETS_S[name]:>10.0f}{peak:>10.2f}  {ran}", flush=True)
+        if name == "smoothing edit":
+            edited = len(stages)
+    floor = stage_floor(workdir)
+    print(
+        f"fixed cost of a notebook stage (papermill, kernel, imports): {floor:.1f} s; "
+        f"x {edited} stages of the smoothing edit = {floor * edited:.0f} s"
+    )
     if len(sys.argv) <= 1:
         shutil.rmtree(workdir, ignore_errors=True)
 

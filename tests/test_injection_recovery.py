@@ -82,3 +82,17 @@ def test_integral_of_drag_recovered(quiet_chain: Path, group: str, from_cm: floa
     assert result["max_rel_error"] < 0.02
     assert result["to_cm"] > from_cm + 2.0
     assert np.isfinite(recovered["h_kg_m"]).all()
+
+
+def test_kinematics_do_not_depend_on_the_worker_count(
+    quiet_chain: Path, repo_params: params.Params, tmp_path: Path
+) -> None:
+    assert repo_params.smoothing.workers > 1  # the chain above ran on several processes
+    one = dataclasses.replace(repo_params.smoothing, workers=1)
+    kinematics_campaign(
+        quiet_chain / "raw", quiet_chain / "tracks", tmp_path, one, repo_params.physics.g_m_s2
+    )
+    parallel = sorted((quiet_chain / "kinematics").iterdir())
+    assert [p.name for p in parallel] == sorted(p.name for p in tmp_path.iterdir())
+    for path in parallel:
+        assert (tmp_path / path.name).read_bytes() == path.read_bytes(), path.name

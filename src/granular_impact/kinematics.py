@@ -14,15 +14,16 @@ fits of the raw track around the smoothed estimates:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy.ndimage import correlate1d
 from scipy.optimize import minimize_scalar
-from tqdm.auto import tqdm
 
 from .outputs import staged_directory, write_csv
+from .parallel import map_runs
 from .runs import read_runs
 from .settings import bounded
 
@@ -39,6 +40,7 @@ class SmoothingConfig:
     fit_frames: int = bounded(24, ge=4, le=10000)  # frames each side in impact and stop fits
     max_gap_frames: int = bounded(0, ge=0)  # lost frames bridged by interpolation (0: refuse)
     stop_fit_s: float = bounded(0.01, gt=0.0)  # approach to rest used by the stop fit
+    workers: int = bounded(1, ge=1, le=64)  # processes over the runs of a campaign
 
 
 @dataclass(frozen=True)
@@ -341,6 +343,14 @@ def track_kinematics(
     return frame, summary
 
 
+def _kinematics_run(job: tuple, config: SmoothingConfig, g: float, tracks: Path, out: Path) -> dict:
+    """Kinematics of one run (``run, mass_kg, slope, z_contact_cm``) into ``out/<run>.csv``."""
+    run_id, mass_kg, slope, contact = job
+    frame, summary = kinematics(tracks / f"{run_id}.csv", mass_kg, slope, config, g, contact)
+    write_csv(frame, out / f"{run_id}.csv")
+    return {"run": run_id, **summary}
+
+
 def kinematics_campaign(
     raw_dir: str | Path,
     tracks_dir: str | Path,
@@ -353,17 +363,17 @@ def kinematics_campaign(
     runs = read_runs(raw_dir / "runs.csv", ("mass_kg", "slope", "cm_per_px"))
     if "contact_row_px" not in runs.columns:  # optional: the impact is then found in the track
         runs["contact_row_px"] = np.nan
-    rows = []
+    jobs = [
+        (
+            run.run,
+            float(run.mass_kg),
+            float(run.slope),
+            run.contact_row_px * run.cm_per_px if np.isfinite(run.contact_row_px) else None,
+        )
+        for run in runs.itertuples()
+    ]
     with staged_directory(out_dir) as out:
-        for run in tqdm(runs.itertuples(), total=len(runs), desc="kinematics", unit="run"):
-            contact = (
-                run.contact_row_px * run.cm_per_px if np.isfinite(run.contact_row_px) else None
-            )
-            frame, summary = kinematics(
-                tracks_dir / f"{run.run}.csv", run.mass_kg, run.slope, config, g, contact
-            )
-            write_csv(frame, out / f"{run.run}.csv")
-            rows.append({"run": run.run, **summary})
-        table = pd.DataFrame(rows)
+        work = partial(_kinematics_run, config=config, g=g, tracks=tracks_dir, out=out)
+        table = pd.DataFrame(map_runs(work, jobs, workers=config.workers, desc="kinematics"))
         write_csv(table, out / "summary.csv")
     return table

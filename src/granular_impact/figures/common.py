@@ -172,8 +172,10 @@ def input_digest(paths: Iterable[str | Path]) -> str:
 
 def save(fig: Figure, path: str | Path, notebook: str, inputs: Iterable[str | Path]) -> None:
     """Write the figure as a PDF without dates; its metadata names the notebook and the digest
-    of the inputs, so a figure drawn from other data differs in bytes too. The figure stays open
-    for a notebook to show."""
+    of the inputs, so a figure drawn from other data differs in bytes too.
+
+    The figure leaves pyplot's list of open figures, so a notebook shows it once, as the value of
+    its last line, rather than a second time when the cell ends (each costs half a second)."""
     metadata = {
         "Creator": notebook,
         "Producer": None,
@@ -182,3 +184,4 @@ def save(fig: Figure, path: str | Path, notebook: str, inputs: Iterable[str | Pa
     }
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="pdf", metadata=metadata, bbox_inches="tight", pad_inches=0.02)
+    plt.close(fig)
