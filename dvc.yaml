@@ -1,10 +1,12 @@
 # Each stage is a papermill-run notebook over library code in src/granular_impact.
 # Executed notebooks go to reports/notebooks/ (not outputs: papermill stamps them with times).
+# `--engine stage` (granular_impact.notebook_engine) is papermill's nbclient engine with an
+# immediate kernel stop at the end; it changes no output, so no stage lists it as a dependency.
 stages:
   synthesize:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/synthesize.ipynb reports/notebooks/synthesize.ipynb
     deps:
       - notebooks/synthesize.ipynb
@@ -34,7 +36,7 @@ stages:
   track:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/track.ipynb reports/notebooks/track.ipynb
     deps:
       - notebooks/track.ipynb
@@ -53,7 +55,7 @@ stages:
   kinematics:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/kinematics.ipynb reports/notebooks/kinematics.ipynb
     deps:
       - notebooks/kinematics.ipynb
@@ -73,7 +75,7 @@ stages:
   drag:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/drag.ipynb reports/notebooks/drag.ipynb
     deps:
       - notebooks/drag.ipynb
@@ -91,7 +93,7 @@ stages:
   collapse:
     cmd: >-
       mkdir -p reports/notebooks metrics &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/collapse.ipynb reports/notebooks/collapse.ipynb
     deps:
       - notebooks/collapse.ipynb
@@ -115,7 +117,7 @@ stages:
   validation:
     cmd: >-
       mkdir -p reports/notebooks metrics &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/validation.ipynb reports/notebooks/validation.ipynb
     deps:
       - notebooks/validation.ipynb
@@ -139,7 +141,7 @@ stages:
   numerics:
     cmd: >-
       mkdir -p reports/notebooks metrics &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/numerics.ipynb reports/notebooks/numerics.ipynb
     deps:
       - notebooks/numerics.ipynb
@@ -192,7 +194,7 @@ stages:
   figure_1:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/figure_1.ipynb reports/notebooks/figure_1.ipynb
     deps:
       - notebooks/figure_1.ipynb
@@ -212,7 +214,7 @@ stages:
   figure_2:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/figure_2.ipynb reports/notebooks/figure_2.ipynb
     deps:
       - notebooks/figure_2.ipynb
@@ -229,7 +231,7 @@ stages:
   figure_3:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/figure_3.ipynb reports/notebooks/figure_3.ipynb
     deps:
       - notebooks/figure_3.ipynb
@@ -249,7 +251,7 @@ stages:
   figure_4:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/figure_4.ipynb reports/notebooks/figure_4.ipynb
     deps:
       - notebooks/figure_4.ipynb
@@ -273,7 +275,7 @@ stages:
   figure_5:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/figure_5.ipynb reports/notebooks/figure_5.ipynb
     deps:
       - notebooks/figure_5.ipynb
@@ -296,7 +298,7 @@ stages:
   figure_6:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/figure_6.ipynb reports/notebooks/figure_6.ipynb
     deps:
       - notebooks/figure_6.ipynb
@@ -318,7 +320,7 @@ stages:
   figure_7:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/figure_7.ipynb reports/notebooks/figure_7.ipynb
     deps:
       - notebooks/figure_7.ipynb
@@ -338,7 +340,7 @@ stages:
   figure_8:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/figure_8.ipynb reports/notebooks/figure_8.ipynb
     deps:
       - notebooks/figure_8.ipynb
@@ -359,7 +361,7 @@ stages:
   figure_9:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/figure_9.ipynb reports/notebooks/figure_9.ipynb
     deps:
       - notebooks/figure_9.ipynb
@@ -379,7 +381,7 @@ stages:
   manuscript:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --cwd notebooks --log-output --no-progress-bar -k python3
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
       notebooks/manuscript.ipynb reports/notebooks/manuscript.ipynb
     deps:
       - notebooks/manuscript.ipynb
