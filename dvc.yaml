@@ -17,9 +17,9 @@ stages:
       - src/granular_impact/outputs.py
       - src/granular_impact/parallel.py
       - src/granular_impact/params.py
-      - src/granular_impact/settings.py
       - src/granular_impact/photron.py
       - src/granular_impact/physics.py
+      - src/granular_impact/settings.py
       - src/granular_impact/synthesis.py
     params:
       - synthesize
@@ -44,9 +44,9 @@ stages:
       - src/granular_impact/outputs.py
       - src/granular_impact/parallel.py
       - src/granular_impact/params.py
+      - src/granular_impact/photron.py
       - src/granular_impact/runs.py
       - src/granular_impact/settings.py
-      - src/granular_impact/photron.py
       - src/granular_impact/tracking.py
     params:
       - tracking
@@ -101,7 +101,6 @@ stages:
       - data/kinematics
       - data/drag
       - src/granular_impact/collapse.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
       - src/granular_impact/runs.py
@@ -127,12 +126,11 @@ stages:
       - data/kinematics
       - data/drag
       - src/granular_impact/collapse.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
-      - src/granular_impact/validation.py
       - src/granular_impact/params.py
       - src/granular_impact/runs.py
       - src/granular_impact/settings.py
+      - src/granular_impact/validation.py
     params:
       - collapse
     metrics:
@@ -164,6 +162,7 @@ stages:
       - src/granular_impact/params.py
       - src/granular_impact/photron.py
       - src/granular_impact/physics.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
       - src/granular_impact/stability.py
       - src/granular_impact/synthesis.py
@@ -202,9 +201,9 @@ stages:
       - src/granular_impact/figures/common.py
       - src/granular_impact/figures/fig1_setup.py
       - src/granular_impact/geometry.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - collapse.shape_target
@@ -222,10 +221,8 @@ stages:
       - data/kinematics
       - src/granular_impact/figures/common.py
       - src/granular_impact/figures/fig2_dynamics.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
-      - src/granular_impact/params.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/runs.py
     outs:
       - paper/figures/fig2.pdf
   figure_3:
@@ -240,9 +237,9 @@ stages:
       - data/kinematics
       - src/granular_impact/figures/common.py
       - src/granular_impact/figures/fig3_accelerometer.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - physics.g_m_s2
@@ -258,12 +255,12 @@ stages:
       - data/raw/runs.csv
       - data/kinematics
       - data/collapse/fits.csv
+      - src/granular_impact/collapse.py
       - src/granular_impact/figures/common.py
       - src/granular_impact/figures/fig4_shape_stops.py
-      - src/granular_impact/collapse.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - collapse.shape_target
@@ -282,11 +279,12 @@ stages:
       - data/raw/runs.csv
       - data/kinematics
       - data/drag
+      - src/granular_impact/drag.py
       - src/granular_impact/figures/common.py
       - src/granular_impact/figures/fig5_pairs.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - drag
@@ -305,12 +303,12 @@ stages:
       - data/raw/runs.csv
       - data/drag
       - data/collapse/tip.csv
+      - src/granular_impact/collapse.py
       - src/granular_impact/figures/common.py
       - src/granular_impact/figures/fig6_shape_drag.py
-      - src/granular_impact/collapse.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - collapse.shape_target
@@ -328,9 +326,9 @@ stages:
       - data/drag
       - src/granular_impact/figures/common.py
       - src/granular_impact/figures/fig7_width.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - collapse.width_target
@@ -348,9 +346,9 @@ stages:
       - data/kinematics/summary.csv
       - src/granular_impact/figures/common.py
       - src/granular_impact/figures/fig8_density_stops.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - collapse.density_slope
@@ -369,9 +367,9 @@ stages:
       - data/drag
       - src/granular_impact/figures/common.py
       - src/granular_impact/figures/fig9_density_drag.py
-      - src/granular_impact/drag.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
     params:
       - collapse.density_slope
@@ -405,11 +403,13 @@ stages:
       - metrics/validation.json
       - metrics/numerics.json
       - reports/numerics
+      - src/granular_impact/collapse.py
       - src/granular_impact/manuscript.py
-      - src/granular_impact/validation.py
       - src/granular_impact/outputs.py
       - src/granular_impact/params.py
+      - src/granular_impact/runs.py
       - src/granular_impact/settings.py
+      - src/granular_impact/validation.py
     params:
       - targets
       - camera.bit_depth

@@ -12,7 +12,6 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from granular_impact.drag import (
-    DragConfig,
     energy_regression,
     integral_of_drag,
     pair_ratio,
@@ -20,10 +19,10 @@ from granular_impact.drag import (
 )
 from granular_impact.kinematics import (
     KinematicsError,
-    SmoothingConfig,
     kinematics,
     smooth_derivatives,
 )
+from granular_impact.settings import DragConfig, SmoothingConfig
 
 from .conftest import run_cli
 

@@ -11,10 +11,10 @@ import pytest
 
 from granular_impact import bounds, camera, params, photron
 from granular_impact.runs import RunsError
+from granular_impact.settings import TrackerSettings
 from granular_impact.tracking import (
     TRACK_COLUMNS,
     Roi,
-    TrackerSettings,
     TrackingError,
     find_marker,
     track_campaign,

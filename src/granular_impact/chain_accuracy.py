@@ -15,8 +15,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .drag import DragConfig, DragError, pair_frames
-from .kinematics import SmoothingConfig, read_track, track_kinematics
+from .drag import DragError, pair_frames
+from .kinematics import read_track, track_kinematics
+from .settings import DragConfig, SmoothingConfig
 from .validation import drag_errors, stop_errors
 
 #: int h dz is scored from this depth on, as in the validation stage.

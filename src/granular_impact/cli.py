@@ -8,9 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import params
-from .drag import DragConfig
-from .kinematics import SmoothingConfig
-from .tracking import TrackerSettings
+from .settings import DragConfig, SmoothingConfig, TrackerSettings
 
 #: Numeric options and the params.yaml key whose bounds they must meet (None: finite only).
 _OPTION_BOUNDS: dict[str, tuple[type, str] | None] = {

@@ -13,36 +13,19 @@ is given beside it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy.optimize import curve_fit
 
-from .drag import group_label
 from .outputs import staged_directory, write_csv, write_metrics
-from .runs import read_runs
-from .settings import bounded
+from .runs import group_label, read_runs
+from .settings import CollapseConfig
 
 
 class CollapseError(ValueError):
     """Data that cannot be fitted or collapsed; the message names the group."""
-
-
-@dataclass(frozen=True)
-class CollapseConfig:
-    """The ``collapse`` section of params.yaml: which runs form each family."""
-
-    shape_target: str = "sand"
-    shape_width_cm: float = bounded(3.8, gt=0.0)
-    width_target: str = "sand"
-    width_slope: float = bounded(1.0, ge=0.0)
-    density_slope: float = bounded(0.0, ge=0.0)
-    density_width_cm: float = bounded(3.8, gt=0.0)
-    plateau_energy_j: float = bounded(0.5, ge=0.0)  # t_stop is compared above this K_i
-    tip_slope: float = bounded(1.0, ge=0.0)  # cones sharper than this carry a tip term
-    min_energy_ratio: float = bounded(2.0, ge=1.0)  # a stopping-law fit needs K_i spanning this
 
 
 #: Columns of fits.csv (a ``<law>_note`` column is added when a fit fails), present even when

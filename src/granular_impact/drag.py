@@ -10,7 +10,6 @@ of which every pair's K_p is the two-run case.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from itertools import combinations
 from pathlib import Path
 
@@ -18,23 +17,12 @@ import numpy as np
 import pandas as pd
 
 from .outputs import staged_directory, write_csv
-from .runs import read_runs
-from .settings import bounded
+from .runs import group_label, read_runs
+from .settings import DragConfig
 
 
 class DragError(ValueError):
     """Runs that cannot be paired; the message names the group or the file."""
-
-
-@dataclass(frozen=True)
-class DragConfig:
-    """The ``drag`` section of params.yaml."""
-
-    dz_cm: float = bounded(0.02, gt=0.0, le=1.0)  # step of the common depth grid
-    kp_cutoff: float = bounded(0.05, gt=0.0, lt=1.0)  # K_p below this is not used
-    min_relative_dk: float = bounded(0.2, ge=0.0, lt=2.0)  # |dK_i| / mean K_i to keep a pair
-    h_smoothing_cm: float = bounded(0.3, gt=0.0)  # Gaussian sigma of the derivative giving h
-    taper_cm: float = bounded(0.5, ge=0.0)  # a run's weight fades to 0 over this before its end
 
 
 def energy_on_grid(
@@ -197,11 +185,6 @@ def _column_stat(values: np.ndarray, stat) -> np.ndarray:
     some = np.isfinite(values).any(axis=0)
     out[some] = stat(values[:, some], axis=0)
     return out
-
-
-def group_label(target: str, slope: float, width_cm: float) -> str:
-    """``<target>_s<slope>_w<width>``, the name the truth models use too."""
-    return f"{target}_s{slope:g}_w{width_cm:g}"
 
 
 def drag_campaign(

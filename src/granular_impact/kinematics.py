@@ -25,22 +25,11 @@ from scipy.optimize import minimize_scalar
 from .outputs import staged_directory, write_csv
 from .parallel import map_runs
 from .runs import read_runs
-from .settings import bounded
+from .settings import SmoothingConfig
 
 
 class KinematicsError(ValueError):
     """A track that cannot give kinematics; the message names the file or run."""
-
-
-@dataclass(frozen=True)
-class SmoothingConfig:
-    """The ``smoothing`` section of params.yaml."""
-
-    width_fraction: float = bounded(0.025, gt=0.0, lt=1.0)  # Gaussian window / record length
-    fit_frames: int = bounded(24, ge=4, le=10000)  # frames each side in impact and stop fits
-    max_gap_frames: int = bounded(0, ge=0)  # lost frames bridged by interpolation (0: refuse)
-    stop_fit_s: float = bounded(0.01, gt=0.0)  # approach to rest used by the stop fit
-    workers: int = bounded(1, ge=1, le=64)  # processes over the runs of a campaign
 
 
 @dataclass(frozen=True)

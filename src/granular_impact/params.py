@@ -16,11 +16,14 @@ from typing import Any
 
 import yaml
 
-from .collapse import CollapseConfig
-from .drag import DragConfig
-from .kinematics import SmoothingConfig
-from .settings import bounded, choice
-from .tracking import TrackerSettings
+from .settings import (
+    CollapseConfig,
+    DragConfig,
+    SmoothingConfig,
+    TrackerSettings,
+    bounded,
+    choice,
+)
 
 DEFAULT_PATH = Path("params.yaml")
 

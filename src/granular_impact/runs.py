@@ -75,3 +75,9 @@ def _check_numbers(path: Path, runs: pd.DataFrame, column: str, rule: str) -> No
         raise RunsError(
             f"{path}: run {runs['run'].iloc[row]!r} has {column} {found}; it must be {wanted}"
         )
+
+
+def group_label(target: str, slope: float, width_cm: float) -> str:
+    """The name of the runs of one intruder in one target, ``<target>_s<slope>_w<width>``: the
+    drag stage's tables and the truth models are named so."""
+    return f"{target}_s{slope:g}_w{width_cm:g}"

@@ -18,7 +18,7 @@ import pandas as pd
 
 from . import photron
 from .collapse import t_stop_law, z_stop_law
-from .drag import DragConfig, DragError, integral_of_drag, pair_frames
+from .drag import DragError, integral_of_drag, pair_frames
 from .geometry import Intruder
 from .kinematics import KinematicsError, kinematics
 from .numerics import (
@@ -31,6 +31,7 @@ from .numerics import (
 )
 from .params import Params
 from .physics import DepthProfile, Floor, PhysicsError, Trajectory, integrate
+from .settings import DragConfig
 from .synthesis import DEPTH_STEP_M, container_floor, force_law, model_table
 from .tracking import TrackingError, track_video
 from .validation import drag_errors

@@ -30,7 +30,7 @@ from .outputs import staged_directory, write_csv
 from .parallel import map_runs
 from .photron import Video
 from .runs import read_runs
-from .settings import bounded
+from .settings import TrackerSettings
 
 #: Rows kept beyond the outermost marker edge in the template window: covers the optical blur.
 EDGE_PAD_PX = 3
@@ -41,17 +41,6 @@ TRACK_COLUMNS = ["frame", "t_s", "z_px", "z_cm", "quality"]
 
 class TrackingError(ValueError):
     """A video in which no marker can be tracked; the message names the file."""
-
-
-@dataclass(frozen=True)
-class TrackerSettings:
-    """Knobs of the tracker (``tracking.method`` in params.yaml); the defaults suit most videos."""
-
-    chunk_frames: int = bounded(512, ge=1)  # frames read per block
-    lost_correlation: float = bounded(0.6, gt=0.0, lt=1.0)  # match below this: marker lost
-    template_step_px: float = bounded(1.0 / 16.0, gt=0.0, le=0.5)
-    cutoff_cycles_per_px: float = bounded(0.75, gt=0.0)  # template band limit
-    rounds: int = bounded(1, ge=1, le=10)  # template rebuild + refine passes
 
 
 @dataclass(frozen=True)

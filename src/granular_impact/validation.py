@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .collapse import CollapseConfig, scaled_spread, shape_collapse
-from .drag import group_label
+from .collapse import scaled_spread, shape_collapse
 from .outputs import write_metrics
-from .runs import read_runs
+from .runs import group_label, read_runs
+from .settings import CollapseConfig
 
 #: Depth (cm) from which int h dz is compared with the truth: above it the curve is a few grams
 #: and any relative error is large (see the cones' tip in the injection-recovery test).

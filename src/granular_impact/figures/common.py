@@ -15,8 +15,8 @@ from matplotlib.axes import Axes
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
-from ..drag import group_label
 from ..outputs import atomic_path
+from ..runs import group_label
 
 #: Single-column and two-column widths of a revtex4-1 page, inches.
 COLUMN_IN = 3.4

@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 
 from .. import params
 from ..collapse import t_stop_law, z_stop_law
-from ..drag import group_label
+from ..runs import group_label
 from .common import (
     PAGE_IN,
     events,

@@ -9,7 +9,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .. import params
-from ..drag import DragConfig, energies_on_grid, pair_curves
+from ..drag import energies_on_grid, pair_curves
+from ..settings import DragConfig
 from .common import (
     COLUMN_IN,
     band,
