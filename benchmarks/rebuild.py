@@ -6,8 +6,9 @@ Copies the tracked files (what a clean clone has) into ``workdir`` (default: a t
 folder), then measures, one after the other:
 
 1. a full `dvc repro` from clean (targets: at most 3 min on the 2-core machine),
-2. `dvc repro` after editing `smoothing.width_fraction` (at most 45 s),
-3. a no-op `dvc repro` (at most 5 s),
+2. `dvc repro` after editing `smoothing.width_fraction` (at most 45 s), three times, to three
+   values (0.03, 0.035, 0.04) so that the load of the machine at one moment does not decide,
+3. a no-op `dvc repro` (at most 5 s), three times,
 
 and prints each with the peak RSS of the process tree and the stages that ran, with seconds.
 Last, the fixed cost of one notebook stage: papermill running a notebook whose one cell imports
@@ -31,6 +32,7 @@ from memory import PeakMemory
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGETS_S = {"full rebuild": 180.0, "smoothing edit": 45.0, "no-op": 5.0}
+EDIT_WIDTHS = (0.03, 0.035, 0.04)
 
 
 def checkout(destination: Path) -> None:
@@ -87,7 +89,7 @@ def stage_floor(workdir: Path, repeats: int = 3) -> float:
     cell["source"] = "import granular_impact.figures.common"
     notebook = {"cells": [cell], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}
     source.write_text(json.dumps(notebook))
-    command = [sys.executable, "-m", "papermill", "--no-progress-bar", "-k", "python3"]
+    command = [sys.executable, "-m", "papermill", "--engine", "stage", "-k", "python3"]
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
@@ -98,33 +100,43 @@ def stage_floor(workdir: Path, repeats: int = 3) -> float:
     return min(times)
 
 
-def edit_smoothing(workdir: Path) -> None:
-    """smoothing.width_fraction 0.025 -> 0.03, as a student would in an editor."""
+def edit_smoothing(workdir: Path, width: float) -> None:
+    """Set smoothing.width_fraction to ``width``, as a student would in an editor."""
     path = workdir / "params.yaml"
     text = path.read_text()
-    edited = re.sub(r"(\n  width_fraction: )0\.025", r"\g<1>0.03", text, count=1)
+    edited = re.sub(r"(\n  width_fraction: )[0-9.]+", rf"\g<1>{width}", text, count=1)
     if edited == text:
-        sys.exit(f"{path}: smoothing.width_fraction 0.025 not found")
+        sys.exit(f"{path}: smoothing.width_fraction not found")
     path.write_text(edited)
+
+
+def report(name: str, wall: float, peak: float, stages: dict[str, float]) -> None:
+    ran = ", ".join(f"{n} {t:.1f}" for n, t in stages.items()) if stages else "none"
+    print(f"{name:<22}{wall:>8.1f}{TARGETS_S[name.split(' (')[0]]:>9.0f}{peak:>9.2f}  {ran}")
 
 
 def main() -> None:
     workdir = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp(prefix="rebuild-"))
     checkout(workdir)
     print(f"workdir {workdir}, load average {os.getloadavg()[0]:.1f}, {os.cpu_count()} cores")
-    print(f"{'build':<16}{'wall s':>9}{'target s':>10}{'peak GiB':>10}  stages run (s)", flush=True)
-    for name in TARGETS_S:
-        if name == "smoothing edit":
-            edit_smoothing(workdir)
-        wall, peak, stages = repro(workdir)
-        ran = ", ".join(f"{n} {t:.1f}" for n, t in stages.items()) if stages else "none"
-        print(f"{name:<16}{wall:>9.1f}{TARGETS_S[name]:>10.0f}{peak:>10.2f}  {ran}", flush=True)
-        if name == "smoothing edit":
-            edited = len(stages)
+    print(f"{'build':<22}{'wall s':>8}{'target':>9}{'peak GiB':>9}  stages run (s)", flush=True)
+    report("full rebuild", *repro(workdir))
+    # Widths not built before: DVC's run cache would restore a value it has seen.
+    edits = []
+    for width in EDIT_WIDTHS:
+        edit_smoothing(workdir, width)
+        edits.append(repro(workdir))
+        report(f"smoothing edit (-> {width})", *edits[-1])
+    for _ in range(3):
+        report("no-op", *repro(workdir))
+    walls = sorted(wall for wall, _, _ in edits)
     floor = stage_floor(workdir)
+    ran = len(edits[0][2])
     print(
-        f"fixed cost of a notebook stage (papermill, kernel, imports): {floor:.1f} s; "
-        f"x {edited} stages of the smoothing edit = {floor * edited:.0f} s"
+        f"smoothing edit: fastest {walls[0]:.1f} s, median {walls[len(walls) // 2]:.1f} s "
+        f"(target {TARGETS_S['smoothing edit']:.0f} s)\n"
+        f"fixed cost of one notebook stage (papermill, kernel, figure imports): {floor:.1f} s; "
+        f"x {ran} stages of the smoothing edit = {floor * ran:.0f} s"
     )
     if len(sys.argv) <= 1:
         shutil.rmtree(workdir, ignore_errors=True)
