@@ -1,20 +1,25 @@
 """Synthesis and tracking of a campaign 4 times the paper's, against the paper campaign.
 
-Usage: python benchmarks/scale.py [params.yaml] [--factor 4] [--repeats 2]
+Usage: python benchmarks/scale.py [params.yaml] [--factor 4] [--rounds 2]
 
 The large campaign repeats every run of the paper campaign ``factor`` times (each series'
 ``repeats`` multiplied), written as its own params file in a temporary folder; the repository's
 params.yaml is not touched. Prints wall time and peak memory (RSS of the process tree) of both
-campaigns: memory must not grow with the number of runs, time no faster than linearly.
+campaigns: memory must not grow with the number of runs, time no faster than linearly, and
+tracking with 2 workers must be at least 1.6 times faster than with 1.
 
-Synthesis is timed until its videos are on disk (``os.sync`` inside the timing): otherwise the
-paper campaign's 2 GiB would fit in the page cache's dirty limit and the large campaign's 8 GiB
-would not, and the two would measure different things. Tracking then reads from the page cache.
-Each campaign is tracked ``repeats`` times with 1 worker and with 2, alternately, so that a
-change of load hits both; the speedup is the ratio of the fastest of each, and every time is
-printed. 2 workers must be at least 1.6 times faster than 1. CPU-only tasks through the same
-scheduler give the ceiling that other work on the machine leaves (the load average is printed
-with every figure). All data go under the system temporary folder and are deleted afterwards.
+This machine's speed drifts by tens of per cent within minutes (other tenants of the host), so
+figures that are compared are measured side by side:
+
+- synthesis is timed until its videos are on disk (``os.sync`` inside the timing); otherwise
+  the paper campaign's 2 GiB would stay in the page cache's dirty limit and the large
+  campaign's 8 GiB would not, and the two would measure different things;
+- both campaigns stay on disk (and in the page cache) while they are tracked in ``rounds``
+  rounds, each tracking the paper and the large campaign with 1 and with 2 workers, beside
+  CPU-only tasks through the same scheduler (the ceiling the machine allows at that moment);
+  the fastest of each is compared and every time is printed.
+
+All data go under the system temporary folder and are deleted afterwards.
 """
 
 from __future__ import annotations
@@ -58,14 +63,6 @@ def burn(_: object) -> int:
     return sum(range(4_000_000))
 
 
-def machine_speedup() -> float:
-    """1-worker over 2-worker time of CPU-only tasks through the same map_runs: the ceiling that
-    other work on the machine leaves for the tracking speedup."""
-    one = measure(lambda: map_runs(burn, range(16), workers=1, desc="cpu"))[1]
-    two = measure(lambda: map_runs(burn, range(16), workers=2, desc="cpu"))[1]
-    return one.wall_s / two.wall_s
-
-
 def scaled_params(source: Path, factor: int, folder: Path) -> params.Params:
     """The paper campaign with every series' repeats multiplied by ``factor``, as a params file."""
     raw = yaml.safe_load(source.read_text())
@@ -95,14 +92,20 @@ def _line(label: str, runs: int, m: Measure, base: Measure | None, base_runs: in
     return text + f"   load {m.load[0]:.2f}"
 
 
-def track_alternately(raw: Path, out: Path, method, repeats: int) -> dict[int, list[Measure]]:
-    """Track ``raw`` ``repeats`` times with 1 worker and with 2, alternately."""
-    times: dict[int, list[Measure]] = {1: [], 2: []}
-    for _ in range(repeats):
+def track_rounds(folders: dict[str, Path], method, rounds: int) -> dict[tuple[str, int], list]:
+    """Every campaign tracked with 1 and 2 workers, and the CPU-only tasks, ``rounds`` times."""
+    times: dict[tuple[str, int], list[Measure]] = {}
+    for _ in range(rounds):
         for workers in (1, 2):
-            times[workers].append(
-                measure(lambda w=workers: track_campaign(raw, out / f"w{w}", method, w))[1]
-            )
+            cpu = measure(lambda w=workers: map_runs(burn, range(16), workers=w, desc="cpu"))
+            times.setdefault(("cpu", workers), []).append(cpu[1])
+        for name, folder in folders.items():
+            for workers in (1, 2):
+                out = folder / f"tracks-{workers}"
+                track = measure(
+                    lambda f=folder, o=out, w=workers: track_campaign(f / "raw", o, method, w)
+                )
+                times.setdefault((name, workers), []).append(track[1])
     return times
 
 
@@ -110,56 +113,49 @@ def fastest(measures: list[Measure]) -> Measure:
     return min(measures, key=lambda m: m.wall_s)
 
 
-def speedup_line(label: str, times: dict[int, list[Measure]]) -> str:
-    """1-worker over 2-worker time (fastest of each), every time, and the machine's ceiling."""
-    ceiling = machine_speedup()
-    one, two = fastest(times[1]), fastest(times[2])
+def speedup_line(name: str, times: dict[tuple[str, int], list[Measure]]) -> str:
+    """1-worker over 2-worker time (fastest of each) and every time measured."""
+    one, two = fastest(times[(name, 1)]), fastest(times[(name, 2)])
     ratio = one.wall_s / two.wall_s
-    verdict = "meets" if ratio >= 1.6 else "MISSES"
+    verdict = "" if name == "cpu" else (" meets 1.6x" if ratio >= 1.6 else " MISSES 1.6x")
     every = "; ".join(
-        f"{w} worker(s) " + " ".join(f"{m.wall_s:.1f}" for m in times[w]) for w in (1, 2)
+        f"{w} worker(s) " + " ".join(f"{m.wall_s:.1f}" for m in times[(name, w)]) for w in (1, 2)
     )
-    return (
-        f"{label}: 1 worker {one.wall_s:.1f} s, 2 workers {two.wall_s:.1f} s, speedup "
-        f"{ratio:.2f}x ({verdict} the 1.6x target; CPU-only tasks reach {ceiling:.2f}x on this "
-        f"machine now, load {os.getloadavg()[0]:.2f}); every run: {every}"
-    )
-
-
-def campaign(
-    label: str, config: params.Params, folder: Path, repeats: int
-) -> tuple[int, Measure, Measure, str]:
-    """Synthesise and track one campaign: (runs, synthesis, 2-worker tracking, speedup line)."""
-    runs, synth = measure(lambda: synthesize_to_disk(config, folder))
-    times = track_alternately(folder / "raw", folder / "tracks", config.tracking.method, repeats)
-    return runs, synth, fastest(times[2]), speedup_line(label, times)
+    return f"{name:<6} speedup {ratio:.2f}x{verdict}   (every run, s: {every})"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("params", nargs="?", default="params.yaml", type=Path)
     parser.add_argument("--factor", type=int, default=4)
-    parser.add_argument("--repeats", type=int, default=2, help="tracking runs per worker count")
+    parser.add_argument("--rounds", type=int, default=2, help="tracking rounds")
     args = parser.parse_args()
     paper = params.load(args.params)
     paper = dataclasses.replace(
         paper, synthesize=dataclasses.replace(paper.synthesize, campaign="paper")
     )
+    large_name = f"x{args.factor}"
     print(f"cores {os.cpu_count()}, load average at start {os.getloadavg()}")
+    with (
+        tempfile.TemporaryDirectory(prefix="scale-paper-") as small_tmp,
+        tempfile.TemporaryDirectory(prefix="scale-large-") as large_tmp,
+    ):
+        folders = {"paper": Path(small_tmp), large_name: Path(large_tmp)}
+        large = scaled_params(args.params, args.factor, folders[large_name])
+        runs, synth = measure(lambda: synthesize_to_disk(paper, folders["paper"]))
+        big_runs, big_synth = measure(lambda: synthesize_to_disk(large, folders[large_name]))
+        times = track_rounds(folders, paper.tracking.method, args.rounds)
     print(f"{'':<22} {'runs':>5} {'wall s':>8} {'s/run':>8} {'peak GiB':>9}")
-    with tempfile.TemporaryDirectory(prefix="scale-paper-") as tmp:
-        runs, synth, track, paper_speedup = campaign("paper", paper, Path(tmp), args.repeats)
-        print(_line("paper synthesis", runs, synth, None, runs))
-        print(_line("paper tracking", runs, track, None, runs))
-    with tempfile.TemporaryDirectory(prefix="scale-large-") as tmp:
-        folder = Path(tmp)
-        large = scaled_params(args.params, args.factor, folder)
-        big = campaign(f"x{args.factor}", large, folder, args.repeats)
-        print(_line(f"x{args.factor} synthesis", big[0], big[1], synth, runs))
-        print(_line(f"x{args.factor} tracking", big[0], big[2], track, runs))
-    print("tracking with 2 workers against 1 (fastest of each):")
-    print(f"  {paper_speedup}")
-    print(f"  {big[3]}")
+    print(_line("paper synthesis", runs, synth, None, runs))
+    print(_line(f"{large_name} synthesis", big_runs, big_synth, synth, runs))
+    for workers in (1, 2):
+        base = fastest(times[("paper", workers)])
+        print(_line(f"paper tracking, {workers}w", runs, base, None, runs))
+        big = fastest(times[(large_name, workers)])
+        print(_line(f"{large_name} tracking, {workers}w", big_runs, big, base, runs))
+    print("2 workers against 1 (fastest of each; cpu: CPU-only tasks, the machine's ceiling now):")
+    for name in ("paper", large_name, "cpu"):
+        print(f"  {speedup_line(name, times)}")
     print(f"load average at end {os.getloadavg()}")
 
 

@@ -60,11 +60,14 @@ def map_runs(
                 return list(dask.compute(*tasks, scheduler="sync"))
             start_method = {"multiprocessing.context": multiprocessing.get_start_method()}
             with dask.config.set(start_method):
+                # One run per message: Dask's default batches of 6 leave the last batch's runs
+                # to one worker while the other waits (16 equal tasks on 2 workers: 1.5x, not 2x).
                 return list(
                     dask.compute(
                         *tasks,
                         scheduler="processes",
                         num_workers=workers,
+                        chunksize=1,
                         initializer=partial(_exit_with_parent, os.getpid()),
                     )
                 )
