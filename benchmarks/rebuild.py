@@ -110,9 +110,10 @@ def edit_smoothing(workdir: Path, width: float) -> None:
     path.write_text(edited)
 
 
-def report(name: str, wall: float, peak: float, stages: dict[str, float]) -> None:
+def report(build: str, label: str, wall: float, peak: float, stages: dict[str, float]) -> None:
+    """One line: ``label``, the wall time against the target of ``build``, peak memory, stages."""
     ran = ", ".join(f"{n} {t:.1f}" for n, t in stages.items()) if stages else "none"
-    print(f"{name:<22}{wall:>8.1f}{TARGETS_S[name.split(' (')[0]]:>9.0f}{peak:>9.2f}  {ran}")
+    print(f"{label:<22}{wall:>8.1f}{TARGETS_S[build]:>9.0f}{peak:>9.2f}  {ran}")
 
 
 def main() -> None:
@@ -120,15 +121,15 @@ def main() -> None:
     checkout(workdir)
     print(f"workdir {workdir}, load average {os.getloadavg()[0]:.1f}, {os.cpu_count()} cores")
     print(f"{'build':<22}{'wall s':>8}{'target':>9}{'peak GiB':>9}  stages run (s)", flush=True)
-    report("full rebuild", *repro(workdir))
+    report("full rebuild", "full rebuild", *repro(workdir))
     # Widths not built before: DVC's run cache would restore a value it has seen.
     edits = []
     for width in EDIT_WIDTHS:
         edit_smoothing(workdir, width)
         edits.append(repro(workdir))
-        report(f"smoothing edit (-> {width})", *edits[-1])
+        report("smoothing edit", f"smoothing edit (-> {width})", *edits[-1])
     for _ in range(3):
-        report("no-op", *repro(workdir))
+        report("no-op", "no-op", *repro(workdir))
     walls = sorted(wall for wall, _, _ in edits)
     floor = stage_floor(workdir)
     ran = len(edits[0][2])

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.ndimage import gaussian_filter1d
 
 from .outputs import staged_directory, write_csv
 from .runs import group_label, read_runs
@@ -146,10 +147,6 @@ def integral_of_drag(
             break
     end = int(np.argmin(kp > config.kp_cutoff)) if not (kp > config.kp_cutoff).all() else n_grid
     int_h = -0.5 * mass_kg * np.log(kp[:end])
-    # Imported here: the figure stages use this module's grouping only, and scipy.ndimage
-    # costs each of them a quarter of a second at start.
-    from scipy.ndimage import gaussian_filter1d
-
     sigma_cells = config.h_smoothing_cm / config.dz_cm
     h = (
         gaussian_filter1d(int_h, sigma_cells, order=1, mode="nearest") / (config.dz_cm / 100.0)
