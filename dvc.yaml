@@ -1,7 +1,7 @@
 # Each stage is a papermill-run notebook over library code in src/granular_impact.
 # Executed notebooks go to reports/notebooks/ (not outputs: papermill stamps them with times).
-# `--engine stage` (granular_impact.notebook_engine) is papermill's nbclient engine with an
-# immediate kernel stop at the end; it changes no output, so no stage lists it as a dependency.
+# `--engine stage` (granular_impact.pipeline.notebook_engine) is papermill's nbclient engine with
+# an immediate kernel stop at the end; it changes no output, so no stage lists it as a dependency.
 stages:
   synthesize:
     cmd: >-
@@ -10,18 +10,23 @@ stages:
       notebooks/synthesize.ipynb reports/notebooks/synthesize.ipynb
     deps:
       - notebooks/synthesize.ipynb
-      - src/granular_impact/accelerometer.py
-      - src/granular_impact/camera.py
-      - src/granular_impact/campaign.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/accelerometer.py
+      - src/granular_impact/experiment/camera.py
+      - src/granular_impact/experiment/campaign.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/experiment/forces.py
+      - src/granular_impact/experiment/synthesis.py
       - src/granular_impact/geometry.py
-      - src/granular_impact/outputs.py
-      - src/granular_impact/parallel.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/photron.py
+      - src/granular_impact/manuscript/config.py
       - src/granular_impact/params.py
-      - src/granular_impact/photron.py
-      - src/granular_impact/physics.py
-      - src/granular_impact/settings.py
-      - src/granular_impact/synthesis.py
+      - src/granular_impact/pipeline/workers.py
+      - src/granular_impact/schema.py
     params:
+      - constants
       - synthesize
       - campaigns
       - intruder
@@ -41,13 +46,18 @@ stages:
     deps:
       - notebooks/track.ipynb
       - data/raw
-      - src/granular_impact/outputs.py
-      - src/granular_impact/parallel.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/analysis/tracking.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/photron.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
       - src/granular_impact/params.py
-      - src/granular_impact/photron.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
-      - src/granular_impact/tracking.py
+      - src/granular_impact/pipeline/workers.py
+      - src/granular_impact/schema.py
     params:
       - tracking
     outs:
@@ -61,15 +71,20 @@ stages:
       - notebooks/kinematics.ipynb
       - data/raw/runs.csv
       - data/tracks
-      - src/granular_impact/kinematics.py
-      - src/granular_impact/outputs.py
-      - src/granular_impact/parallel.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/analysis/kinematics.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/pipeline/workers.py
+      - src/granular_impact/schema.py
     params:
       - smoothing
-      - physics.g_m_s2
+      - constants.g_m_s2
     outs:
       - data/kinematics
   drag:
@@ -81,11 +96,16 @@ stages:
       - notebooks/drag.ipynb
       - data/raw/runs.csv
       - data/kinematics
-      - src/granular_impact/drag.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/analysis/drag.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
       - drag
     outs:
@@ -100,14 +120,19 @@ stages:
       - data/raw/runs.csv
       - data/kinematics
       - data/drag
-      - src/granular_impact/collapse.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/collapse.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
       - collapse
-      - physics.g_m_s2
+      - constants.g_m_s2
     outs:
       - data/collapse
     metrics:
@@ -125,12 +150,17 @@ stages:
       - data/truth
       - data/kinematics
       - data/drag
-      - src/granular_impact/collapse.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/collapse.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/checks/validation.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
-      - src/granular_impact/validation.py
+      - src/granular_impact/schema.py
     params:
       - collapse
     metrics:
@@ -147,29 +177,35 @@ stages:
       - data/raw/videos
       - data/tracks
       - data/truth
-      - src/granular_impact/accelerometer.py
-      - src/granular_impact/camera.py
-      - src/granular_impact/campaign.py
-      - src/granular_impact/chain_accuracy.py
-      - src/granular_impact/collapse.py
-      - src/granular_impact/drag.py
+      - src/granular_impact/analysis/collapse.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/analysis/drag.py
+      - src/granular_impact/analysis/kinematics.py
+      - src/granular_impact/analysis/tracking.py
+      - src/granular_impact/checks/chain_accuracy.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/checks/numerics_report.py
+      - src/granular_impact/checks/stability.py
+      - src/granular_impact/checks/validation.py
+      - src/granular_impact/checks/work_precision.py
+      - src/granular_impact/experiment/accelerometer.py
+      - src/granular_impact/experiment/camera.py
+      - src/granular_impact/experiment/campaign.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/experiment/forces.py
+      - src/granular_impact/experiment/synthesis.py
       - src/granular_impact/geometry.py
-      - src/granular_impact/kinematics.py
-      - src/granular_impact/numerics.py
-      - src/granular_impact/numerics_report.py
-      - src/granular_impact/outputs.py
-      - src/granular_impact/parallel.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/photron.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
       - src/granular_impact/params.py
-      - src/granular_impact/photron.py
-      - src/granular_impact/physics.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
-      - src/granular_impact/stability.py
-      - src/granular_impact/synthesis.py
-      - src/granular_impact/tracking.py
-      - src/granular_impact/validation.py
+      - src/granular_impact/pipeline/workers.py
+      - src/granular_impact/schema.py
     params:
       - numerics
+      - constants
       - physics
       - intruder
       - targets
@@ -198,13 +234,20 @@ stages:
     deps:
       - notebooks/figure_1.ipynb
       - data/raw/runs.csv
-      - src/granular_impact/figures/common.py
-      - src/granular_impact/figures/fig1_setup.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
       - src/granular_impact/geometry.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/manuscript/figures/fig1_setup.py
+      - src/granular_impact/manuscript/figures/provenance.py
+      - src/granular_impact/manuscript/figures/selection.py
+      - src/granular_impact/manuscript/figures/style.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
       - collapse.shape_target
       - collapse.shape_width_cm
@@ -219,10 +262,13 @@ stages:
       - notebooks/figure_2.ipynb
       - data/raw/runs.csv
       - data/kinematics
-      - src/granular_impact/figures/common.py
-      - src/granular_impact/figures/fig2_dynamics.py
-      - src/granular_impact/outputs.py
-      - src/granular_impact/runs.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/figures/fig2_dynamics.py
+      - src/granular_impact/manuscript/figures/provenance.py
+      - src/granular_impact/manuscript/figures/selection.py
+      - src/granular_impact/manuscript/figures/style.py
     outs:
       - paper/figures/fig2.pdf
   figure_3:
@@ -235,14 +281,21 @@ stages:
       - data/raw/runs.csv
       - data/raw/accel
       - data/kinematics
-      - src/granular_impact/figures/common.py
-      - src/granular_impact/figures/fig3_accelerometer.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/manuscript/figures/fig3_accelerometer.py
+      - src/granular_impact/manuscript/figures/provenance.py
+      - src/granular_impact/manuscript/figures/selection.py
+      - src/granular_impact/manuscript/figures/style.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
-      - physics.g_m_s2
+      - constants.g_m_s2
     outs:
       - paper/figures/fig3.pdf
   figure_4:
@@ -255,18 +308,25 @@ stages:
       - data/raw/runs.csv
       - data/kinematics
       - data/collapse/fits.csv
-      - src/granular_impact/collapse.py
-      - src/granular_impact/figures/common.py
-      - src/granular_impact/figures/fig4_shape_stops.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/collapse.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/manuscript/figures/fig4_shape_stops.py
+      - src/granular_impact/manuscript/figures/provenance.py
+      - src/granular_impact/manuscript/figures/selection.py
+      - src/granular_impact/manuscript/figures/style.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
       - collapse.shape_target
       - collapse.shape_width_cm
       - figures.trajectory_height_cm
-      - physics.g_m_s2
+      - constants.g_m_s2
     outs:
       - paper/figures/fig4.pdf
   figure_5:
@@ -279,13 +339,20 @@ stages:
       - data/raw/runs.csv
       - data/kinematics
       - data/drag
-      - src/granular_impact/drag.py
-      - src/granular_impact/figures/common.py
-      - src/granular_impact/figures/fig5_pairs.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/analysis/drag.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/manuscript/figures/fig5_pairs.py
+      - src/granular_impact/manuscript/figures/provenance.py
+      - src/granular_impact/manuscript/figures/selection.py
+      - src/granular_impact/manuscript/figures/style.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
       - drag
       - figures.pairs_target
@@ -303,13 +370,20 @@ stages:
       - data/raw/runs.csv
       - data/drag
       - data/collapse/tip.csv
-      - src/granular_impact/collapse.py
-      - src/granular_impact/figures/common.py
-      - src/granular_impact/figures/fig6_shape_drag.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/collapse.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/manuscript/figures/fig6_shape_drag.py
+      - src/granular_impact/manuscript/figures/provenance.py
+      - src/granular_impact/manuscript/figures/selection.py
+      - src/granular_impact/manuscript/figures/style.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
       - collapse.shape_target
       - collapse.shape_width_cm
@@ -324,12 +398,19 @@ stages:
       - notebooks/figure_7.ipynb
       - data/raw/runs.csv
       - data/drag
-      - src/granular_impact/figures/common.py
-      - src/granular_impact/figures/fig7_width.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/manuscript/figures/fig7_width.py
+      - src/granular_impact/manuscript/figures/provenance.py
+      - src/granular_impact/manuscript/figures/selection.py
+      - src/granular_impact/manuscript/figures/style.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
       - collapse.width_target
       - collapse.width_slope
@@ -344,12 +425,19 @@ stages:
       - notebooks/figure_8.ipynb
       - data/raw/runs.csv
       - data/kinematics/summary.csv
-      - src/granular_impact/figures/common.py
-      - src/granular_impact/figures/fig8_density_stops.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/manuscript/figures/fig8_density_stops.py
+      - src/granular_impact/manuscript/figures/provenance.py
+      - src/granular_impact/manuscript/figures/selection.py
+      - src/granular_impact/manuscript/figures/style.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
       - collapse.density_slope
       - collapse.density_width_cm
@@ -365,12 +453,19 @@ stages:
       - notebooks/figure_9.ipynb
       - data/raw/runs.csv
       - data/drag
-      - src/granular_impact/figures/common.py
-      - src/granular_impact/figures/fig9_density_drag.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/manuscript/figures/fig9_density_drag.py
+      - src/granular_impact/manuscript/figures/provenance.py
+      - src/granular_impact/manuscript/figures/selection.py
+      - src/granular_impact/manuscript/figures/style.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
+      - src/granular_impact/schema.py
     params:
       - collapse.density_slope
       - collapse.density_width_cm
@@ -403,13 +498,15 @@ stages:
       - metrics/validation.json
       - metrics/numerics.json
       - reports/numerics
-      - src/granular_impact/collapse.py
-      - src/granular_impact/manuscript.py
-      - src/granular_impact/outputs.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/manuscript/build.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/manuscript/values.py
       - src/granular_impact/params.py
-      - src/granular_impact/runs.py
-      - src/granular_impact/settings.py
-      - src/granular_impact/validation.py
+      - src/granular_impact/schema.py
     params:
       - targets
       - camera.bit_depth

@@ -1,6 +1,9 @@
 # Every knob of the pipeline, grouped by the stage that reads it.
 # Loading validates this file: an unknown key or a bad value stops with a message naming the key.
 
+constants:
+  g_m_s2: 9.81             # gravity, read by the analysis and the virtual experiment alike
+
 synthesize:
   campaign: paper          # which entry of `campaigns` the virtual experiment performs: paper | small
   seed: 20261214           # master seed; each run derives its own stream from it and its run id
@@ -83,7 +86,6 @@ targets:
     grain_diameter_mm: 2.0
 
 physics:
-  g_m_s2: 9.81
   drag_coefficient: 0.80       # C in h = C rho_g w_eff^2 / (1 + s^2): collisions normal to the cone face
   tip_coefficient: 0.045       # C_tip in the tip term C_tip rho_g w_eff^2 (1 - exp(-2 s))
   static_coefficient: 3.6      # c in f = c rho_g g w_eff^2 z (Katsuragi-Durian k proportional to rho_g and area)

@@ -3,7 +3,7 @@
     PYTHONPATH=src python benchmarks/integrators.py [params.yaml]
 
 The problems, the grid (``numerics`` in params.yaml) and the scoring are those of the
-``numerics`` stage (``granular_impact.numerics``), which plots error against force-law
+``numerics`` stage (``granular_impact.checks.work_precision``), which plots error against force-law
 evaluations because those are reproducible; this script adds what the stage cannot record, the
 median wall time of 3 repeats on this machine, and marks the Pareto front in both costs.
 """
@@ -17,20 +17,20 @@ import time
 import numpy as np
 import pandas as pd
 
-from granular_impact import numerics
+from granular_impact.checks import work_precision
 from granular_impact.params import load
 
 REPEATS = 3
 
 
-def wall_times(problem: numerics.Problem, table: pd.DataFrame) -> np.ndarray:
+def wall_times(problem: work_precision.Problem, table: pd.DataFrame) -> np.ndarray:
     """Median wall time (s) of each measured setting of ``table``."""
     times = []
     for row in table.itertuples():
         if row.skipped:
             times.append(np.nan)
             continue
-        setting = numerics.Setting(row.method, row.rtol, row.atol_m)
+        setting = work_precision.Setting(row.method, row.rtol, row.atol_m)
         runs = []
         for _ in range(REPEATS):
             start = time.perf_counter()
@@ -43,19 +43,19 @@ def wall_times(problem: numerics.Problem, table: pd.DataFrame) -> np.ndarray:
 def main(argv: list[str]) -> None:
     params = load(argv[1] if len(argv) > 1 else "params.yaml")
     num, ph = params.numerics, params.physics
-    default = numerics.Setting(ph.integrator, ph.rtol, ph.atol_m)
-    reference = numerics.Setting.on_grid(num.reference_method, num.reference_rtol)
+    default = work_precision.Setting(ph.integrator, ph.rtol, ph.atol_m)
+    reference = work_precision.Setting.on_grid(num.reference_method, num.reference_rtol)
     start = time.perf_counter()
     problems = [
-        numerics.constant_problem(params),
-        numerics.spring_problem(params),
-        numerics.experiment_problem(params, num.runs, reference),
+        work_precision.constant_problem(params),
+        work_precision.spring_problem(params),
+        work_precision.experiment_problem(params, num.runs, reference),
     ]
     for problem in problems:
-        table = numerics.work_precision(problem, num.methods, num.rtols, num.max_evaluations)
+        table = work_precision.work_precision(problem, num.methods, num.rtols, num.max_evaluations)
         table["time_ms"] = wall_times(problem, table) * 1e3
-        table["front_time"] = numerics.pareto_mask(table["time_ms"], table["error"])
-        point = numerics.default_point(table, default)
+        table["front_time"] = work_precision.pareto_mask(table["time_ms"], table["error"])
+        point = work_precision.default_point(table, default)
         print(f"\n{problem.name}\nerror: {problem.error_label}")
         print(table.drop(columns="atol_m").to_string(index=False, float_format="%.3g"))
         print(

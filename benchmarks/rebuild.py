@@ -86,7 +86,7 @@ def stage_floor(workdir: Path, repeats: int = 3) -> float:
     """Fastest of ``repeats`` papermill runs of a notebook that only imports the figure code."""
     source = workdir / "floor.ipynb"
     cell = {"cell_type": "code", "metadata": {}, "outputs": [], "execution_count": None}
-    cell["source"] = "import granular_impact.figures.common"
+    cell["source"] = "import granular_impact.manuscript.figures.style"
     notebook = {"cells": [cell], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}
     source.write_text(json.dumps(notebook))
     command = [sys.executable, "-m", "papermill", "--engine", "stage", "-k", "python3"]

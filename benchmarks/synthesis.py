@@ -13,7 +13,7 @@ from pathlib import Path
 from memory import PeakMemory
 
 from granular_impact import params
-from granular_impact.synthesis import synthesize_campaign
+from granular_impact.experiment.synthesis import synthesize_campaign
 
 
 def main() -> None:

@@ -18,7 +18,7 @@ import pandas as pd
 from memory import PeakMemory
 
 from granular_impact import params
-from granular_impact.tracking import track_campaign
+from granular_impact.analysis.tracking import track_campaign
 
 
 def _subset(raw: Path, runs: pd.DataFrame, tmp: Path) -> Path:

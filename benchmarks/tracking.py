@@ -5,7 +5,7 @@ Usage: python benchmarks/tracking.py [run]    (default run: sand_s0_w3.8_h200_1)
 Run from the repository root; the run must be listed in data/raw/runs.csv and have its truth in
 data/truth/runs/<run>.csv. On one video it measures, side by side:
 
-* ``ours``: ``granular_impact.tracking.track_video``;
+* ``ours``: ``granular_impact.analysis.tracking.track_video``;
 * ``plain read``: every pixel of every frame read through ``Video.iter_chunks`` (12-bit
   unpacking included) and summed per frame, the ceiling any tracker reading the file can reach;
 * ``phase correlation``: ``skimage.registration.phase_cross_correlation`` of every frame (or a
@@ -56,8 +56,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from skimage.registration import phase_cross_correlation  # noqa: E402
 
-from granular_impact.photron import Video  # noqa: E402
-from granular_impact.tracking import track_video  # noqa: E402
+from granular_impact.analysis.tracking import track_video  # noqa: E402
+from granular_impact.io.photron import Video  # noqa: E402
 
 DEFAULT_RUN = "sand_s0_w3.8_h200_1"
 RAW = Path("data/raw")

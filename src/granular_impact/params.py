@@ -1,8 +1,11 @@
-"""Load and validate ``params.yaml``.
+"""Load and validate ``params.yaml``: the one loader every stage and command uses.
 
-Every section is a frozen dataclass whose field names are the YAML keys, so the schema, the
-defaults (only where a key is optional) and the checks live in one place. Validation happens
-before any work and stops at the first problem with a message naming the dotted key.
+Every section is a frozen ``...Config`` dataclass whose field names are the YAML keys, so the
+schema, the defaults (only where a key is optional) and the bounds live in one place: beside the
+code that reads the section (``analysis/config.py``, ``experiment/config.py``,
+``checks/config.py``, ``manuscript/config.py``; ``constants`` here, as every room reads it).
+Validation happens before any work and stops at the first problem with a message naming the
+dotted key.
 """
 
 from __future__ import annotations
@@ -10,20 +13,31 @@ from __future__ import annotations
 import dataclasses
 import re
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from .settings import (
+from granular_impact.analysis.config import (
     CollapseConfig,
     DragConfig,
     SmoothingConfig,
-    TrackerSettings,
-    bounded,
-    choice,
+    TrackingConfig,
 )
+from granular_impact.checks.config import NumericsConfig
+from granular_impact.experiment.config import (
+    AccelerometerConfig,
+    CameraConfig,
+    IntruderConfig,
+    PhysicsConfig,
+    ScatterConfig,
+    SeriesConfig,
+    SynthesizeConfig,
+    TargetConfig,
+)
+from granular_impact.manuscript.config import FiguresConfig
+from granular_impact.schema import bounded
 
 DEFAULT_PATH = Path("params.yaml")
 
@@ -44,125 +58,16 @@ class ParamsError(ValueError):
 
 
 @dataclass(frozen=True)
-class SynthesizeConfig:
-    campaign: str
-    seed: int = bounded(ge=0)
-    fluctuations: bool
-    scatter: bool
-    workers: int = bounded(ge=1, le=64)
+class ConstantsConfig:
+    """The ``constants`` section: physical constants that the analysis and the virtual
+    experiment share."""
 
-
-@dataclass(frozen=True)
-class SeriesConfig:
-    targets: list[str]
-    widths_cm: list[float] = bounded(gt=0.0, le=20.0)
-    slopes: list[float] = bounded(ge=0.0, le=20.0)
-    heights_cm: list[float] = bounded(gt=0.0, le=5000.0)
-    repeats: int = bounded(ge=1, le=1000, default=1)
-    accelerometer: bool = False
-
-
-@dataclass(frozen=True)
-class IntruderConfig:
-    mass_kg: float = bounded(gt=0.0)
-    rod_width_cm: float = bounded(gt=0.0)
-    marker_height_cm: float = bounded(gt=0.0)
-
-
-@dataclass(frozen=True)
-class TargetConfig:
-    grain_density_g_cm3: float = bounded(gt=0.0, le=25.0)
-    grain_diameter_mm: float = bounded(gt=0.0, le=100.0)
-
-
-@dataclass(frozen=True)
-class PhysicsConfig:
-    g_m_s2: float = bounded(ge=0.0)
-    drag_coefficient: float = bounded(ge=0.0)
-    tip_coefficient: float = bounded(ge=0.0)
-    static_coefficient: float = bounded(ge=0.0)
-    fluctuation_amplitude: float = bounded(ge=0.0, le=3.0)
-    correlation_grains: float = bounded(gt=0.0)
-    container_depth_cm: float = bounded(gt=0.0)
-    floor_stiffness_n_m: float = bounded(gt=0.0)
-    floor_damping_n_s_m: float = bounded(ge=0.0)
-    integrator: str = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
-    rtol: float = bounded(gt=0.0, lt=1.0)
-    atol_m: float = bounded(gt=0.0)
-
-
-@dataclass(frozen=True)
-class ScatterConfig:
-    packing_rel: float = bounded(ge=0.0, lt=0.5)
-    height_cm: float = bounded(ge=0.0)
-    tilt_deg: float = bounded(ge=0.0, le=30.0)
-
-
-@dataclass(frozen=True)
-class CameraConfig:
-    frame_rate_hz: float = bounded(gt=0.0)
-    cm_per_px: float = bounded(gt=0.0)
-    shutter_s: float = bounded(gt=0.0)
-    bit_depth: int = choice(8, 12)
-    pretrigger_s: float = bounded(ge=0.0)
-    record_after_impact_s: float = bounded(gt=0.0)
-    rest_after_stop_s: float = bounded(ge=0.0)
-    max_record_after_impact_s: float = bounded(gt=0.0, le=10.0)
-    roi_side_px: int = bounded(ge=1, le=4096)
-    roi_margin_px: int = bounded(ge=0, le=4096)
-    psf_sigma_px: float = bounded(gt=0.0, le=50.0)
-    background_level: float = bounded(gt=0.0, le=1.0)
-    rod_level: float = bounded(ge=0.0, le=1.0)
-    marker_level: float = bounded(ge=0.0, le=1.0)
-    electrons_per_level: float = bounded(gt=0.0)
-    read_noise_levels: float = bounded(ge=0.0, lt=1.0)
-
-
-@dataclass(frozen=True)
-class AccelerometerConfig:
-    full_scale_g: float = bounded(gt=0.0)
-    bandwidth_hz: float = bounded(gt=0.0)
-    sample_rate_hz: float = bounded(gt=0.0)
-    noise_density_g_rthz: float = bounded(ge=0.0)
-    adc_bits: int = bounded(ge=4, le=24)
-
-
-@dataclass(frozen=True)
-class TrackingConfig:
-    workers: int = bounded(ge=1, le=64)
-    scheduler_address: str = field(default="", metadata={})  # running Dask scheduler, "" = local
-    method: TrackerSettings = field(default_factory=TrackerSettings)
-
-
-@dataclass(frozen=True)
-class FiguresConfig:
-    """The ``figures`` section: which drops the single-intruder figures show."""
-
-    trajectory_height_cm: float = bounded(90.0, gt=0.0)  # figure 4 (a, b): release height
-    pairs_target: str = "sand"  # figure 5: the intruder whose pair analysis is shown
-    pairs_slope: float = bounded(0.0, ge=0.0)
-    pairs_width_cm: float = bounded(3.8, gt=0.0)
-
-
-@dataclass(frozen=True)
-class NumericsConfig:
-    """The ``numerics`` section: the grids of the numerics report (never the analysis knobs)."""
-
-    methods: list[str] = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
-    rtols: list[float] = bounded(gt=0.0, lt=1.0)
-    reference_method: str = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
-    reference_rtol: float = bounded(gt=0.0, lt=1.0)
-    max_evaluations: int = bounded(ge=100)
-    runs: list[str]
-    groups: list[str]
-    width_fractions: list[float] = bounded(gt=0.0, lt=1.0)
-    decimations: list[int] = bounded(ge=1, le=64)
-    subsets: int = bounded(ge=1, le=1000)
-    seed: int = bounded(ge=0)
+    g_m_s2: float = bounded(9.81, ge=0.0)  # standard gravity unless params.yaml says otherwise
 
 
 @dataclass(frozen=True)
 class Params:
+    constants: ConstantsConfig
     synthesize: SynthesizeConfig
     campaigns: dict[str, dict[str, SeriesConfig]]
     intruder: IntruderConfig

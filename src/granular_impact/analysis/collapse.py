@@ -1,0 +1,330 @@
+"""Fits of the stopping laws and the scaling collapses that test the collisional model.
+
+- eq. 3 and eq. 4 of the reference: z_stop(K_i) and t_stop(K_i) for constant f and h = b,
+  fitted per intruder and target, with standard errors from the fit's covariance;
+- the integral of h dz scaled by (1 + s^2) across cone slopes, with the tip contribution of
+  s > 1 cones estimated from slopes of the curves beyond z > l_tip; by w^2 across widths; by
+  rho_g across targets; and rho_g z_stop, rho_g^(1/2) t_stop across targets.
+
+How well a family collapses is one number: the mean over the common depth (or energy) range of
+the spread of the scaled curves divided by their mean; the same number of the unscaled curves
+is given beside it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.optimize import curve_fit
+
+from granular_impact.analysis.config import CollapseConfig
+from granular_impact.io.outputs import staged_directory, write_csv, write_metrics
+from granular_impact.io.runs import group_label, read_runs
+
+
+class CollapseError(ValueError):
+    """Data that cannot be fitted or collapsed; the message names the group."""
+
+
+#: Columns of fits.csv (a ``<law>_note`` column is added when a fit fails), present even when
+#: no group could be fitted.
+FIT_COLUMNS = ["group", "runs"] + [
+    f"{law}_{key}"
+    for law in ("eq3", "eq4")
+    for key in ("b_kg_m", "b_err", "f_N", "f_err", "rms_rel", "at_bound")
+]
+
+
+def z_stop_law(k_i: np.ndarray, b: float, f: float, m: float, g: float) -> np.ndarray:
+    """Eq. 3: z_stop = (m / 2b) ln(1 + 2 b K_i / (m (f - m g)))."""
+    return m / (2 * b) * np.log1p(2 * b * k_i / (m * (f - m * g)))
+
+
+def t_stop_law(k_i: np.ndarray, b: float, f: float, m: float, g: float) -> np.ndarray:
+    """Eq. 4: t_stop = atan(sqrt(2 b K_i / (m (f - m g)))) / sqrt(b (f / m^2 - g / m))."""
+    return np.arctan(np.sqrt(2 * b * k_i / (m * (f - m * g)))) / np.sqrt(b * (f / m**2 - g / m))
+
+
+def fit_law(law, k_i: np.ndarray, y: np.ndarray, m: float, g: float) -> dict:
+    """Least-squares b (kg/m) and f (N) of a stopping law, with standard errors.
+
+    Parameters
+    ----------
+    law
+        ``z_stop_law`` (eq. 3) or ``t_stop_law`` (eq. 4).
+    k_i
+        Impact energies (J) of the runs of one intruder in one target.
+    y
+        Their stopping depths (m) or times (s).
+    m, g
+        Mass (kg) and gravity (m/s^2).
+
+    Returns
+    -------
+    dict
+        ``b_kg_m, b_err, f_N, f_err, rms_rel`` and ``at_bound`` (the fit is pinned at a bound:
+        the law cannot follow the data).
+
+    Raises
+    ------
+    CollapseError
+        Fewer than three runs, or the fit does not converge.
+    """
+    if k_i.size < 3:
+        raise CollapseError(f"{k_i.size} runs: at least 3 are needed to fit b and f")
+    start = (1.0, 3.0 * m * g)
+    try:
+        (b, f), cov = curve_fit(
+            lambda k, b, f: law(k, b, f, m, g),
+            k_i,
+            y,
+            p0=start,
+            bounds=([1e-6, m * g * (1 + 1e-6)], [1e3, 1e4]),
+            maxfev=20000,
+        )
+    except RuntimeError as err:
+        raise CollapseError(f"fit did not converge: {err}") from None
+    err_b, err_f = np.sqrt(np.diag(cov))
+    residual = y - law(k_i, b, f, m, g)
+    # A fit pinned at a bound means the law cannot follow the data (e.g. eq. 4 against a t_stop
+    # that falls with K_i): it is reported and flagged, not hidden.
+    pinned = bool(b > 0.99e3 or b < 1e-5 or f < m * g * (1 + 1e-4))
+    return {
+        "b_kg_m": b,
+        "b_err": err_b,
+        "f_N": f,
+        "f_err": err_f,
+        "rms_rel": float(np.sqrt(np.mean((residual / y) ** 2))),
+        "at_bound": pinned,
+    }
+
+
+def spread(
+    curves: list[tuple[np.ndarray, np.ndarray]], lo: float, hi: float, points: int = 200
+) -> float:
+    """Mean over [lo, hi] of std / |mean| across curves (x, y) interpolated on a common grid."""
+    if len(curves) < 2 or not hi > lo:
+        return float("nan")
+    x = np.linspace(lo, hi, points)
+    values = np.array([np.interp(x, cx, cy) for cx, cy in curves])
+    mean = np.abs(values.mean(axis=0))
+    inside = mean > 1e-12 * mean.max()  # every int h dz starts at 0: relative spread undefined
+    return float(np.mean(values.std(axis=0)[inside] / mean[inside]))
+
+
+def _common_range(curves: list[tuple[np.ndarray, np.ndarray]], lo: float) -> tuple[float, float]:
+    """Depths every curve covers, from ``lo`` on; NaN for a family absent from the campaign."""
+    if not curves:
+        return float("nan"), float("nan")
+    return max([lo] + [float(c[0][0]) for c in curves]), min(float(c[0][-1]) for c in curves)
+
+
+def plateau_slope(z_cm: np.ndarray, integral: np.ndarray, from_cm: float) -> float:
+    """d(int h dz)/dz beyond ``from_cm`` (kg/m), by a straight-line fit."""
+    beyond = z_cm >= from_cm
+    if beyond.sum() < 5:
+        return float("nan")
+    return float(np.polyfit(z_cm[beyond] / 100.0, integral[beyond], 1)[0])
+
+
+def tip_factor(slope: float, h_side: float, h_tip: float) -> float:
+    """What int h dz of a cone is multiplied by to collapse with the others once its tip term is
+    counted: (1 + s^2) / (1 + h_tip / h_side), with h_side = the face term C rho w^2 / (1 + s^2)."""
+    return (1 + slope * slope) / (1 + h_tip / h_side)
+
+
+def shape_collapse(
+    curves: dict[float, pd.DataFrame], width_cm: float, tip_slope: float
+) -> tuple[dict, pd.DataFrame]:
+    """(1 + s^2) collapse across slopes, and the tip term of cones sharper than ``tip_slope``."""
+    tips = {s: s * width_cm / 2.0 for s in curves}
+    plateau = {
+        s: plateau_slope(c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy(), tips[s])
+        for s, c in curves.items()
+    }
+    side = np.nanmean([plateau[s] * (1 + s * s) for s in curves if s <= tip_slope])
+    rows, raw, scaled, corrected, slopes = [], [], [], [], {"raw": [], "scaled": [], "tip": []}
+    for s, c in sorted(curves.items()):
+        z, y = c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy()
+        tip = plateau[s] - side / (1 + s * s) if s > tip_slope else 0.0
+        factor = tip_factor(s, side / (1 + s * s), tip)
+        rows.append(
+            {
+                "slope": s,
+                "tip_length_cm": tips[s],
+                "h_plateau_kg_m": plateau[s],
+                "h_side_kg_m": side / (1 + s * s),
+                "h_tip_kg_m": tip,
+                "h_scaled_1_plus_s2_kg_m": plateau[s] * (1 + s * s),
+                "h_scaled_with_tip_kg_m": plateau[s] * factor,
+            }
+        )
+        raw.append((z, y))
+        scaled.append((z, y * (1 + s * s)))
+        corrected.append((z, y * factor))
+        slopes["raw"].append(plateau[s])
+        slopes["scaled"].append(plateau[s] * (1 + s * s))
+        slopes["tip"].append(plateau[s] * factor)
+    lo, hi = _common_range(raw, max(tips.values()))
+
+    def rel(values: list[float]) -> float:
+        return float(np.nanstd(values) / np.nanmean(values))
+
+    # The curves keep offsets from their tip regions; the slopes beyond l_tip (h itself) are
+    # the cleaner test of the scaling, so both are reported.
+    metrics = {
+        "range_cm": [lo, hi],
+        "spread_unscaled": spread(raw, lo, hi),
+        "spread_1_plus_s2": spread(scaled, lo, hi),
+        "spread_with_tip": spread(corrected, lo, hi),
+        "h_spread_unscaled": rel(slopes["raw"]),
+        "h_spread_1_plus_s2": rel(slopes["scaled"]),
+        "h_spread_with_tip": rel(slopes["tip"]),
+    }
+    return metrics, pd.DataFrame(rows)
+
+
+def scaled_spread(curves: dict[float, pd.DataFrame], scale: dict[float, float], lo: float) -> dict:
+    """Spread of int h dz before and after dividing each curve by its ``scale``."""
+    raw = [(c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy()) for c in curves.values()]
+    scaled = [(x, y / scale[k]) for (x, y), k in zip(raw, curves, strict=True)]
+    low, high = _common_range(raw, lo)
+    return {
+        "range_cm": [low, high],
+        "spread_unscaled": spread(raw, low, high),
+        "spread_scaled": spread(scaled, low, high),
+    }
+
+
+def stop_scaling(events: pd.DataFrame, density: dict[str, float], plateau_energy: float) -> dict:
+    """rho_g z_stop (against log K_i) and rho_g^(1/2) t_stop (above the plateau energy)."""
+    z_curves, z_scaled, t_raw, t_scaled = [], [], [], []
+    for target, rows in events.groupby("target"):
+        rows = rows.sort_values("K_i_J")
+        log_k = np.log(rows["K_i_J"].to_numpy())
+        z_curves.append((log_k, rows["z_stop_cm"].to_numpy()))
+        z_scaled.append((log_k, rows["z_stop_cm"].to_numpy() * density[target]))
+        high = rows[rows["K_i_J"] > plateau_energy]["t_stop_s"].to_numpy()
+        t_raw.append(np.mean(high))
+        t_scaled.append(np.mean(high) * np.sqrt(density[target]))
+    lo, hi = _common_range(z_curves, -np.inf)
+
+    def rel(values: list[float]) -> float:
+        return float(np.std(values) / np.mean(values))
+
+    return {
+        "z_stop": {
+            "spread_unscaled": spread(z_curves, lo, hi),
+            "spread_rho": spread(z_scaled, lo, hi),
+        },
+        "t_stop_plateau": {"spread_unscaled": rel(t_raw), "spread_rho_half": rel(t_scaled)},
+    }
+
+
+def _fit_columns(fits: list[dict]) -> list[str]:
+    """The fits table's columns, the same with no group fitted (a campaign too small to fit)."""
+    extra = sorted({key for row in fits for key in row} - set(FIT_COLUMNS))
+    return FIT_COLUMNS + extra
+
+
+def collapse_campaign(
+    raw_dir: str | Path,
+    kin_dir: str | Path,
+    drag_dir: str | Path,
+    out_dir: str | Path,
+    metrics_path: str | Path,
+    config: CollapseConfig,
+    g: float,
+) -> dict:
+    """Stopping-law fits of every group and the shape, width and density collapses.
+
+    Parameters
+    ----------
+    raw_dir
+        Folder with ``runs.csv``.
+    kin_dir
+        The kinematics stage's folder (its ``summary.csv`` gives K_i, t_stop, z_stop).
+    drag_dir
+        The drag stage's folder (``<group>.csv``).
+    out_dir
+        Output folder: ``fits.csv`` (eq. 3 and 4 per group) and ``tip.csv`` (h per slope).
+    metrics_path
+        JSON file of the collapse numbers.
+    config
+        The ``collapse`` section: which runs form each family.
+    g
+        Gravity (m/s^2).
+
+    Returns
+    -------
+    dict
+        The metrics written to ``metrics_path``.
+    """
+    columns = ("target", "slope", "width_cm", "mass_kg", "grain_density_g_cm3")
+    runs = read_runs(Path(raw_dir) / "runs.csv", columns)
+    events = runs.merge(pd.read_csv(Path(kin_dir) / "summary.csv"), on="run")
+    events = events[events["stopped"]]
+    drag_dir = Path(drag_dir)
+
+    def curve(target: str, slope: float, width: float) -> pd.DataFrame | None:
+        path = drag_dir / f"{group_label(target, slope, width)}.csv"
+        return pd.read_csv(path) if path.exists() else None
+
+    fits = []
+    for (target, slope, width), rows in events.groupby(["target", "slope", "width_cm"]):
+        m = float(rows["mass_kg"].iloc[0])
+        k_i = rows["K_i_J"].to_numpy()
+        if np.unique(np.round(k_i, 3)).size < 3 or k_i.max() < config.min_energy_ratio * k_i.min():
+            continue
+        row = {"group": group_label(target, slope, width), "runs": len(rows)}
+        for name, law, column in (
+            ("eq3", z_stop_law, "z_stop_cm"),
+            ("eq4", t_stop_law, "t_stop_s"),
+        ):
+            y = rows[column].to_numpy() / (100.0 if column == "z_stop_cm" else 1.0)
+            try:
+                row.update({f"{name}_{k}": v for k, v in fit_law(law, k_i, y, m, g).items()})
+            except CollapseError as err:
+                row[f"{name}_note"] = str(err)
+        fits.append(row)
+
+    shape = {
+        s: c
+        for s in sorted(runs.loc[runs["target"] == config.shape_target, "slope"].unique())
+        if (c := curve(config.shape_target, s, config.shape_width_cm)) is not None
+    }
+    widths = {
+        w: c
+        for w in sorted(runs.loc[runs["target"] == config.width_target, "width_cm"].unique())
+        if (c := curve(config.width_target, config.width_slope, w)) is not None
+    }
+    density = dict(zip(runs["target"], runs["grain_density_g_cm3"], strict=False))
+    targets = {
+        t: c
+        for t in sorted(density)
+        if (c := curve(t, config.density_slope, config.density_width_cm)) is not None
+    }
+    shape_metrics, tip_table = shape_collapse(shape, config.shape_width_cm, config.tip_slope)
+    metrics = {
+        "shape_1_plus_s2": shape_metrics,
+        "width_w2": scaled_spread(
+            widths, {w: w * w for w in widths}, config.width_slope * max(widths, default=0) / 2
+        ),
+        "density_rho": scaled_spread(targets, {t: density[t] for t in targets}, 0.0),
+        "density_stops": stop_scaling(
+            events[
+                (events["slope"] == config.density_slope)
+                & (events["width_cm"] == config.density_width_cm)
+            ],
+            density,
+            config.plateau_energy_j,
+        ),
+        "fits": {row["group"]: {k: v for k, v in row.items() if k != "group"} for row in fits},
+    }
+    with staged_directory(out_dir) as out:
+        write_csv(pd.DataFrame(fits, columns=_fit_columns(fits)), out / "fits.csv")
+        write_csv(tip_table, out / "tip.csv")
+    write_metrics(metrics, metrics_path)
+    return metrics

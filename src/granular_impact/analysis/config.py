@@ -1,0 +1,69 @@
+"""The sections of params.yaml that the analysis reads: tracking, smoothing, drag, collapse.
+
+They live apart from the algorithms that use them so that loading params.yaml imports no
+numerical library: every notebook stage loads it, and scipy.optimize alone would add half a
+second to each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from granular_impact.schema import bounded
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Knobs of the tracker (``tracking.method`` in params.yaml); the defaults suit most videos."""
+
+    chunk_frames: int = bounded(512, ge=1)  # frames read per block
+    lost_correlation: float = bounded(0.6, gt=0.0, lt=1.0)  # match below this: marker lost
+    template_step_px: float = bounded(1.0 / 16.0, gt=0.0, le=0.5)
+    cutoff_cycles_per_px: float = bounded(0.75, gt=0.0)  # template band limit
+    rounds: int = bounded(1, ge=1, le=10)  # template rebuild + refine passes
+
+
+@dataclass(frozen=True)
+class TrackingConfig:
+    """The ``tracking`` section: where the videos are tracked, and the tracker's knobs."""
+
+    workers: int = bounded(ge=1, le=64)
+    scheduler_address: str = field(default="", metadata={})  # running Dask scheduler, "" = local
+    method: TrackerConfig = field(default_factory=TrackerConfig)
+
+
+@dataclass(frozen=True)
+class SmoothingConfig:
+    """The ``smoothing`` section of params.yaml."""
+
+    width_fraction: float = bounded(0.025, gt=0.0, lt=1.0)  # Gaussian window / record length
+    fit_frames: int = bounded(24, ge=4, le=10000)  # frames each side in impact and stop fits
+    max_gap_frames: int = bounded(0, ge=0)  # lost frames bridged by interpolation (0: refuse)
+    stop_fit_s: float = bounded(0.01, gt=0.0)  # approach to rest used by the stop fit
+    workers: int = bounded(1, ge=1, le=64)  # processes over the runs of a campaign
+
+
+@dataclass(frozen=True)
+class DragConfig:
+    """The ``drag`` section of params.yaml."""
+
+    dz_cm: float = bounded(0.02, gt=0.0, le=1.0)  # step of the common depth grid
+    kp_cutoff: float = bounded(0.05, gt=0.0, lt=1.0)  # K_p below this is not used
+    min_relative_dk: float = bounded(0.2, ge=0.0, lt=2.0)  # |dK_i| / mean K_i to keep a pair
+    h_smoothing_cm: float = bounded(0.3, gt=0.0)  # Gaussian sigma of the derivative giving h
+    taper_cm: float = bounded(0.5, ge=0.0)  # a run's weight fades to 0 over this before its end
+
+
+@dataclass(frozen=True)
+class CollapseConfig:
+    """The ``collapse`` section of params.yaml: which runs form each family."""
+
+    shape_target: str = "sand"
+    shape_width_cm: float = bounded(3.8, gt=0.0)
+    width_target: str = "sand"
+    width_slope: float = bounded(1.0, ge=0.0)
+    density_slope: float = bounded(0.0, ge=0.0)
+    density_width_cm: float = bounded(3.8, gt=0.0)
+    plateau_energy_j: float = bounded(0.5, ge=0.0)  # t_stop is compared above this K_i
+    tip_slope: float = bounded(1.0, ge=0.0)  # cones sharper than this carry a tip term
+    min_energy_ratio: float = bounded(2.0, ge=1.0)  # a stopping-law fit needs K_i spanning this

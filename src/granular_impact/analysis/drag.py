@@ -1,0 +1,279 @@
+"""Inertial drag from pairs of runs: K(z), the pair ratio K_p, the integral of h dz and h(z).
+
+With m z'' = m g - f(z) - h(z) z'^2, the kinetic energy K = m v^2 / 2 obeys the linear equation
+dK/dz = m g - f(z) - (2 / m) h(z) K. Two runs of one intruder in one target share f and h, so
+their difference decays as K_b - K_a = (K_b,i - K_a,i) exp(-(2/m) int_0^z h dz'): the ratio
+K_p = (K_b - K_a) / (K_b,i - K_a,i) gives int h dz = -(m / 2) ln K_p without knowing f.
+All runs of a group are combined at each depth by one least-squares line (``energy_regression``)
+of which every pair's K_p is the two-run case.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.ndimage import gaussian_filter1d
+
+from granular_impact.analysis.config import DragConfig
+from granular_impact.io.outputs import staged_directory, write_csv
+from granular_impact.io.runs import group_label, read_runs
+
+
+class DragError(ValueError):
+    """Runs that cannot be paired; the message names the group or the file."""
+
+
+def energy_on_grid(
+    kin: pd.DataFrame, mass_kg: float, k_i: float, t_stop: float, z_grid: np.ndarray
+) -> np.ndarray:
+    """K(z) = m v(z)^2 / 2 of one run on ``z_grid`` (m), from K_i at the surface; NaN past its
+    stop or its record."""
+    moving = (kin["t_s"] > 0.0) & ((kin["t_s"] <= t_stop) if np.isfinite(t_stop) else True)
+    z = np.concatenate([[0.0], kin.loc[moving, "z_cm"].to_numpy() / 100.0])
+    v = np.clip(kin.loc[moving, "v_m_s"].to_numpy(), 0.0, None)
+    energy = np.concatenate([[k_i], 0.5 * mass_kg * v**2])
+    z = np.maximum.accumulate(z)  # the smoothed track is monotonic while moving; make it so
+    return np.interp(z_grid, z, energy, left=np.nan, right=np.nan)
+
+
+def pair_ratio(k_a: np.ndarray, k_ai: float, k_b: np.ndarray, k_bi: float) -> np.ndarray:
+    """K_p = (K_b - K_a) / (K_b,i - K_a,i): symmetric in the pair, free of the energy unit."""
+    return (k_b - k_a) / (k_bi - k_ai)
+
+
+def usable_pairs(k_i: np.ndarray, min_relative_dk: float) -> tuple[list[tuple[int, int]], int]:
+    """Pairs whose impact energies differ enough to condition K_p, and how many were dropped.
+
+    The error of K_p scales as 1 / |K_b,i - K_a,i|: pairs closer than ``min_relative_dk`` of
+    their mean energy (and pairs of equal energy) are dropped from the pair curves; the
+    regression weighs every run by itself.
+    """
+    kept, dropped = [], 0
+    for a, b in combinations(range(k_i.size), 2):
+        difference = abs(k_i[b] - k_i[a])
+        # Equal energies leave K_p = 0 / 0 at every depth, even when min_relative_dk = 0.
+        if difference > 0.0 and difference >= min_relative_dk * 0.5 * (k_i[a] + k_i[b]):
+            kept.append((a, b))
+        else:
+            dropped += 1
+    return kept, dropped
+
+
+def energy_regression(
+    k: np.ndarray, k_i: np.ndarray, weights: np.ndarray | None = None
+) -> tuple[float, float]:
+    """K_p and its standard error at one depth, from the runs that reach it.
+
+    Dividing K = K_i K_p - F by K_i gives y = K / K_i = K_p - F / K_i: a straight line in
+    x = 1 / K_i whose intercept is K_p. The line through two runs is that pair's K_p, so the fit
+    over all runs is the least-squares combination of the pairs. The drag fluctuations of a run
+    shift its y by K_p times a relative error that does not grow with K_i, so the runs are
+    equally weighted in y; the standard error is the leverage-corrected sandwich (HC3) because
+    the F term's fluctuations and the velocity noise still make y's scatter differ by run. With
+    two runs the line is exact and the error unknown (NaN). ``weights`` (default 1) let a run
+    fade out near its stop instead of leaving the fit at once.
+    """
+    root_w = np.sqrt(np.ones_like(k) if weights is None else weights)
+    x, y = 1.0 / k_i, root_w * k / k_i
+    design = np.column_stack([np.ones_like(x), x]) * root_w[:, None]
+    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+    if x.size < 3:
+        return float(coef[0]), float("nan")
+    bread = np.linalg.inv(design.T @ design)
+    leverage = np.einsum("ij,jk,ik->i", design, bread, design)
+    residual = y - design @ coef
+    meat = (design.T * (residual / (1.0 - leverage)) ** 2) @ design
+    return float(coef[0]), float(np.sqrt((bread @ meat @ bread)[0, 0]))
+
+
+def pair_curves(
+    energies: np.ndarray, k_i: np.ndarray, config: DragConfig
+) -> tuple[np.ndarray, int]:
+    """K_p(z) of every usable pair (pairs, grid), NaN past the pair's first unusable depth,
+    and how many ill-conditioned pairs were dropped."""
+    pairs, dropped = usable_pairs(k_i, config.min_relative_dk)
+    curves = np.full((len(pairs), energies.shape[1]), np.nan)
+    for p, (a, b) in enumerate(pairs):
+        ratio = pair_ratio(energies[a], k_i[a], energies[b], k_i[b])
+        valid = np.isfinite(ratio) & (ratio > config.kp_cutoff)
+        first_bad = np.argmin(valid) if not valid.all() else ratio.size  # K_p only decreases
+        curves[p, :first_bad] = ratio[:first_bad]
+    return curves, dropped
+
+
+def fade_out(energies: np.ndarray, taper_cells: float) -> np.ndarray:
+    """Weight of each run at each depth: 1, falling as (distance to its last depth / taper)^2
+    to 0 there. A run leaving the fit at once would make int h dz jump; near its stop the
+    smoothed velocity is also least accurate."""
+    cells = np.arange(energies.shape[1])
+    last = np.array([np.flatnonzero(np.isfinite(row)).max(initial=-1) for row in energies])
+    if taper_cells <= 0:
+        return np.where(cells[None, :] <= last[:, None], 1.0, 0.0)
+    return np.clip((last[:, None] - cells[None, :]) / taper_cells, 0.0, 1.0) ** 2
+
+
+def integral_of_drag(
+    energies: np.ndarray, k_i: np.ndarray, mass_kg: float, config: DragConfig
+) -> tuple[pd.DataFrame, dict]:
+    """int h dz = -(m/2) ln K_p on the common grid, its standard error, h(z), and the pairs'
+    K_p mean and spread (the reference's way of showing them).
+
+    ``energies`` is (runs, grid) K(z), NaN where a run has stopped; ``k_i`` the impact
+    energies. K_p comes from :func:`energy_regression` over the usable runs at each depth; the
+    curve ends where fewer than two runs with distinct K_i remain or K_p falls below the cutoff.
+    """
+    pairs, dropped = pair_curves(energies, k_i, config)
+    if not pairs.size:
+        raise DragError(
+            f"no usable pair among {k_i.size} runs (K_i = {np.round(k_i, 3)} J): a pair needs "
+            f"impact energies that differ by at least drag.min_relative_dk = "
+            f"{config.min_relative_dk:g} of their mean"
+        )
+    n_grid = energies.shape[1]
+    weights = fade_out(energies, config.taper_cm / config.dz_cm)
+    kp, kp_error, n_runs = np.full(n_grid, np.nan), np.full(n_grid, np.nan), np.zeros(n_grid, int)
+    for j in range(n_grid):
+        present = weights[:, j] > 0
+        if not np.isfinite(pairs[:, j]).any() or np.unique(k_i[present]).size < 2:
+            break
+        kp[j], kp_error[j] = energy_regression(
+            energies[present, j], k_i[present], weights[present, j]
+        )
+        n_runs[j] = present.sum()
+        if not kp[j] > config.kp_cutoff:
+            break
+    end = int(np.argmin(kp > config.kp_cutoff)) if not (kp > config.kp_cutoff).all() else n_grid
+    int_h = -0.5 * mass_kg * np.log(kp[:end])
+    sigma_cells = config.h_smoothing_cm / config.dz_cm
+    h = (
+        gaussian_filter1d(int_h, sigma_cells, order=1, mode="nearest") / (config.dz_cm / 100.0)
+        if end > 1
+        else np.full(end, np.nan)
+    )
+    live = pairs[:, :end]
+    table = pd.DataFrame(
+        {
+            "z_cm": np.arange(end) * config.dz_cm,
+            "int_h_kg": int_h,
+            "int_h_std_kg": 0.5 * mass_kg * kp_error[:end] / kp[:end],
+            "n_runs": n_runs[:end],
+            "h_kg_m": h,
+            "kp": kp[:end],
+            "kp_pairs_mean": _column_stat(live, np.nanmean),
+            "kp_pairs_std": _column_stat(live, np.nanstd),
+            "n_pairs": np.isfinite(live).sum(axis=0),
+        }
+    )
+    stats = {
+        "runs": int(k_i.size),
+        "pairs": len(pairs) + dropped,
+        "pairs_used": len(pairs),
+        "pairs_dropped_ill_conditioned": dropped,
+    }
+    return table, stats
+
+
+def _column_stat(values: np.ndarray, stat) -> np.ndarray:
+    """``stat`` over the rows of each column, NaN for an all-NaN column (without a warning)."""
+    out = np.full(values.shape[1], np.nan)
+    some = np.isfinite(values).any(axis=0)
+    out[some] = stat(values[:, some], axis=0)
+    return out
+
+
+def group_drag(
+    kinematics: list[pd.DataFrame], events: pd.DataFrame, mass_kg: float, config: DragConfig
+) -> tuple[pd.DataFrame, dict]:
+    """int h dz and h(z) of the runs of one intruder in one target.
+
+    Parameters
+    ----------
+    kinematics
+        Each run's kinematics table (``t_s``, ``z_cm``, ``v_m_s``, from impact), as the
+        kinematics stage writes it.
+    events
+        One row per table, in the same order: ``K_i_J``, ``t_stop_s`` and ``z_stop_cm``.
+    mass_kg
+        The intruder's mass.
+    config
+        The ``drag`` section: depth grid, K_p cutoff, pair selection, h smoothing, fade-out.
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        On the common depth grid: ``z_cm, int_h_kg, int_h_std_kg, n_runs, h_kg_m, kp,
+        kp_pairs_mean, kp_pairs_std, n_pairs``.
+    stats : dict
+        How many runs and pairs there were, and how many pairs were dropped as ill-conditioned.
+
+    Raises
+    ------
+    DragError
+        No two runs have impact energies far enough apart to form a pair.
+    """
+    _, energies = energies_on_grid(kinematics, events, mass_kg, config.dz_cm)
+    return integral_of_drag(energies, events["K_i_J"].to_numpy(), mass_kg, config)
+
+
+def energies_on_grid(
+    kinematics: list[pd.DataFrame], events: pd.DataFrame, mass_kg: float, dz_cm: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The common depth grid (m) down to the deepest stop and every run's K(z) on it (runs,
+    grid), from the kinematics tables and their events (one row per table, in the same order)."""
+    z_max_cm = float(np.nanmax(events["z_stop_cm"]))
+    z_grid = np.arange(int(np.floor(z_max_cm / dz_cm)) + 1) * dz_cm / 100.0
+    energies = np.array(
+        [
+            energy_on_grid(frame, mass_kg, float(row.K_i_J), float(row.t_stop_s), z_grid)
+            for frame, row in zip(kinematics, events.itertuples(), strict=True)
+        ]
+    )
+    return z_grid, energies
+
+
+def drag_campaign(
+    raw_dir: str | Path, kin_dir: str | Path, out_dir: str | Path, config: DragConfig
+) -> pd.DataFrame:
+    """``group_drag`` of every intruder and target of a raw folder with at least two runs.
+
+    Parameters
+    ----------
+    raw_dir
+        Folder with ``runs.csv`` (``run, target, slope, width_cm, mass_kg``).
+    kin_dir
+        The kinematics stage's folder: ``<run>.csv`` and ``summary.csv``.
+    out_dir
+        Output folder: ``<group>.csv`` per group and ``summary.csv``.
+    config
+        The ``drag`` section.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group: pairs used and dropped, or why the group gave no curve.
+    """
+    runs = read_runs(Path(raw_dir) / "runs.csv", ("target", "slope", "width_cm", "mass_kg"))
+    summary = pd.read_csv(Path(kin_dir) / "summary.csv").set_index("run")
+    rows = []
+    with staged_directory(out_dir) as out:
+        for (target, slope, width), group in runs.groupby(["target", "slope", "width_cm"]):
+            label = group_label(target, slope, width)
+            if len(group) < 2:
+                continue
+            keys = {"group": label, "target": target, "slope": slope, "width_cm": width}
+            kinematics = [pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in group["run"]]
+            try:
+                table, stats = group_drag(
+                    kinematics, summary.loc[group["run"]], float(group["mass_kg"].iloc[0]), config
+                )
+            except DragError as err:  # e.g. repeats at one height: reported, not fatal
+                rows.append({**keys, "runs": len(group), "pairs_used": 0, "note": str(err)})
+                continue
+            write_csv(table, out / f"{label}.csv")
+            rows.append({**keys, **stats, "z_max_cm": float(table["z_cm"].iloc[-1])})
+        result = pd.DataFrame(rows)
+        write_csv(result, out / "summary.csv")
+    return result

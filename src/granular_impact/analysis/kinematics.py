@@ -1,0 +1,408 @@
+"""From a track z(t) to velocity, acceleration, impact and stop.
+
+v(t) and a(t) are the derivatives of z(t) convolved with a Gaussian whose window (+-3 sigma)
+spans a fraction of the record, as in the reference (2.5 %). Smoothing moves the velocity peak
+ahead of the true impact and rounds the stop, so both events are then located by least-squares
+fits of the raw track around the smoothed estimates:
+
+- impact: z is one polynomial before (free fall) and another after (penetration), joined with
+  continuous z and v at t_impact; the impact velocity is that common v;
+- stop: before t_stop, z approaches z_stop as a decelerating polynomial with v = 0 at t_stop;
+  after it, z stays at z_stop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.ndimage import correlate1d
+from scipy.optimize import minimize_scalar
+
+from granular_impact.analysis.config import SmoothingConfig
+from granular_impact.io.outputs import staged_directory, write_csv
+from granular_impact.io.runs import read_runs
+from granular_impact.io.tables import read_table
+from granular_impact.pipeline.workers import map_runs
+
+
+class KinematicsError(ValueError):
+    """A track that cannot give kinematics; the message names the file or run."""
+
+
+@dataclass(frozen=True)
+class Events:
+    """Impact and stop of one run (times on the camera clock, positions in metres)."""
+
+    t_impact: float
+    z_impact: float
+    v_impact: float
+    t_stop: float  # NaN when the intruder is still moving at the end of the record
+    z_stop: float
+
+    @property
+    def stopped(self) -> bool:
+        return bool(np.isfinite(self.t_stop))
+
+
+def sigma_frames(n_frames: int, width_fraction: float) -> float:
+    """Gaussian sigma (frames) of a window spanning ``width_fraction`` of the record."""
+    return max(width_fraction * n_frames / 6.0, 0.5)
+
+
+def smooth_derivatives(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarray, ...]:
+    """z, v, a convolved with a Gaussian of ``sigma`` frames.
+
+    The record is extended at each end by the parabola fitted to its last 3 sigma of samples,
+    which continues the motion there (free fall at the start, rest at the end) instead of
+    inventing a stop or a bounce.
+    """
+    if sigma * 6.0 >= z.size:
+        raise KinematicsError(
+            f"the smoothing window ({6 * sigma:.0f} frames) is not shorter than the record "
+            f"({z.size} frames): lower smoothing.width_fraction"
+        )
+    pad = int(np.ceil(4.0 * sigma)) + 1
+    n = max(int(np.ceil(3.0 * sigma)), 3)
+    ahead = np.arange(-pad, 0)
+    behind = np.arange(z.size, z.size + pad)
+    head = np.polyval(np.polyfit(np.arange(n), z[:n], 2), ahead)
+    tail = np.polyval(np.polyfit(np.arange(z.size - n, z.size), z[-n:], 2), behind)
+    padded = np.concatenate([head, z, tail])
+    out = [
+        correlate1d(padded, kernel, mode="nearest")[pad:-pad]
+        for kernel in _gaussian_kernels(sigma, pad - 1)
+    ]
+    return out[0], out[1] / dt, out[2] / dt**2
+
+
+def _gaussian_kernels(sigma: float, radius: int) -> tuple[np.ndarray, ...]:
+    """Truncated Gaussian smoothing, first- and second-derivative kernels with exact moments.
+
+    Truncation leaves plain sampled derivative kernels with a small sum, which the 1/dt^2 of
+    the acceleration turns into a large offset; fixing the moments makes all three exact on
+    any parabola.
+    """
+    k = np.arange(-radius, radius + 1, dtype=float)
+    w = np.exp(-0.5 * (k / sigma) ** 2)
+    w /= w.sum()
+    first = k * w / np.sum(k * k * w)
+    second = (k * k - np.sum(k * k * w)) * w
+    second *= 2.0 / np.sum(k * k * second)
+    return w, first, second
+
+
+def onset_order(slope: float) -> int:
+    """Leading power of the departure from free fall after impact.
+
+    A flat face meets its full drag at once (the acceleration jumps: tau^2 in z); a cone's
+    penetrated width grows like z, its drag like z^2 (acceleration ~ tau^2, so tau^4 in z).
+    """
+    return 2 if slope == 0.0 else 4
+
+
+def _impact_model(g: float, order: int):
+    """Free fall (known g) throughout, plus a departure c1 tau^p + c2 tau^(p+1) after the join."""
+
+    def design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        after = np.maximum(tau, 0.0)
+        columns = [np.ones_like(tau), tau, after**order, after ** (order + 1)]
+        return np.column_stack(columns), 0.5 * g * tau**2
+
+    return design
+
+
+def _stop_design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A decelerating cubic reaching v = 0 at the join, then rest."""
+    before = tau < 0.0
+    columns = [np.ones_like(tau)] + [np.where(before, tau**k, 0.0) for k in (2, 3)]
+    return np.column_stack(columns), np.zeros_like(tau)
+
+
+def _change_point(t: np.ndarray, z: np.ndarray, window: slice, design) -> tuple[float, np.ndarray]:
+    """Join time of a piecewise model fitted to the fixed ``window`` of the track.
+
+    Every candidate is judged on the same samples, so a join placed early or late must explain
+    the other regime with the wrong model and pays for it.
+    """
+    tw, zw = t[window], z[window]
+    if tw.size < 8:
+        raise KinematicsError("the record is too short around the event for the fit")
+
+    def fit(t_join: float) -> tuple[float, np.ndarray]:
+        matrix, known = design(tw - t_join)
+        coef, *_ = np.linalg.lstsq(matrix, zw - known, rcond=None)
+        residual = zw - known - matrix @ coef
+        return float(residual @ residual), coef
+
+    inner = np.arange(2, tw.size - 2)
+    costs = np.array([fit(tw[i])[0] for i in inner])
+    best = int(inner[np.argmin(costs)])
+    result = minimize_scalar(
+        lambda x: fit(x)[0],
+        bounds=(tw[best - 1], tw[best + 1]),
+        method="bounded",
+        options={"xatol": (tw[1] - tw[0]) * 1e-4},
+    )
+    return float(result.x), fit(float(result.x))[1]
+
+
+def _departure_from_free_fall(t: np.ndarray, z: np.ndarray, g: float, first: int) -> int:
+    """First frame where the track falls behind the free fall fitted to its opening frames.
+
+    The reference takes the impact at the peak of v(t); a sharp cone at low speed keeps
+    accelerating after touching the bed (its drag grows from zero), so its velocity peaks long
+    after impact. Leaving free fall marks the impact for every shape.
+    """
+    n = min(first, t.size // 4)
+    fall = z[:n] - 0.5 * g * t[:n] ** 2
+    coef = np.polyfit(t[:n], fall, 1)
+    residual = z - (np.polyval(coef, t) + 0.5 * g * t**2)
+    noise = max(float(np.std(residual[:n])), 1e-12)
+    behind = residual < -6.0 * noise
+    lasting = behind[:-2] & behind[1:-1] & behind[2:]
+    if not lasting.any():
+        raise KinematicsError("the track never leaves free fall: no impact in the record")
+    return int(np.argmax(lasting))
+
+
+def impact_at_contact(
+    t: np.ndarray, z: np.ndarray, z_contact: float, g: float, fit_frames: int
+) -> tuple[float, float]:
+    """Time and speed at which the free fall before contact reaches the calibrated surface."""
+    crossing = int(np.argmax(z >= z_contact))
+    if z[crossing] < z_contact or crossing < 3:
+        raise KinematicsError(
+            f"the marker does not cross its contact row ({z_contact * 100:.4f} cm) after the "
+            f"record starts: no free fall before impact to fit"
+        )
+    window = slice(max(crossing - 2 * fit_frames, 0), crossing)
+    tw = t[window]
+    coef = np.polyfit(tw, z[window] - 0.5 * g * tw**2, 1)
+    roots = np.roots([0.5 * g, coef[0], coef[1] - z_contact])  # leading zero dropped if g = 0
+    real = [r.real for r in roots if abs(r.imag) < 1e-12]
+    t_impact = float(min(real, key=lambda r: abs(r - t[crossing])))
+    return t_impact, float(coef[0] + g * t_impact)
+
+
+def find_events(
+    t: np.ndarray,
+    z: np.ndarray,
+    v_smooth: np.ndarray,
+    sigma: float,
+    fit_frames: int,
+    g: float,
+    order: int,
+    z_contact: float | None,
+    stop_fit_s: float,
+) -> Events:
+    """Impact and stop of a track (camera clock, metres).
+
+    Impact: where the free fall reaches the calibrated contact position, when the run has one;
+    otherwise where the track leaves free fall (change-point fit). Stop: near where the smoothed
+    velocity first reaches zero, located by a change-point fit of the raw track.
+    """
+    reach = int(np.ceil(4.0 * sigma))
+    if z_contact is not None:
+        t_impact, v_impact = impact_at_contact(t, z, z_contact, g, fit_frames)
+        z_impact = z_contact
+    else:
+        guess = _departure_from_free_fall(t, z, g, fit_frames)
+        # A cone's departure grows like tau^4 and is detected late: the fit reaches back to
+        # the start of the record.
+        window = slice(0, min(guess + fit_frames, t.size))
+        t_impact, coef = _change_point(t, z, window, _impact_model(g, order))
+        z_impact, v_impact = float(coef[0]), float(coef[1])
+    # The smoothed ramp to rest stays above zero by about a sigma / sqrt(2 pi); a tenth of a
+    # per cent of the impact speed is crossed within a sigma or two of the stop.
+    slow = np.flatnonzero((t > t_impact) & (v_smooth <= 1e-3 * v_impact))
+    if slow.size == 0:
+        return Events(t_impact, z_impact, v_impact, float("nan"), float(z[-1]))
+    if slow[0] + reach >= t.size:
+        # Reported as "still moving", a wide filter would hide a stop it merely smeared out.
+        raise KinematicsError(
+            f"the smoothed velocity reaches zero {t.size - slow[0]} frames before the end of "
+            f"the record, within the smoothing reach ({reach} frames): the stop cannot be "
+            f"located; lower smoothing.width_fraction"
+        )
+    guess = int(slow[0])
+    # The last ~10 ms before rest carry the curvature that times the stop; a shorter window
+    # leaves the fit at the mercy of the tracker's sub-0.01 px residuals (measured: 1-frame
+    # accuracy for 71 of 95 runs with 4 sigma + fit frames, 94 of 95 with 300 frames).
+    dt = float(t[1] - t[0])
+    first = max(guess - int(round(stop_fit_s / dt)), int(np.searchsorted(t, t_impact)) + 1)
+    window = slice(first, min(guess + fit_frames, t.size))
+    t_stop, coef = _change_point(t, z, window, _stop_design)
+    return Events(t_impact, z_impact, v_impact, t_stop, float(coef[0]))
+
+
+def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
+    """t (s), z (m) and the bridged-frame mask of a checked track CSV.
+
+    Frames without a position are bridged by linear interpolation only when allowed, and marked.
+    """
+    path = Path(path)
+    track = read_table(path, ("t_s", "z_cm", "quality"), KinematicsError, "track")
+    if len(track) < 10 or not np.all(np.diff(track["t_s"].to_numpy()) > 0):
+        raise KinematicsError(f"{path}: t_s must increase over at least 10 frames")
+    z = pd.to_numeric(track["z_cm"], errors="coerce").to_numpy() / 100.0
+    bad = ~np.isfinite(z) | (track["quality"].to_numpy() != "ok")
+    if bad.any():
+        runs = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
+        starts, stops = np.flatnonzero(runs == 1), np.flatnonzero(runs == -1)
+        longest = int(np.max(stops - starts))
+        if longest > max_gap_frames or bad[0] or bad[-1]:
+            raise KinematicsError(
+                f"{path}: {int(bad.sum())} frames without a position (longest gap {longest} "
+                f"frames, from frame {int(starts[np.argmax(stops - starts)])}); "
+                f"smoothing.max_gap_frames = {max_gap_frames} allows bridging gaps up to that "
+                f"length inside the record"
+            )
+    t = track["t_s"].to_numpy(dtype=float)
+    z[bad] = np.interp(t[bad], t[~bad], z[~bad])
+    return t, z, bad
+
+
+def kinematics(
+    track_path: str | Path,
+    mass_kg: float,
+    slope: float,
+    config: SmoothingConfig,
+    g: float,
+    z_contact_cm: float | None = None,
+) -> tuple[pd.DataFrame, dict]:
+    """Velocity, acceleration, impact and stop of one run from its track.
+
+    Parameters
+    ----------
+    track_path
+        Track CSV with ``t_s, z_cm, quality`` (as ``track_video`` writes it).
+    mass_kg
+        The intruder's mass.
+    slope
+        Cone slope s (0: flat), which sets how the track departs from free fall at impact.
+    config
+        The ``smoothing`` section: Gaussian window, fit lengths, gaps allowed.
+    g
+        Gravity (m/s^2).
+    z_contact_cm
+        The track's z with the tip resting on the bed surface (calibration); without it the
+        impact is where the track leaves free fall.
+
+    Returns
+    -------
+    frame : pandas.DataFrame
+        ``t_s, z_cm, v_m_s, a_m_s2, quality`` per frame, t and z from impact, z downward.
+    events : dict
+        ``t_impact_s, v_i_m_s, K_i_J, t_stop_s, z_stop_cm, stopped, sigma_frames``.
+
+    Raises
+    ------
+    KinematicsError
+        The track is unreadable, has unbridged gaps, or gives no impact or stop; the message
+        names the file.
+    """
+    t, z, bridged = read_track(track_path, config.max_gap_frames)
+    return track_kinematics(t, z, bridged, mass_kg, slope, config, g, z_contact_cm, track_path)
+
+
+def track_kinematics(
+    t: np.ndarray,
+    z: np.ndarray,
+    bridged: np.ndarray,
+    mass_kg: float,
+    slope: float,
+    config: SmoothingConfig,
+    g: float,
+    z_contact_cm: float | None,
+    where: str | Path,
+) -> tuple[pd.DataFrame, dict]:
+    """``kinematics`` of a track already read (t in s, z in m); errors name ``where``."""
+    dt = float(np.median(np.diff(t)))
+    sigma = sigma_frames(t.size, config.width_fraction)
+    try:
+        z_s, v, a = smooth_derivatives(z, dt, sigma)
+        contact = None if z_contact_cm is None else z_contact_cm / 100.0
+        events = find_events(
+            t, z, v, sigma, config.fit_frames, g, onset_order(slope), contact, config.stop_fit_s
+        )
+    except KinematicsError as err:
+        raise KinematicsError(f"{where}: {err}") from None
+    frame = pd.DataFrame(
+        {
+            "t_s": t - events.t_impact,
+            "z_cm": (z_s - events.z_impact) * 100.0,
+            "v_m_s": v,
+            "a_m_s2": a,
+            "quality": np.where(bridged, "bridged", "ok"),
+        }
+    )
+    summary = {
+        "t_impact_s": events.t_impact,
+        "v_i_m_s": events.v_impact,
+        "K_i_J": 0.5 * mass_kg * events.v_impact**2,
+        "t_stop_s": events.t_stop - events.t_impact,
+        "z_stop_cm": (events.z_stop - events.z_impact) * 100.0,
+        "stopped": events.stopped,
+        "sigma_frames": sigma,
+    }
+    return frame, summary
+
+
+def _kinematics_run(job: tuple, config: SmoothingConfig, g: float, tracks: Path, out: Path) -> dict:
+    """Kinematics of one run (``run, mass_kg, slope, z_contact_cm``) into ``out/<run>.csv``."""
+    run_id, mass_kg, slope, contact = job
+    frame, summary = kinematics(tracks / f"{run_id}.csv", mass_kg, slope, config, g, contact)
+    write_csv(frame, out / f"{run_id}.csv")
+    return {"run": run_id, **summary}
+
+
+def kinematics_campaign(
+    raw_dir: str | Path,
+    tracks_dir: str | Path,
+    out_dir: str | Path,
+    config: SmoothingConfig,
+    g: float,
+) -> pd.DataFrame:
+    """``kinematics`` of every run of a raw folder, spread over ``config.workers`` processes.
+
+    Parameters
+    ----------
+    raw_dir
+        Folder with ``runs.csv`` (``run, mass_kg, slope, cm_per_px``, optional
+        ``contact_row_px``).
+    tracks_dir
+        The tracks, ``<run>.csv``.
+    out_dir
+        Output folder: ``<run>.csv`` per run and ``summary.csv``.
+    config
+        The ``smoothing`` section.
+    g
+        Gravity (m/s^2).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The events of every run, one row each (the content of ``summary.csv``).
+    """
+    raw_dir, tracks_dir = Path(raw_dir), Path(tracks_dir)
+    runs = read_runs(raw_dir / "runs.csv", ("mass_kg", "slope", "cm_per_px"))
+    if "contact_row_px" not in runs.columns:  # optional: the impact is then found in the track
+        runs["contact_row_px"] = np.nan
+    jobs = [
+        (
+            run.run,
+            float(run.mass_kg),
+            float(run.slope),
+            run.contact_row_px * run.cm_per_px if np.isfinite(run.contact_row_px) else None,
+        )
+        for run in runs.itertuples()
+    ]
+    with staged_directory(out_dir) as out:
+        work = partial(_kinematics_run, config=config, g=g, tracks=tracks_dir, out=out)
+        table = pd.DataFrame(map_runs(work, jobs, workers=config.workers, desc="kinematics"))
+        write_csv(table, out / "summary.csv")
+    return table

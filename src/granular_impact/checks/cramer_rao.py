@@ -1,0 +1,56 @@
+"""Cramer-Rao bounds for the band position in a virtual-experiment video (validation only).
+
+No unbiased estimator of the band's row from a frame can beat sqrt(1 / F), F the Fisher
+information of the pixels it reads: F = sum over pixels of (d mu / d y)^2 / var, with mu the
+noise-free image and var its shot-plus-read noise variance. Both are known exactly for the
+synthetic camera, so the tracker's error can be set against the best possible.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import ndtr
+
+from granular_impact.experiment.camera import Scene, expected_signal, noise_variance
+from granular_impact.experiment.config import CameraConfig
+
+#: Band displacement (px) for the numerical derivative of the image; the image is smooth on
+#: this scale (blur >= 0.5 px), so the central difference is exact to ~1e-8.
+_STEP_PX = 1e-3
+
+
+def edge_bound_px(noise: float, step: float, blur_px: float, columns: float) -> float:
+    """Closed form for one erf edge of Gaussian blur ``blur_px``, height ``step``, per-pixel noise
+    ``noise``, seen in ``columns`` independent columns: (noise/step) sqrt(2 sqrt(pi) w / N)."""
+    return noise / step * np.sqrt(2.0 * np.sqrt(np.pi) * blur_px / columns)
+
+
+def band_bound_px(
+    scene: Scene, cam: CameraConfig, start: np.ndarray, stop: np.ndarray, cols: slice = slice(None)
+) -> np.ndarray:
+    """Per-frame bound (px) on the band-centre row from the pixels of columns ``cols``."""
+    full = float(2**cam.bit_depth - 1)
+    low = expected_signal(scene, cam, start - _STEP_PX, stop - _STEP_PX).astype(float)
+    high = expected_signal(scene, cam, start + _STEP_PX, stop + _STEP_PX).astype(float)
+    mid = 0.5 * (low + high)
+    slope = (high - low) * (full / (2.0 * _STEP_PX))
+    fisher = (slope[:, :, cols] ** 2 / noise_variance(mid[:, :, cols], cam)).sum(axis=(1, 2))
+    return 1.0 / np.sqrt(fisher)
+
+
+def band_edge_formula_px(scene: Scene, cam: CameraConfig, speed_px_s: np.ndarray) -> np.ndarray:
+    """The closed form for the band's two edges, per frame.
+
+    Blur: the optics' sigma with the exposure's sweep (a box of v * shutter, variance / 12);
+    step: marker minus rod level; noise at the mean of the two levels; columns: the rod's
+    effective width sum R(x)^2 of its blurred horizontal occupancy. Two edges halve the variance.
+    """
+    full = float(2**cam.bit_depth - 1)
+    blur = np.sqrt(cam.psf_sigma_px**2 + (speed_px_s * cam.shutter_s) ** 2 / 12.0)
+    mean_level = 0.5 * (cam.marker_level + cam.rod_level)
+    noise = float(np.sqrt(noise_variance(np.array(mean_level), cam)))
+    step = (cam.marker_level - cam.rod_level) * full
+    x = np.arange(scene.width_px) - scene.rod_col
+    half = scene.rod_width_px / 2.0
+    occupancy = ndtr((x + half) / cam.psf_sigma_px) - ndtr((x - half) / cam.psf_sigma_px)
+    return edge_bound_px(noise, step, blur, float(np.sum(occupancy**2))) / np.sqrt(2.0)

@@ -1,0 +1,205 @@
+"""What the analysis recovered against the virtual experiment's truth (the only reader of it).
+
+- per run: the tracking error (px) against the rendered marker, and the t_stop (in frames) and
+  z_stop errors;
+- per intruder and target: the largest relative error of int h dz from ``from_cm`` to the end
+  of the recovered curve, and the fraction of that range where the truth lies inside the
+  reported 2-sigma band;
+- the collapse numbers of the recovered curves beside the same numbers of the true model, cut to
+  the same depth ranges.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from granular_impact.analysis.collapse import scaled_spread, shape_collapse
+from granular_impact.analysis.config import CollapseConfig
+from granular_impact.io.outputs import write_metrics
+from granular_impact.io.runs import group_label, read_runs
+
+#: Depth (cm) from which int h dz is compared with the truth: above it the curve is a few grams
+#: and any relative error is large (see the cones' tip in the injection-recovery test).
+FROM_CM = 1.0
+
+
+def track_errors(tracks_dir: Path, truth_dir: Path, runs: pd.Series) -> pd.DataFrame:
+    """RMS and largest error (px) of every run's tracked marker row against the rendered truth,
+    over the frames the tracker kept; the bias is reported apart (a constant offset is harmless:
+    the contact row calibrates it away)."""
+    rows = []
+    for run in runs:
+        track = pd.read_csv(tracks_dir / f"{run}.csv")
+        truth = pd.read_csv(truth_dir / "runs" / f"{run}.csv")
+        both = track.merge(truth[["frame", "marker_row_px"]], on="frame")
+        kept = both[both["quality"] == "ok"]
+        error = (kept["z_px"] - kept["marker_row_px"]).to_numpy()
+        rows.append(
+            {
+                "run": run,
+                "frames": len(both),
+                "frames_kept": len(kept),
+                "bias_px": float(error.mean()),
+                "rms_px": float(np.sqrt(np.mean((error - error.mean()) ** 2))),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def stop_errors(
+    kin_summary: pd.DataFrame, truth_runs: pd.DataFrame, frame_rate_hz: float
+) -> pd.DataFrame:
+    """t_stop error (frames) and z_stop error (cm) of every run that stopped in the bed."""
+    both = kin_summary.merge(truth_runs, on="run", suffixes=("", "_true"))
+    both = both[(both["outcome"] == "stopped") & both["stopped"]]
+    return pd.DataFrame(
+        {
+            "run": both["run"],
+            "t_stop_error_frames": (both["t_stop_s"] - both["t_stop_s_true"]) * frame_rate_hz,
+            "z_stop_error_cm": both["z_stop_cm"] - both["z_stop_cm_true"],
+            "v_i_error_rel": both["v_i_m_s"] / both["v_impact_m_s"] - 1.0,
+        }
+    )
+
+
+def drag_errors(recovered: pd.DataFrame, model: pd.DataFrame, from_cm: float) -> dict:
+    """Largest relative error of int h dz beyond ``from_cm``, and the 2-spread coverage."""
+    z = recovered["z_cm"].to_numpy()
+    true = np.interp(z, model["z_cm"], model["int_h_kg"])
+    keep = z >= from_cm
+    if not keep.any():
+        return {
+            "from_cm": from_cm,
+            "to_cm": float(z[-1]),
+            "max_rel_error": float("nan"),
+            "median_rel_error": float("nan"),
+            "coverage_2_sigma": float("nan"),
+            "banded_points": 0,
+        }
+    error = (recovered["int_h_kg"].to_numpy() - true)[keep]
+    rel = error / true[keep]
+    band = 2.0 * recovered["int_h_std_kg"].to_numpy()[keep]
+    banded = np.isfinite(band)  # a two-run group has no error estimate
+    return {
+        "from_cm": from_cm,
+        "to_cm": float(z[-1]),
+        "max_rel_error": float(np.max(np.abs(rel))),
+        "median_rel_error": float(np.median(rel)),
+        "coverage_2_sigma": (
+            float(np.mean(np.abs(error[banded]) <= band[banded])) if banded.any() else float("nan")
+        ),
+        "banded_points": int(banded.sum()),
+    }
+
+
+def _pooled_coverage(drag: dict) -> float:
+    """Fraction of every group's banded depths where the truth is inside the 2-sigma band."""
+    points = sum(d["banded_points"] for d in drag.values())
+    inside = sum(
+        d["coverage_2_sigma"] * d["banded_points"] for d in drag.values() if d["banded_points"]
+    )
+    return inside / points if points else float("nan")
+
+
+def _truncate(model: pd.DataFrame, like: pd.DataFrame) -> pd.DataFrame:
+    """The true curve on the recovered curve's depths (so both cover the same range)."""
+    z = like["z_cm"].to_numpy()
+    return pd.DataFrame({"z_cm": z, "int_h_kg": np.interp(z, model["z_cm"], model["int_h_kg"])})
+
+
+def collapse_side_by_side(
+    drag_dir: Path, models_dir: Path, runs: pd.DataFrame, config: CollapseConfig
+) -> dict:
+    """(1 + s^2), w^2 and rho_g collapse numbers: recovered and true, side by side."""
+    out: dict = {}
+
+    def family(keys: list[tuple[str, float, float]]) -> tuple[dict, dict]:
+        found = {k: drag_dir / f"{group_label(*k)}.csv" for k in keys}
+        rec = {k: pd.read_csv(p) for k, p in found.items() if p.exists()}
+        true = {
+            k: _truncate(pd.read_csv(models_dir / f"{group_label(*k)}.csv"), c)
+            for k, c in rec.items()
+        }
+        return rec, true
+
+    slopes = sorted(runs.loc[runs["target"] == config.shape_target, "slope"].unique())
+    rec, true = family([(config.shape_target, s, config.shape_width_cm) for s in slopes])
+    out["shape_1_plus_s2"] = {
+        name: shape_collapse(
+            {k[1]: c for k, c in curves.items()}, config.shape_width_cm, config.tip_slope
+        )[0]
+        for name, curves in (("recovered", rec), ("true", true))
+    }
+    widths = sorted(runs.loc[runs["target"] == config.width_target, "width_cm"].unique())
+    rec, true = family([(config.width_target, config.width_slope, w) for w in widths])
+    lo = config.width_slope * max(widths) / 2.0
+    out["width_w2"] = {
+        name: scaled_spread(
+            {k[2]: c for k, c in curves.items()}, {k[2]: k[2] ** 2 for k in curves}, lo
+        )
+        for name, curves in (("recovered", rec), ("true", true))
+    }
+    density = dict(zip(runs["target"], runs["grain_density_g_cm3"], strict=False))
+    rec, true = family([(t, config.density_slope, config.density_width_cm) for t in density])
+    out["density_rho"] = {
+        name: scaled_spread(
+            {k[0]: c for k, c in curves.items()}, {k[0]: density[k[0]] for k in curves}, 0.0
+        )
+        for name, curves in (("recovered", rec), ("true", true))
+    }
+    return out
+
+
+def validate(
+    raw_dir: str | Path,
+    tracks_dir: str | Path,
+    truth_dir: str | Path,
+    kin_dir: str | Path,
+    drag_dir: str | Path,
+    metrics_path: str | Path,
+    config: CollapseConfig,
+    from_cm: float = FROM_CM,
+) -> dict:
+    """Write the validation metrics (JSON) and return them."""
+    raw_dir, truth_dir, drag_dir = Path(raw_dir), Path(truth_dir), Path(drag_dir)
+    columns = ("target", "slope", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
+    runs = read_runs(raw_dir / "runs.csv", columns)
+    stops = stop_errors(
+        pd.read_csv(Path(kin_dir) / "summary.csv"),
+        pd.read_csv(truth_dir / "runs.csv"),
+        float(runs["frame_rate_hz"].iloc[0]),
+    )
+    groups = pd.read_csv(drag_dir / "summary.csv")
+    drag = {
+        g: drag_errors(
+            pd.read_csv(drag_dir / f"{g}.csv"),
+            pd.read_csv(truth_dir / "models" / f"{g}.csv"),
+            from_cm,
+        )
+        for g in groups.loc[groups["pairs_used"] > 0, "group"]
+    }
+    tracks = track_errors(Path(tracks_dir), truth_dir, runs["run"])
+    metrics = {
+        "tracking": {
+            "runs": len(tracks),
+            "rms_px_median": float(tracks["rms_px"].median()),
+            "rms_px_max": float(tracks["rms_px"].max()),
+            "abs_bias_px_max": float(tracks["bias_px"].abs().max()),
+            "frames_kept_fraction": float(tracks["frames_kept"].sum() / tracks["frames"].sum()),
+        },
+        "stops": {
+            "runs": len(stops),
+            "t_stop_max_abs_error_frames": float(stops["t_stop_error_frames"].abs().max()),
+            "t_stop_within_1_frame": float((stops["t_stop_error_frames"].abs() <= 1).mean()),
+            "z_stop_max_abs_error_cm": float(stops["z_stop_error_cm"].abs().max()),
+            "v_i_max_abs_error_rel": float(stops["v_i_error_rel"].abs().max()),
+        },
+        "drag": drag,
+        "drag_coverage_2_sigma_all_groups": _pooled_coverage(drag),
+        "collapse": collapse_side_by_side(drag_dir, truth_dir / "models", runs, config),
+    }
+    write_metrics(metrics, metrics_path)
+    return metrics

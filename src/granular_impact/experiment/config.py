@@ -1,0 +1,95 @@
+"""The sections of params.yaml that only the virtual experiment reads: the campaign plan, the
+intruder and the beds, the force law, the run-to-run scatter, the camera and the accelerometer.
+
+A lab with its own recordings has none of these: its runs table says what was dropped and how
+it was filmed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from granular_impact.schema import bounded, choice
+
+
+@dataclass(frozen=True)
+class SynthesizeConfig:
+    campaign: str
+    seed: int = bounded(ge=0)
+    fluctuations: bool
+    scatter: bool
+    workers: int = bounded(ge=1, le=64)
+
+
+@dataclass(frozen=True)
+class SeriesConfig:
+    targets: list[str]
+    widths_cm: list[float] = bounded(gt=0.0, le=20.0)
+    slopes: list[float] = bounded(ge=0.0, le=20.0)
+    heights_cm: list[float] = bounded(gt=0.0, le=5000.0)
+    repeats: int = bounded(ge=1, le=1000, default=1)
+    accelerometer: bool = False
+
+
+@dataclass(frozen=True)
+class IntruderConfig:
+    mass_kg: float = bounded(gt=0.0)
+    rod_width_cm: float = bounded(gt=0.0)
+    marker_height_cm: float = bounded(gt=0.0)
+
+
+@dataclass(frozen=True)
+class TargetConfig:
+    grain_density_g_cm3: float = bounded(gt=0.0, le=25.0)
+    grain_diameter_mm: float = bounded(gt=0.0, le=100.0)
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    drag_coefficient: float = bounded(ge=0.0)
+    tip_coefficient: float = bounded(ge=0.0)
+    static_coefficient: float = bounded(ge=0.0)
+    fluctuation_amplitude: float = bounded(ge=0.0, le=3.0)
+    correlation_grains: float = bounded(gt=0.0)
+    container_depth_cm: float = bounded(gt=0.0)
+    floor_stiffness_n_m: float = bounded(gt=0.0)
+    floor_damping_n_s_m: float = bounded(ge=0.0)
+    integrator: str = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
+    rtol: float = bounded(gt=0.0, lt=1.0)
+    atol_m: float = bounded(gt=0.0)
+
+
+@dataclass(frozen=True)
+class ScatterConfig:
+    packing_rel: float = bounded(ge=0.0, lt=0.5)
+    height_cm: float = bounded(ge=0.0)
+    tilt_deg: float = bounded(ge=0.0, le=30.0)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    frame_rate_hz: float = bounded(gt=0.0)
+    cm_per_px: float = bounded(gt=0.0)
+    shutter_s: float = bounded(gt=0.0)
+    bit_depth: int = choice(8, 12)
+    pretrigger_s: float = bounded(ge=0.0)
+    record_after_impact_s: float = bounded(gt=0.0)
+    rest_after_stop_s: float = bounded(ge=0.0)
+    max_record_after_impact_s: float = bounded(gt=0.0, le=10.0)
+    roi_side_px: int = bounded(ge=1, le=4096)
+    roi_margin_px: int = bounded(ge=0, le=4096)
+    psf_sigma_px: float = bounded(gt=0.0, le=50.0)
+    background_level: float = bounded(gt=0.0, le=1.0)
+    rod_level: float = bounded(ge=0.0, le=1.0)
+    marker_level: float = bounded(ge=0.0, le=1.0)
+    electrons_per_level: float = bounded(gt=0.0)
+    read_noise_levels: float = bounded(ge=0.0, lt=1.0)
+
+
+@dataclass(frozen=True)
+class AccelerometerConfig:
+    full_scale_g: float = bounded(gt=0.0)
+    bandwidth_hz: float = bounded(gt=0.0)
+    sample_rate_hz: float = bounded(gt=0.0)
+    noise_density_g_rthz: float = bounded(ge=0.0)
+    adc_bits: int = bounded(ge=4, le=24)

@@ -1,0 +1,257 @@
+"""The virtual experiment: perform every run of a campaign and write what the instruments saw.
+
+Outputs, under ``raw/``: ``runs.csv``, ``videos/<run>.cih + .mraw``, ``accel/<run>.csv``; under
+``truth/`` (for validation only): ``runs.csv`` (true impact, stop and scatter of each run),
+``runs/<run>.csv`` (true z, v, a at every frame) and ``models/<target>_<intruder>.csv`` (the
+mean h(z), f(z) and the integral of h that the analysis must recover).
+"""
+
+from __future__ import annotations
+
+import warnings
+import zlib
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.integrate import cumulative_trapezoid
+
+from granular_impact.experiment import accelerometer, camera
+from granular_impact.experiment.campaign import Run, plan, runs_table
+from granular_impact.experiment.forces import (
+    DepthProfile,
+    Floor,
+    ForceLaw,
+    Trajectory,
+    integrate,
+    lognormal_field,
+)
+from granular_impact.geometry import Intruder
+from granular_impact.io import photron
+from granular_impact.io.outputs import staged_directory, write_csv
+from granular_impact.params import Params
+from granular_impact.pipeline.workers import map_runs
+
+#: Depth step of the tabulated force law; well below the smallest correlation length (3 mm).
+DEPTH_STEP_M = 1.0e-4
+#: Depth step of the published true models.
+MODEL_STEP_CM = 0.05
+
+
+@dataclass(frozen=True)
+class Realisation:
+    """What differs between two drops of the same intruder into the same target."""
+
+    density_factor: float
+    release_height_cm: float
+    tilt_rad: float
+    col_offset_px: float
+    impact_phase: float  # fraction of a frame between impact and the next frame's mid-exposure
+
+
+def force_law(params: Params, intruder: Intruder, target: str) -> ForceLaw:
+    """The mean force law of an intruder in a target, from ``physics`` and ``targets``."""
+    ph = params.physics
+    rho = params.targets[target].grain_density_g_cm3 * 1000.0
+    return ForceLaw(
+        intruder,
+        rho,
+        ph.drag_coefficient,
+        ph.tip_coefficient,
+        ph.static_coefficient,
+        params.constants.g_m_s2,
+    )
+
+
+def container_floor(params: Params) -> Floor:
+    ph = params.physics
+    return Floor(ph.container_depth_cm / 100.0, ph.floor_stiffness_n_m, ph.floor_damping_n_s_m)
+
+
+def run_streams(seed: int, run_id: str) -> list[np.random.Generator]:
+    """Independent generators for scatter, drag field, camera and accelerometer of one run.
+
+    Seeded by the run id, so a run's data do not change when other runs are added or removed.
+    """
+    sequence = np.random.SeedSequence([seed, zlib.crc32(run_id.encode())])
+    return [np.random.default_rng(s) for s in sequence.spawn(4)]
+
+
+def realise(run: Run, params: Params, rng: np.random.Generator) -> Realisation:
+    phase = float(rng.uniform())
+    if not params.synthesize.scatter:
+        return Realisation(1.0, run.release_height_cm, 0.0, 0.0, phase)
+    sc = params.scatter
+    return Realisation(
+        density_factor=float(1.0 + sc.packing_rel * rng.standard_normal()),
+        release_height_cm=float(
+            max(run.release_height_cm + sc.height_cm * rng.standard_normal(), 0.0)
+        ),
+        tilt_rad=float(np.radians(sc.tilt_deg * rng.standard_normal())),
+        col_offset_px=float(rng.uniform(-0.5, 0.5)),
+        impact_phase=phase,
+    )
+
+
+def run_profile(
+    params: Params, run: Run, real: Realisation, rng: np.random.Generator
+) -> DepthProfile:
+    """The force law this drop meets: the mean law at its packing, with collision fluctuations."""
+    depth = params.physics.container_depth_cm / 100.0 + 0.01
+    mean = DepthProfile.tabulate(force_law(params, run.intruder, run.target), depth, DEPTH_STEP_M)
+    field = 1.0
+    if params.synthesize.fluctuations:
+        grain_m = params.targets[run.target].grain_diameter_mm / 1000.0
+        field = lognormal_field(
+            mean.drag.size,
+            DEPTH_STEP_M,
+            params.physics.correlation_grains * grain_m,
+            params.physics.fluctuation_amplitude,
+            rng,
+        )
+    return mean.scaled(real.density_factor * field, real.density_factor)
+
+
+def simulate(
+    params: Params, run: Run, real: Realisation, profile: DepthProfile
+) -> tuple[Trajectory, np.ndarray]:
+    """Integrate the drop; return it with the true mid-exposure time of every recorded frame."""
+    cam = params.camera
+    g = params.constants.g_m_s2
+    v_impact = float(np.sqrt(2.0 * g * real.release_height_cm / 100.0))
+    horizon = cam.max_record_after_impact_s + 2.0 / cam.frame_rate_hz + cam.shutter_s
+    trajectory = integrate(
+        profile,
+        run.intruder.mass_kg,
+        g,
+        v_impact,
+        horizon,
+        container_floor(params),
+        params.physics.rtol,
+        params.physics.atol_m,
+        method=params.physics.integrator,
+    )
+    before, total = camera.frame_count(cam, trajectory.t_stop)
+    times = (np.arange(total) - before + real.impact_phase) / cam.frame_rate_hz
+    return trajectory, times
+
+
+def synthesize_run(run: Run, params: Params, raw_dir: Path, truth_dir: Path) -> dict:
+    """Perform one drop, write its video (and accelerometer record) and its truth."""
+    rng_scatter, rng_field, rng_camera, rng_accel = run_streams(params.synthesize.seed, run.run_id)
+    real = realise(run, params, rng_scatter)
+    trajectory, times = simulate(params, run, real, run_profile(params, run, real, rng_field))
+    cam = params.camera
+    half_exposure = 0.5 * cam.shutter_s
+    z, v, a = trajectory.state(times)
+    z_open = trajectory.position(times - half_exposure)
+    z_close = trajectory.position(times + half_exposure)
+    scene = camera.plan_scene(
+        cam,
+        params.intruder,
+        float(z_open[0]),
+        float(max(z_close.max(), z.max())),
+        real.tilt_rad,
+        real.col_offset_px,
+    )
+
+    def band_rows(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return (
+            scene.marker_row(z_open[frames], cam.cm_per_px),
+            scene.marker_row(z_close[frames], cam.cm_per_px),
+        )
+
+    before = int(round(cam.pretrigger_s * cam.frame_rate_hz))
+    video = raw_dir / run.video_path
+    video.parent.mkdir(parents=True, exist_ok=True)
+    photron.write_video(
+        video,
+        camera.render(scene, cam, band_rows, times.size, rng_camera),
+        color_bit=cam.bit_depth,
+        frame_rate=cam.frame_rate_hz,
+        shutter_s=cam.shutter_s,
+        comment=f"run {run.run_id}",
+        trigger_frame=before,
+    )
+    if run.accelerometer:
+        offset = real.impact_phase / cam.frame_rate_hz
+        record = accelerometer.record(
+            lambda t: trajectory.state(t + offset)[2],
+            float(times[0] - offset),
+            float(times[-1] - offset),
+            params.accelerometer,
+            params.constants.g_m_s2,
+            rng_accel,
+        )
+        write_csv(record, raw_dir / run.accel_path)
+    write_csv(
+        pd.DataFrame(
+            {
+                "frame": np.arange(times.size),
+                "t_s": times,
+                "z_cm": z * 100.0,
+                "v_m_s": v,
+                "a_m_s2": a,
+                "marker_row_px": scene.marker_row(z, cam.cm_per_px),
+            }
+        ),
+        truth_dir / "runs" / f"{run.run_id}.csv",
+    )
+    if trajectory.outcome != "stopped":
+        warnings.warn(
+            f"run {run.run_id}: the intruder did not stop in the bed "
+            f"(outcome {trajectory.outcome!r}, depth {trajectory.z_stop * 100:.2f} cm)",
+            stacklevel=1,
+        )
+    return {
+        "run": run.run_id,
+        "release_height_cm": real.release_height_cm,
+        "v_impact_m_s": trajectory.v_impact,
+        "K_i_J": 0.5 * run.intruder.mass_kg * trajectory.v_impact**2,
+        "t_stop_s": trajectory.t_stop,
+        "z_stop_cm": trajectory.z_stop * 100.0,
+        "outcome": trajectory.outcome,
+        "density_factor": real.density_factor,
+        "tilt_deg": np.degrees(real.tilt_rad),
+        "impact_phase_frames": real.impact_phase,
+        "roi_height_px": scene.height_px,
+        "roi_width_px": scene.width_px,
+        "marker_row_at_impact_px": scene.marker_row_at_impact,
+        "rod_col_px": scene.rod_col,
+    }
+
+
+def model_table(law: ForceLaw, depth_cm: float) -> pd.DataFrame:
+    """True mean h(z), f(z) and the integral of h dz on a fine depth grid."""
+    fine = np.linspace(0.0, depth_cm / 100.0, int(round(depth_cm / MODEL_STEP_CM)) * 50 + 1)
+    integral = cumulative_trapezoid(law.drag(fine), fine, initial=0.0)
+    coarse = slice(None, None, 50)
+    return pd.DataFrame(
+        {
+            "z_cm": fine[coarse] * 100.0,
+            "h_kg_m": law.drag(fine[coarse]),
+            "f_N": law.static(fine[coarse]),
+            "int_h_kg": integral[coarse],
+        }
+    )
+
+
+def synthesize_campaign(params: Params, raw_dir: str | Path, truth_dir: str | Path) -> pd.DataFrame:
+    """Perform the selected campaign; both directories appear complete or not at all."""
+    runs = plan(params)
+    with staged_directory(raw_dir) as raw, staged_directory(truth_dir) as truth:
+        models = {(run.target, run.intruder.label): (run.target, run.intruder) for run in runs}
+        for (target, label), (_, intruder) in sorted(models.items()):
+            write_csv(
+                model_table(force_law(params, intruder, target), params.physics.container_depth_cm),
+                truth / "models" / f"{target}_{label}.csv",
+            )
+        work = partial(synthesize_run, params=params, raw_dir=raw, truth_dir=truth)
+        rows = map_runs(work, runs, workers=params.synthesize.workers, desc="synthesize")
+        summary = pd.DataFrame(rows)
+        contact = dict(zip(summary["run"], summary["marker_row_at_impact_px"], strict=True))
+        write_csv(runs_table(runs, params, contact), raw / "runs.csv")
+        write_csv(summary, truth / "runs.csv")
+    return summary

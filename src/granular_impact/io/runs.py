@@ -1,0 +1,77 @@
+"""``runs.csv``, the table of drops in a raw folder, read and checked for what a stage needs.
+
+A lab writes this table by hand, so every stage reads it through here: a missing column, a
+duplicate or unsafe run id, or a bad number stops with one message naming the file, the run
+and the column, before any work.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from granular_impact.io.tables import read_table
+
+#: Numeric columns that must be > 0, and those that must be >= 0.
+POSITIVE = ("cm_per_px", "mass_kg", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
+NON_NEGATIVE = ("slope",)
+#: Numeric columns that may be left empty.
+OPTIONAL = ("contact_row_px",)
+#: Run ids name output files: no separators, no leading dot.
+_RUN_ID = re.compile(r"[A-Za-z0-9_+-][A-Za-z0-9_.+-]*")
+
+
+class RunsError(ValueError):
+    """A runs table that cannot be used; the message names the file, the run and the column."""
+
+
+def read_runs(path: str | Path, columns: Sequence[str]) -> pd.DataFrame:
+    """The runs table at ``path`` with at least ``run`` and ``columns``, checked."""
+    path = Path(path)
+    runs = read_table(path, ("run", *columns), RunsError, "runs table")
+    _check_ids(path, runs["run"])
+    for column in columns:
+        if column in POSITIVE or column in NON_NEGATIVE:
+            _check_numbers(path, runs, column, ">" if column in POSITIVE else ">=")
+    for column in OPTIONAL:
+        if column in runs.columns:
+            _check_numbers(path, runs[runs[column].notna()], column, "finite")
+    return runs
+
+
+def _check_ids(path: Path, ids: pd.Series) -> None:
+    bad = [str(r) for r in ids if not (isinstance(r, str) and _RUN_ID.fullmatch(r))]
+    if bad:
+        raise RunsError(
+            f"{path}: run id {bad[0]!r} is not usable as a file name "
+            "(letters, digits and _ . + - only, not starting with '.')"
+        )
+    duplicated = ids[ids.duplicated()]
+    if len(duplicated):
+        raise RunsError(f"{path}: run {duplicated.iloc[0]!r} appears more than once")
+
+
+def _check_numbers(path: Path, runs: pd.DataFrame, column: str, rule: str) -> None:
+    """Every value of ``column`` a finite number, and ``rule`` 0 ('>', '>=') unless 'finite'."""
+    values = pd.to_numeric(runs[column], errors="coerce").to_numpy(dtype=float)
+    ok = np.isfinite(values)
+    if rule != "finite":
+        ok &= (values > 0) if rule == ">" else (values >= 0)
+    if not ok.all():
+        row = int(np.argmin(ok))
+        cell = runs[column].iloc[row]
+        found = "empty" if pd.isna(cell) else f"= {str(cell)!r}"
+        wanted = "a finite number" + ("" if rule == "finite" else f" {rule} 0")
+        raise RunsError(
+            f"{path}: run {runs['run'].iloc[row]!r} has {column} {found}; it must be {wanted}"
+        )
+
+
+def group_label(target: str, slope: float, width_cm: float) -> str:
+    """The name of the runs of one intruder in one target, ``<target>_s<slope>_w<width>``: the
+    drag stage's tables and the truth models are named so."""
+    return f"{target}_s{slope:g}_w{width_cm:g}"

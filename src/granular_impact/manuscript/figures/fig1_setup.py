@@ -1,0 +1,119 @@
+"""Figure 1: the setup from above, the collision of a cone face with a force chain, and the
+silhouettes of the intruders, drawn by the geometry code the virtual experiment uses."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Ellipse, FancyArrowPatch, Polygon, Rectangle
+
+from granular_impact import params
+from granular_impact.geometry import Intruder
+from granular_impact.manuscript.figures.provenance import save
+from granular_impact.manuscript.figures.selection import group_runs
+from granular_impact.manuscript.figures.style import (
+    PAGE_IN,
+    figure,
+    panel_label,
+    slope_color,
+    slope_norm,
+)
+
+BODY_HEIGHT_CM = 2.5  # cylinder drawn above the tip; the real body is taller
+
+
+def _arrow(ax: Axes, start, end, **style) -> None:
+    ax.add_patch(FancyArrowPatch(start, end, arrowstyle="-|>", mutation_scale=7, lw=0.8, **style))
+
+
+def draw_top_view(ax: Axes) -> None:
+    """Camera, backlight, the bed with the intruder and the 45-degree mirror, seen from above."""
+    ax.add_patch(Circle((0, 0), 1.0, fill=False, lw=0.8))
+    ax.text(0.0, -1.25, "granular bed", ha="center", fontsize=6)
+    ax.add_patch(Circle((0, 0), 0.12, color="0.3"))
+    ax.text(0.17, 0.12, "intruder", fontsize=6)
+    ax.add_patch(Rectangle((-0.25, -2.6), 0.5, 0.55, color="0.2"))
+    ax.add_patch(Polygon([[-0.12, -2.05], [0.12, -2.05], [0.2, -1.85], [-0.2, -1.85]], color="0.4"))
+    ax.text(0.35, -2.4, "high-speed\ncamera", fontsize=6, va="center")
+    ax.add_patch(Rectangle((-0.6, 1.4), 1.2, 0.12, color="gold"))
+    ax.text(0.0, 1.62, "backlight", ha="center", fontsize=6)
+    ax.plot([0.9, 1.5], [-0.3, 0.3], color="tab:blue", lw=2.0)
+    ax.text(1.55, 0.35, "mirror\n(45°)", fontsize=6)
+    _arrow(ax, (0, -1.8), (0, -0.2), color="0.5", linestyle="--")
+    _arrow(ax, (1.2, 0.0), (0.2, 0.0), color="0.5", linestyle="--")
+    _arrow(ax, (1.2, -1.8), (1.2, -0.05), color="0.5", linestyle="--")
+    ax.set(xlim=(-1.6, 2.3), ylim=(-2.8, 1.9), aspect="equal")
+    ax.axis("off")
+
+
+def draw_collision(ax: Axes, slope: float = 1.0) -> None:
+    """A cone face of slope s meets a chain of grains: the chain pushes along the face normal n,
+    at the angle theta to the velocity v, with cos^2 theta = 1 / (1 + s^2)."""
+    half = 1.0
+    tip = slope * half
+    ax.add_patch(
+        Polygon(
+            [[0, 0], [half, tip], [half, tip + 0.6], [-half, tip + 0.6], [-half, tip]],
+            closed=True,
+            color="0.6",
+        )
+    )
+    normal = np.array([slope, -1.0]) / np.hypot(slope, 1.0)
+    contact = np.array([0.5 * half, 0.5 * tip])
+    chain_center = contact + 0.45 * normal
+    angle = np.degrees(np.arctan2(normal[1], normal[0]))
+    ax.add_patch(Ellipse(chain_center, 0.9, 0.3, angle=angle, color="tab:orange", alpha=0.8))
+    for k in range(4):
+        ax.add_patch(Circle(contact + (0.12 + 0.22 * k) * normal, 0.1, fill=False, lw=0.5))
+    _arrow(ax, contact, contact + 0.7 * normal, color="black")
+    ax.text(*(contact + 0.8 * normal + [0.05, 0.0]), r"$\hat n$")
+    _arrow(ax, (-0.45, tip + 0.2), (-0.45, tip - 0.6), color="tab:red")
+    ax.text(-0.4, tip - 0.55, r"$\vec v$", color="tab:red")
+    ax.plot([contact[0], contact[0]], [contact[1], contact[1] - 0.6], color="black", lw=0.6, ls=":")
+    ax.text(contact[0] + 0.08, contact[1] - 0.3, r"$\theta$")
+    ax.set(xlim=(-1.2, 1.9), ylim=(-0.8, tip + 0.8), aspect="equal")
+    ax.axis("off")
+
+
+def draw_silhouettes(ax: Axes, slopes: list[float], width_cm: float, mass_kg: float) -> None:
+    """Side views of the intruders, tip down, coloured by s as in the later figures."""
+    norm = slope_norm(slopes)
+    gap = 1.0
+    for k, s in enumerate(sorted(slopes)):
+        x, y = Intruder(s, width_cm, mass_kg).silhouette_cm(BODY_HEIGHT_CM)
+        offset = k * (width_cm + gap)
+        ax.fill(x + offset, y, color=slope_color(s, norm), lw=0.5, ec="black")
+        ax.text(offset, -0.5, f"{s:g}", ha="center", va="top", fontsize=6)
+    ax.text(-0.5 * width_cm - 0.3, -0.5, "$s$ =", ha="right", va="top", fontsize=6)
+    bar_y = BODY_HEIGHT_CM + 2.2 * width_cm / 2 + 0.6
+    ax.plot([0, 1.0], [bar_y, bar_y], color="black", lw=1.2)
+    ax.text(0.5, bar_y + 0.2, "1 cm", ha="center", va="bottom", fontsize=6)
+    ax.set(aspect="equal")
+    ax.axis("off")
+
+
+def draw(slopes: list[float], width_cm: float, mass_kg: float) -> Figure:
+    """The three panels; ``slopes`` are those of the shape family (width ``width_cm``)."""
+    fig, axes = figure(PAGE_IN, 2.0, ncols=3, gridspec_kw={"width_ratios": [1.1, 1.0, 1.9]})
+    draw_top_view(axes[0, 0])
+    draw_collision(axes[0, 1])
+    draw_silhouettes(axes[0, 2], slopes, width_cm, mass_kg)
+    for ax, letter in zip(axes[0], "abc", strict=True):
+        panel_label(ax, letter)
+    return fig
+
+
+def make(params_path: str, raw_dir: str, output: str, notebook: str) -> Figure:
+    """Figure 1 for the shape family named in ``collapse`` (its slopes as run in runs.csv)."""
+    config = params.load(params_path).collapse
+    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    family = group_runs(runs, config.shape_target, None, config.shape_width_cm)
+    fig = draw(
+        sorted(family["slope"].unique()), config.shape_width_cm, float(family["mass_kg"].iloc[0])
+    )
+    save(fig, output, notebook, [Path(raw_dir) / "runs.csv"])
+    return fig

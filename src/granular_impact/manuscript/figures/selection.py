@@ -1,0 +1,65 @@
+"""Which data a figure shows: runs joined with their events, the runs of one intruder in one
+target, the drag stage's curve of a group, and curves averaged over runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from granular_impact.io.runs import group_label
+
+
+def mean_and_std(
+    frames: list[pd.DataFrame], x: str, columns: list[str], step: float
+) -> pd.DataFrame:
+    """Mean and standard deviation of ``columns`` over runs, on a common grid of ``x``."""
+    lo = max(frame[x].iloc[0] for frame in frames)
+    hi = min(frame[x].iloc[-1] for frame in frames)
+    grid = np.arange(lo, hi, step)
+    out = {x: grid}
+    for column in columns:
+        values = np.array([np.interp(grid, f[x], f[column]) for f in frames])
+        out[column] = values.mean(axis=0)
+        out[f"{column}_std"] = values.std(axis=0, ddof=1) if len(frames) > 1 else 0.0 * grid
+    return pd.DataFrame(out)
+
+
+def events(raw_dir: str | Path, kin_dir: str | Path) -> pd.DataFrame:
+    """runs.csv joined with the kinematics summary: one row per run with K_i, t_stop, z_stop."""
+    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    return runs.merge(pd.read_csv(Path(kin_dir) / "summary.csv"), on="run")
+
+
+def group_runs(
+    table: pd.DataFrame,
+    target: str | None = None,
+    slope: float | None = None,
+    width_cm: float | None = None,
+) -> pd.DataFrame:
+    """The rows matching the given target, slope and width (None: any), sorted by slope, width
+    and release height; an empty selection is refused with what was asked for."""
+    keep = np.ones(len(table), dtype=bool)
+    if target is not None:
+        keep &= (table["target"] == target).to_numpy()
+    if slope is not None:
+        keep &= np.isclose(table["slope"], slope)
+    if width_cm is not None:
+        keep &= np.isclose(table["width_cm"], width_cm)
+    if not keep.any():
+        asked = ", ".join(
+            f"{name} = {value:g}" if isinstance(value, float) else f"{name} = {value}"
+            for name, value in (("target", target), ("s", slope), ("w (cm)", width_cm))
+            if value is not None
+        )
+        raise ValueError(f"no runs with {asked} in runs.csv")
+    return table[keep].sort_values(["target", "slope", "width_cm", "release_height_cm", "run"])
+
+
+def drag_curve(drag_dir: str | Path, target: str, slope: float, width_cm: float) -> Path:
+    """The drag stage's table of one intruder in one target; refused if the stage wrote none."""
+    path = Path(drag_dir) / f"{group_label(target, slope, width_cm)}.csv"
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: the drag stage wrote no curve for this intruder")
+    return path

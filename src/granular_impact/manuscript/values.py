@@ -1,0 +1,294 @@
+"""``values.tex``: every number the text quotes, as macros (``\\NRuns`` ...), computed from the
+stage outputs and metrics, so no number is typed by hand."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from granular_impact import params
+from granular_impact.io.outputs import atomic_path
+from granular_impact.manuscript.build import ManuscriptError
+
+
+def _number(value: float | None, digits: int) -> str:
+    """``value`` with ``digits`` decimals; NaN or null (nothing measured) prints as a dash."""
+    return "--" if value is None or not np.isfinite(value) else f"{value:.{digits}f}"
+
+
+def _percent(fraction: float | None, digits: int = 0) -> str:
+    return _number(None if fraction is None else 100.0 * fraction, digits)
+
+
+def _list(values: list[float]) -> str:
+    return ", ".join(f"{v:g}" for v in values)
+
+
+def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
+    """What was dropped, into what, and how it was filmed."""
+    both = runs.merge(summary, on="run")
+    return {
+        "NRuns": str(len(runs)),
+        "NIntruders": str(runs.groupby(["slope", "width_cm"]).ngroups),
+        "NHeights": str(runs["release_height_cm"].nunique()),
+        "NRepeats": str(
+            int(runs["series"].str.split("+").apply(lambda s: "repeatability" in s).sum())
+        ),
+        "SlopeList": _list(sorted(runs["slope"].unique())),
+        "WidthList": _list(sorted(runs["width_cm"].unique())),
+        "HeightMin": f"{runs['release_height_cm'].min():g}",
+        "HeightMax": f"{runs['release_height_cm'].max():g}",
+        "KiMin": _number(both["K_i_J"].min(), 2),
+        "KiMax": _number(both["K_i_J"].max(), 1),
+        "MassG": f"{1000 * runs['mass_kg'].iloc[0]:g}",
+        "FrameRate": f"{runs['frame_rate_hz'].iloc[0]:,.0f}".replace(",", "\\,"),
+        "CmPerPx": f"{runs['cm_per_px'].iloc[0]:g}",
+        "ShutterUs": f"{1e6 * runs['shutter_s'].iloc[0]:g}",
+        "FrameUs": _number(1e6 / runs["frame_rate_hz"].iloc[0], 1),
+        "BitDepth": str(config.camera.bit_depth),
+        "ContainerDepthCm": f"{config.physics.container_depth_cm:g}",
+        "DragCoefficient": f"{config.physics.drag_coefficient:g}",
+        "TipCoefficient": f"{config.physics.tip_coefficient:g}",
+        "StaticCoefficient": f"{config.physics.static_coefficient:g}",
+        "FluctuationPct": f"{100 * config.physics.fluctuation_amplitude:g}",
+        "CorrelationGrains": f"{config.physics.correlation_grains:g}",
+        "PackingPct": f"{100 * config.scatter.packing_rel:g}",
+        "TiltDeg": f"{config.scatter.tilt_deg:g}",
+        "SmoothingPct": f"{100 * config.smoothing.width_fraction:g}",
+        "StopFitMs": f"{1000 * config.smoothing.stop_fit_s:g}",
+        "KpCutoff": f"{config.drag.kp_cutoff:g}",
+        "MinRelativeDkPct": f"{100 * config.drag.min_relative_dk:g}",
+        "TaperCm": f"{config.drag.taper_cm:g}",
+        "HSmoothingCm": f"{config.drag.h_smoothing_cm:g}",
+        "DzCm": f"{config.drag.dz_cm:g}",
+        "PlateauEnergy": f"{config.collapse.plateau_energy_j:g}",
+        "MinEnergyRatio": f"{config.collapse.min_energy_ratio:g}",
+        "AccelRangeG": f"{config.accelerometer.full_scale_g:g}",
+        "AccelBandwidthHz": f"{config.accelerometer.bandwidth_hz:g}",
+        "AccelRateHz": f"{config.accelerometer.sample_rate_hz:g}",
+    }
+
+
+def target_values(config) -> dict[str, str]:
+    """Grain density (g/cm^3) and diameter (mm) of each target, e.g. ``\\RhoSand``."""
+    out = {}
+    for name, target in config.targets.items():
+        label = name.capitalize()
+        out[f"Rho{label}"] = f"{target.grain_density_g_cm3:g}"
+        out[f"Grain{label}Mm"] = f"{target.grain_diameter_mm:g}"
+    return out
+
+
+def drag_values(drag_summary: pd.DataFrame, validation: dict) -> dict[str, str]:
+    """How many pairs, and how well int h dz came back."""
+    used = drag_summary[drag_summary["pairs_used"] > 0]
+    groups = validation["drag"]
+    coverage = {g: d["coverage_2_sigma"] for g, d in groups.items() if d["banded_points"]}
+    errors = [abs(d["median_rel_error"] or np.nan) for d in groups.values()] or [np.nan]
+    # A campaign of two-drop groups has no error band anywhere: its coverage is not defined.
+    worst = min(coverage, key=coverage.get) if coverage else None
+    return {
+        "NDragGroups": str(len(used)),
+        "PairsUsed": str(int(used["pairs_used"].sum())),
+        "PairsDropped": str(int(used["pairs_dropped_ill_conditioned"].sum())),
+        "NoPairGroups": str(int((drag_summary["pairs_used"] == 0).sum())),
+        "CoverageAll": _percent(validation["drag_coverage_2_sigma_all_groups"]),
+        "CoverageMin": _percent(coverage[worst]) if worst else "--",
+        "CoverageMinGroup": worst.replace("_", " ") if worst else "none",
+        "GroupsBelowNinety": str(sum(c < 0.9 for c in coverage.values())),
+        "DragMedianErrorMin": _percent(np.nanmin(errors), 1) if np.isfinite(errors).any() else "--",
+        "DragMedianErrorMax": _percent(np.nanmax(errors), 1) if np.isfinite(errors).any() else "--",
+    }
+
+
+def validation_values(validation: dict) -> dict[str, str]:
+    """Tracking and stop errors against the truth of the virtual experiment."""
+    track, stops = validation["tracking"], validation["stops"]
+    # The depth from which int h dz was scored; the validation stage records it with every group.
+    from_cm = {group["from_cm"] for group in validation["drag"].values()}
+    return {
+        "ValidationFromCm": f"{from_cm.pop():g}" if len(from_cm) == 1 else "--",
+        "TrackRmsMedianPx": _number(track["rms_px_median"], 3),
+        "TrackRmsMaxPx": _number(track["rms_px_max"], 3),
+        "TrackBiasMaxPx": _number(track["abs_bias_px_max"], 2),
+        "TrackKeptPct": _percent(track["frames_kept_fraction"], 1),
+        "NStopRuns": str(stops["runs"]),
+        "NOtherRuns": str(track["runs"] - stops["runs"]),
+        "TstopWithinFramePct": _percent(stops["t_stop_within_1_frame"]),
+        "TstopMaxErrorFrames": _number(stops["t_stop_max_abs_error_frames"], 1),
+        "ZstopMaxErrorCm": _number(stops["z_stop_max_abs_error_cm"], 3),
+        "ViMaxErrorPct": _percent(stops["v_i_max_abs_error_rel"], 2),
+    }
+
+
+def collapse_values(collapse: dict, validation: dict, fits: pd.DataFrame) -> dict[str, str]:
+    """Collapse spreads (recovered, and the same number on the true model) and the fits."""
+    shape, width, rho = collapse["shape_1_plus_s2"], collapse["width_w2"], collapse["density_rho"]
+    true = validation["collapse"]
+    stops = collapse["density_stops"]
+    out = {
+        "ShapeSpreadRaw": _percent(shape["spread_unscaled"]),
+        "ShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
+        "ShapeSpreadTip": _percent(shape["spread_with_tip"]),
+        "ShapeHSpreadRaw": _percent(shape["h_spread_unscaled"]),
+        "ShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
+        "ShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
+        "TrueShapeHSpreadScaled": _percent(true["shape_1_plus_s2"]["true"]["h_spread_1_plus_s2"]),
+        "TrueShapeHSpreadTip": _percent(true["shape_1_plus_s2"]["true"]["h_spread_with_tip"]),
+        "TrueShapeSpreadScaled": _percent(true["shape_1_plus_s2"]["true"]["spread_1_plus_s2"]),
+        "TrueShapeSpreadTip": _percent(true["shape_1_plus_s2"]["true"]["spread_with_tip"]),
+        "ShapeRangeLo": _number(shape["range_cm"][0], 1),
+        "ShapeRangeHi": _number(shape["range_cm"][1], 1),
+        "WidthSpreadRaw": _percent(width["spread_unscaled"]),
+        "WidthSpreadScaled": _percent(width["spread_scaled"]),
+        "TrueWidthSpreadScaled": _percent(true["width_w2"]["true"]["spread_scaled"]),
+        "DensitySpreadRaw": _percent(rho["spread_unscaled"]),
+        "DensitySpreadScaled": _percent(rho["spread_scaled"]),
+        "TrueDensitySpreadScaled": _percent(true["density_rho"]["true"]["spread_scaled"]),
+        "ZstopSpreadRaw": _percent(stops["z_stop"]["spread_unscaled"]),
+        "ZstopSpreadRho": _percent(stops["z_stop"]["spread_rho"]),
+        "TstopSpreadRaw": _percent(stops["t_stop_plateau"]["spread_unscaled"]),
+        "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
+    }
+    fitted = fits[fits["eq3_b_kg_m"].notna()]
+    out["NFitGroups"] = str(len(fitted))
+    out["EqFourPinned"] = str(int(fitted["eq4_at_bound"].astype(bool).sum()))
+    flat = fitted[fitted["group"].str.match(r"sand_s0_w")]
+    # A campaign without that fit (too few energies) prints dashes rather than failing the text.
+    row = flat.iloc[0] if not flat.empty else pd.Series(dtype=float)
+    out |= {
+        "EqThreeB": _number(row.get("eq3_b_kg_m", np.nan), 1),
+        "EqThreeBErr": _number(row.get("eq3_b_err", np.nan), 1),
+        "EqThreeF": _number(row.get("eq3_f_N", np.nan), 2),
+        "EqThreeFErr": _number(row.get("eq3_f_err", np.nan), 2),
+        "EqThreeRmsPct": _percent(row.get("eq3_rms_rel", np.nan), 1),
+        "EqFourRmsPct": _percent(row.get("eq4_rms_rel", np.nan), 1),
+    }
+    return out
+
+
+def flat_drag_values(tips: pd.DataFrame, config) -> dict[str, str]:
+    """h of the flat intruder in the shape family's target: recovered (slope of int h dz) and the
+    model's C rho_g w^2 it was built with (kg/m)."""
+    flat = tips[np.isclose(tips["slope"], 0.0)]
+    rho = 1000.0 * config.targets[config.collapse.shape_target].grain_density_g_cm3
+    width = config.collapse.shape_width_cm / 100.0
+    label = config.collapse.shape_target.capitalize()
+    return {
+        f"HPlateauFlat{label}": _number(float(flat["h_plateau_kg_m"].iloc[0]), 2)
+        if not flat.empty
+        else "--",
+        f"TrueHFlat{label}": _number(config.physics.drag_coefficient * rho * width**2, 2),
+    }
+
+
+def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
+    """Mean t_stop above the plateau energy of the flat intruder, per target (ms)."""
+    both = runs.merge(summary, on="run")
+    flat = both[
+        np.isclose(both["slope"], config.collapse.density_slope)
+        & np.isclose(both["width_cm"], config.collapse.density_width_cm)
+        & both["stopped"]
+        & (both["K_i_J"] > config.collapse.plateau_energy_j)
+    ]
+    return {
+        f"TstopPlateau{target.capitalize()}Ms": _number(
+            1000 * flat.loc[flat["target"] == target, "t_stop_s"].mean(), 1
+        )
+        for target in config.targets
+    }
+
+
+def _scientific(value: float) -> str:
+    """``value`` as m\\times 10^{e} for math mode, two significant digits."""
+    mantissa, exponent = f"{value:.1e}".split("e")
+    return f"{mantissa}\\times 10^{{{int(exponent)}}}"
+
+
+def numerics_values(numerics: dict) -> dict[str, str]:
+    """Work-precision of the default integrator and the analysis chain's error budget."""
+    full = numerics["work_precision"]["full_model"]["default"]
+    smooth = numerics["work_precision"]["constant_f_h"]["default"]
+    chain = numerics["chain"]
+    widths = chain["at_width_fraction"]
+    optimum = chain["optimal_width_fraction"]
+    rates = chain["frame_rate_hz"]
+    runs = chain["runs_per_group_median"]
+    fewest, most = min(runs, key=int), max(runs, key=int)
+    stability = numerics["stability"]
+    return {
+        "DefaultMethod": full["method"],
+        "DefaultRtol": _scientific(full["rtol"]),
+        "FullModelEvaluations": f"{full['evaluations']:.0f}",
+        "FullModelError": _scientific(full["error"]),
+        "FullModelOnFront": "on" if full["on_pareto_front"] else "off",
+        "ClosedFormEvaluations": f"{smooth['evaluations']:.0f}",
+        "ClosedFormError": _scientific(smooth["error"]),
+        "ClosedFormOnFront": "on" if smooth["on_pareto_front"] else "off",
+        "OptimalWidthIntHPct": _percent(optimum["int_h_max_rel_error"], 1),
+        "OptimalWidthAccelPct": _percent(optimum["a_rms_rel_error"], 1),
+        "IntHErrorAtOptimumPct": _percent(
+            widths[f"{optimum['int_h_max_rel_error']:g}"]["int_h_max_rel_error"]
+        ),
+        "AccelErrorAtOptimumPct": _percent(
+            widths[f"{optimum['a_rms_rel_error']:g}"]["a_rms_rel_error"]
+        ),
+        "IntHErrorHalfRatePct": _percent(rates["15000"]["int_h_max_rel_error"]),
+        "IntHErrorQuarterRatePct": _percent(rates["7500"]["int_h_max_rel_error"]),
+        "TstopErrorFullRateFrames": _number(rates["30000"]["t_stop_rms_frames"], 2),
+        "TstopErrorQuarterRateFrames": _number(rates["7500"]["t_stop_rms_frames"], 2),
+        "ChainGroups": ", ".join(g.replace("_", " ") for g in chain["groups"]),
+        "FewestRuns": fewest,
+        "MostRuns": most,
+        "IntHErrorFewestRunsPct": _percent(runs[fewest]["int_h_max_rel_error"]),
+        "IntHErrorMostRunsPct": _percent(runs[most]["int_h_max_rel_error"]),
+        "NStabilityCases": str(len(stability)),
+        "NStabilityRefused": str(sum(c["outcome"] == "refused" for c in stability.values())),
+    }
+
+
+def write_values(values: dict[str, str], path: str | Path) -> None:
+    """One ``\\newcommand`` per value, sorted by name."""
+    for name in values:
+        if not re.fullmatch(r"[A-Za-z]+", name):
+            raise ManuscriptError(f"{path}: macro name {name!r} must be letters only")
+    lines = ["% Generated by granular_impact.manuscript: every number the text quotes."]
+    lines += [f"\\newcommand{{\\{k}}}{{{values[k]}}}" for k in sorted(values)]
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+
+
+def collect_values(
+    params_path: str | Path,
+    raw_dir: str | Path,
+    kin_dir: str | Path,
+    drag_dir: str | Path,
+    collapse_dir: str | Path,
+    metrics_dir: str | Path,
+) -> dict[str, str]:
+    """Every macro of values.tex from the stage outputs."""
+    config = params.load(params_path)
+    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    summary = pd.read_csv(Path(kin_dir) / "summary.csv")
+    metrics = {
+        name: json.loads((Path(metrics_dir) / f"{name}.json").read_text())
+        for name in ("collapse", "validation", "numerics")
+    }
+    return (
+        campaign_values(runs, summary, config)
+        | target_values(config)
+        | drag_values(pd.read_csv(Path(drag_dir) / "summary.csv"), metrics["validation"])
+        | validation_values(metrics["validation"])
+        | collapse_values(
+            metrics["collapse"],
+            metrics["validation"],
+            pd.read_csv(Path(collapse_dir) / "fits.csv"),
+        )
+        | plateau_values(runs, summary, config)
+        | flat_drag_values(pd.read_csv(Path(collapse_dir) / "tip.csv"), config)
+        | numerics_values(metrics["numerics"])
+    )

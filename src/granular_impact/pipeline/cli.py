@@ -1,0 +1,217 @@
+"""The ``granular-impact`` command: the pipeline's steps with files in and files out, no DVC."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from granular_impact import params
+from granular_impact.analysis.config import DragConfig, SmoothingConfig, TrackerConfig
+from granular_impact.experiment.config import CameraConfig, IntruderConfig, SeriesConfig
+
+#: Numeric options and the params.yaml key whose bounds they must meet (None: finite only).
+_OPTION_BOUNDS: dict[str, tuple[type, str] | None] = {
+    "cm_per_px": (CameraConfig, "cm_per_px"),
+    "lost_correlation": (TrackerConfig, "lost_correlation"),
+    "mass_kg": (IntruderConfig, "mass_kg"),
+    "slope": (SeriesConfig, "slopes"),
+    "contact_cm": None,
+    "width_fraction": (SmoothingConfig, "width_fraction"),
+    "g": (params.ConstantsConfig, "g_m_s2"),
+    "kp_cutoff": (DragConfig, "kp_cutoff"),
+}
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """Refuse a numeric option out of the range its params.yaml key allows, before any work."""
+    for dest, bound in _OPTION_BOUNDS.items():
+        value = getattr(args, dest, None)
+        if value is not None:
+            option = "--" + dest.replace("_", "-")
+            params.check_number(value, option, *(bound or ()))
+
+
+def _check_params(args: argparse.Namespace) -> None:
+    config = params.load(args.params)
+    print(f"{args.params}: valid; campaign {config.synthesize.campaign!r}")
+
+
+def _synthesize(args: argparse.Namespace) -> None:
+    from granular_impact.experiment.synthesis import synthesize_campaign
+
+    config = params.load(args.params)
+    summary = synthesize_campaign(config, args.raw, args.truth)
+    print(f"wrote {len(summary)} runs to {args.raw} (truth in {args.truth})")
+
+
+def _track(args: argparse.Namespace) -> None:
+    from granular_impact.analysis.tracking import Roi, track_video
+    from granular_impact.io.outputs import write_csv
+
+    roi = Roi.parse(args.roi) if args.roi else None
+    settings = TrackerConfig(lost_correlation=args.lost_correlation)
+    track = track_video(args.video, args.cm_per_px, roi=roi, settings=settings)
+    write_csv(track, args.output)
+    counts = track["quality"].value_counts().to_dict()
+    print(f"{args.video}: {len(track)} frames -> {args.output} ({counts})")
+
+
+def _kinematics(args: argparse.Namespace) -> None:
+    import pandas as pd
+
+    from granular_impact.analysis.kinematics import kinematics
+    from granular_impact.io.outputs import write_csv
+
+    config = SmoothingConfig(width_fraction=args.width_fraction)
+    frame, summary = kinematics(
+        args.track, args.mass_kg, args.slope, config, args.g, args.contact_cm
+    )
+    write_csv(frame, args.output)
+    if args.events:
+        write_csv(pd.DataFrame([{"run": Path(args.output).stem, **summary}]), args.events)
+    print(", ".join(f"{k} = {v:.6g}" for k, v in summary.items()))
+
+
+def _drag(args: argparse.Namespace) -> None:
+    import pandas as pd
+
+    from granular_impact.analysis.drag import group_drag
+    from granular_impact.io.outputs import write_csv
+
+    events = pd.concat([pd.read_csv(p) for p in args.events]).set_index("run")
+    runs = [Path(p).stem for p in args.kinematics]
+    missing = [r for r in runs if r not in events.index]
+    if missing:
+        raise ValueError(f"no events for run(s) {', '.join(missing)} in {', '.join(args.events)}")
+    kinematics = [pd.read_csv(p) for p in args.kinematics]
+    table, stats = group_drag(
+        kinematics, events.loc[runs], args.mass_kg, DragConfig(kp_cutoff=args.kp_cutoff)
+    )
+    write_csv(table, args.output)
+    print(", ".join(f"{k} = {v}" for k, v in stats.items()))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="granular-impact", description=__doc__)
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    check = commands.add_parser("check-params", help="validate a params file and exit")
+    check.add_argument("params", nargs="?", default="params.yaml")
+    check.set_defaults(func=_check_params)
+
+    synth = commands.add_parser(
+        "synthesize",
+        help="perform the virtual experiment: raw videos, accelerometer records and the truth",
+    )
+    synth.add_argument("--params", default="params.yaml", help="params file (default: %(default)s)")
+    synth.add_argument(
+        "--raw",
+        default="data/raw",
+        help="output folder for what the instruments recorded (default: %(default)s)",
+    )
+    synth.add_argument(
+        "--truth",
+        default="data/truth",
+        help="output folder for the ground truth (default: %(default)s)",
+    )
+    synth.set_defaults(func=_synthesize)
+
+    track = commands.add_parser(
+        "track",
+        help="sub-pixel vertical position of a marker in every frame of a Photron video",
+        description="Track a rigid marker (rod band, ball, intruder edge) moving mostly "
+        "vertically. Writes frame, t_s (from the trigger frame), z_px, z_cm (down) and quality "
+        "(ok | lost | edge); positions of flagged frames are left empty.",
+    )
+    track.add_argument("video", help="the .cih or .cihx header (the .mraw sits beside it)")
+    track.add_argument("--cm-per-px", type=float, required=True, help="image scale")
+    track.add_argument(
+        "--roi",
+        help="region to analyse, 'row0:row1,col0:col1' (default: the "
+        "whole frame; the marker is found automatically)",
+    )
+    track.add_argument(
+        "--lost-correlation",
+        type=float,
+        default=TrackerConfig.lost_correlation,
+        help="match below this flags the frame as lost (default: %(default)s)",
+    )
+    track.add_argument("-o", "--output", required=True, help="output CSV")
+    track.set_defaults(func=_track)
+
+    kin = commands.add_parser(
+        "kinematics",
+        help="velocity, acceleration, impact and stop from a track",
+        description="Smooth z(t) of a track CSV (frame, t_s, z_cm, quality) into v(t), a(t); "
+        "locate impact and stop. Writes t_s, z_cm (both from impact), v_m_s, a_m_s2, quality and "
+        "prints t_impact_s, v_i_m_s, K_i_J, t_stop_s, z_stop_cm.",
+    )
+    kin.add_argument("track", help="track CSV from 'granular-impact track'")
+    kin.add_argument("--mass-kg", type=float, required=True)
+    kin.add_argument("--slope", type=float, default=0.0, help="cone slope s (0: flat)")
+    kin.add_argument(
+        "--contact-cm",
+        type=float,
+        help="the track's z_cm with the tip resting on "
+        "the bed surface (calibration); without it the impact is where the track "
+        "leaves free fall",
+    )
+    kin.add_argument(
+        "--width-fraction",
+        type=float,
+        default=SmoothingConfig.width_fraction,
+        help="Gaussian window / record length (default: %(default)s)",
+    )
+    kin.add_argument(
+        "--g",
+        type=float,
+        default=params.ConstantsConfig.g_m_s2,
+        help="gravity, m/s^2 (default: %(default)s)",
+    )
+    kin.add_argument("-o", "--output", required=True)
+    kin.add_argument("--events", help="also write the events as a one-row CSV (run = output stem)")
+    kin.set_defaults(func=_kinematics)
+
+    drag = commands.add_parser(
+        "drag",
+        help="integral of h dz from pairs of runs of one intruder in one target",
+        description="Pair the kinematics CSVs of runs of one intruder in one target (file stem = "
+        "run id in the summary CSV with K_i_J, t_stop_s, z_stop_cm) into int h dz = "
+        "-(m/2) ln K_p. Writes z_cm, int_h_kg, int_h_std_kg, n_runs, h_kg_m, kp, the pairs' "
+        "kp_pairs_mean, kp_pairs_std and n_pairs.",
+    )
+    drag.add_argument("kinematics", nargs="+", help="kinematics CSVs, at least two")
+    drag.add_argument(
+        "--events",
+        nargs="+",
+        required=True,
+        help="events CSVs of those runs ('kinematics --events', or the stage's summary.csv)",
+    )
+    drag.add_argument("--mass-kg", type=float, required=True)
+    drag.add_argument(
+        "--kp-cutoff",
+        type=float,
+        default=DragConfig.kp_cutoff,
+        help="K_p below this is not used (default: %(default)s)",
+    )
+    drag.add_argument("-o", "--output", required=True)
+    drag.set_defaults(func=_drag)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; a refused input prints one line naming the file or key and exits 2."""
+    args = build_parser().parse_args(argv)
+    try:
+        _check_options(args)
+        args.func(args)
+    except (ValueError, FileNotFoundError, KeyError) as err:  # every refusal here is one
+        print(f"granular-impact {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,69 @@
+"""Stopping-law fits against their own closed forms, and the collapse measure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from granular_impact.analysis.collapse import (
+    fit_law,
+    scaled_spread,
+    shape_collapse,
+    spread,
+    t_stop_law,
+    z_stop_law,
+)
+
+M, G = 0.101, 9.81
+
+
+@pytest.mark.parametrize("law", [z_stop_law, t_stop_law])
+def test_fit_recovers_b_and_f(law) -> None:
+    k_i = np.geomspace(0.05, 2.0, 9)
+    fit = fit_law(law, k_i, law(k_i, 2.4, 6.0, M, G), M, G)
+    assert fit["b_kg_m"] == pytest.approx(2.4, rel=1e-6)
+    assert fit["f_N"] == pytest.approx(6.0, rel=1e-6)
+    assert fit["rms_rel"] < 1e-8 and not fit["at_bound"]
+
+
+def test_fit_flags_a_law_that_cannot_follow_the_data() -> None:
+    k_i = np.geomspace(0.05, 2.0, 9)
+    falling = 0.045 - 0.004 * np.log(k_i / 0.05)  # t_stop that decreases with K_i
+    assert fit_law(t_stop_law, k_i, falling, M, G)["at_bound"]
+
+
+def test_spread_is_zero_for_identical_curves_and_scale_free() -> None:
+    x = np.linspace(0, 5, 50)
+    assert spread([(x, x + 1), (x, x + 1)], 0, 5) == pytest.approx(0.0, abs=1e-15)
+    a = spread([(x, x + 1), (x, 2 * x + 1)], 0, 5)
+    assert a > 0 and spread([(x, 7 * (x + 1)), (x, 7 * (2 * x + 1))], 0, 5) == pytest.approx(a)
+
+
+def test_exact_scalings_collapse_exactly() -> None:
+    z = np.linspace(0, 8, 401)
+    curves = {
+        w: pd.DataFrame({"z_cm": z, "int_h_kg": 0.8 * 2100 * (w / 100) ** 2 * z / 100})
+        for w in (2.2, 3.0, 3.8)
+    }
+    result = scaled_spread(curves, {w: w * w for w in curves}, 0.0)
+    assert result["spread_scaled"] < 1e-12 < result["spread_unscaled"]
+
+
+def test_shape_collapse_finds_the_tip_term() -> None:
+    z = np.linspace(0, 10, 1001) / 100
+    w, side = 0.038, 1.9
+
+    def integral(s: float, tip: float) -> np.ndarray:
+        width = np.minimum(2 * z / s, w) if s else np.full_like(z, w)
+        h = (side / (1 + s * s) + tip) * (width / w) ** 2
+        return np.concatenate([[0], np.cumsum(0.5 * (h[1:] + h[:-1]) * np.diff(z))])
+
+    tips = {0.0: 0.0, 0.5: 0.0, 1.0: 0.0, 2.1: 0.2}
+    curves = {
+        s: pd.DataFrame({"z_cm": z * 100, "int_h_kg": integral(s, t)}) for s, t in tips.items()
+    }
+    metrics, table = shape_collapse(curves, 3.8, 1.0)
+    assert table.set_index("slope").loc[2.1, "h_tip_kg_m"] == pytest.approx(0.2, rel=1e-3)
+    assert metrics["h_spread_with_tip"] < 1e-3 < metrics["h_spread_1_plus_s2"]
+    assert metrics["h_spread_1_plus_s2"] < metrics["h_spread_unscaled"]

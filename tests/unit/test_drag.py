@@ -1,0 +1,139 @@
+"""The pair analysis against exact energies, the pairing's invariances, and the command line's
+kinematics-then-drag chain on exact tracks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+from granular_impact.analysis.config import DragConfig
+from granular_impact.analysis.drag import (
+    energy_regression,
+    integral_of_drag,
+    pair_ratio,
+    usable_pairs,
+)
+from tests.helpers import MASS, G, constant_drag_track, run_cli, write_track
+
+
+def _h(z: np.ndarray) -> np.ndarray:
+    """A depth-dependent drag (kg/m): a cone-like rise then a plateau."""
+    return 2.0 * np.minimum(z / 0.02, 1.0) ** 2 + 0.3
+
+
+def _f(z: np.ndarray) -> np.ndarray:
+    return 120.0 * z
+
+
+def _exact_energy(k_i: float, z: np.ndarray) -> np.ndarray:
+    """K(z) from dK/dz = m g - f - (2/m) h K, integrated to machine precision."""
+    sol = solve_ivp(
+        lambda zz, k: MASS * G - _f(zz) - 2.0 / MASS * _h(zz) * k,
+        (0, z[-1]),
+        [k_i],
+        t_eval=z,
+        rtol=1e-12,
+        atol=1e-14,
+        method="DOP853",
+    )
+    return sol.y[0]
+
+
+def test_integral_of_drag_from_exact_energies() -> None:
+    z = np.arange(0, 301) * 2e-4  # 0..6 cm on the 0.02 cm grid
+    k_i = np.array([0.4, 0.9, 1.5, 2.0])
+    energies = np.array([_exact_energy(k, z) for k in k_i])
+    energies[energies <= 0] = np.nan
+    table, stats = integral_of_drag(energies, k_i, MASS, DragConfig())
+    truth = np.interp(
+        table["z_cm"] / 100,
+        z,
+        np.concatenate([[0], np.cumsum(0.5 * (_h(z[1:]) + _h(z[:-1])) * np.diff(z))]),
+    )
+    deep = table["z_cm"] > 0.2
+    rel = np.abs(table["int_h_kg"][deep] - truth[deep]) / truth[deep]
+    assert rel.max() < 1e-3
+    assert stats["pairs_used"] == 6 and stats["pairs_dropped_ill_conditioned"] == 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    ka=st.floats(0.05, 3.0),
+    kb=st.floats(0.05, 3.0),
+    scale=st.floats(1e-3, 1e3),
+    profile=st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5),
+)
+def test_pairing_is_symmetric_and_unit_free(ka, kb, scale, profile) -> None:
+    if abs(ka - kb) < 1e-3:
+        return
+    k_a = ka * np.array(profile)
+    k_b = kb * np.array(profile[::-1])
+    forward = pair_ratio(k_a, ka, k_b, kb)
+    assert np.allclose(forward, pair_ratio(k_b, kb, k_a, ka))
+    assert np.allclose(forward, pair_ratio(scale * k_a, scale * ka, scale * k_b, scale * kb))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(0.05, 3.0), min_size=2, max_size=8), st.floats(1e-2, 1e2))
+def test_pair_selection_ignores_energy_unit(k_i, scale) -> None:
+    k = np.array(k_i)
+    assert usable_pairs(k, 0.2) == usable_pairs(scale * k, 0.2)
+
+
+def test_equal_impact_energies_are_dropped_and_counted() -> None:
+    kept, dropped = usable_pairs(np.array([1.0, 1.01, 2.0]), 0.2)
+    assert kept == [(0, 2), (1, 2)] and dropped == 1
+
+
+def test_command_line_kinematics_then_drag(tmp_path: Path) -> None:
+    outputs, events = [], []
+    for v_i in (1.5, 3.0, 4.5):
+        t, z, _ = constant_drag_track(v_i, 0.0)
+        track = write_track(tmp_path / f"track{v_i}.csv", t, z)
+        out, event = tmp_path / f"run{v_i}.csv", tmp_path / f"events{v_i}.csv"
+        done = run_cli(
+            "kinematics", track, "--mass-kg", MASS, "--contact-cm", 0, "-o", out, "--events", event
+        )
+        assert done.returncode == 0, done.stderr
+        outputs.append(out)
+        events.append(event)
+    drag_out = tmp_path / "drag.csv"
+    done = run_cli("drag", *outputs, "--events", *events, "--mass-kg", MASS, "-o", drag_out)
+    assert done.returncode == 0, done.stderr
+    table = pd.read_csv(drag_out)
+    deep = table[table["z_cm"] > 1.0]
+    assert np.allclose(deep["int_h_kg"], 2.0 * deep["z_cm"] / 100, rtol=0.02)
+    bad = run_cli("drag", *outputs, "--events", events[0], "--mass-kg", MASS, "-o", drag_out)
+    assert bad.returncode == 2 and "no events for run(s)" in bad.stderr
+
+
+def test_energy_regression_band_covers_the_truth() -> None:
+    """Nine runs whose K(z) carry a run-to-run relative drag error (as the fluctuating bed gives)
+    plus a velocity-noise term: the 2-sigma band holds the true K_p in about 95 % of draws."""
+    rng = np.random.default_rng(7)
+    k_i = np.array([0.06, 0.1, 0.16, 0.25, 0.4, 0.6, 0.9, 1.4, 2.0])
+    kp_true, f_true = 0.5, 0.04
+    inside = []
+    for _ in range(2000):
+        relative = 1.0 + 0.05 * rng.standard_normal(k_i.size)
+        k = k_i * kp_true * relative - f_true + 2e-4 * rng.standard_normal(k_i.size)
+        kp, error = energy_regression(k, k_i)
+        inside.append(abs(kp - kp_true) <= 2.0 * error)
+    coverage = float(np.mean(inside))
+    print(f"\n2-sigma coverage of the regression band: {coverage:.3f}")
+    assert 0.9 <= coverage <= 0.99
+
+
+def test_energy_regression_is_exact_on_a_line_and_unit_free() -> None:
+    k_i = np.array([0.3, 0.8, 1.1, 2.5])
+    k = 0.37 * k_i - 0.05
+    kp, error = energy_regression(k, k_i)
+    assert kp == pytest.approx(0.37, rel=1e-12) and error == pytest.approx(0.0, abs=1e-12)
+    assert energy_regression(1e3 * k, 1e3 * k_i)[0] == pytest.approx(kp, rel=1e-12)
+    assert np.isnan(energy_regression(k[:2], k_i[:2])[1])

@@ -1,0 +1,89 @@
+"""params.yaml is validated on load: one message naming the key, before any work."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from granular_impact import params
+from tests.helpers import ROOT, run_cli
+
+
+def _edited(tmp_path: Path, edit) -> Path:
+    raw = yaml.safe_load((ROOT / "params.yaml").read_text())
+    edit(raw)
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_repository_params_load(repo_params: params.Params) -> None:
+    assert repo_params.camera.frame_rate_hz == 30000
+    assert set(repo_params.campaign()) == {
+        "shape",
+        "width",
+        "target",
+        "repeatability",
+        "accelerometer",
+    }
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda r: r["camera"].update(frame_rte_hz=1), "unknown key 'camera.frame_rte_hz'"),
+        (lambda r: r.update(smoothng={}), "unknown key 'smoothng'"),
+        (lambda r: r["smoothing"].update(width_fraction=1.5), "smoothing.width_fraction = 1.5"),
+        (lambda r: r["smoothing"].update(width_fraction=-0.1), "smoothing.width_fraction = -0.1"),
+        (lambda r: r["camera"].update(cm_per_px="0.04"), "camera.cm_per_px must be a number"),
+        (lambda r: r["camera"].update(cm_per_px=-0.04), "camera.cm_per_px = -0.04 is out of range"),
+        (lambda r: r["camera"].update(bit_depth=10), "camera.bit_depth = 10 is not allowed"),
+        (lambda r: r["synthesize"].update(fluctuations="yes"), "synthesize.fluctuations must be"),
+        (lambda r: r["synthesize"].update(campaign="huge"), "synthesize.campaign = 'huge'"),
+        (lambda r: r["camera"].pop("shutter_s"), "missing key 'camera.shutter_s'"),
+        (
+            lambda r: r["campaigns"]["small"]["shape"]["slopes"].append(-1),
+            "campaigns.small.shape.slopes[2] = -1.0 is out of range",
+        ),
+        (
+            lambda r: r["campaigns"]["paper"]["width"].update(targets=["mud"]),
+            "campaigns.paper.width.targets: 'mud' is not defined",
+        ),
+        (lambda r: r["physics"].update(integrator="Euler"), "physics.integrator = 'Euler'"),
+    ],
+)
+def test_bad_params_name_the_key(tmp_path: Path, edit, message: str) -> None:
+    path = _edited(tmp_path, edit)
+    with pytest.raises(params.ParamsError) as err:
+        params.load(path)
+    assert str(path) in str(err.value)
+    assert message in str(err.value)
+
+
+def test_scientific_notation_without_sign_reads_as_number(tmp_path: Path) -> None:
+    path = _edited(tmp_path, lambda r: r["camera"].update(shutter_s="PLACEHOLDER"))
+    path.write_text(path.read_text().replace("PLACEHOLDER", "1e-5"))
+    assert params.load(path).camera.shutter_s == pytest.approx(1e-5)
+
+
+def test_missing_file_and_bad_yaml(tmp_path: Path) -> None:
+    with pytest.raises(params.ParamsError, match="no such params file"):
+        params.load(tmp_path / "absent.yaml")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("camera: [1, 2\n")
+    with pytest.raises(params.ParamsError, match="not valid YAML"):
+        params.load(broken)
+
+
+def test_command_line_refuses_bad_params_with_one_line(tmp_path: Path) -> None:
+    path = _edited(tmp_path, lambda r: r["physics"].update(rtol=2.0))
+    done = run_cli("check-params", path)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"granular-impact check-params: error: {path}: physics.rtol = 2.0 is out of range; "
+        "it must be < 1.0"
+    ]
+    ok = run_cli("check-params", ROOT / "params.yaml")
+    assert ok.returncode == 0, ok.stderr

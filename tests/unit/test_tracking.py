@@ -1,0 +1,189 @@
+"""Tracking against known truth, the Cramer-Rao bound, real camera files and flagged frames."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from granular_impact import params
+from granular_impact.analysis.config import TrackerConfig
+from granular_impact.analysis.tracking import (
+    TRACK_COLUMNS,
+    Roi,
+    TrackingError,
+    find_marker,
+    track_campaign,
+    track_video,
+)
+from granular_impact.checks import cramer_rao
+from granular_impact.experiment import camera
+from granular_impact.io import photron
+from granular_impact.io.runs import RunsError
+from tests.helpers import ROOT, run_cli
+
+SAMPLES = ROOT / "tests" / "data" / "photron-samples"
+
+
+def _scene(small: dict[str, Path], cfg: params.Params, run: str) -> camera.Scene:
+    """The run's scene, rebuilt from the truth the synthesis kept."""
+    row = pd.read_csv(small["truth"] / "runs.csv").set_index("run").loc[run]
+    cam = cfg.camera
+    return camera.Scene(
+        int(row.roi_height_px),
+        int(row.roi_width_px),
+        float(row.marker_row_at_impact_px),
+        float(row.rod_col_px),
+        float(np.radians(row.tilt_deg)),
+        cfg.intruder.marker_height_cm / cam.cm_per_px,
+        cfg.intruder.rod_width_cm / cam.cm_per_px,
+    )
+
+
+def _error(track: pd.DataFrame, truth: pd.DataFrame) -> np.ndarray:
+    ok = track["quality"] == "ok"
+    return (track["z_px"] - truth["marker_row_px"])[ok].to_numpy()
+
+
+def test_accuracy_within_one_and_a_half_cramer_rao(small_campaign, repo_params) -> None:
+    cam = repo_params.camera
+    report = []
+    for run in pd.read_csv(small_campaign["raw"] / "runs.csv").itertuples():
+        video = small_campaign["raw"] / run.video
+        track = track_video(video, run.cm_per_px)
+        assert list(track.columns) == TRACK_COLUMNS
+        assert (track["quality"] == "ok").all(), run.run
+        truth = pd.read_csv(small_campaign["truth"] / "runs" / f"{run.run}.csv")
+        error = _error(track, truth)
+        scene = _scene(small_campaign, repo_params, run.run)
+        speed = truth["v_m_s"].to_numpy() * 100 / cam.cm_per_px
+        rows = truth["marker_row_px"].to_numpy()
+        sweep = 0.5 * speed * cam.shutter_s
+        first = photron.Video(video).read(frames=slice(0, 1))[0]
+        marker = find_marker(first, str(video))
+        cols = slice(marker.col_start, marker.col_start + marker.weights.size)
+        bound = cramer_rao.band_bound_px(scene, cam, rows - sweep, rows + sweep, cols)
+        formula = cramer_rao.band_edge_formula_px(scene, cam, speed)
+        crb = float(np.sqrt(np.mean(bound**2)))
+        rms = float(np.sqrt(np.mean((error - error.mean()) ** 2)))
+        report.append(
+            f"{run.run}: RMS {rms:.4f} px, CRB {crb:.4f} px (closed form "
+            f"{np.sqrt(np.mean(formula**2)):.4f}), ratio {rms / crb:.2f}, "
+            f"offset {error.mean():+.4f} px"
+        )
+        assert rms <= 1.5 * crb, report[-1]
+        assert abs(error.mean()) < 0.05, report[-1]
+    print("\n".join(report))
+
+
+def _copy_with(tmp_path: Path, video: Path, edit) -> Path:
+    """A copy of a video whose frames pass through ``edit(first_index, block)``."""
+    source = photron.Video(video)
+    header = source.header
+    out = tmp_path / video.name
+
+    def chunks():
+        for first, block in source.iter_chunks(256):
+            yield edit(first, block.copy())
+
+    photron.write_video(
+        out,
+        chunks(),
+        color_bit=header.color_bit,
+        frame_rate=header.frame_rate,
+        shutter_s=header.shutter_s,
+        trigger_frame=header.trigger_frame,
+    )
+    return out
+
+
+def test_lost_frames_are_flagged_not_filled(small_campaign, tmp_path: Path) -> None:
+    video = small_campaign["raw"] / "videos" / "sand_s0_w3.8_h90_1.cih"
+    lost = np.r_[40:60, 1500:1520]
+
+    def occlude(first: int, block: np.ndarray) -> np.ndarray:
+        for k in lost[(lost >= first) & (lost < first + len(block))]:
+            block[k - first] = block[k - first].mean()  # something passes in front
+        return block
+
+    track = track_video(_copy_with(tmp_path, video, occlude), 0.04)
+    flagged = track["quality"] != "ok"
+    assert set(np.flatnonzero(flagged)) == set(lost)
+    assert track.loc[flagged, "z_px"].isna().all()
+    truth = pd.read_csv(small_campaign["truth"] / "runs" / "sand_s0_w3.8_h90_1.csv")
+    error = _error(track, truth)
+    assert np.sqrt(np.mean((error - error.mean()) ** 2)) < 0.02
+
+
+def test_marker_leaving_the_region_is_flagged(small_campaign) -> None:
+    video = small_campaign["raw"] / "videos" / "sand_s2.1_w3.8_h90_1.cih"
+    header = photron.read_header(video)
+    truth = pd.read_csv(small_campaign["truth"] / "runs" / "sand_s2.1_w3.8_h90_1.csv")
+    stop = int(truth["marker_row_px"].quantile(0.3))
+    track = track_video(video, 0.04, roi=Roi(0, stop, 0, header.width))
+    outside = truth["marker_row_px"] > stop - 5  # part of the band is beyond the region
+    assert (track.loc[outside, "quality"] != "ok").all()
+    assert track.loc[outside, "z_px"].isna().all()
+    inside = truth["marker_row_px"] < stop - 14
+    assert (track.loc[inside, "quality"] == "ok").all()
+
+
+def test_real_camera_file_16_bit() -> None:
+    track = track_video(SAMPLES / "beam.cihx", 0.01)
+    assert len(track) == 4
+    assert np.allclose(track["t_s"], np.arange(4) / 50000)
+    assert track["quality"].eq("ok").all() and track["z_px"].notna().all()
+
+
+def test_blank_video_is_refused(tmp_path: Path, small_campaign) -> None:
+    video = small_campaign["raw"] / "videos" / "sand_s0_w3.8_h16_1.cih"
+    blank = _copy_with(tmp_path, video, lambda first, block: np.full_like(block, 1000))
+    with pytest.raises(TrackingError, match=str(blank)):
+        track_video(blank, 0.04)
+
+
+def test_campaign_on_a_dask_cluster_matches_local(small_campaign, tmp_path: Path) -> None:
+    from distributed import LocalCluster
+
+    settings = TrackerConfig()
+    local = track_campaign(small_campaign["raw"], tmp_path / "local", settings, workers=2)
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        remote = track_campaign(
+            small_campaign["raw"],
+            tmp_path / "cluster",
+            settings,
+            workers=1,
+            scheduler_address=cluster.scheduler_address,
+        )
+    assert local.equals(remote)
+    for path in sorted((tmp_path / "local").iterdir()):
+        assert path.read_bytes() == (tmp_path / "cluster" / path.name).read_bytes()
+    assert (local["ok"] == local["frames"]).all()
+
+
+def test_campaign_refuses_a_missing_video(small_campaign, tmp_path: Path) -> None:
+    raw = tmp_path / "raw"
+    shutil.copytree(small_campaign["raw"], raw)
+    (raw / "videos" / "sand_s0_w3.8_h16_1.mraw").unlink()
+    with pytest.raises(photron.PhotronError, match="sand_s0_w3.8_h16_1"):
+        track_campaign(raw, tmp_path / "tracks", TrackerConfig(), workers=1)
+    assert not (tmp_path / "tracks").exists(), "no half-written output"
+    runs = pd.read_csv(raw / "runs.csv").drop(columns="cm_per_px")
+    runs.to_csv(raw / "runs.csv", index=False)
+    with pytest.raises(RunsError, match="missing column.*cm_per_px"):
+        track_campaign(raw, tmp_path / "tracks", TrackerConfig(), workers=1)
+
+
+def test_command_line(small_campaign, tmp_path: Path) -> None:
+    video = small_campaign["raw"] / "videos" / "sand_s0_w3.8_h16_1.cih"
+    out = tmp_path / "track.csv"
+    args = ["track", video, "--cm-per-px", 0.04]
+    done = run_cli(*args, "-o", out)
+    assert done.returncode == 0, done.stderr
+    assert list(pd.read_csv(out).columns) == TRACK_COLUMNS
+    bad = run_cli(*args, "--roi", "5:1,0:4", "-o", out)
+    assert bad.returncode == 2
+    assert "region of interest" in bad.stderr and str(video) in bad.stderr
