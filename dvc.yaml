@@ -337,10 +337,9 @@ stages:
     deps:
       - notebooks/figure_5.ipynb
       - data/raw/runs.csv
-      - data/kinematics
+      - data/kinematics/summary.csv
       - data/drag
       - src/granular_impact/analysis/config.py
-      - src/granular_impact/analysis/drag.py
       - src/granular_impact/checks/config.py
       - src/granular_impact/experiment/config.py
       - src/granular_impact/io/outputs.py
@@ -354,7 +353,7 @@ stages:
       - src/granular_impact/params.py
       - src/granular_impact/schema.py
     params:
-      - drag
+      - drag.kp_cutoff
       - figures.pairs_target
       - figures.pairs_slope
       - figures.pairs_width_cm

@@ -12,13 +12,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from granular_impact.analysis.config import DragConfig
+from granular_impact.analysis.config import DragConfig, SmoothingConfig
 from granular_impact.analysis.drag import (
     energy_regression,
+    group_drag,
+    group_pairs,
     integral_of_drag,
     pair_ratio,
     usable_pairs,
 )
+from granular_impact.analysis.kinematics import kinematics
 from tests.helpers import MASS, G, constant_drag_track, run_cli, write_track
 
 
@@ -137,3 +140,47 @@ def test_energy_regression_is_exact_on_a_line_and_unit_free() -> None:
     assert kp == pytest.approx(0.37, rel=1e-12) and error == pytest.approx(0.0, abs=1e-12)
     assert energy_regression(1e3 * k, 1e3 * k_i)[0] == pytest.approx(kp, rel=1e-12)
     assert np.isnan(energy_regression(k[:2], k_i[:2])[1])
+
+
+def test_group_pairs_holds_every_run_and_every_usable_pair(tmp_path: Path) -> None:
+    """The table figure 5 draws: K(z) of each run from its K_i, and the K_p of each pair kept,
+    which for a constant drag b is exp(-2 b z / m) whatever f is (here b = 2 kg/m)."""
+    tables, rows = [], []
+    for v_i in (1.5, 1.55, 3.0, 4.5):
+        t, z, _ = constant_drag_track(v_i, 0.0)
+        path = write_track(tmp_path / f"run{v_i}.csv", t, z)
+        frame, summary = kinematics(path, MASS, 0.0, SmoothingConfig(), G, z_contact_cm=0.0)
+        tables.append(frame)
+        rows.append({"run": f"run{v_i}", **summary})
+    events = pd.DataFrame(rows).set_index("run")
+    config = DragConfig()
+    pairs = group_pairs(tables, events, MASS, config)
+    energies = [column for column in pairs if column.startswith("K_J ")]
+    assert energies == [f"K_J {run}" for run in events.index]
+    # K = (K_i + c) exp(-2 b z / m) - c with c = m (f - m g) / (2 b), f = 6 N: away from the
+    # surface, where the smoothing window still straddles the impact.
+    f, b, z = 6.0, 2.0, pairs["z_cm"].to_numpy() / 100
+    c = MASS * (f - MASS * G) / (2 * b)
+    worst_k = 0.0
+    for run, k_i in events["K_i_J"].items():
+        energy = pairs[f"K_J {run}"].to_numpy()
+        exact = (k_i + c) * np.exp(-2 * b * z / MASS) - c
+        deep = (z > 0.003) & np.isfinite(energy) & (exact > 0.05 * k_i)
+        worst_k = max(worst_k, float(np.max(np.abs(energy[deep] / exact[deep] - 1))))
+    print(f"\nlargest relative error of K(z) from 0.3 cm on: {worst_k:.2e}")
+    kp = [column for column in pairs if column.startswith("K_p ")]
+    _, stats = group_drag(tables, events, MASS, config)
+    assert len(kp) == stats["pairs_used"] == 5  # 1.5 and 1.55 m/s are too close to pair
+    worst = 0.0
+    for column in kp:
+        run_a, run_b = column.split()[1:]
+        k_a, k_b = pairs[f"K_J {run_a}"], pairs[f"K_J {run_b}"]
+        ratio = pair_ratio(k_a, events.loc[run_a, "K_i_J"], k_b, events.loc[run_b, "K_i_J"])
+        kept = pairs[column].notna().to_numpy()
+        assert kept[:50].all() and (pairs[column][kept] > config.kp_cutoff).all()
+        assert np.allclose(pairs[column][kept], ratio[kept], rtol=1e-12)
+        deep = kept & (z > 0.003)
+        exact = np.exp(-2 * b * z[deep] / MASS)
+        worst = max(worst, float(np.max(np.abs(pairs[column][deep] / exact - 1))))
+    print(f"largest relative error of K_p against exp(-2 b z / m), same depths: {worst:.2e}")
+    assert worst_k < 5e-3 and worst < 3e-3

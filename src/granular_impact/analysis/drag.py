@@ -218,6 +218,29 @@ def group_drag(
     return integral_of_drag(energies, events["K_i_J"].to_numpy(), mass_kg, config)
 
 
+def group_pairs(
+    kinematics: list[pd.DataFrame], events: pd.DataFrame, mass_kg: float, config: DragConfig
+) -> pd.DataFrame:
+    """What the int h dz of a group is made of: every run's K(z) and every usable pair's
+    K_p(z) on the common depth grid (figure 5 draws them).
+
+    Takes the arguments of :func:`group_drag`, whose ``events`` index holds the run ids; returns
+    ``z_cm``, a column ``K_J <run>`` per run and ``K_p <run a> <run b>`` per usable pair (empty
+    where the run has stopped or the pair's K_p is below the cutoff).
+    """
+    z_grid, energies = energies_on_grid(kinematics, events, mass_kg, config.dz_cm)
+    k_i = events["K_i_J"].to_numpy()
+    runs = [str(run) for run in events.index]
+    pairs, _ = usable_pairs(k_i, config.min_relative_dk)
+    curves, _ = pair_curves(energies, k_i, config)
+    columns = {"z_cm": 100.0 * z_grid}
+    columns |= {f"K_J {run}": energy for run, energy in zip(runs, energies, strict=True)}
+    columns |= {
+        f"K_p {runs[a]} {runs[b]}": curve for (a, b), curve in zip(pairs, curves, strict=True)
+    }
+    return pd.DataFrame(columns)
+
+
 def energies_on_grid(
     kinematics: list[pd.DataFrame], events: pd.DataFrame, mass_kg: float, dz_cm: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -246,7 +269,8 @@ def drag_campaign(
     kin_dir
         The kinematics stage's folder: ``<run>.csv`` and ``summary.csv``.
     out_dir
-        Output folder: ``<group>.csv`` per group and ``summary.csv``.
+        Output folder: ``<group>.csv`` per group (``group_drag``), ``pairs/<group>.csv``
+        (``group_pairs``) and ``summary.csv``.
     config
         The ``drag`` section.
 
@@ -265,14 +289,15 @@ def drag_campaign(
                 continue
             keys = {"group": label, "target": target, "slope": slope, "width_cm": width}
             kinematics = [pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in group["run"]]
+            mass_kg = float(group["mass_kg"].iloc[0])
             try:
-                table, stats = group_drag(
-                    kinematics, summary.loc[group["run"]], float(group["mass_kg"].iloc[0]), config
-                )
+                table, stats = group_drag(kinematics, summary.loc[group["run"]], mass_kg, config)
             except DragError as err:  # e.g. repeats at one height: reported, not fatal
                 rows.append({**keys, "runs": len(group), "pairs_used": 0, "note": str(err)})
                 continue
             write_csv(table, out / f"{label}.csv")
+            pairs = group_pairs(kinematics, summary.loc[group["run"]], mass_kg, config)
+            write_csv(pairs, out / "pairs" / f"{label}.csv")
             rows.append({**keys, **stats, "z_max_cm": float(table["z_cm"].iloc[-1])})
         result = pd.DataFrame(rows)
         write_csv(result, out / "summary.csv")
