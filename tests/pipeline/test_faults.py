@@ -178,7 +178,10 @@ def test_unreadable_track_on_the_command_line(tmp_path: Path, outputs) -> None:
     [
         ("--width-fraction", -0.1, "--width-fraction = -0.1 is out of range; it must be > 0.0"),
         ("--width-fraction", 1.5, "--width-fraction = 1.5 is out of range; it must be < 1.0"),
-        ("--mass-kg", 0.0, "--mass-kg = 0.0 is out of range"),
+        ("--mass-kg", 0.0, "--mass-kg = 0.0 is out of range; it must be a finite number > 0"),
+        ("--mass-kg", "inf", "--mass-kg = inf is out of range; it must be a finite number > 0"),
+        ("--slope=-0.5", None, "--slope = -0.5 is out of range; it must be a finite number >= 0"),
+        ("--g", -9.81, "--g = -9.81 is out of range; it must be >= 0.0"),
         ("--contact-cm", "nan", "--contact-cm must be finite"),
     ],
 )
@@ -188,7 +191,8 @@ def test_bad_option_on_the_command_line(
     path = tmp_path / "track.csv"
     write_csv(good_track, path)
     # argparse keeps the last of a repeated option
-    done = run_cli("kinematics", path, "--mass-kg", 0.101, option, value, "-o", outputs / "k.csv")
+    given = [option] if value is None else [option, value]
+    done = run_cli("kinematics", path, "--mass-kg", 0.101, *given, "-o", outputs / "k.csv")
     assert_refused(done, "kinematics", message, outputs=outputs)
 
 

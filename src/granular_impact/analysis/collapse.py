@@ -138,7 +138,25 @@ def tip_factor(slope: float, h_side: float, h_tip: float) -> float:
 def shape_collapse(
     curves: dict[float, pd.DataFrame], width_cm: float, tip_slope: float
 ) -> tuple[dict, pd.DataFrame]:
-    """(1 + s^2) collapse across slopes, and the tip term of cones sharper than ``tip_slope``."""
+    """(1 + s^2) collapse across slopes, and the tip term of cones sharper than ``tip_slope``.
+
+    Parameters
+    ----------
+    curves
+        The drag stage's table (``z_cm``, ``int_h_kg``) of each slope s, one width, one target.
+    width_cm
+        Their width; a cone's tip is s w / 2 long.
+    tip_slope
+        Cones with s above this carry a tip term; the others give the face term C rho w^2.
+
+    Returns
+    -------
+    metrics : dict
+        Spreads of int h dz and of h beyond the tip, unscaled, scaled by (1 + s^2) and with the
+        tip term, over the common depth range ``range_cm``.
+    tips : pandas.DataFrame
+        Per slope: h beyond the tip (``h_plateau_kg_m``), its face and tip parts, both scalings.
+    """
     tips = {s: s * width_cm / 2.0 for s in curves}
     plateau = {
         s: plateau_slope(c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy(), tips[s])
@@ -187,7 +205,22 @@ def shape_collapse(
 
 
 def scaled_spread(curves: dict[float, pd.DataFrame], scale: dict[float, float], lo: float) -> dict:
-    """Spread of int h dz before and after dividing each curve by its ``scale``."""
+    """Spread of int h dz before and after dividing each curve by its ``scale``.
+
+    Parameters
+    ----------
+    curves
+        Drag tables (``z_cm``, ``int_h_kg``) by a key (a width, a target).
+    scale
+        The divisor of each curve under the same key (w^2, rho_g).
+    lo
+        Depth (cm) from which the curves are compared.
+
+    Returns
+    -------
+    dict
+        ``range_cm`` compared, ``spread_unscaled`` and ``spread_scaled`` (mean std / mean).
+    """
     raw = [(c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy()) for c in curves.values()]
     scaled = [(x, y / scale[k]) for (x, y), k in zip(raw, curves, strict=True)]
     low, high = _common_range(raw, lo)

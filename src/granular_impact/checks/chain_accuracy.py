@@ -37,7 +37,7 @@ class Group:
 class ChainResult:
     """One pass of the chain over a group: per-run kinematics, events and the errors."""
 
-    frames: list[pd.DataFrame]
+    kinematics: list[pd.DataFrame]
     events: pd.DataFrame
     a_errors: list[float]  # per run, relative RMS of a(t)
     errors: dict[str, float]
@@ -85,7 +85,7 @@ def analyse(
     step: int = 1,
 ) -> ChainResult:
     """Kinematics and pair analysis of the group's runs (every ``step``-th frame), scored."""
-    frames, rows, a_errors = [], [], []
+    kinematics, rows, a_errors = [], [], []
     for i, row in enumerate(group.runs.itertuples()):
         t, z, bridged = (x[::step] for x in group.tracks[i])
         contact = row.contact_row_px * row.cm_per_px if np.isfinite(row.contact_row_px) else None
@@ -94,15 +94,17 @@ def analyse(
         )
         truth = group.truth_frames[i].iloc[::step]
         a_errors.append(acceleration_error(frame, truth, group.truth_runs["t_stop_s"].iloc[i]))
-        frames.append(frame)
+        kinematics.append(frame)
         rows.append({"run": row.run, **summary})
     events = pd.DataFrame(rows)
-    return ChainResult(frames, events, a_errors, score(group, frames, events, drag, a_errors))
+    return ChainResult(
+        kinematics, events, a_errors, score(group, kinematics, events, drag, a_errors)
+    )
 
 
 def score(
     group: Group,
-    frames: list[pd.DataFrame],
+    kinematics: list[pd.DataFrame],
     events: pd.DataFrame,
     drag: DragConfig,
     a_errors: list[float],
@@ -110,11 +112,11 @@ def score(
 ) -> dict[str, float]:
     """Errors of int h dz (largest relative, from FROM_CM), t_stop (RMS, camera frames) and
     a(t) (RMS relative) of the runs in ``subset`` (all by default)."""
-    pick = np.arange(len(frames)) if subset is None else np.sort(subset)
+    pick = np.arange(len(kinematics)) if subset is None else np.sort(subset)
     mass = float(group.runs["mass_kg"].iloc[0])
     chosen = events.iloc[pick].reset_index(drop=True)
     try:
-        table, stats = group_drag([frames[i] for i in pick], chosen, mass, drag)
+        table, stats = group_drag([kinematics[i] for i in pick], chosen, mass, drag)
         int_h = drag_errors(table, group.model, FROM_CM)["max_rel_error"]
     except DragError:
         int_h, stats = float("nan"), {"pairs_used": 0}
@@ -184,11 +186,11 @@ def runs_sweep(
     rows = []
     for group in groups:
         full = analyse(group, smoothing, drag, g)
-        total = len(full.frames)
+        total = len(full.kinematics)
         for n in range(2, total + 1):
             draws = 1 if n == total else subsets
             for draw in range(draws):
                 subset = rng.choice(total, size=n, replace=False)
-                errors = score(group, full.frames, full.events, drag, full.a_errors, subset)
+                errors = score(group, full.kinematics, full.events, drag, full.a_errors, subset)
                 rows.append({"group": group.label, "runs": n, "draw": draw, **errors})
     return pd.DataFrame(rows)

@@ -182,7 +182,7 @@ def _slope_case(ctx: Context, slope: float, heights_m: tuple[float, float]) -> C
     law = force_law(p, Intruder(slope, 3.8, m), "sand")
     profile = DepthProfile.tabulate(law, p.physics.container_depth_cm / 100.0 + 0.01, DEPTH_STEP_M)
     trajs = [_integrate(ctx, profile, np.sqrt(2 * g * h), container_floor(p)) for h in heights_m]
-    frames = [_exact_kinematics(t, p.camera.frame_rate_hz) for t in trajs]
+    tables = [_exact_kinematics(t, p.camera.frame_rate_hz) for t in trajs]
     events = pd.DataFrame(
         {
             "K_i_J": [0.5 * m * t.v_impact**2 for t in trajs],
@@ -190,7 +190,7 @@ def _slope_case(ctx: Context, slope: float, heights_m: tuple[float, float]) -> C
             "z_stop_cm": [t.z_stop * 100.0 for t in trajs],
         }
     )
-    table, _ = group_drag(frames, events, m, p.drag)
+    table, _ = group_drag(tables, events, m, p.drag)
     model = model_table(law, p.physics.container_depth_cm)
     error = drag_errors(table, model, 0.5)["max_rel_error"]
     return CaseResult(

@@ -30,7 +30,27 @@ class RunsError(ValueError):
 
 
 def read_runs(path: str | Path, columns: Sequence[str]) -> pd.DataFrame:
-    """The runs table at ``path`` with at least ``run`` and ``columns``, checked."""
+    """The runs table of a raw folder, checked for what a stage needs.
+
+    Parameters
+    ----------
+    path
+        ``runs.csv``: one row per drop (the README lists its columns).
+    columns
+        The columns the caller reads besides ``run``; those with a sign rule (``cm_per_px`` > 0,
+        ``slope`` >= 0, ...) are checked, and ``contact_row_px`` wherever it is filled.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table as read.
+
+    Raises
+    ------
+    RunsError
+        A missing file or column, a repeated or unsafe run id, or a bad number; the message
+        names the file, the run and the column.
+    """
     path = Path(path)
     runs = read_table(path, ("run", *columns), RunsError, "runs table")
     _check_ids(path, runs["run"])
@@ -58,17 +78,36 @@ def _check_ids(path: Path, ids: pd.Series) -> None:
 def _check_numbers(path: Path, runs: pd.DataFrame, column: str, rule: str) -> None:
     """Every value of ``column`` a finite number, and ``rule`` 0 ('>', '>=') unless 'finite'."""
     values = pd.to_numeric(runs[column], errors="coerce").to_numpy(dtype=float)
-    ok = np.isfinite(values)
-    if rule != "finite":
-        ok &= (values > 0) if rule == ">" else (values >= 0)
+    ok = _obeys(values, rule)
     if not ok.all():
         row = int(np.argmin(ok))
         cell = runs[column].iloc[row]
         found = "empty" if pd.isna(cell) else f"= {str(cell)!r}"
-        wanted = "a finite number" + ("" if rule == "finite" else f" {rule} 0")
         raise RunsError(
-            f"{path}: run {runs['run'].iloc[row]!r} has {column} {found}; it must be {wanted}"
+            f"{path}: run {runs['run'].iloc[row]!r} has {column} {found}; it must be "
+            f"{_wanted(rule)}"
         )
+
+
+def check_value(column: str, value: float, key: str) -> float:
+    """``value`` checked as the runs table checks ``column``; the message names ``key`` (a
+    command-line option that stands for the column)."""
+    rule = ">" if column in POSITIVE else ">=" if column in NON_NEGATIVE else "finite"
+    number = float(value)
+    if not _obeys(np.array([number]), rule)[0]:
+        raise RunsError(f"{key} = {value!r} is out of range; it must be {_wanted(rule)}")
+    return number
+
+
+def _obeys(values: np.ndarray, rule: str) -> np.ndarray:
+    ok = np.isfinite(values)
+    if rule != "finite":
+        ok &= (values > 0) if rule == ">" else (values >= 0)
+    return ok
+
+
+def _wanted(rule: str) -> str:
+    return "a finite number" + ("" if rule == "finite" else f" {rule} 0")
 
 
 def group_label(target: str, slope: float, width_cm: float) -> str:

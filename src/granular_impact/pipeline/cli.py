@@ -9,28 +9,32 @@ from pathlib import Path
 
 from granular_impact import params
 from granular_impact.analysis.config import DragConfig, SmoothingConfig, TrackerConfig
-from granular_impact.experiment.config import CameraConfig, IntruderConfig, SeriesConfig
+from granular_impact.io.runs import check_value
 
 #: Numeric options and the params.yaml key whose bounds they must meet (None: finite only).
 _OPTION_BOUNDS: dict[str, tuple[type, str] | None] = {
-    "cm_per_px": (CameraConfig, "cm_per_px"),
     "lost_correlation": (TrackerConfig, "lost_correlation"),
-    "mass_kg": (IntruderConfig, "mass_kg"),
-    "slope": (SeriesConfig, "slopes"),
     "contact_cm": None,
     "width_fraction": (SmoothingConfig, "width_fraction"),
     "g": (params.ConstantsConfig, "g_m_s2"),
     "kp_cutoff": (DragConfig, "kp_cutoff"),
 }
+#: Numeric options that stand for a column of runs.csv, checked as that column is.
+_OPTION_COLUMNS = ("cm_per_px", "mass_kg", "slope")
 
 
 def _check_options(args: argparse.Namespace) -> None:
-    """Refuse a numeric option out of the range its params.yaml key allows, before any work."""
-    for dest, bound in _OPTION_BOUNDS.items():
+    """Refuse a numeric option out of the range its params.yaml key or runs.csv column allows,
+    before any work."""
+    for dest in (*_OPTION_BOUNDS, *_OPTION_COLUMNS):
         value = getattr(args, dest, None)
-        if value is not None:
-            option = "--" + dest.replace("_", "-")
-            params.check_number(value, option, *(bound or ()))
+        if value is None:
+            continue
+        option = "--" + dest.replace("_", "-")
+        if dest in _OPTION_COLUMNS:
+            check_value(dest, value, option)
+        else:
+            params.check_number(value, option, *(_OPTION_BOUNDS[dest] or ()))
 
 
 def _check_params(args: argparse.Namespace) -> None:

@@ -29,8 +29,8 @@ def repeated_runs(runs: pd.DataFrame) -> pd.DataFrame:
 def draw(chosen: pd.DataFrame, kin_dir: str | Path, frame_rate_hz: float) -> Figure:
     """Mean and standard deviation over ``chosen`` runs of their kinematics, on a shared clock
     (t = 0 at each run's impact)."""
-    frames = [pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in chosen["run"]]
-    stats = mean_and_std(frames, "t_s", [q for q, _ in QUANTITIES], 1.0 / frame_rate_hz)
+    kinematics = [pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in chosen["run"]]
+    stats = mean_and_std(kinematics, "t_s", [q for q, _ in QUANTITIES], 1.0 / frame_rate_hz)
     fig, axes = figure(COLUMN_IN, 4.6, nrows=3, sharex=True)
     corners = ["upper right", "upper right", "lower right"]
     for ax, (column, label), letter, corner in zip(

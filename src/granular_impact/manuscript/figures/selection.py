@@ -12,17 +12,17 @@ from granular_impact.io.runs import group_label
 
 
 def mean_and_std(
-    frames: list[pd.DataFrame], x: str, columns: list[str], step: float
+    tables: list[pd.DataFrame], x: str, columns: list[str], step: float
 ) -> pd.DataFrame:
     """Mean and standard deviation of ``columns`` over runs, on a common grid of ``x``."""
-    lo = max(frame[x].iloc[0] for frame in frames)
-    hi = min(frame[x].iloc[-1] for frame in frames)
+    lo = max(table[x].iloc[0] for table in tables)
+    hi = min(table[x].iloc[-1] for table in tables)
     grid = np.arange(lo, hi, step)
     out = {x: grid}
     for column in columns:
-        values = np.array([np.interp(grid, f[x], f[column]) for f in frames])
+        values = np.array([np.interp(grid, t[x], t[column]) for t in tables])
         out[column] = values.mean(axis=0)
-        out[f"{column}_std"] = values.std(axis=0, ddof=1) if len(frames) > 1 else 0.0 * grid
+        out[f"{column}_std"] = values.std(axis=0, ddof=1) if len(tables) > 1 else 0.0 * grid
     return pd.DataFrame(out)
 
 
