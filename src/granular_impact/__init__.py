@@ -4,10 +4,11 @@ What a lab calls, one run or one folder at a time (the DVC stages call the same 
 
     from granular_impact import SmoothingConfig, Video, kinematics, track_video
 
-    video = Video("run07.cihx")                      # a Photron recording, memory-mapped
-    track = track_video("run07.cihx", cm_per_px=0.04)
+    video = Video("run07.cihx")                        # a Photron recording, memory-mapped
+    track_video("run07.cihx", cm_per_px=0.04).to_csv("run07_track.csv", index=False)
     frame, events = kinematics("run07_track.csv", mass_kg=0.101, slope=0.0,
                                config=SmoothingConfig(), g=9.81)
+    # events: t_impact_s, v_i_m_s, K_i_J, t_stop_s, z_stop_cm, stopped, sigma_frames
 
 The names below are imported on first use, so that ``import granular_impact.params`` (which
 every stage does first) stays free of numerical libraries.
@@ -59,4 +60,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *_API])
+    return __all__

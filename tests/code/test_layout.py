@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import ast
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -97,3 +99,18 @@ def test_package_init_files_hold_no_imports_of_the_package() -> None:
         if init.parent != SRC / PACKAGE:
             body = [n for n in tree.body if not isinstance(n, ast.Expr)]
             assert not body, f"{init.relative_to(ROOT)} holds code; keep it to a docstring"
+
+
+def test_the_public_api_is_the_analysis_and_loads_lazily() -> None:
+    """Every listed name resolves to what its module defines, none comes from the virtual
+    experiment or the checks, and importing the package alone loads no numerical library."""
+    import granular_impact
+
+    for name in granular_impact.__all__:
+        value = getattr(granular_impact, name)
+        assert value.__module__.split(".")[1] in ("io", "analysis"), (name, value.__module__)
+        assert value.__doc__, f"{name} has no docstring"
+    heavy = "{'numpy', 'pandas', 'scipy', 'matplotlib'}"
+    code = f"import sys, granular_impact; print(sorted({heavy} & set(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
