@@ -14,11 +14,12 @@ from scipy.integrate import solve_ivp
 
 from granular_impact.analysis.config import DragConfig, SmoothingConfig
 from granular_impact.analysis.drag import (
+    energies_on_grid,
     energy_regression,
     group_drag,
-    group_pairs,
     integral_of_drag,
     pair_ratio,
+    pair_table,
     usable_pairs,
 )
 from granular_impact.analysis.kinematics import kinematics
@@ -142,7 +143,7 @@ def test_energy_regression_is_exact_on_a_line_and_unit_free() -> None:
     assert np.isnan(energy_regression(k[:2], k_i[:2])[1])
 
 
-def test_group_pairs_holds_every_run_and_every_usable_pair(tmp_path: Path) -> None:
+def test_pair_table_holds_every_run_and_every_usable_pair(tmp_path: Path) -> None:
     """The table figure 5 draws: K(z) of each run from its K_i, and the K_p of each pair kept,
     which for a constant drag b is exp(-2 b z / m) whatever f is (here b = 2 kg/m)."""
     tables, rows = [], []
@@ -154,7 +155,8 @@ def test_group_pairs_holds_every_run_and_every_usable_pair(tmp_path: Path) -> No
         rows.append({"run": f"run{v_i}", **summary})
     events = pd.DataFrame(rows).set_index("run")
     config = DragConfig()
-    pairs = group_pairs(tables, events, MASS, config)
+    z_grid, energies = energies_on_grid(tables, events, MASS, config.dz_cm)
+    pairs = pair_table(z_grid, energies, events, config)
     energies = [column for column in pairs if column.startswith("K_J ")]
     assert energies == [f"K_J {run}" for run in events.index]
     # K = (K_i + c) exp(-2 b z / m) - c with c = m (f - m g) / (2 b), f = 6 N: away from the

@@ -91,9 +91,9 @@ def energy_regression(
 
 def pair_curves(
     energies: np.ndarray, k_i: np.ndarray, config: DragConfig
-) -> tuple[np.ndarray, int]:
-    """K_p(z) of every usable pair (pairs, grid), NaN past the pair's first unusable depth,
-    and how many ill-conditioned pairs were dropped."""
+) -> tuple[list[tuple[int, int]], np.ndarray, int]:
+    """The usable pairs (run indices), their K_p(z) (pairs, grid), NaN past each pair's first
+    unusable depth, and how many ill-conditioned pairs were dropped."""
     pairs, dropped = usable_pairs(k_i, config.min_relative_dk)
     curves = np.full((len(pairs), energies.shape[1]), np.nan)
     for p, (a, b) in enumerate(pairs):
@@ -101,7 +101,7 @@ def pair_curves(
         valid = np.isfinite(ratio) & (ratio > config.kp_cutoff)
         first_bad = np.argmin(valid) if not valid.all() else ratio.size  # K_p only decreases
         curves[p, :first_bad] = ratio[:first_bad]
-    return curves, dropped
+    return pairs, curves, dropped
 
 
 def fade_out(energies: np.ndarray, taper_cells: float) -> np.ndarray:
@@ -125,7 +125,7 @@ def integral_of_drag(
     energies. K_p comes from :func:`energy_regression` over the usable runs at each depth; the
     curve ends where fewer than two runs with distinct K_i remain or K_p falls below the cutoff.
     """
-    pairs, dropped = pair_curves(energies, k_i, config)
+    _, pairs, dropped = pair_curves(energies, k_i, config)
     if not pairs.size:
         raise DragError(
             f"no usable pair among {k_i.size} runs (K_i = {np.round(k_i, 3)} J): a pair needs "
@@ -218,21 +218,19 @@ def group_drag(
     return integral_of_drag(energies, events["K_i_J"].to_numpy(), mass_kg, config)
 
 
-def group_pairs(
-    kinematics: list[pd.DataFrame], events: pd.DataFrame, mass_kg: float, config: DragConfig
+def pair_table(
+    z_grid: np.ndarray, energies: np.ndarray, events: pd.DataFrame, config: DragConfig
 ) -> pd.DataFrame:
     """What the int h dz of a group is made of: every run's K(z) and every usable pair's
     K_p(z) on the common depth grid (figure 5 draws them).
 
-    Takes the arguments of :func:`group_drag`, whose ``events`` index holds the run ids; returns
-    ``z_cm``, a column ``K_J <run>`` per run and ``K_p <run a> <run b>`` per usable pair (empty
-    where the run has stopped or the pair's K_p is below the cutoff).
+    ``z_grid`` and ``energies`` come from :func:`energies_on_grid`; ``events`` holds the runs'
+    ``K_i_J``, indexed by run id. Returns ``z_cm``, a column ``K_J <run>`` per run and
+    ``K_p <run a> <run b>`` per usable pair (empty where the run has stopped or the pair's K_p
+    is below the cutoff).
     """
-    z_grid, energies = energies_on_grid(kinematics, events, mass_kg, config.dz_cm)
-    k_i = events["K_i_J"].to_numpy()
     runs = [str(run) for run in events.index]
-    pairs, _ = usable_pairs(k_i, config.min_relative_dk)
-    curves, _ = pair_curves(energies, k_i, config)
+    pairs, curves, _ = pair_curves(energies, events["K_i_J"].to_numpy(), config)
     columns = {"z_cm": 100.0 * z_grid}
     columns |= {f"K_J {run}": energy for run, energy in zip(runs, energies, strict=True)}
     columns |= {
@@ -270,7 +268,7 @@ def drag_campaign(
         The kinematics stage's folder: ``<run>.csv`` and ``summary.csv``.
     out_dir
         Output folder: ``<group>.csv`` per group (``group_drag``), ``pairs/<group>.csv``
-        (``group_pairs``) and ``summary.csv``.
+        (``pair_table``) and ``summary.csv``.
     config
         The ``drag`` section.
 
@@ -289,15 +287,18 @@ def drag_campaign(
                 continue
             keys = {"group": label, "target": target, "slope": slope, "width_cm": width}
             kinematics = [pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in group["run"]]
-            mass_kg = float(group["mass_kg"].iloc[0])
+            events, mass_kg = summary.loc[group["run"]], float(group["mass_kg"].iloc[0])
+            # group_drag's two steps, so that the pair table shares the gridded energies
+            z_grid, energies = energies_on_grid(kinematics, events, mass_kg, config.dz_cm)
             try:
-                table, stats = group_drag(kinematics, summary.loc[group["run"]], mass_kg, config)
+                table, stats = integral_of_drag(
+                    energies, events["K_i_J"].to_numpy(), mass_kg, config
+                )
             except DragError as err:  # e.g. repeats at one height: reported, not fatal
                 rows.append({**keys, "runs": len(group), "pairs_used": 0, "note": str(err)})
                 continue
             write_csv(table, out / f"{label}.csv")
-            pairs = group_pairs(kinematics, summary.loc[group["run"]], mass_kg, config)
-            write_csv(pairs, out / "pairs" / f"{label}.csv")
+            write_csv(pair_table(z_grid, energies, events, config), out / "pairs" / f"{label}.csv")
             rows.append({**keys, **stats, "z_max_cm": float(table["z_cm"].iloc[-1])})
         result = pd.DataFrame(rows)
         write_csv(result, out / "summary.csv")

@@ -76,10 +76,9 @@ def make(
     group = group_runs(
         events(raw_dir, kin_dir), chosen.pairs_target, chosen.pairs_slope, chosen.pairs_width_cm
     )
-    curve_path = drag_curve(
-        drag_dir, chosen.pairs_target, chosen.pairs_slope, chosen.pairs_width_cm
-    )
-    pairs_path = curve_path.parent / "pairs" / curve_path.name
+    intruder = (chosen.pairs_target, chosen.pairs_slope, chosen.pairs_width_cm)
+    curve_path = drag_curve(drag_dir, *intruder)
+    pairs_path = drag_curve(drag_dir, *intruder, pairs=True)
     fig = draw(group, pd.read_csv(pairs_path), pd.read_csv(curve_path), config.drag.kp_cutoff)
     inputs = [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv", curve_path, pairs_path]
     save(fig, output, notebook, inputs)

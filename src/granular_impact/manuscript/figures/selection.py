@@ -57,9 +57,13 @@ def group_runs(
     return table[keep].sort_values(["target", "slope", "width_cm", "release_height_cm", "run"])
 
 
-def drag_curve(drag_dir: str | Path, target: str, slope: float, width_cm: float) -> Path:
-    """The drag stage's table of one intruder in one target; refused if the stage wrote none."""
-    path = Path(drag_dir) / f"{group_label(target, slope, width_cm)}.csv"
+def drag_curve(
+    drag_dir: str | Path, target: str, slope: float, width_cm: float, pairs: bool = False
+) -> Path:
+    """The drag stage's table of one intruder in one target (``pairs``: its pair table);
+    refused if the stage wrote none."""
+    folder = Path(drag_dir) / "pairs" if pairs else Path(drag_dir)
+    path = folder / f"{group_label(target, slope, width_cm)}.csv"
     if not path.exists():
-        raise FileNotFoundError(f"{path}: the drag stage wrote no curve for this intruder")
+        raise FileNotFoundError(f"{path}: the drag stage wrote no table for this intruder")
     return path
