@@ -17,6 +17,7 @@ stages:
       - src/granular_impact/experiment/campaign.py
       - src/granular_impact/experiment/config.py
       - src/granular_impact/experiment/forces.py
+      - src/granular_impact/experiment/scene.py
       - src/granular_impact/experiment/synthesis.py
       - src/granular_impact/geometry.py
       - src/granular_impact/io/outputs.py
@@ -34,6 +35,7 @@ stages:
       - physics
       - scatter
       - camera
+      - scene
       - accelerometer
     outs:
       - data/raw
@@ -47,6 +49,7 @@ stages:
       - notebooks/track.ipynb
       - data/raw
       - src/granular_impact/analysis/config.py
+      - src/granular_impact/analysis/preview.py
       - src/granular_impact/analysis/tracking.py
       - src/granular_impact/checks/config.py
       - src/granular_impact/experiment/config.py
@@ -193,6 +196,7 @@ stages:
       - src/granular_impact/experiment/campaign.py
       - src/granular_impact/experiment/config.py
       - src/granular_impact/experiment/forces.py
+      - src/granular_impact/experiment/scene.py
       - src/granular_impact/experiment/synthesis.py
       - src/granular_impact/geometry.py
       - src/granular_impact/io/outputs.py

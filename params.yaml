@@ -76,6 +76,8 @@ intruder:
   mass_kg: 0.101           # all intruders share this mass (the cone is hollowed to match)
   rod_width_cm: 0.20       # tracking rod on top of the intruder, seen from the side
   marker_height_cm: 0.40   # bright band painted on the dark rod; the tracked feature
+  body_height_cm: 2.5      # the cylinder above the cone, seen dark against the backlight
+  band_clearance_cm: 0.5   # the band sits this far above the bed at the intruder's deepest stop
 
 targets:
   sand:
@@ -102,24 +104,47 @@ scatter:
   packing_rel: 0.01        # relative std of the bed density from run to run
   height_cm: 0.2           # std of the release height
   tilt_deg: 1.0            # std of the rod tilt seen by the camera
+  surface_cm: 0.01         # std of the bed level from drop to drop (the contact still has its own)
 
 camera:
   frame_rate_hz: 30000
   cm_per_px: 0.04
   shutter_s: 2.0e-5        # exposure shorter than the frame: motion blur of v times this
   bit_depth: 12            # 8 or 12 (12 is written packed, as Photron cameras do)
-  pretrigger_s: 0.003      # recorded before impact
-  record_after_impact_s: 0.1
-  rest_after_stop_s: 0.03        # a slow run is recorded until this long after its stop...
+  pretrigger_s: 0.002      # recorded before impact
+  record_after_impact_s: 0.05
+  rest_after_stop_s: 0.02        # a slow run is recorded until this long after its stop...
   max_record_after_impact_s: 0.5 # ...but never longer than this
-  roi_side_px: 5           # columns kept on each side of the (leaning) rod
-  roi_margin_px: 8         # rows kept above and below the marker's travel
+  roi_width_px: 64         # region of interest, centred on the rod
+  roi_margin_px: 8         # rows kept above the band's highest position
+  bed_rows_px: 8           # rows of bed kept below its surface
+  calibration_frames: 64   # length of the still of the intruder resting on the bed (contact)
   psf_sigma_px: 0.7        # optical blur (Gaussian) including the pixel aperture
   background_level: 0.80   # backlit background, fraction of full scale
   rod_level: 0.12          # dark rod
   marker_level: 0.65       # bright marker band
   electrons_per_level: 20000  # photo-electrons at full scale (shot noise)
   read_noise_levels: 0.004    # read noise, fraction of full scale
+  flicker_rel: 0.02        # mains-driven lights: relative amplitude of the brightness ripple...
+  flicker_hz: 100.0        # ...at twice the mains frequency
+  vignetting: 0.05         # relative brightness lost at the corner of the region farthest from the axis
+  prnu_rel: 0.01           # fixed-pattern noise: std of the pixels' relative gains
+  hot_pixels: 4            # pixels stuck near full scale
+
+scene:
+  # What surrounds the rod in the region of interest; a zero switches an effect off.
+  bed_level: 0.35          # grains seen from the side, fraction of full scale...
+  bed_texture_rel: 0.3     # ...with this relative texture at the grain size
+  wall_width_px: 6         # container wall at the left edge of the region (0: not in view)
+  wall_level: 0.25
+  rim_height_px: 40        # the wall stands this far above the bed surface
+  body_level: 0.10         # the intruder's body, dark against the backlight
+  ejecta_count: 10         # grains thrown up at impact that fly through the region
+  ejecta_speed_rel: 0.3    # their launch speed, as a fraction of the impact speed (at most)
+  ejecta_spread_s: 0.005   # launch times after impact
+  shake_px: 0.3            # the camera rings after the impact: amplitude of the image shift...
+  shake_hz: 150.0          # ...its frequency...
+  shake_decay_s: 0.004     # ...and decay time
 
 accelerometer:
   full_scale_g: 200.0      # ADXL377 range
@@ -137,11 +162,13 @@ tracking:
     template_step_px: 0.0625   # grid of the super-resolved marker template
     cutoff_cycles_per_px: 0.75 # template band limit: sheds the one-pixel bias of self-calibration
     rounds: 1                  # template rebuild and least-squares refinement passes
+    max_step_px: 12            # fastest the marker moves between frames (12 px: 14 m/s here)
+    max_residual_ratio: 2.5    # a frame fitting this much worse than the cleanest ones is crossed (lost)
 
 smoothing:
   width_fraction: 0.025    # Gaussian window (+-3 sigma) for v(t), a(t), as a fraction of the record
   fit_frames: 24           # frames on each side in the impact and stop fits of the raw track
-  max_gap_frames: 0        # lost frames bridged by interpolation (0: a track with gaps is refused)
+  max_gap_frames: 40       # lost frames bridged by interpolation (0: a track with gaps is refused)
   stop_fit_s: 0.01         # approach to rest (before the stop) used by the stop fit
   workers: 2               # processes over the runs (1 = in-process); the results do not depend on it
 

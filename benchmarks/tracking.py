@@ -1,9 +1,13 @@
 """Speed and accuracy of our marker tracker against a plain read and two standard methods.
 
 Usage: python benchmarks/tracking.py [run]    (default run: sand_s0_w3.8_h200_1)
+       python benchmarks/tracking.py --video tests/data/photron-samples/ball_12bit.cihx
 
-Run from the repository root; the run must be listed in data/raw/runs.csv and have its truth in
-data/truth/runs/<run>.csv. On one video it measures, side by side:
+Run from the repository root. With a run, it must be listed in data/raw/runs.csv and have its
+truth in data/truth/runs/<run>.csv: the errors are against the rendered band row. With
+``--video`` (a real recording, no truth: the ball of pyMRAW's sample falls freely for 0.5 ms),
+the errors are against each method's own least-squares parabola through its positions. On one
+video it measures, side by side:
 
 * ``ours``: ``granular_impact.analysis.tracking.track_video``;
 * ``plain read``: every pixel of every frame read through ``Video.iter_chunks`` (12-bit
@@ -14,8 +18,12 @@ data/truth/runs/<run>.csv. On one video it measures, side by side:
   ``normalization=None`` (plain cross-correlation): on these frames the whitened version locks
   onto the long edges of the leaning rod instead of the band, so the second row is the fair
   competitor;
-* ``OpenCV matchTemplate``: a template cut from frame 0 around the marker band, matched with
+* ``OpenCV matchTemplate``: a template cut from frame 0 around the marker, matched with
   ``TM_CCOEFF_NORMED`` and refined by a 3-point parabola in each direction.
+
+The peers are given the rows and columns of the marker our tracker locked onto in frame 0 (the
+template of matchTemplate, the anchor of phase correlation): they have no detection of their
+own, and the static bed edges in view would otherwise decide their result.
 
 It prints a table with the wall time (best of 3, or of 1 for the slow phase correlation), the
 throughput in MB (1e6 bytes) of .mraw file per second (scaled to the frames a method processed),
@@ -56,7 +64,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from skimage.registration import phase_cross_correlation  # noqa: E402
 
-from granular_impact.analysis.tracking import track_video  # noqa: E402
+from granular_impact.analysis.tracking import Tracked, lock_and_track, track_video  # noqa: E402
 from granular_impact.io.photron import Video  # noqa: E402
 
 DEFAULT_RUN = "sand_s0_w3.8_h200_1"
@@ -64,8 +72,6 @@ RAW = Path("data/raw")
 TRUTH = Path("data/truth/runs")
 CHUNK_FRAMES = 512
 REPEATS = 3
-#: Rows of the matchTemplate template on each side of the frame-0 band centre.
-TEMPLATE_HALF_ROWS = 8
 #: Columns cut from each side of frame 0 for the template, so the match can also move sideways.
 TEMPLATE_COL_MARGIN = 2
 PCC_UPSAMPLE = 100
@@ -112,19 +118,6 @@ def strided_chunks(video: Video, stride: int) -> Iterator[tuple[np.ndarray, np.n
         yield np.arange(n)[frames], video.read(frames=frames)
 
 
-def band_centre_row(frame: np.ndarray) -> int:
-    """Centre of the run of rows around the brightest row of the column-mean profile."""
-    profile = frame.astype(float).mean(axis=1)
-    peak = int(np.argmax(profile))
-    threshold = 0.5 * (np.median(profile) + profile[peak])
-    top = bottom = peak
-    while top > 0 and profile[top - 1] > threshold:
-        top -= 1
-    while bottom < profile.size - 1 and profile[bottom + 1] > threshold:
-        bottom += 1
-    return int(round(0.5 * (top + bottom)))
-
-
 def parabola_offset(left: float, centre: float, right: float) -> float:
     """Sub-pixel offset of the vertex of the parabola through three samples at -1, 0, 1."""
     curvature = left - 2.0 * centre + right
@@ -144,15 +137,15 @@ def run_plain_read(video: Video) -> np.ndarray:
     return sums
 
 
-def run_match_template(video: Video) -> tuple[np.ndarray, np.ndarray]:
-    """Band-centre row per frame (NaN when the peak is on the search edge) and that flag."""
+def run_match_template(video: Video, lock: Tracked) -> tuple[np.ndarray, np.ndarray]:
+    """Marker row per frame (NaN when the peak is on the search edge) and that flag."""
     frame0 = video.read(frames=slice(0, 1))[0]
     height, width = frame0.shape
-    centre = band_centre_row(frame0)
-    top = max(centre - TEMPLATE_HALF_ROWS, 0)
-    bottom = min(centre + TEMPLATE_HALF_ROWS + 1, height)
-    margin = TEMPLATE_COL_MARGIN if width > 2 * TEMPLATE_COL_MARGIN + 2 else 0
-    template = np.ascontiguousarray(frame0[top:bottom, margin : width - margin], np.float32)
+    centre = anchor_row(lock)
+    top, bottom = lock.window
+    left = max(lock.columns[0] - TEMPLATE_COL_MARGIN, 0)
+    right = min(lock.columns[1] + TEMPLATE_COL_MARGIN, width)
+    template = np.ascontiguousarray(frame0[top:bottom, left:right], np.float32)
     z = np.full(len(video), np.nan)
     for first, block in video.iter_chunks(CHUNK_FRAMES):
         frames = block.astype(np.float32)
@@ -169,8 +162,13 @@ def run_match_template(video: Video) -> tuple[np.ndarray, np.ndarray]:
     return z, ~np.isfinite(z)
 
 
+def anchor_row(lock: Tracked) -> float:
+    """Our frame-0 position of the marker: where the peers' shifts are counted from."""
+    return float(lock.track["z_px"].iloc[0])
+
+
 def run_phase_correlation(
-    video: Video, stride: int, normalization: str | None
+    video: Video, stride: int, normalization: str | None, lock: Tracked
 ) -> tuple[np.ndarray, np.ndarray]:
     """Frames processed and their band-centre rows, from shifts against frame 0."""
     frame0 = video.read(frames=slice(0, 1))[0]
@@ -190,7 +188,7 @@ def run_phase_correlation(
     # circular (modulo the frame height), so unwrap them along the monotonic-enough motion.
     moved = np.unwrap(-np.asarray(shifts), period=frame0.shape[0])
     z = np.full(len(video), np.nan)
-    z[np.asarray(done)] = band_centre_row(frame0) + moved
+    z[np.asarray(done)] = anchor_row(lock) + moved
     return np.asarray(done), z
 
 
@@ -263,18 +261,37 @@ def error_stats(z: np.ndarray, truth_px: np.ndarray, done: np.ndarray) -> tuple[
     return offset, float(np.sqrt(np.mean((err - offset) ** 2)))
 
 
-def main() -> None:
-    run = sys.argv[1] if len(sys.argv) > 1 else DEFAULT_RUN
+def parabola_residuals(z: np.ndarray) -> np.ndarray:
+    """Each position minus the least-squares parabola through the method's own positions: the
+    reference for a real recording, where a freely falling ball follows a parabola."""
+    frames = np.arange(z.size, dtype=float)
+    ok = np.isfinite(z)
+    fit = np.polyfit(frames[ok], z[ok], 2)
+    return z - np.polyval(fit, frames)
+
+
+def load(argv: list[str]) -> tuple[str, Path, float, np.ndarray | None]:
+    """Name, header, scale and per-frame truth (None for a real recording) from the arguments."""
+    if argv[:1] == ["--video"]:
+        if len(argv) != 2:
+            sys.exit("usage: python benchmarks/tracking.py --video HEADER")
+        return Path(argv[1]).name, Path(argv[1]), 1.0, None
+    run = argv[0] if argv else DEFAULT_RUN
     runs = pd.read_csv(RAW / "runs.csv").set_index("run")
     if run not in runs.index:
         sys.exit(f"run {run!r} is not listed in {RAW / 'runs.csv'}")
     header_path = RAW / runs.at[run, "video"]
-    cm_per_px = float(runs.at[run, "cm_per_px"])
     truth = pd.read_csv(TRUTH / f"{run}.csv")
+    n = len(Video(header_path))
+    truth_px = truth.set_index("frame")["marker_row_px"].reindex(np.arange(n)).to_numpy()
+    return f"run {run}", header_path, float(runs.at[run, "cm_per_px"]), truth_px
+
+
+def main() -> None:
+    name, header_path, cm_per_px, truth_px = load(sys.argv[1:])
     video = Video(header_path)
     h = video.header
     n = len(video)
-    truth_px = truth.set_index("frame")["marker_row_px"].reindex(np.arange(n)).to_numpy()
     mraw_bytes = h.mraw_path.stat().st_size
     all_frames = np.arange(n)
 
@@ -282,6 +299,7 @@ def main() -> None:
     run_plain_read(video)  # warm the page cache: every method then reads from memory
     results: list[Result] = []
 
+    lock = lock_and_track(header_path, cm_per_px)
     wall, track = best_time(lambda: run_ours(header_path, cm_per_px), REPEATS)
     assert isinstance(track, pd.DataFrame)
     results.append(
@@ -302,22 +320,23 @@ def main() -> None:
         stride, per_frame = pcc_stride(video, normalization)
         probes.append(f"{method}: {per_frame * 1e3:.2f} ms")
         start = time.perf_counter()
-        done, z = run_phase_correlation(video, stride, normalization)
+        done, z = run_phase_correlation(video, stride, normalization, lock)
         wall = time.perf_counter() - start
         note = "all frames" if stride == 1 else f"every {stride}th frame ({len(done)} of {n})"
         results.append(Result(method, wall, done, z, note=f"1 run, {note}"))
 
-    wall, (z, flagged) = best_time(lambda: run_match_template(video), REPEATS)
+    wall, (z, flagged) = best_time(lambda: run_match_template(video, lock), REPEATS)
     results.append(Result("OpenCV matchTemplate", wall, all_frames, z, flagged))
 
+    reference = "truth marker_row_px" if truth_px is not None else "each method's own parabola"
     print(
-        f"run {run}: {h.header_path.name} {n} frames of {h.width}x{h.height} px, "
-        f"{h.color_bit}-bit, .mraw {mraw_bytes / 1e6:.2f} MB; band row "
-        f"{np.nanmin(truth_px):.1f}..{np.nanmax(truth_px):.1f} px"
+        f"{name}: {h.header_path.name} {n} frames of {h.width}x{h.height} px, "
+        f"{h.color_bit}-bit, .mraw {mraw_bytes / 1e6:.2f} MB; marker window rows "
+        f"{lock.window[0]}-{lock.window[1]}, columns {lock.columns[0]}-{lock.columns[1]}"
     )
     print(
         f"wall time: best of {REPEATS} (phase correlation: 1); MB = 1e6 bytes of .mraw, "
-        f"scaled to the frames processed; errors in px against truth marker_row_px\n"
+        f"scaled to the frames processed; errors in px against {reference}\n"
     )
     head = (
         f"{'method':<22}{'frames':>7}{'wall s':>9}{'MB/s':>9}{'offset px':>11}"
@@ -333,22 +352,17 @@ def main() -> None:
         if r.z_px is None:
             cols = f"{'-':>11}{'-':>9}{'-':>9}"
         else:
-            offset, rms[r.method] = error_stats(r.z_px, truth_px, r.frames_done)
+            if truth_px is None:
+                offset, rms[r.method] = error_stats(parabola_residuals(r.z_px), 0.0, r.frames_done)
+            else:
+                offset, rms[r.method] = error_stats(r.z_px, truth_px, r.frames_done)
             flags = r.flagged if r.flagged is not None else ~np.isfinite(r.z_px)
             cols = f"{offset:>+11.4f}{rms[r.method]:>9.4f}{flags[r.frames_done].mean():>9.2%}"
         print(f"{r.method:<22}{len(r.frames_done):>7}{r.wall_s:>9.3f}{mb_s:>9.1f}{cols}  {r.note}")
     print(f"(probed per frame: {'; '.join(probes)}; load average {os.getloadavg()[0]:.2f})")
 
-    bound = cramer_rao(video, truth)
-    if bound is None:
-        print("\nCramer-Rao reference: skipped (fewer than 100 frames at rest)")
-    else:
-        alone, with_gain, n_rest = bound
-        print(
-            f"\nCramer-Rao reference (noise and image from {n_rest} frames at rest, all pixels): "
-            f"{alone:.4f} px per frame with only the row unknown, {with_gain:.4f} px with a free "
-            f"offset and gain; ours is {rms['ours'] / with_gain:.2f}x the latter"
-        )
+    if truth_px is not None:
+        print_cramer_rao(video, header_path, rms["ours"])
 
     vs_read = throughput["ours"] / throughput["plain read"]
     speed_ok = vs_read >= TARGET_VS_READ
@@ -367,6 +381,21 @@ def main() -> None:
     if not speed_ok:
         print("\ncProfile of one track_video call (top entries by own time):\n")
         print(profile_ours(header_path, cm_per_px))
+
+
+def print_cramer_rao(video: Video, header_path: Path, rms_ours: float) -> None:
+    """The bound from the frames at rest, beside our RMS error."""
+    run = header_path.name.removesuffix(".cih")
+    bound = cramer_rao(video, pd.read_csv(TRUTH / f"{run}.csv"))
+    if bound is None:
+        print("\nCramer-Rao reference: skipped (fewer than 100 frames at rest)")
+        return
+    alone, with_gain, n_rest = bound
+    print(
+        f"\nCramer-Rao reference (noise and image from {n_rest} frames at rest, all pixels): "
+        f"{alone:.4f} px per frame with only the row unknown, {with_gain:.4f} px with a free "
+        f"offset and gain; ours is {rms_ours / with_gain:.2f}x the latter"
+    )
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ from granular_impact.experiment.config import (
     IntruderConfig,
     PhysicsConfig,
     ScatterConfig,
+    SceneConfig,
     SeriesConfig,
     SynthesizeConfig,
     TargetConfig,
@@ -75,6 +76,7 @@ class Params:
     physics: PhysicsConfig
     scatter: ScatterConfig
     camera: CameraConfig
+    scene: SceneConfig
     accelerometer: AccelerometerConfig
     tracking: TrackingConfig
     smoothing: SmoothingConfig

@@ -70,6 +70,7 @@ def test_the_check_catches_an_analysis_module_reaching_the_experiment(tmp_path: 
         assert violations(f"{PACKAGE}.analysis.{name}", src) == [
             f"src/{PACKAGE}/experiment/camera.py",
             f"src/{PACKAGE}/experiment/config.py",
+            f"src/{PACKAGE}/experiment/scene.py",
         ]
 
 

@@ -95,7 +95,7 @@ VIDEO_FAULTS = {
     "frame size": (_edit_header("Image Height", "Image Height : 100"), "would hold"),
     "bit depth": (_edit_header("Color Bit", "Color Bit : 8"), "is the bit depth wrong"),
     "no data file": (_remove_data, "not found"),
-    "blank video": (_blank, "no marker found"),
+    "blank video": (_blank, "nothing in view moves"),
 }
 
 
@@ -237,12 +237,19 @@ def _bad_value(raw: Path) -> tuple[str, ...]:
     return "RunsError", str(raw / "runs.csv"), repr(RUN), "cm_per_px = '0,04'"
 
 
+def _drop_still(raw: Path) -> tuple[str, ...]:
+    still = pd.read_csv(raw / "runs.csv").set_index("run").loc[RUN, "contact_video"]
+    (raw / still).unlink()
+    return "TrackingError", str(raw / "runs.csv"), repr(RUN), still, "does not exist"
+
+
 def _truncated(raw: Path) -> tuple[str, ...]:
     return "PhotronError", str(_truncate(raw / "videos" / f"{RUN}.cih"))
 
 
 STAGE_FAULTS = {
     "video missing": _drop_video,
+    "contact still missing": _drop_still,
     "column missing": _drop_column,
     "bad value": _bad_value,
     "truncated mraw": _truncated,
@@ -268,7 +275,6 @@ def test_bad_raw_folder_in_the_track_stage(small_campaign, tmp_path: Path, fault
         (RUN, "run", "../elsewhere", "run id '../elsewhere' is not usable as a file name"),
         (RUN, "run", "couscous_s0_w3.8_h90_1", "run 'couscous_s0_w3.8_h90_1' appears more than"),
         (RUN, "slope", "-1", f"run '{RUN}' has slope = '-1.0'; it must be a finite number >= 0"),
-        (RUN, "contact_row_px", "top", f"run '{RUN}' has contact_row_px = 'top'"),
     ],
 )
 def test_bad_runs_table(small_campaign, tmp_path: Path, run, column, value, message) -> None:
@@ -286,6 +292,8 @@ def test_track_with_lost_frames_in_the_kinematics_stage(
     for run in pd.read_csv(small_campaign["raw"] / "runs.csv")["run"]:
         write_csv(good_track, tracks / f"{run}.csv")
     write_csv(_lost_frames(good_track.copy()), tracks / f"{RUN}.csv")
+    runs = pd.read_csv(small_campaign["raw"] / "runs.csv")["run"]
+    write_csv(pd.DataFrame({"run": runs, "contact_row_px": np.nan}), tracks / "summary.csv")
     error = run_stage_refused(
         "kinematics",
         tmp_path,

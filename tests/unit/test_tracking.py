@@ -15,7 +15,7 @@ from granular_impact.analysis.tracking import (
     TRACK_COLUMNS,
     Roi,
     TrackingError,
-    find_marker,
+    lock_and_track,
     track_campaign,
     track_video,
 )
@@ -28,9 +28,9 @@ from tests.helpers import ROOT, run_cli
 SAMPLES = ROOT / "tests" / "data" / "photron-samples"
 
 
-def _scene(small: dict[str, Path], cfg: params.Params, run: str) -> camera.Scene:
-    """The run's scene, rebuilt from the truth the synthesis kept."""
-    row = pd.read_csv(small["truth"] / "runs.csv").set_index("run").loc[run]
+def _scene(truth_runs: Path, cfg: params.Params, run: str) -> camera.Scene:
+    """The run's rod and band, rebuilt from the truth the synthesis kept."""
+    row = pd.read_csv(truth_runs).set_index("run").loc[run]
     cam = cfg.camera
     return camera.Scene(
         int(row.roi_height_px),
@@ -48,34 +48,53 @@ def _error(track: pd.DataFrame, truth: pd.DataFrame) -> np.ndarray:
     return (track["z_px"] - truth["marker_row_px"])[ok].to_numpy()
 
 
+def accuracy_report(
+    raw: Path, truth_dir: Path, cfg: params.Params, run: str, track: pd.DataFrame, columns
+) -> dict[str, float]:
+    """RMS error (bias removed), bias, worst error of the kept frames and the Cramer-Rao bound
+    of the pixels the tracker read (px)."""
+    cam = cfg.camera
+    truth = pd.read_csv(truth_dir / "runs" / f"{run}.csv")
+    error = _error(track, truth)
+    scene = _scene(truth_dir / "runs.csv", cfg, run)
+    speed = truth["v_m_s"].to_numpy() * 100 / cam.cm_per_px
+    rows = truth["marker_row_px"].to_numpy()
+    sweep = 0.5 * speed * cam.shutter_s
+    bound = cramer_rao.band_bound_px(scene, cam, rows - sweep, rows + sweep, slice(*columns))
+    rms = float(np.sqrt(np.mean((error - error.mean()) ** 2)))
+    return {
+        "rms": rms,
+        "crb": float(np.sqrt(np.mean(bound**2))),
+        "bias": float(error.mean()),
+        "worst": float(np.max(np.abs(error - error.mean()))),
+        "kept": float((track["quality"] == "ok").mean()),
+    }
+
+
 def test_accuracy_within_one_and_a_half_cramer_rao(small_campaign, repo_params) -> None:
-    cam = repo_params.camera
+    """Every run of the small campaign: bed, wall, body, ejecta, flicker, shake, hot pixels."""
     report = []
     for run in pd.read_csv(small_campaign["raw"] / "runs.csv").itertuples():
-        video = small_campaign["raw"] / run.video
-        track = track_video(video, run.cm_per_px)
-        assert list(track.columns) == TRACK_COLUMNS
-        assert (track["quality"] == "ok").all(), run.run
-        truth = pd.read_csv(small_campaign["truth"] / "runs" / f"{run.run}.csv")
-        error = _error(track, truth)
-        scene = _scene(small_campaign, repo_params, run.run)
-        speed = truth["v_m_s"].to_numpy() * 100 / cam.cm_per_px
-        rows = truth["marker_row_px"].to_numpy()
-        sweep = 0.5 * speed * cam.shutter_s
-        first = photron.Video(video).read(frames=slice(0, 1))[0]
-        marker = find_marker(first, str(video))
-        cols = slice(marker.col_start, marker.col_start + marker.weights.size)
-        bound = cramer_rao.band_bound_px(scene, cam, rows - sweep, rows + sweep, cols)
-        formula = cramer_rao.band_edge_formula_px(scene, cam, speed)
-        crb = float(np.sqrt(np.mean(bound**2)))
-        rms = float(np.sqrt(np.mean((error - error.mean()) ** 2)))
-        report.append(
-            f"{run.run}: RMS {rms:.4f} px, CRB {crb:.4f} px (closed form "
-            f"{np.sqrt(np.mean(formula**2)):.4f}), ratio {rms / crb:.2f}, "
-            f"offset {error.mean():+.4f} px"
+        tracked = lock_and_track(small_campaign["raw"] / run.video, run.cm_per_px)
+        assert list(tracked.track.columns) == TRACK_COLUMNS
+        r = accuracy_report(
+            small_campaign["raw"],
+            small_campaign["truth"],
+            repo_params,
+            run.run,
+            tracked.track,
+            tracked.columns,
         )
-        assert rms <= 1.5 * crb, report[-1]
-        assert abs(error.mean()) < 0.05, report[-1]
+        report.append(
+            f"{run.run}: RMS {r['rms']:.4f} px, CRB {r['crb']:.4f} px, ratio "
+            f"{r['rms'] / r['crb']:.2f}, offset {r['bias']:+.4f}, worst {r['worst']:.3f} px, "
+            f"kept {r['kept']:.3f}"
+        )
+        assert r["rms"] <= 1.5 * r["crb"], report[-1]
+        assert abs(r["bias"]) < 0.05, report[-1]
+        # A grain crossing the band is flagged, not mis-located (worst seen: 0.05 px).
+        assert r["worst"] < 0.1, report[-1]
+        assert r["kept"] > 0.95, report[-1]
     print("\n".join(report))
 
 
@@ -161,7 +180,8 @@ def test_campaign_on_a_dask_cluster_matches_local(small_campaign, tmp_path: Path
     assert local.equals(remote)
     for path in sorted((tmp_path / "local").iterdir()):
         assert path.read_bytes() == (tmp_path / "cluster" / path.name).read_bytes()
-    assert (local["ok"] == local["frames"]).all()
+    assert (local["ok"] > 0.95 * local["frames"]).all()
+    assert local["contact_row_px"].notna().all()
 
 
 def test_campaign_refuses_a_missing_video(small_campaign, tmp_path: Path) -> None:

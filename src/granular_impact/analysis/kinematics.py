@@ -122,13 +122,17 @@ def _stop_design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.column_stack(columns), np.zeros_like(tau)
 
 
-def _change_point(t: np.ndarray, z: np.ndarray, window: slice, design) -> tuple[float, np.ndarray]:
-    """Join time of a piecewise model fitted to the fixed ``window`` of the track.
+def _change_point(
+    t: np.ndarray, z: np.ndarray, measured: np.ndarray, window: slice, design
+) -> tuple[float, np.ndarray]:
+    """Join time of a piecewise model fitted to the measured frames of the fixed ``window``.
 
     Every candidate is judged on the same samples, so a join placed early or late must explain
-    the other regime with the wrong model and pays for it.
+    the other regime with the wrong model and pays for it. Bridged frames are left out: a
+    straight line across a gap in a decelerating track is off by a T^2 / 8 there.
     """
-    tw, zw = t[window], z[window]
+    keep = measured[window]
+    tw, zw = t[window][keep], z[window][keep]
     if tw.size < 8:
         raise KinematicsError("the record is too short around the event for the fit")
 
@@ -170,7 +174,7 @@ def _departure_from_free_fall(t: np.ndarray, z: np.ndarray, g: float, first: int
 
 
 def impact_at_contact(
-    t: np.ndarray, z: np.ndarray, z_contact: float, g: float, fit_frames: int
+    t: np.ndarray, z: np.ndarray, measured: np.ndarray, z_contact: float, g: float, fit_frames: int
 ) -> tuple[float, float]:
     """Time and speed at which the free fall before contact reaches the calibrated surface."""
     crossing = int(np.argmax(z >= z_contact))
@@ -180,8 +184,11 @@ def impact_at_contact(
             f"record starts: no free fall before impact to fit"
         )
     window = slice(max(crossing - 2 * fit_frames, 0), crossing)
-    tw = t[window]
-    coef = np.polyfit(tw, z[window] - 0.5 * g * tw**2, 1)
+    keep = measured[window]
+    tw, zw = t[window][keep], z[window][keep]
+    if tw.size < 3:
+        raise KinematicsError("fewer than 3 measured frames of free fall before contact")
+    coef = np.polyfit(tw, zw - 0.5 * g * tw**2, 1)
     roots = np.roots([0.5 * g, coef[0], coef[1] - z_contact])  # leading zero dropped if g = 0
     real = [r.real for r in roots if abs(r.imag) < 1e-12]
     t_impact = float(min(real, key=lambda r: abs(r - t[crossing])))
@@ -198,23 +205,25 @@ def find_events(
     order: int,
     z_contact: float | None,
     stop_fit_s: float,
+    measured: np.ndarray,
 ) -> Events:
     """Impact and stop of a track (camera clock, metres).
 
     Impact: where the free fall reaches the calibrated contact position, when the run has one;
     otherwise where the track leaves free fall (change-point fit). Stop: near where the smoothed
-    velocity first reaches zero, located by a change-point fit of the raw track.
+    velocity first reaches zero, located by a change-point fit of the raw track. Only the
+    ``measured`` frames (not bridged across a gap) enter the fits.
     """
     reach = int(np.ceil(4.0 * sigma))
     if z_contact is not None:
-        t_impact, v_impact = impact_at_contact(t, z, z_contact, g, fit_frames)
+        t_impact, v_impact = impact_at_contact(t, z, measured, z_contact, g, fit_frames)
         z_impact = z_contact
     else:
         guess = _departure_from_free_fall(t, z, g, fit_frames)
         # A cone's departure grows like tau^4 and is detected late: the fit reaches back to
         # the start of the record.
         window = slice(0, min(guess + fit_frames, t.size))
-        t_impact, coef = _change_point(t, z, window, _impact_model(g, order))
+        t_impact, coef = _change_point(t, z, measured, window, _impact_model(g, order))
         z_impact, v_impact = float(coef[0]), float(coef[1])
     # The smoothed ramp to rest stays above zero by about a sigma / sqrt(2 pi); a tenth of a
     # per cent of the impact speed is crossed within a sigma or two of the stop.
@@ -235,7 +244,7 @@ def find_events(
     dt = float(t[1] - t[0])
     first = max(guess - int(round(stop_fit_s / dt)), int(np.searchsorted(t, t_impact)) + 1)
     window = slice(first, min(guess + fit_frames, t.size))
-    t_stop, coef = _change_point(t, z, window, _stop_design)
+    t_stop, coef = _change_point(t, z, measured, window, _stop_design)
     return Events(t_impact, z_impact, v_impact, t_stop, float(coef[0]))
 
 
@@ -327,7 +336,16 @@ def track_kinematics(
         z_s, v, a = smooth_derivatives(z, dt, sigma)
         contact = None if z_contact_cm is None else z_contact_cm / 100.0
         events = find_events(
-            t, z, v, sigma, config.fit_frames, g, onset_order(slope), contact, config.stop_fit_s
+            t,
+            z,
+            v,
+            sigma,
+            config.fit_frames,
+            g,
+            onset_order(slope),
+            contact,
+            config.stop_fit_s,
+            ~bridged,
         )
     except KinematicsError as err:
         raise KinematicsError(f"{where}: {err}") from None
@@ -360,6 +378,17 @@ def _kinematics_run(job: tuple, config: SmoothingConfig, g: float, tracks: Path,
     return {"run": run_id, **summary}
 
 
+def read_contacts(path: Path, runs: pd.Series) -> dict[str, float]:
+    """Each run's contact row (px) from the track stage's summary; NaN where none was measured."""
+    table = read_table(path, ("run", "contact_row_px"), KinematicsError, "track summary")
+    measured = pd.to_numeric(table["contact_row_px"], errors="coerce")
+    rows = dict(zip(table["run"], measured, strict=True))
+    missing = [r for r in runs if r not in rows]
+    if missing:
+        raise KinematicsError(f"{path}: run {missing[0]!r} of runs.csv was not tracked")
+    return {r: float(rows[r]) for r in runs}
+
+
 def kinematics_campaign(
     raw_dir: str | Path,
     tracks_dir: str | Path,
@@ -372,10 +401,10 @@ def kinematics_campaign(
     Parameters
     ----------
     raw_dir
-        Folder with ``runs.csv`` (``run, mass_kg, slope, cm_per_px``, optional
-        ``contact_row_px``).
+        Folder with ``runs.csv`` (``run, mass_kg, slope, cm_per_px``).
     tracks_dir
-        The tracks, ``<run>.csv``.
+        The tracks, ``<run>.csv``, and their ``summary.csv`` with each run's measured
+        ``contact_row_px`` (empty: the impact is found in the track itself).
     out_dir
         Output folder: ``<run>.csv`` per run and ``summary.csv``.
     config
@@ -390,14 +419,13 @@ def kinematics_campaign(
     """
     raw_dir, tracks_dir = Path(raw_dir), Path(tracks_dir)
     runs = read_runs(raw_dir / "runs.csv", ("mass_kg", "slope", "cm_per_px"))
-    if "contact_row_px" not in runs.columns:  # optional: the impact is then found in the track
-        runs["contact_row_px"] = np.nan
+    contact = read_contacts(tracks_dir / "summary.csv", runs["run"])
     jobs = [
         (
             run.run,
             float(run.mass_kg),
             float(run.slope),
-            run.contact_row_px * run.cm_per_px if np.isfinite(run.contact_row_px) else None,
+            contact[run.run] * run.cm_per_px if np.isfinite(contact[run.run]) else None,
         )
         for run in runs.itertuples()
     ]

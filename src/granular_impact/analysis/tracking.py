@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from scipy import fft as sp_fft
+from scipy import ndimage
 
 from granular_impact.analysis.config import TrackerConfig
 from granular_impact.io.outputs import staged_directory, write_csv
@@ -36,7 +37,24 @@ from granular_impact.pipeline.workers import map_runs
 EDGE_PAD_PX = 3
 #: Column weights below this fraction of the strongest are dropped (and those columns not read).
 MIN_WEIGHT = 0.15
-TRACK_COLUMNS = ["frame", "t_s", "z_px", "z_cm", "quality"]
+#: A structure is moving if its edges fade from their first place by this many noise levels.
+MOTION_SNR = 8.0
+#: ... and by at least this fraction of the strongest moving edge (noise blobs stay out).
+MOTION_FRACTION = 0.25
+#: Moving edges closer than this (px) belong to one marker: the two edges of a band, a ball.
+MERGE_GAP_PX = 12
+#: Window variance floor, as a fraction of the template's, in the normalised correlation.
+FLAT_FRACTION = 0.01
+#: A pixel this many noise levels off its 3 x 3 median at both ends of the record is defective.
+DEFECT_SNR = 8.0
+#: Frames in the median that stands for the end of the record.
+LAST_FRAMES = 9
+TRACK_COLUMNS = ["frame", "t_s", "z_px", "z_cm", "quality", "match", "residual"]
+#: A track whose positions span less than this (px) has locked onto something static.
+STATIC_PX = 0.5
+#: Running percentile of the residuals, over this many frames, that stands for a clean frame's.
+CLEAN_PERCENTILE = 10
+CLEAN_WINDOW = 301
 
 
 class TrackingError(ValueError):
@@ -78,6 +96,24 @@ class Marker:
     window: tuple[int, int]  # rows of the marker in the reference frame
     col_start: int  # first column read
     weights: np.ndarray  # per column from col_start
+    defects: tuple[np.ndarray, np.ndarray] = (np.empty(0, np.intp), np.empty(0, np.intp))
+
+
+def defective_pixels(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of pixels that stick out above (hot) or below (dead) all eight of their
+    neighbours at both ends of the record: a marker passing over them would take them for a
+    change of its own look. An edge's corner pixel lies between its neighbours and is kept."""
+    ring = np.ones((3, 3), dtype=bool)
+    ring[1, 1] = False
+    spikes = []
+    for image in (first, last):
+        image = image.astype(float)
+        deviation = image - ndimage.median_filter(image, size=3, mode="nearest")
+        noise = max(1.4826 * float(np.median(np.abs(deviation))), 1e-12)
+        above = image - ndimage.maximum_filter(image, footprint=ring, mode="nearest")
+        below = ndimage.minimum_filter(image, footprint=ring, mode="nearest") - image
+        spikes.append(np.maximum(above, below) > DEFECT_SNR * noise)
+    return np.nonzero(spikes[0] & spikes[1])
 
 
 def _auto_roi(video: Video) -> Roi:
@@ -85,31 +121,113 @@ def _auto_roi(video: Video) -> Roi:
     return Roi(0, video.header.height, 0, video.header.width)
 
 
-def find_marker(frame: np.ndarray, where: str) -> Marker:
-    """Rows with vertical structure and the contrast-weighted columns that carry it."""
-    image = frame.astype(float)
-    grad = np.diff(image, axis=0)
+def _vertical_gradient(image: np.ndarray) -> np.ndarray:
+    return np.diff(image.astype(float), axis=0)
+
+
+def moving_structure(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, float]:
+    """Vertical structure of the first frame that is gone from the same place at the end.
+
+    ``last`` (a median of the last frames, so that passing ejecta vanish) is matched to the first
+    frame's overall brightness first: flickering lights change the gain of the whole picture.
+    What stays in place (a bed surface, a container rim, a ruler, text, fixed-pattern noise,
+    vignetting) cancels; a moving marker leaves its edges at their first position. Returns the
+    map (rows - 1, cols) and the noise level of the gradient difference.
+    """
+    gain = np.median(first) / max(float(np.median(last)), 1e-12)
+    g_first = np.abs(_vertical_gradient(first))
+    g_last = np.abs(_vertical_gradient(last * gain))
+    difference = g_first - g_last
+    noise = 1.4826 * float(np.median(np.abs(difference - np.median(difference))))
+    span = float(np.percentile(first, 99) - np.percentile(first, 1))
+    smooth = ndimage.uniform_filter1d(np.clip(difference, 0.0, None), 3, axis=1)
+    return smooth, max(noise, 1e-3 * span, 1e-12)
+
+
+def _clusters(mask: np.ndarray, gap: int) -> list[tuple[int, int]]:
+    """Half-open runs of True in ``mask``, merging runs separated by at most ``gap`` False."""
+    on = np.flatnonzero(mask)
+    if on.size == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(on) > gap + 1)
+    starts = np.r_[on[0], on[breaks + 1]]
+    stops = np.r_[on[breaks], on[-1]] + 1
+    return list(zip(starts.tolist(), stops.tolist(), strict=True))
+
+
+def locate_moving(first: np.ndarray, last: np.ndarray, where: str) -> tuple[int, int, np.ndarray]:
+    """Rows (half-open) and columns (bool mask) of the topmost moving structure.
+
+    The topmost, because whatever enters the bed from above (a rod's band, a ball, an
+    intruder's top) keeps its highest part in view longest. Moving edges at those rows in
+    disjoint columns belong to two objects, and which one is meant cannot be told.
+    """
+    moved, noise = moving_structure(first, last)
+    peak = float(moved.max())
+    if not peak > MOTION_SNR * noise:
+        raise TrackingError(
+            f"{where}: nothing in view moves between the first and the last frames; "
+            f"give the marker's region with --roi"
+        )
+    strong = moved > max(MOTION_SNR * noise, MOTION_FRACTION * peak)
+    top, bottom = _clusters(strong.any(axis=1), MERGE_GAP_PX)[0]
+    columns = ndimage.binary_dilation(strong[top:bottom].any(axis=0), iterations=2)
+    objects = _clusters(columns, 0)
+    if len(objects) > 1:
+        spans = ", ".join(f"columns {a}-{b - 1}" for a, b in objects)
+        raise TrackingError(
+            f"{where}: {len(objects)} objects move in separate columns ({spans}); "
+            f"give the marker's region with --roi"
+        )
+    return top, bottom, columns
+
+
+def locate_strongest(frame: np.ndarray, where: str) -> tuple[int, int, np.ndarray]:
+    """Rows and columns of the strongest vertical structure: for a region the user chose."""
+    grad = _vertical_gradient(frame)
     energy = np.convolve((grad**2).sum(axis=1), np.ones(3) / 3.0, mode="same")
     floor = np.median(energy)
     peak = energy.max()
     if not peak > 4.0 * floor + 1e-12:
         raise TrackingError(
-            f"{where}: no marker found (the reference frame has no vertical "
-            f"structure above the noise)"
+            f"{where}: no marker found (the region has no vertical structure above the noise)"
         )
     strong = np.flatnonzero(energy > floor + 0.25 * (peak - floor))
-    top = max(int(strong[0]) - EDGE_PAD_PX, 0)
-    bottom = min(int(strong[-1]) + 1 + EDGE_PAD_PX, image.shape[0])
+    return int(strong[0]), int(strong[-1]) + 1, np.ones(frame.shape[1], dtype=bool)
+
+
+def marker_from(
+    frame: np.ndarray,
+    rows: tuple[int, int],
+    columns: np.ndarray,
+    defects: tuple[np.ndarray, np.ndarray],
+) -> Marker:
+    """The template window around ``rows`` and contrast-weighted columns within ``columns``."""
+    image = frame.astype(float)
+    grad = _vertical_gradient(image)
+    top = max(rows[0] - EDGE_PAD_PX, 0)
+    bottom = min(rows[1] + EDGE_PAD_PX, image.shape[0])
     inside = grad[top : bottom - 1]
     noise = np.median(grad**2, axis=0) * inside.shape[0]
-    contrast = np.sqrt(np.clip((inside**2).sum(axis=0) - noise, 0.0, None))
+    contrast = np.sqrt(np.clip((inside**2).sum(axis=0) - noise, 0.0, None)) * columns
     reference = inside @ contrast
     signs = np.sign(inside.T @ reference)
     weights = contrast * np.where(signs == 0, 1.0, signs)
     keep = np.flatnonzero(np.abs(weights) >= MIN_WEIGHT * np.abs(weights).max())
     c0, c1 = int(keep[0]), int(keep[-1]) + 1
     w = weights[c0:c1]
-    return Marker((top, bottom), c0, w / np.abs(w).sum())
+    return Marker((top, bottom), c0, w / np.abs(w).sum(), defects)
+
+
+def _patched(image: np.ndarray, defects: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """A copy of ``image`` with each defective pixel replaced by its row neighbours' mean."""
+    rows, cols = defects
+    last = image.shape[1] - 1
+    out = image.astype(float, copy=True)
+    out[rows, cols] = 0.5 * (
+        image[rows, np.clip(cols - 1, 0, last)] + image[rows, np.clip(cols + 1, 0, last)]
+    )
+    return out
 
 
 def row_profiles(video: Video, roi: Roi, marker: Marker, chunk: int) -> np.ndarray:
@@ -124,8 +242,16 @@ def row_profiles(video: Video, roi: Roi, marker: Marker, chunk: int) -> np.ndarr
     weights = np.zeros(stop - start, dtype=np.float32)
     weights[first - start : first - start + marker.weights.size] = marker.weights
     rows = slice(roi.row_start, roi.row_stop)
+    bad_rows, bad_cols = marker.defects
+    bad_cols = bad_cols + roi.col_start - start
+    inside = (bad_cols >= 0) & (bad_cols < stop - start)
+    bad_rows, bad_cols = bad_rows[inside], bad_cols[inside]
+    left = np.clip(bad_cols - 1, 0, stop - start - 1)
+    right = np.clip(bad_cols + 1, 0, stop - start - 1)
     out = np.empty((len(video), roi.row_stop - roi.row_start))
     for at, block in video.iter_chunks(chunk, rows=rows, cols=slice(start, stop), dtype=np.float32):
+        # Defects take their row neighbours' mean: the marker's edges run along the rows.
+        block[:, bad_rows, bad_cols] = 0.5 * (block[:, bad_rows, left] + block[:, bad_rows, right])
         out[at : at + len(block)] = block @ weights
     return out
 
@@ -140,26 +266,57 @@ def _correlate(profiles: np.ndarray, template: np.ndarray) -> np.ndarray:
     return sp_fft.irfft(spectrum, size, axis=1)[:, : profiles.shape[1] - n + 1]
 
 
-def _match(profiles: np.ndarray, template: np.ndarray, best: np.ndarray) -> np.ndarray:
-    """Normalised correlation of the template with each frame's window at offset ``best``."""
-    windows = np.take_along_axis(profiles, best[:, None] + np.arange(template.size), axis=1)
-    windows = windows - windows.mean(axis=1, keepdims=True)
+def _normalised(profiles: np.ndarray, template: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Plain and normalised correlation (frames, shifts) of the template along each profile."""
+    corr = _correlate(profiles, template)
+    n = template.size
+    first = np.cumsum(np.pad(profiles, ((0, 0), (1, 0))), axis=1)
+    second = np.cumsum(np.pad(profiles * profiles, ((0, 0), (1, 0))), axis=1)
+    total = first[:, n:] - first[:, :-n]
+    variance = second[:, n:] - second[:, :-n] - total * total / n
     t = template - template.mean()
-    norm = np.sqrt((windows * windows).sum(axis=1) * np.sum(t * t))
-    return (windows @ t) / np.maximum(norm, 1e-300)
+    energy = float(t @ t)
+    # A window far flatter than the marker (a saturated background) cannot match it.
+    norm = np.sqrt(np.maximum(variance, FLAT_FRACTION * energy) * energy)
+    return corr, corr / np.maximum(norm, 1e-300)
 
 
-def coarse_positions(profiles: np.ndarray, window: tuple[int, int]) -> tuple[np.ndarray, ...]:
+def continuous_path(score: np.ndarray, start: int, max_step: int) -> np.ndarray:
+    """The shift in every frame that maximises the summed score, moving at most ``max_step``
+    per frame from ``start`` in the first frame (dynamic programming).
+
+    A static edge that resembles the marker (a bed surface, a rim) may match as well as the
+    marker in any one frame; it cannot capture a path that must stay continuous from where the
+    marker was found.
+    """
+    frames, shifts = score.shape
+    total = np.full(score.shape, -np.inf)
+    total[0, start] = score[0, start]
+    size = 2 * max_step + 1
+    for i in range(1, frames):
+        reach = ndimage.maximum_filter1d(total[i - 1], size, mode="constant", cval=-np.inf)
+        total[i] = score[i] + reach
+    path = np.empty(frames, dtype=np.intp)
+    path[-1] = int(np.argmax(total[-1]))
+    for i in range(frames - 1, 0, -1):
+        low = max(int(path[i]) - max_step, 0)
+        path[i - 1] = low + int(np.argmax(total[i - 1, low : path[i] + max_step + 1]))
+    return path
+
+
+def coarse_positions(
+    profiles: np.ndarray, window: tuple[int, int], max_step: int
+) -> tuple[np.ndarray, ...]:
     """Shift of the reference window in each frame (px), its match, and an edge flag.
 
-    The peak of the plain correlation (a zero-mean template ignores the background level) is
-    refined by a parabola; the normalised correlation is computed at the peak only, to judge
-    whether the marker is there at all.
+    The frames' best shifts form one continuous path of normalised correlation; on it, the peak
+    of the plain correlation (a zero-mean template ignores the background level) is refined by
+    a parabola.
     """
     top, bottom = window
     template = profiles[0, top:bottom]
-    corr = _correlate(profiles, template)
-    best = np.argmax(corr, axis=1)
+    corr, ncc = _normalised(profiles, template)
+    best = continuous_path(ncc, top, max_step)
     rows = np.arange(len(profiles))
     inner = (best > 0) & (best < corr.shape[1] - 1)
     peak = corr[rows, best]
@@ -168,7 +325,7 @@ def coarse_positions(profiles: np.ndarray, window: tuple[int, int]) -> tuple[np.
     curvature = left - 2.0 * peak + right
     concave = inner & (curvature < 0)
     offset = np.where(concave, 0.5 * (left - right) / np.where(concave, curvature, -1.0), 0.0)
-    return best + offset - top, _match(profiles, template, best), ~inner
+    return best + offset - top, ncc[rows, best], ~inner
 
 
 @dataclass(frozen=True)
@@ -262,8 +419,8 @@ def refine_positions(
 ) -> tuple[np.ndarray, ...]:
     """Gauss-Newton fit of p(r) = a + b T(r - d) per frame (all frames at once).
 
-    Returns the shift d, the gain b, the size of the last shift update and whether the frame's
-    rows left the profile.
+    Returns the shift d, the gain b, the size of the last shift update, the RMS residual of
+    the fit and whether the frame's rows left the profile.
     """
     top, bottom = window
     inner = (top + 1, bottom - 1)  # stay inside the template grid while d moves sub-pixel
@@ -296,7 +453,131 @@ def refine_positions(
         gain += delta[:, 1]
         step = np.clip(delta[:, 2], -0.5, 0.5)
         d += step
-    return d, gain, np.abs(step), clipped
+    rms = np.sqrt(np.mean(residual * residual, axis=1))
+    return d, gain, np.abs(step), rms, clipped
+
+
+@dataclass(frozen=True)
+class Tracked:
+    """A video's track and what the tracker locked onto: enough to draw or reuse the lock."""
+
+    track: pd.DataFrame
+    frame_shape: tuple[int, int]  # (height, width) of the video's frames
+    roi: Roi
+    marker: Marker
+    template: Template
+
+    @property
+    def window(self) -> tuple[int, int]:
+        """Rows of the marker's template in the first frame, in frame coordinates."""
+        top, bottom = self.marker.window
+        return self.roi.row_start + top, self.roi.row_start + bottom
+
+    @property
+    def columns(self) -> tuple[int, int]:
+        """Columns the profiles are read from, in frame coordinates."""
+        first = self.roi.col_start + self.marker.col_start
+        return first, first + self.marker.weights.size
+
+
+def _ends(video: Video, roi: Roi) -> tuple[np.ndarray, np.ndarray]:
+    """The first frame and the median of the last frames, inside the region of interest."""
+    n = len(video)
+    count = max(1, min(LAST_FRAMES, n // 3))
+    rows = slice(roi.row_start, roi.row_stop)
+    cols = slice(roi.col_start, roi.col_stop)
+    first = video.read(frames=slice(0, 1), rows=rows, cols=cols)[0].astype(float)
+    last = np.median(video.read(frames=slice(n - count, n), rows=rows, cols=cols), axis=0)
+    return first, last
+
+
+def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> Marker:
+    """The moving marker in the region; in a region the user chose where nothing moves (a
+    still), its strongest vertical structure."""
+    first, last = _ends(video, roi)
+    defects = defective_pixels(first, last)
+    first, last = _patched(first, defects), _patched(last, defects)
+    try:
+        rows = locate_moving(first, last, where)
+    except TrackingError as error:
+        if not chosen or "nothing in view moves" not in str(error):
+            raise
+        rows = locate_strongest(first, where)
+    return marker_from(first, rows[:2], rows[2], defects)
+
+
+def _flag_crossings(rms: np.ndarray, good: np.ndarray, ratio: float) -> np.ndarray:
+    """Frames whose fit residual is far above that of the cleanest frames around them:
+    something (a thrown-up grain) crossed the marker.
+
+    The baseline is a low running percentile of the residuals over a long window: the noise,
+    and the fixed pattern of the pixels under the marker at that point of its travel, which
+    changes only as the marker moves. A crossing lasts a few tens of frames and does not reach
+    the low percentile; motion blur alone raises the residual of the fastest frames by about
+    2x at most (one template for all).
+    """
+    level = np.where(good, rms, np.nan)
+    filled = pd.Series(level).interpolate(limit_direction="both").to_numpy()
+    window = min(CLEAN_WINDOW, 2 * (rms.size // 2) + 1)
+    baseline = ndimage.percentile_filter(filled, CLEAN_PERCENTILE, size=window, mode="nearest")
+    return rms > ratio * baseline
+
+
+def lock_and_track(
+    path: str | Path,
+    cm_per_px: float,
+    roi: Roi | None = None,
+    settings: TrackerConfig = TrackerConfig(),
+) -> Tracked:
+    """``track_video``, also returning the region, the locked marker and its template."""
+    video = Video(path)
+    header = video.header
+    where = str(header.header_path)
+    chosen = roi is not None
+    roi = roi or _auto_roi(video)
+    roi.check(header.height, header.width, where)
+    marker = lock_marker(video, roi, chosen, where)
+    profiles = row_profiles(video, roi, marker, settings.chunk_frames)
+    shift, match, at_edge = coarse_positions(profiles, marker.window, settings.max_step_px)
+    found = (match >= settings.lost_correlation) & ~at_edge
+    if found.sum() < 2:
+        raise TrackingError(f"{where}: the marker matches in fewer than two frames")
+    d = shift
+    for _ in range(settings.rounds):
+        template = build_template(
+            profiles,
+            d,
+            found,
+            marker.window,
+            settings.template_step_px,
+            settings.cutoff_cycles_per_px,
+        )
+        d, gain, last_step, rms, clipped = refine_positions(profiles, d, template, marker.window)
+    quality = np.full(len(d), "ok", dtype=object)
+    # A true match reproduces the template at about its own contrast; a noise peak does not.
+    quality[(gain < 0.5) | (gain > 2.0) | (last_step > 0.05)] = "lost"
+    quality[~found | _flag_crossings(rms, found, settings.max_residual_ratio)] = "lost"
+    quality[clipped | at_edge] = "edge"
+    moved = d[quality == "ok"]
+    if moved.size == 0 or np.ptp(moved) < STATIC_PX:
+        raise TrackingError(
+            f"{where}: the tracked structure does not move (less than {STATIC_PX} px over the "
+            f"record); give the marker's region with --roi"
+        )
+    z_px = np.where(quality == "ok", roi.row_start + template.centre + d, np.nan)
+    frames = np.arange(len(d))
+    track = pd.DataFrame(
+        {
+            "frame": frames,
+            "t_s": (frames - header.trigger_frame) / header.frame_rate,
+            "z_px": z_px,
+            "z_cm": z_px * cm_per_px,
+            "quality": quality,
+            "match": match,
+            "residual": rms,
+        }
+    )
+    return Tracked(track, (header.height, header.width), roi, marker, template)
 
 
 def track_video(
@@ -314,79 +595,82 @@ def track_video(
     cm_per_px
         Image scale.
     roi
-        Region to analyse; default the whole frame.
+        Region to analyse; default the whole frame. The marker is what moves in it; in a chosen
+        region where nothing moves, its strongest vertical structure.
     settings
         The tracker's knobs (``tracking.method`` in params.yaml).
 
     Returns
     -------
     pandas.DataFrame
-        ``frame, t_s, z_px, z_cm, quality``: t from the header's trigger frame, z downward in
-        frame rows, quality ``ok``, ``lost`` (poor or wrong match) or ``edge`` (the marker left
-        the region); flagged frames have no position.
+        ``frame, t_s, z_px, z_cm, quality, match, residual``: t from the header's trigger frame,
+        z downward in frame rows, quality ``ok``, ``lost`` (poor or wrong match, or something
+        crossing the marker) or ``edge`` (the marker left the region); flagged frames have no
+        position. ``match`` is the normalised correlation with the first frame's marker and
+        ``residual`` the RMS misfit of the template (levels).
 
     Raises
     ------
     TrackingError
-        No marker can be found, or it matches in fewer than two frames.
+        Nothing moves, two objects move, or the marker matches in fewer than two frames.
     PhotronError
         The video cannot be read.
     """
+    return lock_and_track(path, cm_per_px, roi, settings).track
+
+
+def measure_still(path: str | Path, tracked: Tracked, settings: TrackerConfig) -> float:
+    """Row of a run's marker in a still recording taken with the same camera framing.
+
+    A lab records the intruder resting with its tip on the bed surface: that still calibrates
+    z = 0. Nothing moves in it, so the marker is found with the run's own lock: its columns and
+    its super-resolved template, matched along the still's mean profile, then refined by the
+    same least squares as the run's frames.
+    """
     video = Video(path)
-    header = video.header
-    where = str(header.header_path)
-    roi = roi or _auto_roi(video)
-    roi.check(header.height, header.width, where)
-    reference = video.read(
-        frames=slice(0, 1),
-        rows=slice(roi.row_start, roi.row_stop),
-        cols=slice(roi.col_start, roi.col_stop),
-    )[0]
-    marker = find_marker(reference, where)
-    profiles = row_profiles(video, roi, marker, settings.chunk_frames)
-    shift, match, at_edge = coarse_positions(profiles, marker.window)
-    found = (match >= settings.lost_correlation) & ~at_edge
-    if found.sum() < 2:
-        raise TrackingError(f"{where}: the marker matches in fewer than two frames")
-    d = shift
-    for _ in range(settings.rounds):
-        template = build_template(
-            profiles,
-            d,
-            found,
-            marker.window,
-            settings.template_step_px,
-            settings.cutoff_cycles_per_px,
+    where = str(video.header.header_path)
+    roi, marker = tracked.roi, tracked.marker
+    if (video.header.height, video.header.width) != tracked.frame_shape:
+        raise TrackingError(
+            f"{where}: frames of {video.header.height} x {video.header.width} px, not the "
+            f"run's {tracked.frame_shape[0]} x {tracked.frame_shape[1]}: a different framing"
         )
-        d, gain, last_step, clipped = refine_positions(profiles, d, template, marker.window)
-    quality = np.full(len(d), "ok", dtype=object)
-    # A true match reproduces the template at about its own contrast; a noise peak does not.
-    quality[(gain < 0.5) | (gain > 2.0) | (last_step > 0.05)] = "lost"
-    quality[~found] = "lost"
-    quality[clipped | at_edge] = "edge"
-    z_px = np.where(quality == "ok", roi.row_start + template.centre + d, np.nan)
-    frames = np.arange(len(d))
-    return pd.DataFrame(
-        {
-            "frame": frames,
-            "t_s": (frames - header.trigger_frame) / header.frame_rate,
-            "z_px": z_px,
-            "z_cm": z_px * cm_per_px,
-            "quality": quality,
-        }
+    profile = row_profiles(video, roi, marker, settings.chunk_frames).mean(axis=0)[None, :]
+    top, bottom = marker.window
+    template, _ = tracked.template(np.arange(top, bottom, dtype=float))
+    _, ncc = _normalised(profile, template)
+    best = int(np.argmax(ncc[0]))
+    if ncc[0, best] < settings.lost_correlation:
+        raise TrackingError(
+            f"{where}: the run's marker is not found in this still (best match {ncc[0, best]:.2f})"
+        )
+    d, _, _, _, clipped = refine_positions(
+        profile, np.array([best - top], dtype=float), tracked.template, marker.window
     )
+    if clipped[0]:
+        raise TrackingError(f"{where}: the marker is at the edge of the still's region")
+    return float(roi.row_start + tracked.template.centre + d[0])
 
 
-def _track_run(job: tuple[str, Path, float], settings: TrackerConfig, out_dir: Path) -> dict:
-    """Track one run's video into ``out_dir/<run>.csv``; return its quality counts."""
-    run_id, video, cm_per_px = job
-    track = track_video(video, cm_per_px, settings=settings)
+def _track_run(
+    job: tuple[str, Path, float, Path | None], settings: TrackerConfig, out_dir: Path
+) -> dict:
+    """Track one run's video into ``out_dir/<run>.csv``; return its quality counts and the
+    marker's row in the run's contact still (empty without one)."""
+    run_id, video, cm_per_px, still = job
+    tracked = lock_and_track(video, cm_per_px, settings=settings)
+    track = tracked.track
     write_csv(track, out_dir / f"{run_id}.csv")
     counts = track["quality"].value_counts()
     return {
         "run": run_id,
         "frames": len(track),
         **{q: int(counts.get(q, 0)) for q in ("ok", "lost", "edge")},
+        "window_top_px": tracked.window[0],
+        "window_bottom_px": tracked.window[1],
+        "col_start_px": tracked.columns[0],
+        "col_stop_px": tracked.columns[1],
+        "contact_row_px": measure_still(still, tracked, settings) if still else np.nan,
     }
 
 
@@ -404,8 +688,9 @@ def track_campaign(
     raw_dir
         Folder with ``runs.csv`` (columns ``run, video, cm_per_px``) and the videos it lists.
     tracks_dir
-        Output folder: ``<run>.csv`` per run and ``summary.csv``; it appears complete or not at
-        all.
+        Output folder: ``<run>.csv`` per run and ``summary.csv`` (with the contact row measured
+        from each run's ``contact_video``, where runs.csv names one); it appears complete or not
+        at all.
     settings
         The tracker's knobs.
     workers
@@ -416,16 +701,22 @@ def track_campaign(
     Returns
     -------
     pandas.DataFrame
-        One row per run: frames and the counts of ``ok``, ``lost`` and ``edge`` frames.
+        One row per run: frames, the counts of ``ok``, ``lost`` and ``edge`` frames, and
+        ``contact_row_px``.
     """
     raw_dir = Path(raw_dir)
     runs = read_runs(raw_dir / "runs.csv", ("video", "cm_per_px"))
-    jobs = [(r.run, raw_dir / r.video, float(r.cm_per_px)) for r in runs.itertuples()]
-    for run_id, video, _ in jobs:
-        if not video.exists():
-            raise TrackingError(
-                f"{raw_dir / 'runs.csv'}: run {run_id!r} lists {video}, which does not exist"
-            )
+    stills = runs["contact_video"] if "contact_video" in runs.columns else [None] * len(runs)
+    jobs = [
+        (r.run, raw_dir / r.video, float(r.cm_per_px), raw_dir / s if isinstance(s, str) else None)
+        for r, s in zip(runs.itertuples(), stills, strict=True)
+    ]
+    for run_id, video, _, still in jobs:
+        for path in (video, still):
+            if path is not None and not path.exists():
+                raise TrackingError(
+                    f"{raw_dir / 'runs.csv'}: run {run_id!r} lists {path}, which does not exist"
+                )
     with staged_directory(tracks_dir) as out:
         work = partial(_track_run, settings=settings, out_dir=out)
         rows = map_runs(

@@ -17,7 +17,7 @@ import pandas as pd
 
 from granular_impact.analysis.config import DragConfig, SmoothingConfig
 from granular_impact.analysis.drag import DragError, group_drag
-from granular_impact.analysis.kinematics import read_track, track_kinematics
+from granular_impact.analysis.kinematics import read_contacts, read_track, track_kinematics
 from granular_impact.checks.validation import FROM_CM, drag_errors, stop_errors
 
 
@@ -56,6 +56,8 @@ def load_group(
             f"at least 2 are needed (groups: {', '.join(sorted(set(labels)))})"
         )
     truth = pd.read_csv(truth_dir / "runs.csv").set_index("run")
+    contacts = read_contacts(tracks_dir / "summary.csv", rows["run"])
+    rows = rows.assign(contact_row_px=rows["run"].map(contacts))
     return Group(
         label,
         rows.reset_index(drop=True),

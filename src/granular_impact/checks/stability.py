@@ -270,7 +270,8 @@ def _run_row(ctx: Context) -> pd.Series:
 def _kinematics(ctx: Context, track: Path, **smoothing) -> tuple[pd.DataFrame, dict]:
     row = _run_row(ctx)
     config = dataclasses.replace(ctx.params.smoothing, **smoothing)
-    contact = row.contact_row_px * row.cm_per_px
+    # The exact contact: these cases probe the kinematics, not the calibration.
+    contact = _true_stop(ctx).marker_row_at_impact_px * row.cm_per_px
     return kinematics(track, row.mass_kg, row.slope, config, ctx.params.constants.g_m_s2, contact)
 
 

@@ -49,6 +49,25 @@ def track_errors(tracks_dir: Path, truth_dir: Path, runs: pd.Series) -> pd.DataF
     return pd.DataFrame(rows)
 
 
+def contact_errors(tracks_dir: Path, truth_dir: Path) -> pd.DataFrame:
+    """Contact row measured from each run's still against the run's true contact row (which
+    differs by the bed's level from drop to drop) and against the still's own truth (px)."""
+    measured = pd.read_csv(tracks_dir / "summary.csv")[["run", "contact_row_px"]]
+    truth = pd.read_csv(truth_dir / "runs.csv")[["run", "framing", "marker_row_at_impact_px"]]
+    stills = pd.read_csv(truth_dir / "contact.csv").rename(
+        columns={"contact_row_px": "still_row_px"}
+    )
+    both = measured.merge(truth, on="run").dropna(subset=["contact_row_px"])
+    both = both.merge(stills, on="framing")
+    return pd.DataFrame(
+        {
+            "run": both["run"],
+            "error_px": both["contact_row_px"] - both["marker_row_at_impact_px"],
+            "still_error_px": both["contact_row_px"] - both["still_row_px"],
+        }
+    )
+
+
 def stop_errors(
     kin_summary: pd.DataFrame, truth_runs: pd.DataFrame, frame_rate_hz: float
 ) -> pd.DataFrame:
@@ -182,6 +201,7 @@ def validate(
         for g in groups.loc[groups["pairs_used"] > 0, "group"]
     }
     tracks = track_errors(Path(tracks_dir), truth_dir, runs["run"])
+    contact = contact_errors(Path(tracks_dir), truth_dir)
     metrics = {
         "tracking": {
             "runs": len(tracks),
@@ -189,6 +209,12 @@ def validate(
             "rms_px_max": float(tracks["rms_px"].max()),
             "abs_bias_px_max": float(tracks["bias_px"].abs().max()),
             "frames_kept_fraction": float(tracks["frames_kept"].sum() / tracks["frames"].sum()),
+        },
+        "contact": {
+            "runs": len(contact),
+            "error_px_rms": float(np.sqrt(np.mean(contact["error_px"] ** 2))),
+            "error_px_max_abs": float(contact["error_px"].abs().max()),
+            "still_error_px_max_abs": float(contact["still_error_px"].abs().max()),
         },
         "stops": {
             "runs": len(stops),

@@ -1,9 +1,12 @@
-"""What the high-speed camera records of one run: the rod and its marker band, seen from the side.
+"""What the high-speed camera records of one run: the rod and its band over the lab's scene.
 
-The scene is backlit: a bright background, the dark rod, a bright band painted on the rod.
-Rows grow downward like z; pixel (row r, column c) has its centre at coordinates (r, c).
-Each frame integrates the moving band over the exposure (motion blur), is blurred by the optics
-(Gaussian PSF), and carries shot noise and read noise before quantisation.
+The scene is backlit: a bright background, the dark rod, a bright band painted on the rod, the
+intruder's dark body, the grain bed and the container wall (``scene``). Rows grow downward like
+z; pixel (row r, column c) has its centre at coordinates (r, c). Each frame integrates the
+moving band over the exposure (motion blur), is blurred by the optics (Gaussian PSF), shifted by
+the camera's ringing after impact, lit by flickering lamps through a vignetting lens onto
+pixels of slightly unequal gain, and carries shot and read noise before quantisation; a few hot
+pixels sit near full scale.
 """
 
 from __future__ import annotations
@@ -14,7 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr
 
-from granular_impact.experiment.config import CameraConfig, IntruderConfig
+from granular_impact.experiment import scene as lab
+from granular_impact.experiment.config import CameraConfig, SceneConfig
 
 #: Horizontal positions of the tilted rod are drawn from a table at this spacing (px); only the
 #: vertical position is measured, so this quantisation does not touch the tracked coordinate.
@@ -49,26 +53,6 @@ def frame_count(cam: CameraConfig, t_stop: float) -> tuple[int, int]:
     after_s = max(cam.record_after_impact_s, t_stop + cam.rest_after_stop_s)
     after_s = min(after_s, cam.max_record_after_impact_s)
     return before, before + int(round(after_s * cam.frame_rate_hz))
-
-
-def plan_scene(
-    cam: CameraConfig,
-    rod: IntruderConfig,
-    z_first_m: float,
-    z_deepest_m: float,
-    tilt_rad: float,
-    col_offset_px: float,
-) -> Scene:
-    """A region of interest that just holds the band's travel and the leaning rod."""
-    band = rod.marker_height_cm / cam.cm_per_px
-    rod_w = rod.rod_width_cm / cam.cm_per_px
-    travel = (z_deepest_m - z_first_m) * 100.0 / cam.cm_per_px
-    height = int(np.ceil(travel + band + 2 * cam.roi_margin_px)) + 1
-    lean = abs(np.tan(tilt_rad)) * height
-    width = int(np.ceil(rod_w + lean + 2 * cam.roi_side_px))
-    width += width % 2  # 12-bit packing stores pixel pairs
-    row0 = cam.roi_margin_px + band / 2.0 - z_first_m * 100.0 / cam.cm_per_px
-    return Scene(height, width, row0, (width - 1) / 2.0 + col_offset_px, tilt_rad, band, rod_w)
 
 
 def _edge_mean(rows: np.ndarray, start: np.ndarray, stop: np.ndarray, sigma: float) -> np.ndarray:
@@ -122,15 +106,15 @@ def _rod_table(scene: Scene, sigma: float, max_shift: float) -> tuple[np.ndarray
     return occupancy.astype(np.float32), float(shifts[0])
 
 
-def expected_signal(
+def rod_layer(
     scene: Scene,
     cam: CameraConfig,
     start: np.ndarray,
     stop: np.ndarray,
     table: tuple[np.ndarray, float] | None = None,
-) -> np.ndarray:
-    """Noise-free image (n, height, width) in units of full scale, for band-centre rows moving
-    from ``start`` to ``stop`` during each frame's exposure."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rod occupancy (n, height, width) and the rod's level along it (n, height, 1), for
+    band-centre rows moving from ``start`` to ``stop`` during each frame's exposure."""
     sigma = cam.psf_sigma_px
     rows = np.arange(scene.height_px, dtype=float)
     tan = np.tan(scene.tilt_rad)
@@ -138,31 +122,125 @@ def expected_signal(
     half_band = scene.marker_height_px / 2.0
     band = _band_profile(scene.height_px, start, stop, half_band, half_band + 6.0 * sigma, sigma)
     contrast = cam.marker_level - cam.rod_level
-    rod_level = (cam.rod_level + contrast * band).astype(np.float32)
+    level = (cam.rod_level + contrast * band).astype(np.float32)
     shift = (rows[None, :] - 0.5 * (start + stop)[:, None]) * tan
     index = np.rint((shift - first_shift) / _SHIFT_STEP_PX).astype(np.intp)
-    occupancy = occupancy_table[index]  # (n, rows, cols)
-    return cam.background_level - (cam.background_level - rod_level[:, :, None]) * occupancy
+    return occupancy_table[index], level[:, :, None]
+
+
+def expected_signal(
+    scene: Scene,
+    cam: CameraConfig,
+    start: np.ndarray,
+    stop: np.ndarray,
+    table: tuple[np.ndarray, float] | None = None,
+) -> np.ndarray:
+    """Noise-free image (n, height, width) of the rod and band over a plain backlight, in units
+    of full scale: what the band's position is read from (the Cramer-Rao bound uses it)."""
+    occupancy, level = rod_layer(scene, cam, start, stop, table)
+    return cam.background_level - (cam.background_level - level) * occupancy
+
+
+@dataclass(frozen=True)
+class Shot:
+    """Everything drawn in one recording that is fixed before its first frame."""
+
+    scene: Scene  # the rod and its band
+    setting: lab.Set  # the static picture: backlight, wall, bed
+    band_above_tip_px: float
+    slope: float
+    width_px: float
+    body_px: float
+    ejecta: lab.Ejecta
+    gain: np.ndarray  # (rows, cols) vignetting times the pixels' gains
+    hot: tuple[np.ndarray, np.ndarray]  # rows and columns of the hot pixels
+    flicker_phase: float
+    shake_phase: float
+
+    def shake(self, times: np.ndarray, scene_cfg: SceneConfig) -> np.ndarray:
+        """The image's vertical shift (px) at frame times ``times`` after impact."""
+        return lab.shake_px(times, scene_cfg, self.shake_phase)
+
+
+def sensor_gain(shape: tuple[int, int], cam: CameraConfig, rng: np.random.Generator) -> np.ndarray:
+    """Vignetting about an optical axis somewhere in the region, times each pixel's own gain."""
+    rows = np.arange(shape[0], dtype=float)[:, None]
+    cols = np.arange(shape[1], dtype=float)[None, :]
+    axis_r, axis_c = rng.uniform(0, shape[0]), rng.uniform(0, shape[1])
+    r2 = (rows - axis_r) ** 2 + (cols - axis_c) ** 2
+    vignette = 1.0 - cam.vignetting * r2 / r2.max()
+    prnu = 1.0 + cam.prnu_rel * rng.standard_normal(shape)
+    return (vignette * prnu).astype(np.float32)
+
+
+def _frame_signal(
+    shot: Shot,
+    cam: CameraConfig,
+    scene_cfg: SceneConfig,
+    start: np.ndarray,
+    stop: np.ndarray,
+    times: np.ndarray,
+    table: tuple[np.ndarray, float],
+    g_px_s2: float,
+) -> np.ndarray:
+    """Noise-free frames (n, rows, cols), full scale: the static picture, the rod, band and
+    body hidden below the surface, the ejecta, then the light and the sensor's gains."""
+    scene, setting = shot.scene, shot.setting
+    dy = shot.shake(times, scene_cfg)
+    start, stop = start + dy, stop + dy
+    image = lab.shifted(setting.static, dy)
+    rows = np.arange(scene.height_px, dtype=np.float32)[None, :]
+    surface = (setting.surface_row + dy)[:, None]
+    visible = (1.0 - ndtr((rows - surface) / cam.psf_sigma_px)).astype(np.float32)[:, :, None]
+    tip = 0.5 * (start + stop) + shot.band_above_tip_px
+    body_top = tip - (shot.slope * shot.width_px / 2.0 + shot.body_px)
+    rod_end = ndtr((body_top[:, None] - rows) / cam.psf_sigma_px).astype(np.float32)[:, :, None]
+    occupancy, level = rod_layer(scene, cam, start, stop, table)
+    image -= (image - level) * (occupancy * visible * rod_end)
+    if shot.body_px > 0:
+        axis = scene.rod_col + shot.band_above_tip_px * np.tan(scene.tilt_rad)
+        body = lab.body_occupancy(
+            tip, axis, shot.width_px, shot.slope, shot.body_px, image.shape[1:], cam.psf_sigma_px
+        )
+        image -= (image - scene_cfg.body_level) * (body * visible)
+    blocked = lab.ejecta_occlusion(
+        shot.ejecta, times, setting.surface_row, g_px_s2, image.shape[1:], cam.psf_sigma_px
+    )
+    image *= 1.0 - blocked
+    light = 1.0 + cam.flicker_rel * np.sin(
+        2.0 * np.pi * cam.flicker_hz * times + shot.flicker_phase
+    )
+    image *= light.astype(np.float32)[:, None, None] * shot.gain[None]
+    return image
 
 
 def render(
-    scene: Scene,
+    shot: Shot,
     cam: CameraConfig,
+    scene_cfg: SceneConfig,
     band_rows: Callable[[np.ndarray], tuple],
-    n_frames: int,
+    times: np.ndarray,
+    g_m_s2: float,
     rng: np.random.Generator,
     chunk: int = 256,
 ) -> Iterator[np.ndarray]:
     """Frames as (n, height, width) uint16 blocks of at most ``chunk`` frames.
 
     ``band_rows(frames)`` gives the band-centre row at the start and at the end of each frame's
-    exposure.
+    exposure (without the camera's shake); ``times`` are the frames' times after impact (s).
     """
     full = float(2**cam.bit_depth - 1)
+    scene = shot.scene
     table = _rod_table(scene, cam.psf_sigma_px, abs(np.tan(scene.tilt_rad)) * scene.height_px)
-    for begin in range(0, n_frames, chunk):
-        start, stop = band_rows(np.arange(begin, min(begin + chunk, n_frames)))
-        yield _expose(expected_signal(scene, cam, start, stop, table), cam, full, rng)
+    g_px_s2 = g_m_s2 * 100.0 / cam.cm_per_px
+    hot_level = np.uint16(round(0.97 * full))
+    for begin in range(0, times.size, chunk):
+        frames = np.arange(begin, min(begin + chunk, times.size))
+        start, stop = band_rows(frames)
+        signal = _frame_signal(shot, cam, scene_cfg, start, stop, times[frames], table, g_px_s2)
+        block = _expose(signal, cam, full, rng)
+        block[:, shot.hot[0], shot.hot[1]] = hot_level
+        yield block
 
 
 def noise_variance(signal: np.ndarray, cam: CameraConfig) -> np.ndarray:

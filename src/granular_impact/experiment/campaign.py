@@ -28,7 +28,7 @@ RUNS_COLUMNS = [
     "release_height_cm",
     "frame_rate_hz",
     "cm_per_px",
-    "contact_row_px",
+    "contact_video",
     "shutter_s",
     "instruments",
     "video",
@@ -51,6 +51,16 @@ class Run:
     @property
     def video_path(self) -> str:
         return f"videos/{self.run_id}.cih"
+
+    @property
+    def framing(self) -> str:
+        """The camera setup the run shares with every drop of its intruder into its target."""
+        return f"{self.target}_{self.intruder.label}"
+
+    @property
+    def contact_path(self) -> str:
+        """The still of the intruder resting on the bed, recorded once per framing."""
+        return f"calibration/{self.framing}.cih"
 
     @property
     def accel_path(self) -> str:
@@ -100,11 +110,11 @@ def plan(params: Params) -> list[Run]:
     ]
 
 
-def runs_table(runs: list[Run], params: Params, contact_rows: dict[str, float]) -> pd.DataFrame:
+def runs_table(runs: list[Run], params: Params) -> pd.DataFrame:
     """The ``runs.csv`` table: one row per run, units in the column names.
 
-    ``contact_rows`` holds each run's calibration: the image row of the marker while the tip
-    rests on the bed surface (a still taken before the drop), which fixes z = 0.
+    ``contact_video`` names the still of the intruder resting with its tip on the bed surface,
+    filmed in the run's framing: the track stage measures z = 0 from it.
     """
     cam = params.camera
     rows = []
@@ -124,7 +134,7 @@ def runs_table(runs: list[Run], params: Params, contact_rows: dict[str, float]) 
                 "release_height_cm": run.release_height_cm,
                 "frame_rate_hz": cam.frame_rate_hz,
                 "cm_per_px": cam.cm_per_px,
-                "contact_row_px": round(contact_rows[run.run_id], 2),
+                "contact_video": run.contact_path,
                 "shutter_s": cam.shutter_s,
                 "instruments": "camera+accelerometer" if run.accelerometer else "camera",
                 "video": run.video_path,

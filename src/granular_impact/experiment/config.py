@@ -36,6 +36,8 @@ class IntruderConfig:
     mass_kg: float = bounded(gt=0.0)
     rod_width_cm: float = bounded(gt=0.0)
     marker_height_cm: float = bounded(gt=0.0)
+    body_height_cm: float = bounded(gt=0.0, le=100.0)
+    band_clearance_cm: float = bounded(gt=0.0, le=100.0)
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,7 @@ class ScatterConfig:
     packing_rel: float = bounded(ge=0.0, lt=0.5)
     height_cm: float = bounded(ge=0.0)
     tilt_deg: float = bounded(ge=0.0, le=30.0)
+    surface_cm: float = bounded(ge=0.0, le=1.0)
 
 
 @dataclass(frozen=True)
@@ -76,14 +79,39 @@ class CameraConfig:
     record_after_impact_s: float = bounded(gt=0.0)
     rest_after_stop_s: float = bounded(ge=0.0)
     max_record_after_impact_s: float = bounded(gt=0.0, le=10.0)
-    roi_side_px: int = bounded(ge=1, le=4096)
+    roi_width_px: int = bounded(ge=64, le=4096)
     roi_margin_px: int = bounded(ge=0, le=4096)
+    bed_rows_px: int = bounded(ge=1, le=4096)
+    calibration_frames: int = bounded(ge=2, le=100000)
     psf_sigma_px: float = bounded(gt=0.0, le=50.0)
     background_level: float = bounded(gt=0.0, le=1.0)
     rod_level: float = bounded(ge=0.0, le=1.0)
     marker_level: float = bounded(ge=0.0, le=1.0)
     electrons_per_level: float = bounded(gt=0.0)
     read_noise_levels: float = bounded(ge=0.0, lt=1.0)
+    flicker_rel: float = bounded(ge=0.0, lt=0.5)
+    flicker_hz: float = bounded(gt=0.0)
+    vignetting: float = bounded(ge=0.0, lt=1.0)
+    prnu_rel: float = bounded(ge=0.0, lt=0.5)
+    hot_pixels: int = bounded(ge=0, le=10000)
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """What surrounds the rod in view: the bed, the container wall, the body, ejecta, shake."""
+
+    bed_level: float = bounded(ge=0.0, le=1.0)
+    bed_texture_rel: float = bounded(ge=0.0, le=1.0)
+    wall_width_px: int = bounded(ge=0, le=4096)
+    wall_level: float = bounded(ge=0.0, le=1.0)
+    rim_height_px: float = bounded(ge=0.0, le=4096.0)
+    body_level: float = bounded(ge=0.0, le=1.0)
+    ejecta_count: int = bounded(ge=0, le=100000)
+    ejecta_speed_rel: float = bounded(ge=0.0, le=2.0)
+    ejecta_spread_s: float = bounded(gt=0.0, le=1.0)
+    shake_px: float = bounded(ge=0.0, le=10.0)
+    shake_hz: float = bounded(gt=0.0)
+    shake_decay_s: float = bounded(gt=0.0)
 
 
 @dataclass(frozen=True)

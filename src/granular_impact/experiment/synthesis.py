@@ -1,6 +1,8 @@
 """The virtual experiment: perform every run of a campaign and write what the instruments saw.
 
-Outputs, under ``raw/``: ``runs.csv``, ``videos/<run>.cih + .mraw``, ``accel/<run>.csv``; under
+Outputs, under ``raw/``: ``runs.csv``, ``videos/<run>.cih + .mraw``, ``accel/<run>.csv`` and
+``calibration/<target>_<intruder>.cih + .mraw`` (the still of the intruder resting on the bed,
+one per camera framing); under
 ``truth/`` (for validation only): ``runs.csv`` (true impact, stop and scatter of each run),
 ``runs/<run>.csv`` (true z, v, a at every frame) and ``models/<target>_<intruder>.csv`` (the
 mean h(z), f(z) and the integral of h that the analysis must recover).
@@ -19,6 +21,7 @@ import pandas as pd
 from scipy.integrate import cumulative_trapezoid
 
 from granular_impact.experiment import accelerometer, camera
+from granular_impact.experiment import scene as lab
 from granular_impact.experiment.campaign import Run, plan, runs_table
 from granular_impact.experiment.forces import (
     DepthProfile,
@@ -49,6 +52,7 @@ class Realisation:
     tilt_rad: float
     col_offset_px: float
     impact_phase: float  # fraction of a frame between impact and the next frame's mid-exposure
+    surface_cm: float  # the bed's level against the nominal one (down is positive)
 
 
 def force_law(params: Params, intruder: Intruder, target: str) -> ForceLaw:
@@ -82,7 +86,7 @@ def run_streams(seed: int, run_id: str) -> list[np.random.Generator]:
 def realise(run: Run, params: Params, rng: np.random.Generator) -> Realisation:
     phase = float(rng.uniform())
     if not params.synthesize.scatter:
-        return Realisation(1.0, run.release_height_cm, 0.0, 0.0, phase)
+        return Realisation(1.0, run.release_height_cm, 0.0, 0.0, phase, 0.0)
     sc = params.scatter
     return Realisation(
         density_factor=float(1.0 + sc.packing_rel * rng.standard_normal()),
@@ -92,6 +96,7 @@ def realise(run: Run, params: Params, rng: np.random.Generator) -> Realisation:
         tilt_rad=float(np.radians(sc.tilt_deg * rng.standard_normal())),
         col_offset_px=float(rng.uniform(-0.5, 0.5)),
         impact_phase=phase,
+        surface_cm=float(sc.surface_cm * rng.standard_normal()),
     )
 
 
@@ -138,24 +143,119 @@ def simulate(
     return trajectory, times
 
 
-def synthesize_run(run: Run, params: Params, raw_dir: Path, truth_dir: Path) -> dict:
-    """Perform one drop, write its video (and accelerometer record) and its truth."""
-    rng_scatter, rng_field, rng_camera, rng_accel = run_streams(params.synthesize.seed, run.run_id)
+@dataclass(frozen=True)
+class Extent:
+    """How far one drop's band travels in view: what the framing must hold."""
+
+    run: str
+    framing: str
+    above_px: float  # band rows above its contact position in the first frame's exposure
+    deepest_cm: float  # deepest tip position
+
+
+def drop(params: Params, run: Run) -> tuple[Realisation, Trajectory, np.ndarray]:
+    """The run's scatter, its integrated drop and its frame times; the same at every call."""
+    rng_scatter, rng_field, _, _ = run_streams(params.synthesize.seed, run.run_id)
     real = realise(run, params, rng_scatter)
     trajectory, times = simulate(params, run, real, run_profile(params, run, real, rng_field))
+    return real, trajectory, times
+
+
+def extent(run: Run, params: Params) -> Extent:
+    """The band's travel in one drop, from its simulation."""
+    _, trajectory, times = drop(params, run)
+    cam = params.camera
+    z_open = trajectory.position(times[:1] - 0.5 * cam.shutter_s)[0]
+    deepest = max(float(trajectory.position(times).max()), trajectory.z_stop)
+    return Extent(run.run_id, run.framing, -z_open * 100.0 / cam.cm_per_px, deepest * 100.0)
+
+
+def plan_framings(params: Params, extents: list[Extent], runs: list[Run]) -> dict[str, lab.Framing]:
+    """One framing per intruder and target; the band sits high enough on each intruder to stay
+    above the bed at its deepest stop in any target, as a lab would mount it."""
+    cam, rod = params.camera, params.intruder
+    band_px = rod.marker_height_cm / cam.cm_per_px
+    by_run = {e.run: e for e in extents}
+    deepest: dict[str, float] = {}
+    for run in runs:
+        label = run.intruder.label
+        deepest[label] = max(deepest.get(label, 0.0), by_run[run.run_id].deepest_cm)
+    framings = {}
+    for run in runs:
+        above = max(by_run[r.run_id].above_px for r in runs if r.framing == run.framing)
+        height_cm = deepest[run.intruder.label] + rod.band_clearance_cm + band_px * cam.cm_per_px
+        framings[run.framing] = lab.plan_framing(cam, height_cm / cam.cm_per_px, above, band_px)
+    return framings
+
+
+def _shot(
+    params: Params, run: Run, framing: lab.Framing, real: Realisation, rng: np.random.Generator
+) -> camera.Shot:
+    """Everything fixed in one recording: where the rod, the bed and the grains are."""
+    cam, rod, set_cfg = params.camera, params.intruder, params.scene
+    grain_px = params.targets[run.target].grain_diameter_mm / 10.0 / cam.cm_per_px
+    surface_row = framing.contact_row + framing.band_above_tip_px + real.surface_cm / cam.cm_per_px
+    scene = camera.Scene(
+        framing.height_px,
+        framing.width_px,
+        surface_row - framing.band_above_tip_px,
+        (framing.width_px - 1) / 2.0 + real.col_offset_px,
+        real.tilt_rad,
+        rod.marker_height_cm / cam.cm_per_px,
+        rod.rod_width_cm / cam.cm_per_px,
+    )
+    shape = (framing.height_px, framing.width_px)
+    setting = lab.build_set(framing, cam, set_cfg, surface_row, grain_px, rng)
+    v_impact = float(np.sqrt(2.0 * params.constants.g_m_s2 * real.release_height_cm / 100.0))
+    # The sensor and the lens belong to the framing: every run filmed in it and its still share
+    # the same pixel gains, hot pixels and vignetting.
+    sensor = run_streams(params.synthesize.seed, f"sensor {run.framing}")[0]
+    hot = (
+        sensor.integers(0, framing.height_px, cam.hot_pixels),
+        sensor.integers(0, framing.width_px, cam.hot_pixels),
+    )
+    return camera.Shot(
+        scene=scene,
+        setting=setting,
+        band_above_tip_px=framing.band_above_tip_px,
+        slope=run.intruder.slope,
+        width_px=run.intruder.width_cm / cam.cm_per_px,
+        body_px=rod.body_height_cm / cam.cm_per_px if set_cfg.body_level < 1.0 else 0.0,
+        ejecta=lab.launch_ejecta(set_cfg, cam, framing.width_px, v_impact, grain_px, rng),
+        gain=camera.sensor_gain(shape, cam, sensor),
+        hot=hot,
+        flicker_phase=float(rng.uniform(0.0, 2.0 * np.pi)),
+        shake_phase=float(rng.uniform(0.0, 2.0 * np.pi)),
+    )
+
+
+def _write(params: Params, path: Path, frames, trigger_frame: int, comment: str) -> None:
+    cam = params.camera
+    path.parent.mkdir(parents=True, exist_ok=True)
+    photron.write_video(
+        path,
+        frames,
+        color_bit=cam.bit_depth,
+        frame_rate=cam.frame_rate_hz,
+        shutter_s=cam.shutter_s,
+        comment=comment,
+        trigger_frame=trigger_frame,
+    )
+
+
+def synthesize_run(
+    run: Run, params: Params, framings: dict[str, lab.Framing], raw_dir: Path, truth_dir: Path
+) -> dict:
+    """Perform one drop, write its video (and accelerometer record) and its truth."""
+    _, _, rng_camera, rng_accel = run_streams(params.synthesize.seed, run.run_id)
+    real, trajectory, times = drop(params, run)
     cam = params.camera
     half_exposure = 0.5 * cam.shutter_s
     z, v, a = trajectory.state(times)
     z_open = trajectory.position(times - half_exposure)
     z_close = trajectory.position(times + half_exposure)
-    scene = camera.plan_scene(
-        cam,
-        params.intruder,
-        float(z_open[0]),
-        float(max(z_close.max(), z.max())),
-        real.tilt_rad,
-        real.col_offset_px,
-    )
+    shot = _shot(params, run, framings[run.framing], real, rng_camera)
+    scene = shot.scene
 
     def band_rows(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return (
@@ -164,17 +264,10 @@ def synthesize_run(run: Run, params: Params, raw_dir: Path, truth_dir: Path) -> 
         )
 
     before = int(round(cam.pretrigger_s * cam.frame_rate_hz))
-    video = raw_dir / run.video_path
-    video.parent.mkdir(parents=True, exist_ok=True)
-    photron.write_video(
-        video,
-        camera.render(scene, cam, band_rows, times.size, rng_camera),
-        color_bit=cam.bit_depth,
-        frame_rate=cam.frame_rate_hz,
-        shutter_s=cam.shutter_s,
-        comment=f"run {run.run_id}",
-        trigger_frame=before,
+    frames = camera.render(
+        shot, cam, params.scene, band_rows, times, params.constants.g_m_s2, rng_camera
     )
+    _write(params, raw_dir / run.video_path, frames, before, f"run {run.run_id}")
     if run.accelerometer:
         offset = real.impact_phase / cam.frame_rate_hz
         record = accelerometer.record(
@@ -194,7 +287,8 @@ def synthesize_run(run: Run, params: Params, raw_dir: Path, truth_dir: Path) -> 
                 "z_cm": z * 100.0,
                 "v_m_s": v,
                 "a_m_s2": a,
-                "marker_row_px": scene.marker_row(z, cam.cm_per_px),
+                "marker_row_px": scene.marker_row(z, cam.cm_per_px)
+                + shot.shake(times, params.scene),
             }
         ),
         truth_dir / "runs" / f"{run.run_id}.csv",
@@ -207,6 +301,7 @@ def synthesize_run(run: Run, params: Params, raw_dir: Path, truth_dir: Path) -> 
         )
     return {
         "run": run.run_id,
+        "framing": run.framing,
         "release_height_cm": real.release_height_cm,
         "v_impact_m_s": trajectory.v_impact,
         "K_i_J": 0.5 * run.intruder.mass_kg * trajectory.v_impact**2,
@@ -216,11 +311,29 @@ def synthesize_run(run: Run, params: Params, raw_dir: Path, truth_dir: Path) -> 
         "density_factor": real.density_factor,
         "tilt_deg": np.degrees(real.tilt_rad),
         "impact_phase_frames": real.impact_phase,
+        "surface_cm": real.surface_cm,
         "roi_height_px": scene.height_px,
         "roi_width_px": scene.width_px,
         "marker_row_at_impact_px": scene.marker_row_at_impact,
         "rod_col_px": scene.rod_col,
     }
+
+
+def synthesize_still(run: Run, params: Params, framing: lab.Framing, raw_dir: Path) -> dict:
+    """The contact still of a framing: the intruder resting with its tip on a freshly levelled
+    bed (its own level scatter), nothing moving, nothing thrown up."""
+    name = f"contact {run.framing}"
+    rng_scatter, _, rng_camera, _ = run_streams(params.synthesize.seed, name)
+    real = realise(run, params, rng_scatter)
+    cam = params.camera
+    shot = _shot(params, run, framing, real, rng_camera)
+    still = np.full(cam.calibration_frames, shot.scene.marker_row_at_impact)
+    times = -1.0 - np.arange(still.size)[::-1] / cam.frame_rate_hz  # long before any impact
+    frames = camera.render(
+        shot, cam, params.scene, lambda f: (still[f], still[f]), times, 0.0, rng_camera
+    )
+    _write(params, raw_dir / run.contact_path, frames, 0, name)
+    return {"framing": run.framing, "contact_row_px": shot.scene.marker_row_at_impact}
 
 
 def model_table(law: ForceLaw, depth_cm: float) -> pd.DataFrame:
@@ -239,8 +352,13 @@ def model_table(law: ForceLaw, depth_cm: float) -> pd.DataFrame:
 
 
 def synthesize_campaign(params: Params, raw_dir: str | Path, truth_dir: str | Path) -> pd.DataFrame:
-    """Perform the selected campaign; both directories appear complete or not at all."""
+    """Perform the selected campaign; both directories appear complete or not at all.
+
+    The drops are simulated twice: once to frame the camera for each intruder and target (the
+    region must hold the fastest drop's first frame and the deepest stop), once to film them.
+    """
     runs = plan(params)
+    workers = params.synthesize.workers
     with staged_directory(raw_dir) as raw, staged_directory(truth_dir) as truth:
         models = {(run.target, run.intruder.label): (run.target, run.intruder) for run in runs}
         for (target, label), (_, intruder) in sorted(models.items()):
@@ -248,10 +366,18 @@ def synthesize_campaign(params: Params, raw_dir: str | Path, truth_dir: str | Pa
                 model_table(force_law(params, intruder, target), params.physics.container_depth_cm),
                 truth / "models" / f"{target}_{label}.csv",
             )
-        work = partial(synthesize_run, params=params, raw_dir=raw, truth_dir=truth)
-        rows = map_runs(work, runs, workers=params.synthesize.workers, desc="synthesize")
+        extents = map_runs(partial(extent, params=params), runs, workers=workers, desc="frame")
+        framings = plan_framings(params, extents, runs)
+        first = {run.framing: run for run in reversed(runs)}
+        stills = [
+            synthesize_still(run, params, framings[key], raw) for key, run in sorted(first.items())
+        ]
+        work = partial(
+            synthesize_run, params=params, framings=framings, raw_dir=raw, truth_dir=truth
+        )
+        rows = map_runs(work, runs, workers=workers, desc="synthesize")
         summary = pd.DataFrame(rows)
-        contact = dict(zip(summary["run"], summary["marker_row_at_impact_px"], strict=True))
-        write_csv(runs_table(runs, params, contact), raw / "runs.csv")
+        write_csv(runs_table(runs, params), raw / "runs.csv")
         write_csv(summary, truth / "runs.csv")
+        write_csv(pd.DataFrame(stills), truth / "contact.csv")
     return summary

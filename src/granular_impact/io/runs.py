@@ -19,8 +19,6 @@ from granular_impact.io.tables import read_table
 #: Numeric columns that must be > 0, and those that must be >= 0.
 POSITIVE = ("cm_per_px", "mass_kg", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
 NON_NEGATIVE = ("slope",)
-#: Numeric columns that may be left empty.
-OPTIONAL = ("contact_row_px",)
 #: Run ids name output files: no separators, no leading dot.
 _RUN_ID = re.compile(r"[A-Za-z0-9_+-][A-Za-z0-9_.+-]*")
 
@@ -38,7 +36,7 @@ def read_runs(path: str | Path, columns: Sequence[str]) -> pd.DataFrame:
         ``runs.csv``: one row per drop (the README lists its columns).
     columns
         The columns the caller reads besides ``run``; those with a sign rule (``cm_per_px`` > 0,
-        ``slope`` >= 0, ...) are checked, and ``contact_row_px`` wherever it is filled.
+        ``slope`` >= 0, ...) are checked.
 
     Returns
     -------
@@ -57,9 +55,6 @@ def read_runs(path: str | Path, columns: Sequence[str]) -> pd.DataFrame:
     for column in columns:
         if column in POSITIVE or column in NON_NEGATIVE:
             _check_numbers(path, runs, column, ">" if column in POSITIVE else ">=")
-    for column in OPTIONAL:
-        if column in runs.columns:
-            _check_numbers(path, runs[runs[column].notna()], column, "finite")
     return runs
 
 

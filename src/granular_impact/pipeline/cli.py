@@ -51,13 +51,18 @@ def _synthesize(args: argparse.Namespace) -> None:
 
 
 def _track(args: argparse.Namespace) -> None:
-    from granular_impact.analysis.tracking import Roi, track_video
+    from granular_impact.analysis.tracking import Roi, lock_and_track
     from granular_impact.io.outputs import write_csv
 
     roi = Roi.parse(args.roi) if args.roi else None
     settings = TrackerConfig(lost_correlation=args.lost_correlation)
-    track = track_video(args.video, args.cm_per_px, roi=roi, settings=settings)
+    tracked = lock_and_track(args.video, args.cm_per_px, roi=roi, settings=settings)
+    track = tracked.track
     write_csv(track, args.output)
+    if args.preview:
+        from granular_impact.analysis.preview import save_preview
+
+        save_preview(args.preview, args.video, track, tracked.window, tracked.columns)
     counts = track["quality"].value_counts().to_dict()
     print(f"{args.video}: {len(track)} frames -> {args.output} ({counts})")
 
@@ -143,6 +148,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="match below this flags the frame as lost (default: %(default)s)",
     )
     track.add_argument("-o", "--output", required=True, help="output CSV")
+    track.add_argument(
+        "--preview",
+        metavar="PNG",
+        help="also draw the first frame with the locked marker window, and the track",
+    )
     track.set_defaults(func=_track)
 
     kin = commands.add_parser(

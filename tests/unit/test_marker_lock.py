@@ -1,0 +1,126 @@
+"""The tracker locks onto what moves, in the scenes a lab films, and refuses what it cannot tell.
+
+Scenes come from the virtual camera with one effect turned up at a time (its params key), and
+from a real Photron recording of a falling ball above a static surface.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from granular_impact import params
+from granular_impact.analysis.config import TrackerConfig
+from granular_impact.analysis.tracking import TrackingError, lock_and_track, measure_still
+from granular_impact.experiment import synthesis
+from granular_impact.experiment.campaign import plan
+from granular_impact.io import photron
+from tests.helpers import ROOT, run_cli, write_params
+from tests.unit.test_tracking import accuracy_report
+
+BALL = ROOT / "tests" / "data" / "photron-samples" / "ball_12bit.cihx"
+QUIET = {"ejecta_count": 0, "shake_px": 0.0}
+
+
+def film(tmp_path: Path, run_id: str, scene: dict, camera: dict | None = None) -> tuple:
+    """One run of the small campaign filmed with some scene and camera keys replaced: its raw
+    and truth folders and the params used."""
+    path = write_params(
+        tmp_path / "params.yaml",
+        synthesize={"campaign": "small"},
+        scene=scene,
+        camera=camera or {},
+    )
+    cfg = params.load(path)
+    run = next(r for r in plan(cfg) if r.run_id == run_id)
+    framings = synthesis.plan_framings(cfg, [synthesis.extent(run, cfg)], [run])
+    raw, truth = tmp_path / "raw", tmp_path / "truth"
+    row = synthesis.synthesize_run(run, cfg, framings, raw, truth)
+    pd.DataFrame([row]).to_csv(truth / "runs.csv", index=False)
+    synthesis.synthesize_still(run, cfg, framings[run.framing], raw)
+    return raw / run.video_path, raw / run.contact_path, raw, truth, cfg
+
+
+@pytest.mark.parametrize(
+    ("run_id", "scene", "camera"),
+    [
+        # Static bed surface and container rim (stronger edges than the band), nothing else.
+        ("sand_s0_w3.8_h90_1", QUIET, {"flicker_rel": 0.0, "hot_pixels": 0, "vignetting": 0.0}),
+        ("sand_s1_w3.8_h16_1", QUIET, {"flicker_rel": 0.15}),  # lamps flickering by 15 %
+        ("sand_s0_w3.8_h90_1", {"ejecta_count": 0, "shake_px": 1.5}, {}),  # the camera rings
+        ("sand_s2.1_w3.8_h90_1", QUIET, {"hot_pixels": 8, "prnu_rel": 0.02}),  # a worse sensor
+        ("couscous_s0_w3.8_h90_1", {"ejecta_count": 40}, {}),  # a cloud of 5-px grains
+    ],
+    ids=["bed-and-rim", "flicker", "shake", "defects", "ejecta"],
+)
+def test_each_scene_within_one_and_a_half_cramer_rao(
+    tmp_path: Path, run_id: str, scene: dict, camera: dict
+) -> None:
+    video, _, raw, truth, cfg = film(tmp_path, run_id, scene, camera)
+    tracked = lock_and_track(video, cfg.camera.cm_per_px)
+    r = accuracy_report(raw, truth, cfg, run_id, tracked.track, tracked.columns)
+    summary = ", ".join(f"{k} {v:.4f}" for k, v in r.items())
+    assert r["rms"] <= 1.5 * r["crb"], summary
+    # Ejecta crossing the band are flagged, not mis-located (worst kept error seen: 0.06 px).
+    assert r["worst"] < 0.1, summary
+    assert r["kept"] > (0.8 if scene.get("ejecta_count") else 0.99), summary
+
+
+def test_contact_still_measured_with_the_runs_template(tmp_path: Path) -> None:
+    video, still, _, truth, cfg = film(tmp_path, "sand_s1_w3.8_h90_1", {})
+    tracked = lock_and_track(video, cfg.camera.cm_per_px)
+    row = measure_still(still, tracked, TrackerConfig())
+    run = pd.read_csv(truth / "runs.csv").iloc[0]
+    # The still's own truth: its band sits at the run's contact row moved by the still's bed
+    # level; measured against the run's, the bed-level scatter between drops shows.
+    level = cfg.scatter.surface_cm / cfg.camera.cm_per_px
+    assert abs(row - run["marker_row_at_impact_px"]) < 5 * level
+    with pytest.raises(TrackingError, match="nothing in view moves.*--roi"):
+        lock_and_track(still, cfg.camera.cm_per_px)
+
+
+def test_a_still_is_refused_even_in_a_chosen_region(tmp_path: Path) -> None:
+    _, still, _, _, cfg = film(tmp_path, "sand_s0_w3.8_h16_1", QUIET)
+    header = photron.read_header(still)
+    from granular_impact.analysis.tracking import Roi
+
+    with pytest.raises(TrackingError, match="does not move"):
+        lock_and_track(still, cfg.camera.cm_per_px, roi=Roi(0, 60, 0, header.width))
+
+
+def test_two_objects_moving_side_by_side_are_refused(tmp_path: Path, small_campaign) -> None:
+    videos = small_campaign["raw"] / "videos"
+    a = photron.Video(videos / "sand_s0_w3.8_h16_1.cih")
+    b = photron.Video(videos / "sand_s0_w3.8_h90_1.cih")
+    n = min(len(a), len(b))
+    rows = min(a.header.height, b.header.height)
+    both = np.concatenate(
+        [a.read(frames=slice(0, n))[:, :rows], b.read(frames=slice(0, n))[:, :rows]], axis=2
+    )
+    out = tmp_path / "two.cih"
+    photron.write_video(out, [both], color_bit=12, frame_rate=30000.0, shutter_s=2e-5)
+    with pytest.raises(TrackingError, match=r"two.cih: 2 objects move in separate columns.*--roi"):
+        lock_and_track(out, 0.04)
+
+
+def test_real_ball_recording_without_a_region() -> None:
+    """FASTCAM Nova, 30 000 frames/s: a ball falls above a static surface (row 332)."""
+    track = lock_and_track(BALL, 1.0).track
+    assert (track["quality"] == "ok").all()
+    frames, rows = track["frame"].to_numpy(), track["z_px"].to_numpy()
+    fit = np.polyfit(frames, rows, 2)
+    velocity = np.polyval(np.polyder(fit), frames.mean())
+    residual = float(np.sqrt(np.mean((rows - np.polyval(fit, frames)) ** 2)))
+    assert 2.60 <= velocity <= 2.67, velocity  # achieved 2.642
+    assert residual <= 0.03, residual  # achieved 0.0057
+
+
+def test_command_line_preview(tmp_path: Path) -> None:
+    out, png = tmp_path / "ball.csv", tmp_path / "ball.png"
+    done = run_cli("track", BALL, "--cm-per-px", 0.01, "-o", out, "--preview", png)
+    assert done.returncode == 0, done.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(pd.read_csv(out)) == 15
