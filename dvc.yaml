@@ -222,9 +222,43 @@ stages:
       - drag
       - tracking.method
     outs:
-      - reports/numerics
+      - paper/figures/numerics
     metrics:
       - metrics/numerics.json:
+          cache: false
+  virtual_settings:
+    cmd: >-
+      mkdir -p reports/notebooks metrics &&
+      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
+      notebooks/virtual_settings.ipynb reports/notebooks/virtual_settings.ipynb
+    deps:
+      - notebooks/virtual_settings.ipynb
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/experiment/settings.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/params.py
+      - src/granular_impact/schema.py
+    params:
+      - targets
+      - physics.drag_coefficient
+      - physics.tip_coefficient
+      - physics.static_coefficient
+      - physics.fluctuation_amplitude
+      - physics.correlation_grains
+      - physics.container_depth_cm
+      - scatter.packing_rel
+      - scatter.tilt_deg
+      - camera.bit_depth
+      - accelerometer.full_scale_g
+      - accelerometer.bandwidth_hz
+      - accelerometer.sample_rate_hz
+      - collapse.shape_target
+      - collapse.shape_width_cm
+    metrics:
+      - metrics/virtual_experiment.json:
           cache: false
   figure_1:
     cmd: >-
@@ -479,24 +513,13 @@ stages:
       - notebooks/manuscript.ipynb
       - paper/main.tex
       - paper/references.bib
-      - paper/figures/fig1.pdf
-      - paper/figures/fig2.pdf
-      - paper/figures/fig3.pdf
-      - paper/figures/fig4.pdf
-      - paper/figures/fig5.pdf
-      - paper/figures/fig6.pdf
-      - paper/figures/fig7.pdf
-      - paper/figures/fig8.pdf
-      - paper/figures/fig9.pdf
+      - paper/figures
       - data/raw/runs.csv
       - data/kinematics/summary.csv
       - data/drag/summary.csv
       - data/collapse/fits.csv
       - data/collapse/tip.csv
-      - metrics/collapse.json
-      - metrics/validation.json
-      - metrics/numerics.json
-      - reports/numerics
+      - metrics
       - src/granular_impact/analysis/config.py
       - src/granular_impact/checks/config.py
       - src/granular_impact/experiment/config.py
@@ -507,18 +530,8 @@ stages:
       - src/granular_impact/params.py
       - src/granular_impact/schema.py
     params:
-      - targets
-      - camera.bit_depth
-      - physics.container_depth_cm
+      - manuscript.validation
       - collapse.shape_target
-      - collapse.shape_width_cm
-      - physics.drag_coefficient
-      - physics.tip_coefficient
-      - physics.static_coefficient
-      - physics.fluctuation_amplitude
-      - physics.correlation_grains
-      - scatter.packing_rel
-      - scatter.tilt_deg
       - smoothing.width_fraction
       - smoothing.stop_fit_s
       - drag
@@ -526,9 +539,6 @@ stages:
       - collapse.min_energy_ratio
       - collapse.density_slope
       - collapse.density_width_cm
-      - accelerometer.full_scale_g
-      - accelerometer.bandwidth_hz
-      - accelerometer.sample_rate_hz
     outs:
       - paper/values.tex
       - paper/provenance.tex

@@ -169,6 +169,9 @@ figures:
   pairs_slope: 0.0
   pairs_width_cm: 3.8
 
+manuscript:
+  validation: true          # the virtual experiment's settings and validation appendix; false in lab mode
+
 numerics:
   # Work-precision of the forward model (cost: force-law evaluations; the default of `physics`
   # must be on this grid: atol_m = rtol * 1e-4)

@@ -36,7 +36,7 @@ from granular_impact.experiment.config import (
     SynthesizeConfig,
     TargetConfig,
 )
-from granular_impact.manuscript.config import FiguresConfig
+from granular_impact.manuscript.config import FiguresConfig, ManuscriptConfig
 from granular_impact.schema import bounded
 
 DEFAULT_PATH = Path("params.yaml")
@@ -81,6 +81,7 @@ class Params:
     drag: DragConfig
     collapse: CollapseConfig
     figures: FiguresConfig
+    manuscript: ManuscriptConfig
     numerics: NumericsConfig
 
     def campaign(self) -> dict[str, SeriesConfig]:

@@ -1,5 +1,12 @@
 """``values.tex``: every number the text quotes, as macros (``\\NRuns`` ...), computed from the
-stage outputs and metrics, so no number is typed by hand."""
+stage outputs and metrics, so no number is typed by hand.
+
+The analysis' numbers come from runs.csv, the stage outputs and ``metrics/collapse.json`` in
+both modes. The virtual experiment's settings and checks (``metrics/virtual_experiment.json``,
+``validation.json``, ``numerics.json``) are added when ``manuscript.validation`` is true, and
+values.tex then sets ``\\virtualtrue``, which puts in the text the sentences that quote them and
+the validation appendix.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +20,9 @@ import pandas as pd
 from granular_impact import params
 from granular_impact.io.outputs import atomic_path
 from granular_impact.manuscript.build import ManuscriptError
+
+#: The virtual experiment's metrics: all present in virtual mode, none in lab mode.
+VIRTUAL_METRICS = ("virtual_experiment", "validation", "numerics")
 
 
 def _number(value: float | None, digits: int) -> str:
@@ -29,7 +39,7 @@ def _list(values: list[float]) -> str:
 
 
 def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
-    """What was dropped, into what, and how it was filmed."""
+    """What was dropped, into what and how it was filmed (runs.csv), and the analysis settings."""
     both = runs.merge(summary, on="run")
     return {
         "NRuns": str(len(runs)),
@@ -49,15 +59,6 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
         "CmPerPx": f"{runs['cm_per_px'].iloc[0]:g}",
         "ShutterUs": f"{1e6 * runs['shutter_s'].iloc[0]:g}",
         "FrameUs": _number(1e6 / runs["frame_rate_hz"].iloc[0], 1),
-        "BitDepth": str(config.camera.bit_depth),
-        "ContainerDepthCm": f"{config.physics.container_depth_cm:g}",
-        "DragCoefficient": f"{config.physics.drag_coefficient:g}",
-        "TipCoefficient": f"{config.physics.tip_coefficient:g}",
-        "StaticCoefficient": f"{config.physics.static_coefficient:g}",
-        "FluctuationPct": f"{100 * config.physics.fluctuation_amplitude:g}",
-        "CorrelationGrains": f"{config.physics.correlation_grains:g}",
-        "PackingPct": f"{100 * config.scatter.packing_rel:g}",
-        "TiltDeg": f"{config.scatter.tilt_deg:g}",
         "SmoothingPct": f"{100 * config.smoothing.width_fraction:g}",
         "StopFitMs": f"{1000 * config.smoothing.stop_fit_s:g}",
         "KpCutoff": f"{config.drag.kp_cutoff:g}",
@@ -67,35 +68,126 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
         "DzCm": f"{config.drag.dz_cm:g}",
         "PlateauEnergy": f"{config.collapse.plateau_energy_j:g}",
         "MinEnergyRatio": f"{config.collapse.min_energy_ratio:g}",
-        "AccelRangeG": f"{config.accelerometer.full_scale_g:g}",
-        "AccelBandwidthHz": f"{config.accelerometer.bandwidth_hz:g}",
-        "AccelRateHz": f"{config.accelerometer.sample_rate_hz:g}",
     }
 
 
-def target_values(config) -> dict[str, str]:
-    """Grain density (g/cm^3) and diameter (mm) of each target, e.g. ``\\RhoSand``."""
+def target_values(runs: pd.DataFrame) -> dict[str, str]:
+    """Grain density (g/cm^3) and diameter (mm) of each target of runs.csv, e.g. ``\\RhoSand``."""
     out = {}
-    for name, target in config.targets.items():
-        label = name.capitalize()
-        out[f"Rho{label}"] = f"{target.grain_density_g_cm3:g}"
-        out[f"Grain{label}Mm"] = f"{target.grain_diameter_mm:g}"
+    for name, target in runs.groupby("target"):
+        label = str(name).capitalize()
+        out[f"Rho{label}"] = f"{target['grain_density_g_cm3'].iloc[0]:g}"
+        out[f"Grain{label}Mm"] = f"{target['grain_diameter_mm'].iloc[0]:g}"
     return out
 
 
-def drag_values(drag_summary: pd.DataFrame, validation: dict) -> dict[str, str]:
-    """How many pairs, and how well int h dz came back."""
+def drag_values(drag_summary: pd.DataFrame) -> dict[str, str]:
+    """How many groups had pairs, and how many pairs were used and dropped."""
     used = drag_summary[drag_summary["pairs_used"] > 0]
+    return {
+        "NDragGroups": str(len(used)),
+        "PairsUsed": str(int(used["pairs_used"].sum())),
+        "PairsDropped": str(int(used["pairs_dropped_ill_conditioned"].sum())),
+        "NoPairGroups": str(int((drag_summary["pairs_used"] == 0).sum())),
+    }
+
+
+def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
+    """Collapse spreads of the recovered curves, and the fits of eqs. 3 and 4."""
+    shape, width, rho = collapse["shape_1_plus_s2"], collapse["width_w2"], collapse["density_rho"]
+    stops = collapse["density_stops"]
+    out = {
+        "ShapeSpreadRaw": _percent(shape["spread_unscaled"]),
+        "ShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
+        "ShapeSpreadTip": _percent(shape["spread_with_tip"]),
+        "ShapeHSpreadRaw": _percent(shape["h_spread_unscaled"]),
+        "ShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
+        "ShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
+        "ShapeRangeLo": _number(shape["range_cm"][0], 1),
+        "ShapeRangeHi": _number(shape["range_cm"][1], 1),
+        "WidthSpreadRaw": _percent(width["spread_unscaled"]),
+        "WidthSpreadScaled": _percent(width["spread_scaled"]),
+        "DensitySpreadRaw": _percent(rho["spread_unscaled"]),
+        "DensitySpreadScaled": _percent(rho["spread_scaled"]),
+        "ZstopSpreadRaw": _percent(stops["z_stop"]["spread_unscaled"]),
+        "ZstopSpreadRho": _percent(stops["z_stop"]["spread_rho"]),
+        "TstopSpreadRaw": _percent(stops["t_stop_plateau"]["spread_unscaled"]),
+        "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
+    }
+    fitted = fits[fits["eq3_b_kg_m"].notna()]
+    out["NFitGroups"] = str(len(fitted))
+    out["EqFourPinned"] = str(int(fitted["eq4_at_bound"].astype(bool).sum()))
+    flat = fitted[fitted["group"].str.match(r"sand_s0_w")]
+    # A campaign without that fit (too few energies) prints dashes rather than failing the text.
+    row = flat.iloc[0] if not flat.empty else pd.Series(dtype=float)
+    out |= {
+        "EqThreeB": _number(row.get("eq3_b_kg_m", np.nan), 1),
+        "EqThreeBErr": _number(row.get("eq3_b_err", np.nan), 1),
+        "EqThreeF": _number(row.get("eq3_f_N", np.nan), 2),
+        "EqThreeFErr": _number(row.get("eq3_f_err", np.nan), 2),
+        "EqThreeRmsPct": _percent(row.get("eq3_rms_rel", np.nan), 1),
+        "EqFourRmsPct": _percent(row.get("eq4_rms_rel", np.nan), 1),
+    }
+    return out
+
+
+def flat_drag_values(tips: pd.DataFrame, config) -> dict[str, str]:
+    """h of the flat intruder in the shape family's target, the slope of its int h dz (kg/m)."""
+    flat = tips[np.isclose(tips["slope"], 0.0)]
+    label = config.collapse.shape_target.capitalize()
+    value = _number(float(flat["h_plateau_kg_m"].iloc[0]), 2) if not flat.empty else "--"
+    return {f"HPlateauFlat{label}": value}
+
+
+def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
+    """Mean t_stop above the plateau energy of the flat intruder, per target (ms)."""
+    both = runs.merge(summary, on="run")
+    flat = both[
+        np.isclose(both["slope"], config.collapse.density_slope)
+        & np.isclose(both["width_cm"], config.collapse.density_width_cm)
+        & both["stopped"]
+        & (both["K_i_J"] > config.collapse.plateau_energy_j)
+    ]
+    return {
+        f"TstopPlateau{target.capitalize()}Ms": _number(
+            1000 * flat.loc[flat["target"] == target, "t_stop_s"].mean(), 1
+        )
+        for target in runs["target"].unique()
+    }
+
+
+def settings_values(settings: dict) -> dict[str, str]:
+    """The virtual experiment's force law, scatter, camera and accelerometer settings, and the
+    mean h its model gives the flat intruder (e.g. ``\\TrueHFlatSand``, kg/m)."""
+    physics, scatter = settings["physics"], settings["scatter"]
+    accelerometer = settings["accelerometer"]
+    return {
+        "BitDepth": str(settings["camera"]["bit_depth"]),
+        "ContainerDepthCm": f"{physics['container_depth_cm']:g}",
+        "DragCoefficient": f"{physics['drag_coefficient']:g}",
+        "TipCoefficient": f"{physics['tip_coefficient']:g}",
+        "StaticCoefficient": f"{physics['static_coefficient']:g}",
+        "FluctuationPct": f"{100 * physics['fluctuation_amplitude']:g}",
+        "CorrelationGrains": f"{physics['correlation_grains']:g}",
+        "PackingPct": f"{100 * scatter['packing_rel']:g}",
+        "TiltDeg": f"{scatter['tilt_deg']:g}",
+        "AccelRangeG": f"{accelerometer['full_scale_g']:g}",
+        "AccelBandwidthHz": f"{accelerometer['bandwidth_hz']:g}",
+        "AccelRateHz": f"{accelerometer['sample_rate_hz']:g}",
+    } | {
+        f"TrueHFlat{target.capitalize()}": _number(h, 2)
+        for target, h in settings["flat_h_kg_m"].items()
+    }
+
+
+def drag_error_values(validation: dict) -> dict[str, str]:
+    """How well int h dz came back: its median errors and the coverage of its 2-sigma band."""
     groups = validation["drag"]
     coverage = {g: d["coverage_2_sigma"] for g, d in groups.items() if d["banded_points"]}
     errors = [abs(d["median_rel_error"] or np.nan) for d in groups.values()] or [np.nan]
     # A campaign of two-drop groups has no error band anywhere: its coverage is not defined.
     worst = min(coverage, key=coverage.get) if coverage else None
     return {
-        "NDragGroups": str(len(used)),
-        "PairsUsed": str(int(used["pairs_used"].sum())),
-        "PairsDropped": str(int(used["pairs_dropped_ill_conditioned"].sum())),
-        "NoPairGroups": str(int((drag_summary["pairs_used"] == 0).sum())),
         "CoverageAll": _percent(validation["drag_coverage_2_sigma_all_groups"]),
         "CoverageMin": _percent(coverage[worst]) if worst else "--",
         "CoverageMinGroup": worst.replace("_", " ") if worst else "none",
@@ -125,81 +217,17 @@ def validation_values(validation: dict) -> dict[str, str]:
     }
 
 
-def collapse_values(collapse: dict, validation: dict, fits: pd.DataFrame) -> dict[str, str]:
-    """Collapse spreads (recovered, and the same number on the true model) and the fits."""
-    shape, width, rho = collapse["shape_1_plus_s2"], collapse["width_w2"], collapse["density_rho"]
+def true_collapse_values(validation: dict) -> dict[str, str]:
+    """The collapse spreads of the true model over the ranges of the recovered curves."""
     true = validation["collapse"]
-    stops = collapse["density_stops"]
-    out = {
-        "ShapeSpreadRaw": _percent(shape["spread_unscaled"]),
-        "ShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
-        "ShapeSpreadTip": _percent(shape["spread_with_tip"]),
-        "ShapeHSpreadRaw": _percent(shape["h_spread_unscaled"]),
-        "ShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
-        "ShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
-        "TrueShapeHSpreadScaled": _percent(true["shape_1_plus_s2"]["true"]["h_spread_1_plus_s2"]),
-        "TrueShapeHSpreadTip": _percent(true["shape_1_plus_s2"]["true"]["h_spread_with_tip"]),
-        "TrueShapeSpreadScaled": _percent(true["shape_1_plus_s2"]["true"]["spread_1_plus_s2"]),
-        "TrueShapeSpreadTip": _percent(true["shape_1_plus_s2"]["true"]["spread_with_tip"]),
-        "ShapeRangeLo": _number(shape["range_cm"][0], 1),
-        "ShapeRangeHi": _number(shape["range_cm"][1], 1),
-        "WidthSpreadRaw": _percent(width["spread_unscaled"]),
-        "WidthSpreadScaled": _percent(width["spread_scaled"]),
+    shape = true["shape_1_plus_s2"]["true"]
+    return {
+        "TrueShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
+        "TrueShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
+        "TrueShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
+        "TrueShapeSpreadTip": _percent(shape["spread_with_tip"]),
         "TrueWidthSpreadScaled": _percent(true["width_w2"]["true"]["spread_scaled"]),
-        "DensitySpreadRaw": _percent(rho["spread_unscaled"]),
-        "DensitySpreadScaled": _percent(rho["spread_scaled"]),
         "TrueDensitySpreadScaled": _percent(true["density_rho"]["true"]["spread_scaled"]),
-        "ZstopSpreadRaw": _percent(stops["z_stop"]["spread_unscaled"]),
-        "ZstopSpreadRho": _percent(stops["z_stop"]["spread_rho"]),
-        "TstopSpreadRaw": _percent(stops["t_stop_plateau"]["spread_unscaled"]),
-        "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
-    }
-    fitted = fits[fits["eq3_b_kg_m"].notna()]
-    out["NFitGroups"] = str(len(fitted))
-    out["EqFourPinned"] = str(int(fitted["eq4_at_bound"].astype(bool).sum()))
-    flat = fitted[fitted["group"].str.match(r"sand_s0_w")]
-    # A campaign without that fit (too few energies) prints dashes rather than failing the text.
-    row = flat.iloc[0] if not flat.empty else pd.Series(dtype=float)
-    out |= {
-        "EqThreeB": _number(row.get("eq3_b_kg_m", np.nan), 1),
-        "EqThreeBErr": _number(row.get("eq3_b_err", np.nan), 1),
-        "EqThreeF": _number(row.get("eq3_f_N", np.nan), 2),
-        "EqThreeFErr": _number(row.get("eq3_f_err", np.nan), 2),
-        "EqThreeRmsPct": _percent(row.get("eq3_rms_rel", np.nan), 1),
-        "EqFourRmsPct": _percent(row.get("eq4_rms_rel", np.nan), 1),
-    }
-    return out
-
-
-def flat_drag_values(tips: pd.DataFrame, config) -> dict[str, str]:
-    """h of the flat intruder in the shape family's target: recovered (slope of int h dz) and the
-    model's C rho_g w^2 it was built with (kg/m)."""
-    flat = tips[np.isclose(tips["slope"], 0.0)]
-    rho = 1000.0 * config.targets[config.collapse.shape_target].grain_density_g_cm3
-    width = config.collapse.shape_width_cm / 100.0
-    label = config.collapse.shape_target.capitalize()
-    return {
-        f"HPlateauFlat{label}": _number(float(flat["h_plateau_kg_m"].iloc[0]), 2)
-        if not flat.empty
-        else "--",
-        f"TrueHFlat{label}": _number(config.physics.drag_coefficient * rho * width**2, 2),
-    }
-
-
-def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
-    """Mean t_stop above the plateau energy of the flat intruder, per target (ms)."""
-    both = runs.merge(summary, on="run")
-    flat = both[
-        np.isclose(both["slope"], config.collapse.density_slope)
-        & np.isclose(both["width_cm"], config.collapse.density_width_cm)
-        & both["stopped"]
-        & (both["K_i_J"] > config.collapse.plateau_energy_j)
-    ]
-    return {
-        f"TstopPlateau{target.capitalize()}Ms": _number(
-            1000 * flat.loc[flat["target"] == target, "t_stop_s"].mean(), 1
-        )
-        for target in config.targets
     }
 
 
@@ -251,44 +279,69 @@ def numerics_values(numerics: dict) -> dict[str, str]:
     }
 
 
-def write_values(values: dict[str, str], path: str | Path) -> None:
-    """One ``\\newcommand`` per value, sorted by name."""
+def write_values(values: dict[str, str], path: str | Path, virtual: bool) -> None:
+    """The mode switch (``\\virtualtrue`` or ``\\virtualfalse``), then one ``\\newcommand`` per
+    value, sorted by name."""
     for name in values:
         if not re.fullmatch(r"[A-Za-z]+", name):
             raise ManuscriptError(f"{path}: macro name {name!r} must be letters only")
-    lines = ["% Generated by granular_impact.manuscript: every number the text quotes."]
+    lines = [
+        "% Generated by granular_impact.manuscript: every number the text quotes.",
+        "\\virtualtrue" if virtual else "\\virtualfalse",
+    ]
     lines += [f"\\newcommand{{\\{k}}}{{{values[k]}}}" for k in sorted(values)]
     with atomic_path(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
 
 
+def virtual_metrics(metrics_dir: str | Path, validation: bool) -> dict[str, dict]:
+    """The virtual experiment's metrics by name if ``validation``, else none; either way checked
+    against what ``metrics_dir`` holds, so that a missing check or a stale one stops the build."""
+    paths = {name: Path(metrics_dir) / f"{name}.json" for name in VIRTUAL_METRICS}
+    present = [str(path) for path in paths.values() if path.exists()]
+    missing = [str(path) for path in paths.values() if not path.exists()]
+    if validation and missing:
+        raise ManuscriptError(
+            f"manuscript.validation is true but {', '.join(missing)} is missing: build the "
+            "virtual experiment's stages, or set manuscript.validation: false (lab mode)"
+        )
+    if not validation and present:
+        raise ManuscriptError(
+            f"manuscript.validation is false (lab mode) but {', '.join(present)} is there: the "
+            "virtual experiment's numbers must not reach a lab's paper; delete it "
+            "(scripts/lab-mode.sh does)"
+        )
+    return {name: json.loads(path.read_text()) for name, path in paths.items() if validation}
+
+
 def collect_values(
-    params_path: str | Path,
+    config: params.Params,
     raw_dir: str | Path,
     kin_dir: str | Path,
     drag_dir: str | Path,
     collapse_dir: str | Path,
     metrics_dir: str | Path,
 ) -> dict[str, str]:
-    """Every macro of values.tex from the stage outputs."""
-    config = params.load(params_path)
+    """Every macro of values.tex from the stage outputs; the virtual experiment's settings and
+    checks only when ``manuscript.validation`` is true."""
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     summary = pd.read_csv(Path(kin_dir) / "summary.csv")
-    metrics = {
-        name: json.loads((Path(metrics_dir) / f"{name}.json").read_text())
-        for name in ("collapse", "validation", "numerics")
-    }
-    return (
+    collapse = json.loads((Path(metrics_dir) / "collapse.json").read_text())
+    out = (
         campaign_values(runs, summary, config)
-        | target_values(config)
-        | drag_values(pd.read_csv(Path(drag_dir) / "summary.csv"), metrics["validation"])
-        | validation_values(metrics["validation"])
-        | collapse_values(
-            metrics["collapse"],
-            metrics["validation"],
-            pd.read_csv(Path(collapse_dir) / "fits.csv"),
-        )
+        | target_values(runs)
+        | drag_values(pd.read_csv(Path(drag_dir) / "summary.csv"))
+        | collapse_values(collapse, pd.read_csv(Path(collapse_dir) / "fits.csv"))
         | plateau_values(runs, summary, config)
         | flat_drag_values(pd.read_csv(Path(collapse_dir) / "tip.csv"), config)
-        | numerics_values(metrics["numerics"])
     )
+    virtual = virtual_metrics(metrics_dir, config.manuscript.validation)
+    if virtual:
+        out |= (
+            settings_values(virtual["virtual_experiment"])
+            | drag_error_values(virtual["validation"])
+            | validation_values(virtual["validation"])
+            | true_collapse_values(virtual["validation"])
+            | numerics_values(virtual["numerics"])
+        )
+    return out

@@ -1,0 +1,38 @@
+"""The virtual experiment's settings that the manuscript quotes, written by the
+``virtual_settings`` stage to ``metrics/virtual_experiment.json``.
+
+The manuscript stage lists no simulator key of params.yaml, so that a lab's build (which has no
+such keys to read) and the virtual build share one stage; the virtual build hands the text its
+settings through this file instead, beside the checks' metrics.
+"""
+
+from __future__ import annotations
+
+from granular_impact.params import Params
+
+_PHYSICS = (
+    "drag_coefficient",
+    "tip_coefficient",
+    "static_coefficient",
+    "fluctuation_amplitude",
+    "correlation_grains",
+    "container_depth_cm",
+)
+_SCATTER = ("packing_rel", "tilt_deg")
+_ACCELEROMETER = ("full_scale_g", "bandwidth_hz", "sample_rate_hz")
+
+
+def quoted_settings(config: Params) -> dict:
+    """The force law's constants, the scatter, the camera's bit depth, the accelerometer's range
+    and rates, and the mean h (kg/m) the model gives the flat intruder of the shape family."""
+    target = config.collapse.shape_target
+    rho_kg_m3 = 1000.0 * config.targets[target].grain_density_g_cm3
+    width_m = config.collapse.shape_width_cm / 100.0
+    return {
+        "physics": {key: getattr(config.physics, key) for key in _PHYSICS},
+        "scatter": {key: getattr(config.scatter, key) for key in _SCATTER},
+        "camera": {"bit_depth": config.camera.bit_depth},
+        "accelerometer": {key: getattr(config.accelerometer, key) for key in _ACCELEROMETER},
+        # The mean drag at s = 0, where the tip term vanishes: C rho_g w^2.
+        "flat_h_kg_m": {target: config.physics.drag_coefficient * rho_kg_m3 * width_m**2},
+    }
