@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Turn this repository into a lab's: the pipeline runs from data/raw alone. Removes the virtual
+# experiment's stages (synthesize, virtual_settings and the checks that read data/truth,
+# validation and numerics) from dvc.yaml and dvc.lock, deletes what they wrote apart from
+# data/raw, and sets manuscript.validation: false, so that the paper quotes only runs.csv and the
+# analysis. Then track the recordings (`dvc add data/raw`, or `dvc import` / `dvc pull` them) and
+# run `dvc repro`. Uses the dvc of .venv when there is one (scripts/bootstrap.sh builds it).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ -x .venv/bin/dvc ]; then PATH="$PWD/.venv/bin:$PATH"; fi
+dvc remove synthesize virtual_settings validation numerics
+rm -rf data/truth paper/figures/numerics
+rm -f metrics/virtual_experiment.json metrics/validation.json metrics/numerics.json
+# The only key named `validation` at this depth is manuscript.validation.
+sed -i 's/^\(  validation:\) true/\1 false/' params.yaml
+if ! grep -q '^  validation: false' params.yaml; then
+  echo "lab-mode: could not set manuscript.validation: false in params.yaml; set it by hand" >&2
+  exit 1
+fi
+echo "lab-mode: the virtual experiment is out; now dvc add data/raw (or dvc pull) and dvc repro" >&2
