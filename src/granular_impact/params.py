@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import reprlib
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,9 +38,15 @@ from granular_impact.experiment.config import (
     TargetConfig,
 )
 from granular_impact.manuscript.config import FiguresConfig
-from granular_impact.schema import bounded
+from granular_impact.schema import MAX_FRAMES, bounded
 
 DEFAULT_PATH = Path("params.yaml")
+#: params.yaml is a page of knobs (about 10 KB, 5 levels, 600 nodes). These limits are far above
+#: it and far below what hurts: an 8.7 KB alias bomb expands to billions of nodes, and a nest
+#: 100 000 deep exhausts the recursion of any tree walk.
+MAX_BYTES = 2**20
+MAX_DEPTH = 64
+MAX_NODES = 100_000
 
 
 class _Loader(yaml.SafeLoader):
@@ -91,18 +98,64 @@ class Params:
 def load(path: str | Path = DEFAULT_PATH) -> Params:
     """Read and validate a params file; raise ParamsError naming the key on any problem."""
     path = Path(path)
-    try:
-        raw = yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 - safe subclass
-    except FileNotFoundError:
-        raise ParamsError(f"{path}: no such params file") from None
-    except yaml.YAMLError as err:
-        raise ParamsError(f"{path}: not valid YAML: {err}") from None
+    raw = _read_yaml(path)
     try:
         params = _build(Params, raw, "")
         _check_references(params)
+        _check_record(params)
     except ParamsError as err:
         raise ParamsError(f"{path}: {err}") from None
     return params
+
+
+def _read_yaml(path: Path) -> Any:
+    """The YAML document at ``path``, its size, nesting and expanded size checked first."""
+    if not path.is_file():
+        raise ParamsError(f"{path}: no such params file")
+    if path.stat().st_size > MAX_BYTES:
+        raise ParamsError(f"{path}: larger than {MAX_BYTES} bytes, not a params file")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ParamsError(f"{path}: not UTF-8 text (byte {err.start}); save it as UTF-8") from None
+    try:
+        _check_shape(text)
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - safe subclass
+    except yaml.YAMLError as err:
+        raise ParamsError(f"{path}: not valid YAML: {' '.join(str(err).split())}") from None
+    except ValueError as err:  # e.g. an integer of more digits than Python converts
+        raise ParamsError(f"{path}: not usable YAML: {' '.join(str(err).split())}") from None
+
+
+def _check_shape(text: str) -> None:
+    """Refuse YAML nested deeper than MAX_DEPTH or of more than MAX_NODES nodes once its aliases
+    are expanded, from the parser's events alone (nothing is built, nothing recurses)."""
+    expanded: dict[str, int] = {}  # anchor -> nodes it stands for
+    open_nodes: list[tuple[str | None, int]] = []  # (anchor, nodes so far) of each open collection
+    total = 0
+    for event in yaml.parse(text, Loader=_Loader):
+        if isinstance(event, yaml.CollectionStartEvent):
+            open_nodes.append((event.anchor, 1))
+            if len(open_nodes) > MAX_DEPTH:
+                raise ParamsError(f"nested deeper than {MAX_DEPTH} levels")
+            total += 1
+            continue
+        if isinstance(event, yaml.CollectionEndEvent):
+            anchor, nodes = open_nodes.pop()
+        elif isinstance(event, yaml.ScalarEvent):
+            anchor, nodes = event.anchor, 1
+            total += 1
+        elif isinstance(event, yaml.AliasEvent):
+            anchor, nodes = None, expanded.get(event.anchor, 1)
+            total += nodes
+        else:
+            continue
+        if anchor is not None:
+            expanded[anchor] = nodes
+        if open_nodes:
+            open_nodes[-1] = (open_nodes[-1][0], open_nodes[-1][1] + nodes)
+        if total > MAX_NODES:
+            raise ParamsError(f"more than {MAX_NODES} values once its aliases are expanded")
 
 
 def check_number(value: float, key: str, section: type | None = None, name: str = "") -> float:
@@ -115,6 +168,17 @@ def check_number(value: float, key: str, section: type | None = None, name: str 
         meta = next(f.metadata for f in dataclasses.fields(section) if f.name == name)
         _check_bounds(meta, number, key)
     return number
+
+
+def _check_record(params: Params) -> None:
+    """A synthesised record must fit the frame bound a real camera's memory sets."""
+    cam = params.camera
+    frames = cam.frame_rate_hz * (cam.pretrigger_s + cam.max_record_after_impact_s)
+    if frames > MAX_FRAMES:
+        raise ParamsError(
+            f"camera.frame_rate_hz x (camera.pretrigger_s + camera.max_record_after_impact_s) = "
+            f"{frames:.3g} frames per record, more than the {MAX_FRAMES} a camera holds"
+        )
 
 
 def _check_references(params: Params) -> None:
@@ -143,19 +207,19 @@ def _build(tp: Any, value: Any, key: str) -> Any:
     if origin is dict:
         _, item_tp = typing.get_args(tp)
         if not isinstance(value, dict):
-            raise ParamsError(f"{key or 'top level'} must be a mapping, got {value!r}")
+            raise ParamsError(f"{key or 'top level'} must be a mapping, got {_shown(value)}")
         return {str(k): _build(item_tp, v, _join(key, str(k))) for k, v in value.items()}
     if origin is list:
         (item_tp,) = typing.get_args(tp)
         if not isinstance(value, list) or not value:
-            raise ParamsError(f"{key} must be a non-empty list, got {value!r}")
+            raise ParamsError(f"{key} must be a non-empty list, got {_shown(value)}")
         return [_build(item_tp, v, f"{key}[{i}]") for i, v in enumerate(value)]
     return _scalar(tp, value, key)
 
 
 def _build_dataclass(cls: Any, value: Any, key: str) -> Any:
     if not isinstance(value, dict):
-        raise ParamsError(f"{key or 'top level'} must be a mapping, got {value!r}")
+        raise ParamsError(f"{key or 'top level'} must be a mapping, got {_shown(value)}")
     fields = {f.name: f for f in dataclasses.fields(cls)}
     hints = typing.get_type_hints(cls)
     for name in value:
@@ -186,29 +250,34 @@ def _leaves(value: Any, key: str) -> list[tuple[Any, str]]:
 def _scalar(tp: Any, value: Any, key: str) -> Any:
     if tp is bool:
         if not isinstance(value, bool):
-            raise ParamsError(f"{key} must be true or false, got {value!r}")
+            raise ParamsError(f"{key} must be true or false, got {_shown(value)}")
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ParamsError(f"{key} must be an integer, got {value!r}")
+            raise ParamsError(f"{key} must be an integer, got {_shown(value)}")
         return value
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ParamsError(f"{key} must be a number, got {value!r}")
+            raise ParamsError(f"{key} must be a number, got {_shown(value)}")
         if value != value or value in (float("inf"), float("-inf")):
-            raise ParamsError(f"{key} must be finite, got {value!r}")
+            raise ParamsError(f"{key} must be finite, got {_shown(value)}")
         return float(value)
     if tp is str:
         if not isinstance(value, str):
-            raise ParamsError(f"{key} must be a string, got {value!r}")
+            raise ParamsError(f"{key} must be a string, got {_shown(value)}")
         return value
     raise TypeError(f"unsupported field type for {key}: {tp}")
+
+
+def _shown(value: Any) -> str:
+    """``value`` for a message: short, whatever its size."""
+    return reprlib.repr(value)
 
 
 def _check_bounds(meta: Any, value: Any, key: str) -> None:
     choices = meta.get("choices")
     if choices and value not in choices:
-        raise ParamsError(f"{key} = {value!r} is not allowed; choose one of {list(choices)}")
+        raise ParamsError(f"{key} = {_shown(value)} is not allowed; choose one of {list(choices)}")
     checks = [
         ("gt", lambda b: value > b, ">"),
         ("ge", lambda b: value >= b, ">="),

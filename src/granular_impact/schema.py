@@ -20,3 +20,12 @@ def bounded(default: Any = dataclasses.MISSING, **bounds: float) -> Any:
 def choice(*choices: Any) -> Any:
     """A field that must take one of ``choices``."""
     return field(metadata={"choices": choices})
+
+
+#: Frames in one record at most. A high-speed camera's memory holds it: 2 million frames is a
+#: FASTCAM SA-Z's 128 GB at 256 x 256 px (a drop needs tens of thousands); sizes derived from a
+#: frame count (a header's, a params value's) are checked against it before any allocation.
+MAX_FRAMES = 2_000_000
+#: Record rates (frames/s): Photron's slowest setting is 1, the fastest cameras (e.g. Shimadzu's
+#: HPV-X2) reach 10 million.
+MIN_FRAME_RATE, MAX_FRAME_RATE = 1.0, 1.0e7

@@ -25,8 +25,12 @@ from scipy.optimize import minimize_scalar
 from granular_impact.analysis.config import SmoothingConfig
 from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.io.runs import read_runs
-from granular_impact.io.tables import read_table
+from granular_impact.io.tables import check_numbers, read_table
 from granular_impact.pipeline.workers import map_runs
+from granular_impact.schema import MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
+
+#: Largest |z_cm| of a track: 100 m, far beyond any drop (at most 2 m) and bed (20 cm).
+MAX_TRACK_CM = 1.0e4
 
 
 class KinematicsError(ValueError):
@@ -46,6 +50,16 @@ class Events:
     @property
     def stopped(self) -> bool:
         return bool(np.isfinite(self.t_stop))
+
+
+def _check_moves(z: np.ndarray) -> None:
+    """Refuse a track whose travel is within its noise (a static edge, a stuck tracker)."""
+    noise = float(np.std(np.diff(z, 2))) / np.sqrt(6.0)  # a second difference triples the variance
+    if np.ptp(z) <= 20.0 * noise:
+        raise KinematicsError(
+            f"the marker does not move (travel {np.ptp(z) * 100:.3g} cm, noise "
+            f"{noise * 100:.3g} cm): no drop in the track"
+        )
 
 
 def sigma_frames(n_frames: int, width_fraction: float) -> float:
@@ -242,14 +256,22 @@ def find_events(
 def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
     """t (s), z (m) and the bridged-frame mask of a checked track CSV.
 
-    Frames without a position are bridged by linear interpolation only when allowed, and marked.
+    Frames without a position, and frames missing from the table (a step of t_s of several
+    frame intervals), are bridged by linear interpolation only when ``max_gap_frames`` allows,
+    and marked; steps that are not whole frames are refused.
     """
     path = Path(path)
     track = read_table(path, ("t_s", "z_cm", "quality"), KinematicsError, "track")
-    if len(track) < 10 or not np.all(np.diff(track["t_s"].to_numpy()) > 0):
+    t_read = check_numbers(path, track, "t_s", "finite", KinematicsError)
+    if len(track) < 10 or not np.all(np.diff(t_read) > 0):
         raise KinematicsError(f"{path}: t_s must increase over at least 10 frames")
-    z = pd.to_numeric(track["z_cm"], errors="coerce").to_numpy() / 100.0
-    bad = ~np.isfinite(z) | (track["quality"].to_numpy() != "ok")
+    t, rows = _frame_grid(path, t_read)
+    z_read = pd.to_numeric(track["z_cm"], errors="coerce").to_numpy() / 100.0
+    if np.any(np.abs(z_read[np.isfinite(z_read)]) > MAX_TRACK_CM / 100.0):
+        raise KinematicsError(f"{path}: z_cm beyond +-{MAX_TRACK_CM:g} cm: not a drop's track")
+    z, bad = np.full(t.size, np.nan), np.ones(t.size, dtype=bool)
+    z[rows] = z_read
+    bad[rows] = ~np.isfinite(z_read) | (track["quality"].to_numpy() != "ok")
     if bad.any():
         runs = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
         starts, stops = np.flatnonzero(runs == 1), np.flatnonzero(runs == -1)
@@ -261,9 +283,40 @@ def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
                 f"smoothing.max_gap_frames = {max_gap_frames} allows bridging gaps up to that "
                 f"length inside the record"
             )
-    t = track["t_s"].to_numpy(dtype=float)
     z[bad] = np.interp(t[bad], t[~bad], z[~bad])
     return t, z, bad
+
+
+def _frame_grid(path: Path, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The times of every frame of the record and the frame of each row of ``t``.
+
+    A camera's frames are evenly spaced: a step of several intervals means rows are missing
+    (their times are filled in), a step that is not a whole number of them is refused, and so
+    is an interval no camera records at (``schema.MIN_FRAME_RATE`` to ``MAX_FRAME_RATE``).
+    """
+    dt = float(np.median(np.diff(t)))
+    if not 1.0 / MAX_FRAME_RATE <= dt <= 1.0 / MIN_FRAME_RATE:
+        raise KinematicsError(
+            f"{path}: t_s steps by {dt:.3g} s, a frame rate of {1.0 / dt:.3g} frames/s, outside "
+            f"the {MIN_FRAME_RATE:g} to {MAX_FRAME_RATE:g} frames/s cameras record at"
+        )
+    steps = np.diff(t) / dt
+    whole = np.rint(steps)
+    uneven = np.abs(steps - whole) > 0.01
+    if uneven.any():
+        row = int(np.argmax(uneven))
+        raise KinematicsError(
+            f"{path}: t_s is not evenly spaced: rows {row + 1} and {row + 2} are "
+            f"{steps[row]:.3g} frame intervals ({dt:.3g} s) apart, not a whole number"
+        )
+    rows = np.concatenate([[0], np.cumsum(whole.astype(np.int64))])
+    if rows[-1] >= MAX_FRAMES or abs(t[0]) > MAX_FRAMES * dt:
+        raise KinematicsError(f"{path}: t_s spans more than the {MAX_FRAMES} frames of a record")
+    if rows[-1] == t.size - 1:
+        return t, rows
+    full = t[0] + np.arange(rows[-1] + 1) * dt
+    full[rows] = t
+    return full, rows
 
 
 def kinematics(
@@ -320,15 +373,33 @@ def track_kinematics(
     z_contact_cm: float | None,
     where: str | Path,
 ) -> tuple[pd.DataFrame, dict]:
-    """``kinematics`` of a track already read (t in s, z in m); errors name ``where``."""
+    """``kinematics`` of a track already read (t in s, z in m); errors name ``where``.
+
+    A track that does not move, that enters the bed upward, or whose kinematics are not finite
+    is refused: none is a drop, and each would otherwise give a plausible-looking number.
+    """
     dt = float(np.median(np.diff(t)))
     sigma = sigma_frames(t.size, config.width_fraction)
     try:
+        _check_moves(z)
         z_s, v, a = smooth_derivatives(z, dt, sigma)
         contact = None if z_contact_cm is None else z_contact_cm / 100.0
         events = find_events(
             t, z, v, sigma, config.fit_frames, g, onset_order(slope), contact, config.stop_fit_s
         )
+        if not events.v_impact > 0.0:
+            raise KinematicsError(
+                f"the marker moves upward at impact (v_i = {events.v_impact:.3g} m/s): z_cm must "
+                "grow downward"
+            )
+        finite = [
+            events.t_impact,
+            events.z_impact,
+            events.z_stop,
+            0.5 * mass_kg * events.v_impact**2,
+        ]
+        if not (np.all(np.isfinite(finite)) and np.isfinite(v).all() and np.isfinite(a).all()):
+            raise KinematicsError("the kinematics are not finite numbers: not a drop's track")
     except KinematicsError as err:
         raise KinematicsError(f"{where}: {err}") from None
     frame = pd.DataFrame(
@@ -401,7 +472,7 @@ def kinematics_campaign(
         )
         for run in runs.itertuples()
     ]
-    with staged_directory(out_dir) as out:
+    with staged_directory(out_dir, inputs=(raw_dir, tracks_dir)) as out:
         work = partial(_kinematics_run, config=config, g=g, tracks=tracks_dir, out=out)
         table = pd.DataFrame(map_runs(work, jobs, workers=config.workers, desc="kinematics"))
         write_csv(table, out / "summary.csv")

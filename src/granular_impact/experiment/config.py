@@ -68,7 +68,7 @@ class ScatterConfig:
 
 @dataclass(frozen=True)
 class CameraConfig:
-    frame_rate_hz: float = bounded(gt=0.0)
+    frame_rate_hz: float = bounded(gt=0.0, le=1.0e7)  # the fastest cameras reach 10 Mfps
     cm_per_px: float = bounded(gt=0.0)
     shutter_s: float = bounded(gt=0.0)
     bit_depth: int = choice(8, 12)

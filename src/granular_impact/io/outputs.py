@@ -1,18 +1,24 @@
-"""Writing outputs so that a reader never sees half of one.
+"""Writing outputs so that a reader never sees half of one, and no input is ever destroyed.
 
-Files are written under a temporary name and renamed into place; a stage's output directory is
-built beside its final name and swapped in only when complete. An interrupted stage therefore
-leaves either the previous complete output or nothing.
+Files are written under a fresh temporary name (``tempfile``, in the target's directory, so no
+planted file or symlink can be written through) and renamed into place; an output that is the
+same file as one of the inputs is refused first. A stage's output folder is built beside its
+final name and swapped in only when complete, and only over a folder the pipeline wrote itself
+(it carries ``MARKER``) while holding a lock that refuses a second writer. An interrupted stage
+therefore leaves either the previous complete output or nothing, and never replaces a folder of
+someone else's files.
 """
 
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import json
 import math
 import os
 import shutil
-from collections.abc import Iterator
+import tempfile
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,18 +28,58 @@ import pandas as pd
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+#: The file that marks a folder as written by the pipeline (it may then be replaced whole).
+MARKER = ".granular-impact-output"
+_MARKER_TEXT = "written by granular-impact: this folder is replaced whole when its stage runs\n"
+
+
+class OutputError(ValueError):
+    """An output that cannot be written without harming an input or a folder the pipeline does
+    not own; the message names the paths."""
+
+
+def check_outputs(outputs: Iterable[str | Path], inputs: Iterable[str | Path]) -> None:
+    """Refuse outputs that are the same file as an input or as each other, or a folder."""
+    inputs = [Path(p) for p in inputs]
+    seen: list[Path] = []
+    for output in map(Path, outputs):
+        if output.is_dir():
+            raise OutputError(f"{output}: is a folder, expected an output file name")
+        for other in (*inputs, *seen):
+            if _same_file(output, other):
+                raise OutputError(f"{output}: output would overwrite {other}")
+        seen.append(output)
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    if a.exists() and b.exists():
+        return os.path.samefile(a, b)
+    return a.resolve() == b.resolve()
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary sibling of ``path``; rename it to ``path`` if the block succeeds."""
+    """Yield a fresh temporary sibling of ``path``; rename it to ``path`` if the block succeeds."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.partial")
+    if path.is_dir():
+        raise OutputError(f"{path}: is a folder, expected an output file name")
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    tmp = Path(name)
     try:
         yield tmp
+        # mkstemp makes the file private (0600); an output gets the permissions of any new file.
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_csv(frame: pd.DataFrame, path: str | Path, float_format: str = "%.10g") -> None:
@@ -90,15 +136,74 @@ def write_pdf(fig: Figure, path: str | Path, metadata: dict, **savefig: object) 
 
 
 @contextlib.contextmanager
-def staged_directory(path: str | Path) -> Iterator[Path]:
-    """Yield an empty staging directory that replaces ``path`` when the block succeeds."""
+def staged_directory(path: str | Path, inputs: Iterable[str | Path] = ()) -> Iterator[Path]:
+    """Yield an empty staging folder that replaces ``path`` when the block succeeds.
+
+    Refused before any work: ``path`` overlapping an input folder (equal, inside or around it),
+    ``path`` a file or a non-empty folder without ``MARKER``, or another writer holding the
+    lock. Staging folders left by an interrupted writer (they carry the marker) are removed.
+    """
     path = Path(path)
-    stage = path.with_name(f".{path.name}.partial")
-    shutil.rmtree(stage, ignore_errors=True)
-    stage.mkdir(parents=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with _lock(path):
+        _check_folder(path, [Path(p) for p in inputs])
+        for stale in path.parent.glob(f".{path.name}.*.partial"):
+            if (stale / MARKER).is_file():
+                shutil.rmtree(stale)
+        stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
+        (stage / MARKER).write_text(_MARKER_TEXT)
+        try:
+            yield stage
+            _publish(stage, path)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
+
+
+def _check_folder(path: Path, inputs: list[Path]) -> None:
+    """Refuse an output folder that would replace an input or a folder the pipeline did not
+    write."""
+    target = path.resolve()
+    for folder in inputs:
+        source = folder.resolve()
+        if target == source or source.is_relative_to(target) or target.is_relative_to(source):
+            raise OutputError(f"{path}: output folder overlaps the input {folder}")
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{path}: is a file, expected an output folder")
+    if path.is_dir() and any(path.iterdir()) and not (path / MARKER).is_file():
+        raise OutputError(
+            f"{path}: not empty and not written by granular-impact (no {MARKER}); refusing to "
+            "replace it: remove it or choose another folder"
+        )
+
+
+@contextlib.contextmanager
+def _lock(path: Path) -> Iterator[None]:
+    """Hold ``.<name>.lock`` beside ``path``; refuse if another writer holds it."""
+    lock = path.with_name(f".{path.name}.lock")
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
     try:
-        yield stage
-        shutil.rmtree(path, ignore_errors=True)
-        os.replace(stage, path)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputError(f"{path}: another process is writing this folder") from None
+        # The holder before us may have removed the file after we opened it: then ours is stale.
+        if not lock.exists() or os.stat(lock).st_ino != os.fstat(fd).st_ino:
+            raise OutputError(f"{path}: another process is writing this folder")
+        try:
+            yield
+        finally:
+            lock.unlink(missing_ok=True)
     finally:
-        shutil.rmtree(stage, ignore_errors=True)
+        os.close(fd)
+
+
+def _publish(stage: Path, path: Path) -> None:
+    """Swap the complete ``stage`` in for ``path``; the old folder is removed only afterwards."""
+    if not path.exists():
+        os.replace(stage, path)
+        return
+    old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
+    os.replace(path, old / path.name)
+    (old / MARKER).write_text(_MARKER_TEXT)
+    os.replace(stage, path)
+    shutil.rmtree(old)

@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from granular_impact.schema import MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
+
 __all__ = [
     "PhotronError",
     "Video",
@@ -31,6 +33,12 @@ __all__ = [
 SUPPORTED_BITS = (8, 12, 16)
 WRITABLE_BITS = (8, 12)
 HEADER_SUFFIXES = (".cih", ".cihx")
+#: Largest header read: camera software writes 2-20 KB (the .cihx samples are 11 and 19 KB).
+MAX_HEADER_BYTES = 2**20
+#: Largest frame: 16 Mpx (4096 x 4096) is beyond every high-speed sensor (the largest, about
+#: 4 Mpx at full rate, e.g. 2048 x 1952); larger sizes are corrupt headers. Frames per record
+#: are bounded by ``schema.MAX_FRAMES``.
+MAX_FRAME_PIXELS = 2**24
 
 
 class PhotronError(ValueError):
@@ -207,6 +215,21 @@ def _shutter_seconds(path: Path, raw: _RawFields, is_cihx: bool) -> float:
     return 1.0 / value if is_cihx and "/" not in text else value
 
 
+def _check_size(path: Path, raw: _RawFields, ints: dict[str, int]) -> None:
+    """Refuse frame counts and frame sizes no camera records (see MAX_FRAMES, MAX_FRAME_PIXELS)."""
+    key = raw["n_frames"][0]
+    if ints["n_frames"] > MAX_FRAMES:
+        raise PhotronError(
+            f"{path}: key {key} is {ints['n_frames']}, more than the {MAX_FRAMES} frames a "
+            "camera's memory holds"
+        )
+    if ints["width"] * ints["height"] > MAX_FRAME_PIXELS:
+        raise PhotronError(
+            f"{path}: frames of {ints['width']} x {ints['height']} px are larger than any "
+            f"high-speed sensor (at most {MAX_FRAME_PIXELS} px)"
+        )
+
+
 def _mraw_path_for(header_path: Path) -> Path:
     candidate = header_path.with_suffix(".mraw")
     # Files copied from Windows cameras often have upper-case extensions.
@@ -226,6 +249,11 @@ def parse_header(path: str | Path) -> VideoHeader:
         )
     if not path.is_file():
         raise PhotronError(f"{path}: header file not found")
+    size = path.stat().st_size
+    if size > MAX_HEADER_BYTES:
+        raise PhotronError(
+            f"{path}: {size} bytes, larger than any camera header (at most {MAX_HEADER_BYTES})"
+        )
     data = path.read_bytes()
     is_cihx = suffix == ".cihx"
     raw = _raw_fields_cihx(path, data) if is_cihx else _raw_fields_cih(path, data)
@@ -241,6 +269,7 @@ def parse_header(path: str | Path) -> VideoHeader:
         ints[name] = _to_int(path, key, text)
         _positive(path, key, ints[name])
 
+    _check_size(path, raw, ints)
     color_key, _ = raw["color_bit"]
     if ints["color_bit"] not in SUPPORTED_BITS:
         raise PhotronError(
@@ -264,11 +293,22 @@ def parse_header(path: str | Path) -> VideoHeader:
     key, text = _require(path, raw, "frame_rate", is_cihx)
     frame_rate = _to_float(path, key, text)
     _positive(path, key, frame_rate)
+    if not MIN_FRAME_RATE <= frame_rate <= MAX_FRAME_RATE:
+        raise PhotronError(
+            f"{path}: key {key} is {frame_rate:g}, outside the {MIN_FRAME_RATE:g} to "
+            f"{MAX_FRAME_RATE:g} frames/s cameras record at"
+        )
 
     trigger_frame = 0
     if "trigger_frame" in raw:
         key, text = raw["trigger_frame"]
         trigger_frame = _to_int(path, key, text)
+        # The trigger falls inside the record, or at its end (end-trigger mode).
+        if not 0 <= trigger_frame <= ints["n_frames"]:
+            raise PhotronError(
+                f"{path}: key {key} is {trigger_frame}, outside the record of "
+                f"{ints['n_frames']} frames"
+            )
 
     return VideoHeader(
         header_path=path,

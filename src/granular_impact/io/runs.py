@@ -1,28 +1,35 @@
 """``runs.csv``, the table of drops in a raw folder, read and checked for what a stage needs.
 
 A lab writes this table by hand, so every stage reads it through here: a missing column, a
-duplicate or unsafe run id, or a bad number stops with one message naming the file, the run
-and the column, before any work.
+duplicate or unsafe run id, a bad number or a path outside the raw folder stops with one
+message naming the file, the run and the column, before any work.
 """
 
 from __future__ import annotations
 
 import re
 from collections.abc import Sequence
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 import numpy as np
 import pandas as pd
 
-from granular_impact.io.tables import read_table
+from granular_impact.io.tables import check_numbers, obeys, read_table, wanted
 
 #: Numeric columns that must be > 0, and those that must be >= 0.
 POSITIVE = ("cm_per_px", "mass_kg", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
 NON_NEGATIVE = ("slope",)
+#: Upper bounds: a pixel of a metre films no drop, and no camera exceeds 10 million frames/s
+#: (the fastest, e.g. Shimadzu's HPV-X2, reach 10 Mfps); larger values are typing errors.
+MAXIMUM = {"cm_per_px": 100.0, "frame_rate_hz": 1.0e7}
 #: Numeric columns that may be left empty.
 OPTIONAL = ("contact_row_px",)
-#: Run ids name output files: no separators, no leading dot.
+#: Columns holding a path relative to the raw folder (the second may be left empty).
+PATHS = ("video", "accelerometer")
+#: Run ids name output files: no separators, no leading dot, not only digits (pandas would read
+#: the id as a number), and short enough that a pair of them still makes a column name.
 _RUN_ID = re.compile(r"[A-Za-z0-9_+-][A-Za-z0-9_.+-]*")
+MAX_RUN_ID = 100
 
 
 class RunsError(ValueError):
@@ -38,7 +45,8 @@ def read_runs(path: str | Path, columns: Sequence[str]) -> pd.DataFrame:
         ``runs.csv``: one row per drop (the README lists its columns).
     columns
         The columns the caller reads besides ``run``; those with a sign rule (``cm_per_px`` > 0,
-        ``slope`` >= 0, ...) are checked, and ``contact_row_px`` wherever it is filled.
+        ``slope`` >= 0, ...) or an upper bound are checked, ``contact_row_px`` wherever it is
+        filled, and the paths (``video``, ``accelerometer``) must stay inside the raw folder.
 
     Returns
     -------
@@ -48,45 +56,57 @@ def read_runs(path: str | Path, columns: Sequence[str]) -> pd.DataFrame:
     Raises
     ------
     RunsError
-        A missing file or column, a repeated or unsafe run id, or a bad number; the message
-        names the file, the run and the column.
+        A missing file or column, no rows, a repeated or unsafe run id, a bad number or a path
+        leaving the raw folder; the message names the file, the run and the column.
     """
     path = Path(path)
     runs = read_table(path, ("run", *columns), RunsError, "runs table")
+    if runs.empty:
+        raise RunsError(f"{path}: no runs (the table has a header but no rows)")
     _check_ids(path, runs["run"])
     for column in columns:
         if column in POSITIVE or column in NON_NEGATIVE:
-            _check_numbers(path, runs, column, ">" if column in POSITIVE else ">=")
+            rule = ">" if column in POSITIVE else ">="
+            check_numbers(path, runs, column, rule, RunsError, MAXIMUM.get(column))
+        if column in PATHS:
+            _check_paths(path, runs, column)
     for column in OPTIONAL:
         if column in runs.columns:
-            _check_numbers(path, runs[runs[column].notna()], column, "finite")
+            check_numbers(path, runs[runs[column].notna()], column, "finite", RunsError)
     return runs
 
 
 def _check_ids(path: Path, ids: pd.Series) -> None:
-    bad = [str(r) for r in ids if not (isinstance(r, str) and _RUN_ID.fullmatch(r))]
-    if bad:
-        raise RunsError(
-            f"{path}: run id {bad[0]!r} is not usable as a file name "
-            "(letters, digits and _ . + - only, not starting with '.')"
-        )
+    for run in ids:
+        if isinstance(run, int | float | np.number) and not isinstance(run, bool):
+            raise RunsError(
+                f"{path}: run id {run!r} is a number; give runs names with a letter (e.g. "
+                f"'run{run}'), as they name the output files"
+            )
+        if not (isinstance(run, str) and _RUN_ID.fullmatch(run) and len(run) <= MAX_RUN_ID):
+            raise RunsError(
+                f"{path}: run id {str(run)[:40]!r} is not usable as a file name (at most "
+                f"{MAX_RUN_ID} letters, digits and _ . + -, not starting with '.')"
+            )
     duplicated = ids[ids.duplicated()]
     if len(duplicated):
         raise RunsError(f"{path}: run {duplicated.iloc[0]!r} appears more than once")
 
 
-def _check_numbers(path: Path, runs: pd.DataFrame, column: str, rule: str) -> None:
-    """Every value of ``column`` a finite number, and ``rule`` 0 ('>', '>=') unless 'finite'."""
-    values = pd.to_numeric(runs[column], errors="coerce").to_numpy(dtype=float)
-    ok = _obeys(values, rule)
-    if not ok.all():
-        row = int(np.argmin(ok))
-        cell = runs[column].iloc[row]
-        found = "empty" if pd.isna(cell) else f"= {str(cell)!r}"
-        raise RunsError(
-            f"{path}: run {runs['run'].iloc[row]!r} has {column} {found}; it must be "
-            f"{_wanted(rule)}"
-        )
+def _check_paths(path: Path, runs: pd.DataFrame, column: str) -> None:
+    """Paths relative to the raw folder and inside it: DVC tracks only what is there."""
+    optional = column != "video"
+    for run, cell in zip(runs["run"], runs[column], strict=True):
+        if optional and pd.isna(cell):
+            continue
+        text = "" if pd.isna(cell) else str(cell)
+        relative = PurePosixPath(text.replace("\\", "/"))
+        if not text.strip() or relative.is_absolute() or ".." in relative.parts:
+            found = "empty" if not text.strip() else f"= {text[:60]!r}"
+            raise RunsError(
+                f"{path}: run {run!r} has {column} {found}; it must be a path inside the raw "
+                "folder, relative to it (no leading '/', no '..')"
+            )
 
 
 def check_value(column: str, value: float, key: str) -> float:
@@ -94,20 +114,11 @@ def check_value(column: str, value: float, key: str) -> float:
     command-line option that stands for the column)."""
     rule = ">" if column in POSITIVE else ">=" if column in NON_NEGATIVE else "finite"
     number = float(value)
-    if not _obeys(np.array([number]), rule)[0]:
-        raise RunsError(f"{key} = {value!r} is out of range; it must be {_wanted(rule)}")
+    if not obeys(np.array([number]), rule, MAXIMUM.get(column))[0]:
+        raise RunsError(
+            f"{key} = {value!r} is out of range; it must be {wanted(rule, MAXIMUM.get(column))}"
+        )
     return number
-
-
-def _obeys(values: np.ndarray, rule: str) -> np.ndarray:
-    ok = np.isfinite(values)
-    if rule != "finite":
-        ok &= (values > 0) if rule == ">" else (values >= 0)
-    return ok
-
-
-def _wanted(rule: str) -> str:
-    return "a finite number" + ("" if rule == "finite" else f" {rule} 0")
 
 
 def group_label(target: str, slope: float, width_cm: float) -> str:
