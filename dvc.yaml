@@ -50,6 +50,7 @@ stages:
       - src/granular_impact/analysis/tracking.py
       - src/granular_impact/checks/config.py
       - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/memory.py
       - src/granular_impact/io/outputs.py
       - src/granular_impact/io/photron.py
       - src/granular_impact/io/runs.py
@@ -195,6 +196,7 @@ stages:
       - src/granular_impact/experiment/forces.py
       - src/granular_impact/experiment/synthesis.py
       - src/granular_impact/geometry.py
+      - src/granular_impact/io/memory.py
       - src/granular_impact/io/outputs.py
       - src/granular_impact/io/photron.py
       - src/granular_impact/io/runs.py

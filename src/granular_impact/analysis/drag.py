@@ -10,6 +10,7 @@ of which every pair's K_p is the two-run case.
 
 from __future__ import annotations
 
+import warnings
 from itertools import combinations
 from pathlib import Path
 
@@ -20,10 +21,48 @@ from scipy.ndimage import gaussian_filter1d
 from granular_impact.analysis.config import DragConfig
 from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.io.runs import group_label, read_runs
+from granular_impact.io.tables import check_numbers, read_table
+
+#: The columns drag reads from each run's events and kinematics tables.
+EVENT_COLUMNS = ("K_i_J", "t_stop_s", "z_stop_cm")
+KINEMATICS_COLUMNS = ("t_s", "z_cm", "v_m_s")
+#: A stop may lie this far (cm) beyond the deepest smoothed position of its run (the stop fit
+#: reads the raw track; the two agree to a small fraction of a pixel).
+STOP_REACH_CM = 1.0
 
 
 class DragError(ValueError):
     """Runs that cannot be paired; the message names the group or the file."""
+
+
+def read_kinematics(path: str | Path) -> pd.DataFrame:
+    """A run's kinematics table, its ``t_s``, ``z_cm`` and ``v_m_s`` checked finite."""
+    path = Path(path)
+    table = read_table(path, KINEMATICS_COLUMNS, DragError, "kinematics table")
+    for column in KINEMATICS_COLUMNS:
+        check_numbers(path, table, column, "finite", DragError)
+    return table
+
+
+def read_events(paths: list[Path], runs: list[str]) -> pd.DataFrame:
+    """The events of ``runs`` from events tables (``run`` and EVENT_COLUMNS), indexed by run,
+    in that order; each run must appear once, with K_i_J > 0, z_stop_cm >= 0 and t_stop_s >= 0
+    or empty (still moving)."""
+    tables = [read_table(p, ("run", *EVENT_COLUMNS), DragError, "events table") for p in paths]
+    events = pd.concat(tables, ignore_index=True)
+    events["run"] = events["run"].astype(str)
+    where = ", ".join(map(str, paths))
+    repeated = events["run"][events["run"].duplicated()]
+    if len(repeated):
+        raise DragError(f"{where}: run {repeated.iloc[0]!r} appears more than once")
+    missing = [run for run in runs if run not in set(events["run"])]
+    if missing:
+        raise DragError(f"{where}: no events for run(s) {', '.join(missing)}")
+    events = events.set_index("run").loc[runs].reset_index()
+    check_numbers(Path(where), events, "K_i_J", ">", DragError)
+    check_numbers(Path(where), events, "z_stop_cm", ">=", DragError)
+    check_numbers(Path(where), events[events["t_stop_s"].notna()], "t_stop_s", ">=", DragError)
+    return events.set_index("run")
 
 
 def energy_on_grid(
@@ -244,6 +283,15 @@ def energies_on_grid(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The common depth grid (m) down to the deepest stop and every run's K(z) on it (runs,
     grid), from the kinematics tables and their events (one row per table, in the same order)."""
+    for run, frame, z_stop_cm in zip(events.index, kinematics, events["z_stop_cm"], strict=True):
+        # The grid reaches the deepest stop: a stop beyond the run's own track is an error, and
+        # would size the grid by it.
+        reach = float(frame["z_cm"].max())
+        if not z_stop_cm <= reach + STOP_REACH_CM:
+            raise DragError(
+                f"run {run!r}: z_stop_cm = {z_stop_cm:g} is deeper than its kinematics reach "
+                f"({reach:g} cm)"
+            )
     z_max_cm = float(np.nanmax(events["z_stop_cm"]))
     z_grid = np.arange(int(np.floor(z_max_cm / dz_cm)) + 1) * dz_cm / 100.0
     energies = np.array(
@@ -278,15 +326,16 @@ def drag_campaign(
         One row per group: pairs used and dropped, or why the group gave no curve.
     """
     runs = read_runs(Path(raw_dir) / "runs.csv", ("target", "slope", "width_cm", "mass_kg"))
-    summary = pd.read_csv(Path(kin_dir) / "summary.csv").set_index("run")
-    rows = []
-    with staged_directory(out_dir) as out:
+    summary = read_events([Path(kin_dir) / "summary.csv"], list(runs["run"]))
+    rows, alone = [], []
+    with staged_directory(out_dir, inputs=(raw_dir, kin_dir)) as out:
         for (target, slope, width), group in runs.groupby(["target", "slope", "width_cm"]):
             label = group_label(target, slope, width)
             if len(group) < 2:
+                alone.append(f"{group['run'].iloc[0]} ({label})")
                 continue
             keys = {"group": label, "target": target, "slope": slope, "width_cm": width}
-            kinematics = [pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in group["run"]]
+            kinematics = [read_kinematics(Path(kin_dir) / f"{run}.csv") for run in group["run"]]
             events, mass_kg = summary.loc[group["run"]], float(group["mass_kg"].iloc[0])
             # group_drag's two steps, so that the pair table shares the gridded energies
             z_grid, energies = energies_on_grid(kinematics, events, mass_kg, config.dz_cm)
@@ -302,4 +351,9 @@ def drag_campaign(
             rows.append({**keys, **stats, "z_max_cm": float(table["z_cm"].iloc[-1])})
         result = pd.DataFrame(rows)
         write_csv(result, out / "summary.csv")
+    if alone:
+        warnings.warn(
+            f"{len(alone)} run(s) alone in their group, so in no pair: {', '.join(alone)}",
+            stacklevel=2,
+        )
     return result

@@ -27,6 +27,7 @@ import pandas as pd
 from scipy import fft as sp_fft
 
 from granular_impact.analysis.config import TrackerConfig
+from granular_impact.io import memory
 from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.io.photron import Video
 from granular_impact.io.runs import read_runs
@@ -36,6 +37,11 @@ from granular_impact.pipeline.workers import map_runs
 EDGE_PAD_PX = 3
 #: Column weights below this fraction of the strongest are dropped (and those columns not read).
 MIN_WEIGHT = 0.15
+#: Rows a region of interest needs at least: the marker's two edges and their padding.
+MIN_ROI_ROWS = 2 * EDGE_PAD_PX + 2
+#: Peak memory of tracking one video, per byte of its row profiles (frames x rows float64): the
+#: profiles, their correlations with the template and the refinement's work arrays.
+PEAK_PER_PROFILE_BYTE = 8
 TRACK_COLUMNS = ["frame", "t_s", "z_px", "z_cm", "quality"]
 
 
@@ -64,10 +70,16 @@ class Roi:
         return cls(r0, r1, c0, c1)
 
     def check(self, height: int, width: int, where: str) -> None:
+        """Refuse a region outside the frame, or too short to hold the marker and its edges."""
         ok = 0 <= self.row_start < self.row_stop <= height and 0 <= self.col_start < self.col_stop
         if not ok or self.col_stop > width:
             raise TrackingError(
                 f"{where}: region of interest {self} is outside the {height} x {width} frame"
+            )
+        if self.row_stop - self.row_start < MIN_ROI_ROWS:
+            raise TrackingError(
+                f"{where}: region of interest {self} has {self.row_stop - self.row_start} rows; "
+                f"the marker and its edges need at least {MIN_ROI_ROWS}"
             )
 
 
@@ -343,6 +355,8 @@ def track_video(
         cols=slice(roi.col_start, roi.col_stop),
     )[0]
     marker = find_marker(reference, where)
+    rows = roi.row_stop - roi.row_start
+    memory.check(PEAK_PER_PROFILE_BYTE * 8 * len(video) * rows, f"{where}: tracking", TrackingError)
     profiles = row_profiles(video, roi, marker, settings.chunk_frames)
     shift, match, at_edge = coarse_positions(profiles, marker.window)
     found = (match >= settings.lost_correlation) & ~at_edge
@@ -426,7 +440,7 @@ def track_campaign(
             raise TrackingError(
                 f"{raw_dir / 'runs.csv'}: run {run_id!r} lists {video}, which does not exist"
             )
-    with staged_directory(tracks_dir) as out:
+    with staged_directory(tracks_dir, inputs=(raw_dir,)) as out:
         work = partial(_track_run, settings=settings, out_dir=out)
         rows = map_runs(
             work, jobs, workers=workers, desc="track", scheduler_address=scheduler_address

@@ -239,9 +239,16 @@ def model_table(law: ForceLaw, depth_cm: float) -> pd.DataFrame:
 
 
 def synthesize_campaign(params: Params, raw_dir: str | Path, truth_dir: str | Path) -> pd.DataFrame:
-    """Perform the selected campaign; both directories appear complete or not at all."""
+    """Perform the selected campaign; both directories appear complete or not at all.
+
+    Each must be a new folder, or one this function wrote before (``staged_directory``), and
+    neither may hold the other; all of it is checked before any work.
+    """
     runs = plan(params)
-    with staged_directory(raw_dir) as raw, staged_directory(truth_dir) as truth:
+    with (
+        staged_directory(raw_dir, inputs=(truth_dir,)) as raw,
+        staged_directory(truth_dir) as truth,
+    ):
         models = {(run.target, run.intruder.label): (run.target, run.intruder) for run in runs}
         for (target, label), (_, intruder) in sorted(models.items()):
             write_csv(

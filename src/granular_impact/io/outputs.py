@@ -143,7 +143,9 @@ def staged_directory(path: str | Path, inputs: Iterable[str | Path] = ()) -> Ite
     ``path`` a file or a non-empty folder without ``MARKER``, or another writer holding the
     lock. Staging folders left by an interrupted writer (they carry the marker) are removed.
     """
-    path = Path(path)
+    path = Path(os.path.abspath(path))  # '.' and '..' have no name to stage beside
+    if not path.name:
+        raise OutputError(f"{path}: the root folder cannot be an output folder")
     path.parent.mkdir(parents=True, exist_ok=True)
     with _lock(path):
         _check_folder(path, [Path(p) for p in inputs])
@@ -151,6 +153,7 @@ def staged_directory(path: str | Path, inputs: Iterable[str | Path] = ()) -> Ite
             if (stale / MARKER).is_file():
                 shutil.rmtree(stale)
         stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
+        os.chmod(stage, 0o777 & ~_umask())  # mkdtemp's folder is private; outputs are not
         (stage / MARKER).write_text(_MARKER_TEXT)
         try:
             yield stage

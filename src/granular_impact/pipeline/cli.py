@@ -1,15 +1,26 @@
-"""The ``granular-impact`` command: the pipeline's steps with files in and files out, no DVC."""
+"""The ``granular-impact`` command: the pipeline's steps with files in and files out, no DVC.
+
+Every error ends in one line on stderr naming the file, run or key, and exit status 2, with no
+output written; an output onto one of the inputs is refused before any work. An unexpected
+failure (a bug) ends in one line naming a log file that holds the traceback, and exit status 3.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
+import traceback
+import typing
 from collections.abc import Sequence
 from pathlib import Path
 
 from granular_impact import params
 from granular_impact.analysis.config import DragConfig, SmoothingConfig, TrackerConfig
 from granular_impact.io.runs import check_value
+
+#: Exit status of a refused input, and of an unexpected failure.
+REFUSED, FAILED = 2, 3
 
 #: Numeric options and the params.yaml key whose bounds they must meet (None: finite only).
 _OPTION_BOUNDS: dict[str, tuple[type, str] | None] = {
@@ -52,8 +63,11 @@ def _synthesize(args: argparse.Namespace) -> None:
 
 def _track(args: argparse.Namespace) -> None:
     from granular_impact.analysis.tracking import Roi, track_video
-    from granular_impact.io.outputs import write_csv
+    from granular_impact.io.outputs import check_outputs, write_csv
+    from granular_impact.io.photron import parse_header
 
+    header = parse_header(args.video)
+    check_outputs([args.output], [header.header_path, header.mraw_path])
     roi = Roi.parse(args.roi) if args.roi else None
     settings = TrackerConfig(lost_correlation=args.lost_correlation)
     track = track_video(args.video, args.cm_per_px, roi=roi, settings=settings)
@@ -66,8 +80,9 @@ def _kinematics(args: argparse.Namespace) -> None:
     import pandas as pd
 
     from granular_impact.analysis.kinematics import kinematics
-    from granular_impact.io.outputs import write_csv
+    from granular_impact.io.outputs import check_outputs, write_csv
 
+    check_outputs([args.output, *([args.events] if args.events else [])], [args.track])
     config = SmoothingConfig(width_fraction=args.width_fraction)
     frame, summary = kinematics(
         args.track, args.mass_kg, args.slope, config, args.g, args.contact_cm
@@ -79,26 +94,32 @@ def _kinematics(args: argparse.Namespace) -> None:
 
 
 def _drag(args: argparse.Namespace) -> None:
-    import pandas as pd
+    from granular_impact.analysis.drag import DragError, group_drag, read_events, read_kinematics
+    from granular_impact.io.outputs import check_outputs, write_csv
 
-    from granular_impact.analysis.drag import group_drag
-    from granular_impact.io.outputs import write_csv
-
-    events = pd.concat([pd.read_csv(p) for p in args.events]).set_index("run")
+    check_outputs([args.output], [*args.kinematics, *args.events])
     runs = [Path(p).stem for p in args.kinematics]
-    missing = [r for r in runs if r not in events.index]
-    if missing:
-        raise ValueError(f"no events for run(s) {', '.join(missing)} in {', '.join(args.events)}")
-    kinematics = [pd.read_csv(p) for p in args.kinematics]
+    repeated = sorted({r for r in runs if runs.count(r) > 1})
+    if repeated:
+        raise DragError(f"run {repeated[0]!r}: more than one kinematics file (runs are file stems)")
+    events = read_events([Path(p) for p in args.events], runs)
+    kinematics = [read_kinematics(p) for p in args.kinematics]
     table, stats = group_drag(
-        kinematics, events.loc[runs], args.mass_kg, DragConfig(kp_cutoff=args.kp_cutoff)
+        kinematics, events, args.mass_kg, DragConfig(kp_cutoff=args.kp_cutoff)
     )
     write_csv(table, args.output)
     print(", ".join(f"{k} = {v}" for k, v in stats.items()))
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors in one line, like every other refusal."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(REFUSED, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="granular-impact", description=__doc__)
+    parser = _Parser(prog="granular-impact", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
 
     check = commands.add_parser("check-params", help="validate a params file and exit")
@@ -206,15 +227,42 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; a refused input prints one line naming the file or key and exits 2."""
+    """Entry point; a refused input prints one line naming the file or key and exits 2, a bug
+    one line naming the log of its traceback and exits 3."""
     args = build_parser().parse_args(argv)
+    prefix = f"granular-impact {args.command}: error:"
     try:
         _check_options(args)
         args.func(args)
-    except (ValueError, FileNotFoundError, KeyError) as err:  # every refusal here is one
-        print(f"granular-impact {args.command}: error: {err}", file=sys.stderr)
-        return 2
+    except ValueError as err:  # every refusal of the library is one (PhotronError, RunsError...)
+        print(f"{prefix} {_one_line(str(err))}", file=sys.stderr)
+        return REFUSED
+    except OSError as err:  # unreadable input, unwritable output, a full disk
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"{prefix} {where}{_one_line(err.strerror or str(err))}", file=sys.stderr)
+        return REFUSED
+    except Exception as err:  # a bug: keep its traceback in a log, still end in one line
+        log = _log_traceback()
+        print(
+            f"{prefix} unexpected {type(err).__name__} ({_one_line(str(err))[:200]}); "
+            f"please report it with the traceback in {log}",
+            file=sys.stderr,
+        )
+        return FAILED
     return 0
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _log_traceback() -> str:
+    """Write the current exception's traceback to a fresh log file; return its path."""
+    with tempfile.NamedTemporaryFile(
+        "w", prefix="granular-impact-", suffix=".log", delete=False
+    ) as log:
+        traceback.print_exc(file=log)
+    return log.name
 
 
 if __name__ == "__main__":
