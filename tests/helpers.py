@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -29,13 +30,32 @@ def write_params(path: Path, **overrides: dict) -> Path:
     return path
 
 
-def run_cli(*args: str) -> subprocess.CompletedProcess:
-    """``granular-impact ARGS`` in a fresh interpreter, as a user would run it."""
+#: Address space (bytes) for memory probes: a valid run of the small campaign needs under 600 MiB;
+#: every blow-up the probes provoke needed gigabytes before its size was checked.
+MEMORY_LIMIT = 2**30
+
+
+def run_cli(
+    *args: str, cwd: Path | None = None, memory_limit: int | None = None
+) -> subprocess.CompletedProcess:
+    """``granular-impact ARGS`` in a fresh interpreter, as a user would run it.
+
+    With ``memory_limit`` its address space is capped (``RLIMIT_AS``), so that a command trying
+    to allocate more fails at once instead of swapping the machine; one BLAS thread keeps the
+    baseline small.
+    """
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
+
     return subprocess.run(
         [sys.executable, "-m", "granular_impact.pipeline.cli", *map(str, args)],
         capture_output=True,
         text=True,
         check=False,
+        cwd=cwd,
+        env={**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+        preexec_fn=limit if memory_limit else None,
     )
 
 

@@ -43,9 +43,8 @@ def _interrupt_tracking(repo: Path, sig: signal.Signals) -> None:
         # SIGINT ignored; give dvc the disposition it has in a terminal.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    staging = repo / "data" / ".tracks.partial"
     deadline = time.monotonic() + 120
-    while not staging.exists() and time.monotonic() < deadline:
+    while not list((repo / "data").glob(".tracks.*.partial")) and time.monotonic() < deadline:
         time.sleep(0.005)
     assert process.poll() is None, "the stage ended before it could be interrupted"
     started = psutil.Process(process.pid).children(recursive=True)  # the kernel and its workers

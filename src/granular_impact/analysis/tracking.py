@@ -349,14 +349,14 @@ def track_video(
     where = str(header.header_path)
     roi = roi or _auto_roi(video)
     roi.check(header.height, header.width, where)
+    rows = roi.row_stop - roi.row_start
+    memory.check(PEAK_PER_PROFILE_BYTE * 8 * len(video) * rows, f"{where}: tracking", TrackingError)
     reference = video.read(
         frames=slice(0, 1),
         rows=slice(roi.row_start, roi.row_stop),
         cols=slice(roi.col_start, roi.col_stop),
     )[0]
     marker = find_marker(reference, where)
-    rows = roi.row_stop - roi.row_start
-    memory.check(PEAK_PER_PROFILE_BYTE * 8 * len(video) * rows, f"{where}: tracking", TrackingError)
     profiles = row_profiles(video, roi, marker, settings.chunk_frames)
     shift, match, at_edge = coarse_positions(profiles, marker.window)
     found = (match >= settings.lost_correlation) & ~at_edge

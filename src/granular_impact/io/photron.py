@@ -495,7 +495,10 @@ class Video:
                 dtype, shape = np.dtype(np.uint8), (h.n_frames, h.height, h.width // 2, 3)
             else:
                 dtype, shape = np.dtype(np.uint8), (h.n_frames, h.frame_bytes)
-            self._map = np.memmap(h.mraw_path, dtype=dtype, mode="r", shape=shape)
+            try:
+                self._map = np.memmap(h.mraw_path, dtype=dtype, mode="r", shape=shape)
+            except OSError as err:  # e.g. no address space left for a huge recording
+                raise PhotronError(f"{h.mraw_path}: cannot be mapped ({err.strerror})") from None
         return self._map
 
     def read(

@@ -1,0 +1,598 @@
+"""Issue 15's findings, each a test: nothing lost, nothing crashes, no wrong result with exit 0.
+
+Every bad input arrives through the ``granular-impact`` command (and, where it applies, a stage):
+it must end in exit status 2 and one line on stderr naming the file, run or key, write nothing
+and leave every input as it was. The memory probes run under an address-space limit
+(``helpers.MEMORY_LIMIT``), so that a regression fails at once instead of swapping the machine.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import papermill
+import pytest
+
+from granular_impact.analysis.config import SmoothingConfig
+from granular_impact.analysis.kinematics import KinematicsError, kinematics, read_track
+from granular_impact.analysis.tracking import track_campaign, track_video
+from granular_impact.io import photron
+from granular_impact.io.outputs import OutputError, staged_directory, write_csv
+from granular_impact.io.runs import RunsError, read_runs
+from granular_impact.pipeline import cli
+from tests.helpers import MEMORY_LIMIT, ROOT, run_cli, write_params
+
+RUNS = ("sand_s0_w3.8_h16_1", "sand_s0_w3.8_h90_1")
+RUN = RUNS[0]
+
+
+def digest(*paths: Path) -> dict[str, str]:
+    """sha256 of every file under ``paths``: what must not change."""
+    files = [f for p in paths for f in ([p] if p.is_file() else sorted(p.rglob("*")))]
+    return {str(f): hashlib.sha256(f.read_bytes()).hexdigest() for f in files if f.is_file()}
+
+
+def refused(done, *names: object) -> str:
+    """Exit 2 and one line on stderr naming every one of ``names``; the line is returned."""
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2, done.stderr
+    assert len(lines) == 1, done.stderr
+    assert "Traceback" not in done.stderr
+    for name in names:
+        assert str(name) in lines[0], (name, lines[0])
+    return lines[0]
+
+
+def stage_refused(stage: str, tmp_path: Path, **parameters: str) -> str:
+    """Run a stage's notebook as dvc does; it must fail with a one-line error, returned."""
+    with pytest.raises(papermill.PapermillExecutionError) as info:
+        papermill.execute_notebook(
+            str(ROOT / "notebooks" / f"{stage}.ipynb"),
+            str(tmp_path / f"{stage}.ipynb"),
+            kernel_name="python3",
+            cwd=str(ROOT / "notebooks"),
+            progress_bar=False,
+            parameters=parameters,
+        )
+    assert "\n" not in info.value.evalue
+    return f"{info.value.ename}: {info.value.evalue}"
+
+
+@pytest.fixture
+def video(small_campaign, tmp_path: Path) -> Path:
+    """A copy of one run's recording: its header."""
+    for suffix in (".cih", ".mraw"):
+        shutil.copy(small_campaign["raw"] / "videos" / f"{RUN}{suffix}", tmp_path / f"v{suffix}")
+    return tmp_path / "v.cih"
+
+
+@pytest.fixture(scope="module")
+def files(small_campaign, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Track, kinematics and events CSVs of two runs of one intruder, as the commands write them."""
+    folder = tmp_path_factory.mktemp("runs")
+    rows = []
+    for run in RUNS:
+        track = track_video(small_campaign["raw"] / "videos" / f"{run}.cih", 0.04)
+        write_csv(track, folder / f"{run}_track.csv")
+        frame, events = kinematics(folder / f"{run}_track.csv", 0.101, 0.0, SmoothingConfig(), 9.81)
+        write_csv(frame, folder / f"{run}.csv")
+        rows.append({"run": run, **events})
+    write_csv(pd.DataFrame(rows), folder / "events.csv")
+    return {"folder": folder, "track": folder / f"{RUN}_track.csv", "events": folder / "events.csv"}
+
+
+def _copy(files: dict[str, Path], tmp_path: Path) -> dict[str, Path]:
+    folder = tmp_path / "in"
+    shutil.copytree(files["folder"], folder)
+    return {name: folder / path.name for name, path in files.items() if name != "folder"} | {
+        "kinematics": [folder / f"{run}.csv" for run in RUNS]
+    }
+
+
+def _drag(given: dict, output: Path, events: Path | None = None) -> list:
+    return ["drag", *given["kinematics"], "--events", events or given["events"], "--mass-kg",
+            0.101, "-o", output]  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------------
+# 1. synthesize --raw never deletes what the folder held
+# --------------------------------------------------------------------------------------------
+
+
+def test_synthesize_refuses_a_folder_it_did_not_write(small_campaign, tmp_path: Path) -> None:
+    thesis = tmp_path / "thesis"
+    thesis.mkdir()
+    (thesis / "chapter.tex").write_text("years of work")
+    before = digest(thesis)
+    done = run_cli("synthesize", "--params", small_campaign["params"], "--raw", thesis,
+                   "--truth", tmp_path / "truth")  # fmt: skip
+    refused(done, thesis, "not written by granular-impact")
+    assert digest(thesis) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis"]
+
+
+def test_synthesize_raw_dot_dot_leaves_the_parent_alone(small_campaign, tmp_path: Path) -> None:
+    work = tmp_path / "work"
+    work.mkdir()
+    (tmp_path / "notes.txt").write_text("mine")
+    before = digest(tmp_path)
+    done = run_cli("synthesize", "--params", small_campaign["params"], "--raw", "..",
+                   "--truth", "truth", cwd=work)  # fmt: skip
+    refused(done, tmp_path)
+    assert digest(tmp_path) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "work"]
+
+
+@pytest.mark.parametrize("case", ["raw is truth", "raw is a file", "truth inside raw"])
+def test_synthesize_bad_folders_are_refused_before_any_work(
+    small_campaign, tmp_path: Path, case
+) -> None:
+    (tmp_path / "file.txt").write_text("keep")
+    raw, truth = {
+        "raw is truth": (tmp_path / "out", tmp_path / "out"),
+        "raw is a file": (tmp_path / "file.txt", tmp_path / "truth"),
+        "truth inside raw": (tmp_path / "out", tmp_path / "out" / "truth"),
+    }[case]
+    done = run_cli("synthesize", "--params", small_campaign["params"], "--raw", raw, "--truth",
+                   truth)  # fmt: skip
+    refused(done, raw)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
+    assert (tmp_path / "file.txt").read_text() == "keep"
+
+
+def test_synthesize_stage_refuses_a_foreign_folder(small_campaign, tmp_path: Path) -> None:
+    foreign = tmp_path / "raw"
+    foreign.mkdir()
+    (foreign / "mine.txt").write_text("x")
+    error = stage_refused("synthesize", tmp_path, params_path=str(small_campaign["params"]),
+                          raw_dir=str(foreign), truth_dir=str(tmp_path / "truth"))  # fmt: skip
+    assert "OutputError" in error and "not written by granular-impact" in error
+    assert sorted(p.name for p in foreign.iterdir()) == ["mine.txt"]
+
+
+def test_track_stage_refuses_to_write_over_its_input(small_campaign, tmp_path: Path) -> None:
+    raw = tmp_path / "raw"
+    shutil.copytree(small_campaign["raw"], raw)
+    before = digest(raw)
+    error = stage_refused("track", tmp_path, raw_dir=str(raw), tracks_dir=str(raw))
+    assert "OutputError" in error and "overlaps the input" in error
+    assert digest(raw) == before
+
+
+# --------------------------------------------------------------------------------------------
+# 2. -o onto an input is refused, the input untouched
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        "track -o .mraw",
+        "track -o .cih",
+        "kinematics -o track",
+        "kinematics --events = -o",
+        "kinematics --events = track",
+        "drag -o events",
+        "drag -o kinematics",
+    ],
+)
+def test_an_output_onto_an_input_is_refused(video, files, tmp_path: Path, case) -> None:
+    given = _copy(files, tmp_path)
+    track, out = given["track"], tmp_path / "out.csv"
+    args = {
+        "track -o .mraw": ["track", video, "--cm-per-px", 0.04, "-o", video.with_suffix(".mraw")],
+        "track -o .cih": ["track", video, "--cm-per-px", 0.04, "-o", video],
+        "kinematics -o track": ["kinematics", track, "--mass-kg", 0.101, "-o", track],
+        "kinematics --events = -o": ["kinematics", track, "--mass-kg", 0.101, "-o", out,
+                                     "--events", out],
+        "kinematics --events = track": ["kinematics", track, "--mass-kg", 0.101, "-o", out,
+                                        "--events", track],
+        "drag -o events": _drag(given, given["events"]),
+        "drag -o kinematics": _drag(given, given["kinematics"][1]),
+    }[case]  # fmt: skip
+    before = digest(tmp_path)
+    refused(run_cli(*args), "would overwrite")
+    assert digest(tmp_path) == before
+
+
+# --------------------------------------------------------------------------------------------
+# 3. No fixed temporary names; one writer per folder
+# --------------------------------------------------------------------------------------------
+
+
+def test_a_planted_symlink_does_not_redirect_the_output(files, tmp_path: Path) -> None:
+    given = _copy(files, tmp_path)
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep")
+    (tmp_path / ".out.csv.partial").symlink_to(victim)
+    done = run_cli("kinematics", given["track"], "--mass-kg", 0.101, "-o", tmp_path / "out.csv")
+    assert done.returncode == 0, done.stderr
+    assert victim.read_text() == "keep"
+    assert pd.read_csv(tmp_path / "out.csv").shape[0] > 0
+
+
+def test_a_second_writer_of_a_stage_folder_is_refused(small_campaign, tmp_path: Path) -> None:
+    tracks = tmp_path / "tracks"
+    with staged_directory(tracks) as stage:  # another stage is writing the folder
+        (stage / "first.csv").write_text("first")
+        with pytest.raises(OutputError, match="another process is writing"):
+            track_campaign(small_campaign["raw"], tracks, cli.TrackerConfig(), workers=1)
+    assert sorted(p.name for p in tracks.iterdir()) == [".granular-impact-output", "first.csv"]
+
+
+# --------------------------------------------------------------------------------------------
+# 4. Memory bounded before allocation (under an address-space limit)
+# --------------------------------------------------------------------------------------------
+
+
+def _alias_bomb(path: Path) -> None:
+    lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for i in range(1, 10):
+        lines.append(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]")
+    path.write_text("\n".join(lines) + "\n")
+
+
+PARAMS_BOMBS = {
+    "alias bomb": (_alias_bomb, "aliases are expanded"),
+    "deep nesting": (lambda p: p.write_text("[" * 100_000 + "]" * 100_000), "nested deeper"),
+    "frame rate 1e12": (
+        lambda p: write_params(p, camera={"frame_rate_hz": 1.0e12}),
+        "camera.frame_rate_hz = 1000000000000.0 is out of range",
+    ),
+    "pretrigger 1e6 s": (
+        lambda p: write_params(p, camera={"pretrigger_s": 1.0e6}),
+        "frames per record",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(PARAMS_BOMBS))
+def test_params_that_would_exhaust_memory(tmp_path: Path, case) -> None:
+    make, message = PARAMS_BOMBS[case]
+    path = tmp_path / "params.yaml"
+    make(path)
+    line = refused(run_cli("check-params", path, memory_limit=MEMORY_LIMIT), path, message)
+    assert len(line) < 300, "the message must not print the value"
+
+
+def test_the_memory_probe_lets_a_valid_run_through(video, tmp_path: Path) -> None:
+    done = run_cli("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
+                   memory_limit=MEMORY_LIMIT)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+
+
+def _edit(header: Path, key: str, value: object) -> None:
+    text = header.read_text()
+    line = next(x for x in text.splitlines() if x.startswith(key))
+    header.write_text(text.replace(line, f"{key} : {value}"))
+
+
+def test_a_header_of_a_huge_sparse_recording(video, tmp_path: Path) -> None:
+    """Real frames first, then gigabytes of holes: the tracker would need ~10 GiB of profiles."""
+    header = photron.read_header(video)
+    frame_bytes, frames = header.frame_bytes, 1_400_000
+    assert 8 * 8 * frames * header.height > 8 * MEMORY_LIMIT
+    _edit(video, "Total Frame", frames)
+    os.truncate(video.with_suffix(".mraw"), frames * frame_bytes)
+    done = run_cli("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
+                   memory_limit=MEMORY_LIMIT)  # fmt: skip
+    refused(done, video, "GiB of memory")
+    _edit(video, "Total Frame", 3_000_000)
+    os.truncate(video.with_suffix(".mraw"), 3_000_000 * frame_bytes)
+    done = run_cli("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
+                   memory_limit=MEMORY_LIMIT)  # fmt: skip
+    refused(done, video, "more than the 2000000 frames")
+
+
+@pytest.mark.parametrize("name", ["v.cih", "track.csv"])
+def test_a_gigabyte_of_nuls(tmp_path: Path, name) -> None:
+    path = tmp_path / name
+    with open(path, "wb") as file:
+        file.truncate(2**30)
+    command = (["track", path, "--cm-per-px", 0.04] if name.endswith(".cih")
+               else ["kinematics", path, "--mass-kg", 0.101])  # fmt: skip
+    done = run_cli(*command, "-o", tmp_path / "out.csv", memory_limit=MEMORY_LIMIT)
+    refused(done, path, "bytes")
+
+
+def test_drag_with_a_stop_deeper_than_its_run(files, tmp_path: Path) -> None:
+    given = _copy(files, tmp_path)
+    events = pd.read_csv(given["events"])
+    events.loc[0, "z_stop_cm"] = 1.0e7
+    events.to_csv(given["events"], index=False)
+    done = run_cli(*_drag(given, tmp_path / "d.csv"), memory_limit=MEMORY_LIMIT)
+    refused(done, RUN, "z_stop_cm = 1e+07 is deeper than its kinematics reach")
+
+
+# --------------------------------------------------------------------------------------------
+# 5. Results right or refused
+# --------------------------------------------------------------------------------------------
+
+
+def _drop_rows(track: pd.DataFrame) -> pd.DataFrame:
+    return track.drop(index=range(300, 341))
+
+
+def _uneven(track: pd.DataFrame) -> pd.DataFrame:
+    track.loc[300:, "t_s"] += 0.5 / 30000
+    return track
+
+
+def _static(track: pd.DataFrame) -> pd.DataFrame:
+    track["z_cm"] = 5.0
+    return track
+
+
+def _upside_down(track: pd.DataFrame) -> pd.DataFrame:
+    track["z_cm"] = -track["z_cm"]
+    return track
+
+
+def _scaled_time(track: pd.DataFrame) -> pd.DataFrame:
+    track["t_s"] *= 1e300
+    return track
+
+
+def _huge_z(track: pd.DataFrame) -> pd.DataFrame:
+    track["z_cm"] *= 1e306
+    return track
+
+
+def _text_time(track: pd.DataFrame) -> pd.DataFrame:
+    track["t_s"] = track["t_s"].astype(object)
+    track.loc[5, "t_s"] = "later"
+    return track
+
+
+TRACK_FAULTS = {
+    "frames missing": (_drop_rows, "41 frames without a position"),
+    "uneven times": (_uneven, "not evenly spaced"),
+    "constant z": (_static, "does not move"),
+    "upside down": (_upside_down, "moves upward"),
+    "t_s x 1e300": (_scaled_time, "frames/s"),
+    "z_cm x 1e306": (_huge_z, "not a drop's track"),
+    "text in t_s": (_text_time, "row 6 has t_s = 'later'"),
+}
+
+
+@pytest.mark.parametrize("case", list(TRACK_FAULTS))
+def test_a_track_that_gives_no_right_result_is_refused(files, tmp_path: Path, case) -> None:
+    edit, message = TRACK_FAULTS[case]
+    path = tmp_path / "track.csv"
+    edit(pd.read_csv(files["track"])).to_csv(path, index=False)
+    done = run_cli("kinematics", path, "--mass-kg", 0.101, "-o", tmp_path / "k.csv")
+    refused(done, path, message)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["track.csv"]
+
+
+def test_missing_frames_are_bridged_only_within_max_gap(files, tmp_path: Path) -> None:
+    track = pd.read_csv(files["track"])
+    path = tmp_path / "track.csv"
+    _drop_rows(track.copy()).to_csv(path, index=False)
+    t, z, bridged = read_track(path, max_gap_frames=41)
+    t_full, z_full, _ = read_track(files["track"], max_gap_frames=0)
+    assert t.size == t_full.size and int(bridged.sum()) == 41
+    assert np.flatnonzero(bridged).tolist() == list(range(300, 341))
+    np.testing.assert_allclose(t, t_full, rtol=0, atol=1e-8)  # bridged times: t0 + k dt
+    assert np.abs(z - z_full).max() < 1e-4  # 41 frames of a smooth fall, bridged by a line
+    with pytest.raises(KinematicsError, match="max_gap_frames = 40"):
+        read_track(path, max_gap_frames=40)
+
+
+def test_a_track_with_bridged_frames_in_the_kinematics_stage(
+    small_campaign, files, tmp_path: Path
+) -> None:
+    tracks = tmp_path / "tracks"
+    for run in pd.read_csv(small_campaign["raw"] / "runs.csv")["run"]:
+        write_csv(pd.read_csv(files["track"]), tracks / f"{run}.csv")
+    write_csv(_drop_rows(pd.read_csv(files["track"])), tracks / f"{RUN}.csv")
+    error = stage_refused("kinematics", tmp_path, raw_dir=str(small_campaign["raw"]),
+                          tracks_dir=str(tracks), kinematics_dir=str(tmp_path / "kin"))  # fmt: skip
+    assert f"{tracks / RUN}.csv: 41 frames without a position" in error
+    assert not (tmp_path / "kin").exists()
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("Record Rate(fps)", "5e-324", "outside the 1 to 1e+07 frames/s"),
+        ("Correct Trigger Frame", "-1000000", "outside the record"),
+        ("Correct Trigger Frame", "100000000", "outside the record"),
+        ("Correct Trigger Frame", "1e300", "outside the record"),
+    ],
+)
+def test_a_header_that_gives_infinite_or_shifted_times(video, tmp_path, key, value, message):
+    _edit(video, key, value)
+    done = run_cli("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv")
+    refused(done, video, key, message)
+
+
+def test_an_absurd_scale_is_refused(video, tmp_path: Path) -> None:
+    done = run_cli("track", video, "--cm-per-px", "1e308", "-o", tmp_path / "t.csv")
+    refused(done, "--cm-per-px = 1e+308 is out of range")
+
+
+@pytest.mark.parametrize(
+    ("table", "column", "value", "message"),
+    [
+        ("events", "K_i_J", "inf", "K_i_J = 'inf'; it must be a finite number > 0"),
+        ("events", "K_i_J", "-0.2", "K_i_J = '-0.2'; it must be a finite number > 0"),
+        ("events", "K_i_J", "", "K_i_J empty"),
+        ("kinematics", "v_m_s", "", "v_m_s empty"),
+        ("kinematics", "v_m_s", "inf", "v_m_s = 'inf'"),
+        ("kinematics", "v_m_s", "fast", "v_m_s = 'fast'"),
+    ],
+)
+def test_drag_inputs_that_would_drop_a_run(files, tmp_path, table, column, value, message):
+    given = _copy(files, tmp_path)
+    path = given["events"] if table == "events" else given["kinematics"][0]
+    frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    frame[column] = value  # every row: an all-NaN v is the case the issue found
+    frame.to_csv(path, index=False)
+    refused(run_cli(*_drag(given, tmp_path / "d.csv")), path.name, message)
+    assert not (tmp_path / "d.csv").exists()
+
+
+def test_a_run_alone_in_its_group_is_named(small_campaign, tmp_path: Path) -> None:
+    from granular_impact.analysis.drag import drag_campaign
+    from granular_impact.analysis.kinematics import kinematics_campaign
+
+    tracks = tmp_path / "tracks"
+    track_campaign(small_campaign["raw"], tracks, cli.TrackerConfig(), workers=1)
+    kinematics_campaign(small_campaign["raw"], tracks, tmp_path / "kin", SmoothingConfig(), 9.81)
+    with pytest.warns(UserWarning, match=r"run\(s\) alone in their group.*sand_s1_w2.2"):
+        drag_campaign(small_campaign["raw"], tmp_path / "kin", tmp_path / "drag", cli.DragConfig())
+
+
+# --------------------------------------------------------------------------------------------
+# 6. One line, never a traceback
+# --------------------------------------------------------------------------------------------
+
+
+def test_an_os_error_is_one_line_naming_the_file(files, monkeypatch, capsys, tmp_path) -> None:
+    import granular_impact.analysis.kinematics as module
+
+    def unreadable(path, *args):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(module, "kinematics", unreadable)
+    code = cli.main(["kinematics", str(files["track"]), "--mass-kg", "0.101", "-o",
+                     str(tmp_path / "k.csv")])  # fmt: skip
+    assert code == 2
+    assert capsys.readouterr().err == (
+        f"granular-impact kinematics: error: {files['track']}: Permission denied\n"
+    )
+
+
+@pytest.mark.parametrize("case", ["output is a folder", "output under a file"])
+def test_an_unwritable_output_is_one_line(files, tmp_path: Path, case) -> None:
+    (tmp_path / "file.txt").write_text("x")
+    output = tmp_path if case == "output is a folder" else tmp_path / "file.txt" / "k.csv"
+    done = run_cli("kinematics", files["track"], "--mass-kg", 0.101, "-o", output)
+    refused(done, tmp_path)
+    assert (tmp_path / "file.txt").read_text() == "x"
+
+
+def test_a_bug_is_one_line_and_a_log_of_its_traceback(files, monkeypatch, capsys) -> None:
+    import granular_impact.analysis.kinematics as module
+
+    def bug(*args):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(module, "kinematics", bug)
+    code = cli.main(["kinematics", str(files["track"]), "--mass-kg", "0.101", "-o", "k.csv"])
+    line = capsys.readouterr().err
+    assert code == 3 and line.count("\n") == 1, line
+    log = Path(line.rsplit(" ", 1)[1].strip())
+    assert "unexpected RuntimeError (a bug)" in line
+    text = log.read_text()
+    log.unlink()
+    assert "Traceback" in text and "RuntimeError: a bug" in text
+
+
+def test_events_without_k_i_are_one_line(files, tmp_path: Path) -> None:
+    given = _copy(files, tmp_path)
+    pd.read_csv(given["events"]).drop(columns="K_i_J").to_csv(given["events"], index=False)
+    refused(run_cli(*_drag(given, tmp_path / "d.csv")), given["events"], "missing column(s) K_i_J")
+
+
+# --------------------------------------------------------------------------------------------
+# 7. runs.csv: paths inside data/raw, run ids checked, no rows refused
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("column", "value", "message"),
+    [
+        ("video", "/etc/passwd.cih", "video = '/etc/passwd.cih'; it must be a path inside"),
+        ("video", "../../elsewhere/v.cih", "video = '../../elsewhere/v.cih'; it must be a path"),
+        ("video", "", "video empty"),
+        ("run", "r" * 300, "is not usable as a file name (at most 100"),
+    ],
+)
+def test_runs_table_paths_and_ids(small_campaign, tmp_path: Path, column, value, message) -> None:
+    runs = pd.read_csv(small_campaign["raw"] / "runs.csv", dtype=str)
+    runs.loc[0, column] = value
+    runs.to_csv(tmp_path / "runs.csv", index=False)
+    with pytest.raises(RunsError, match=f"{tmp_path / 'runs.csv'}: .*" + message.replace("(", ".")):
+        read_runs(tmp_path / "runs.csv", ("video", "cm_per_px"))
+
+
+def test_numeric_run_ids_are_refused_clearly(small_campaign, tmp_path: Path) -> None:
+    runs = pd.read_csv(small_campaign["raw"] / "runs.csv")
+    runs["run"] = range(len(runs))
+    runs.to_csv(tmp_path / "runs.csv", index=False)
+    with pytest.raises(RunsError, match="run id 0 is a number; give runs names with a letter"):
+        read_runs(tmp_path / "runs.csv", ("video",))
+
+
+def test_a_video_outside_the_raw_folder_in_the_track_stage(small_campaign, tmp_path) -> None:
+    raw = tmp_path / "raw"
+    shutil.copytree(small_campaign["raw"], raw)
+    runs = pd.read_csv(raw / "runs.csv")
+    shutil.copytree(raw / "videos", tmp_path / "outside")
+    runs.loc[0, "video"] = f"../outside/{Path(runs.loc[0, 'video']).name}"
+    runs.to_csv(raw / "runs.csv", index=False)
+    error = stage_refused("track", tmp_path, raw_dir=str(raw), tracks_dir=str(tmp_path / "tr"))
+    assert "RunsError" in error and "it must be a path inside the raw folder" in error
+    assert not (tmp_path / "tr").exists()
+
+
+def test_a_runs_table_without_rows_in_the_kinematics_stage(small_campaign, tmp_path) -> None:
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    pd.read_csv(small_campaign["raw"] / "runs.csv").head(0).to_csv(raw / "runs.csv", index=False)
+    error = stage_refused("kinematics", tmp_path, raw_dir=str(raw), tracks_dir=str(tmp_path),
+                          kinematics_dir=str(tmp_path / "kin"))  # fmt: skip
+    assert "RunsError" in error and "no runs" in error
+    assert not (tmp_path / "kin").exists()
+
+
+# --------------------------------------------------------------------------------------------
+# 8. Messages name the file or key, in one line
+# --------------------------------------------------------------------------------------------
+
+
+def test_drag_messages_name_the_file(files, tmp_path: Path) -> None:
+    given = _copy(files, tmp_path)
+    events, first = given["events"], given["kinematics"][0]
+    pd.read_csv(first).drop(columns="v_m_s").to_csv(first, index=False)
+    refused(run_cli(*_drag(given, tmp_path / "d.csv")), first, "missing column(s) v_m_s")
+    given = _copy(files, tmp_path / "2")
+    pd.read_csv(given["events"]).drop(columns="run").to_csv(given["events"], index=False)
+    refused(run_cli(*_drag(given, tmp_path / "d.csv")), given["events"], "missing column(s) run")
+    given["events"].write_text("")
+    refused(run_cli(*_drag(given, tmp_path / "d.csv")), given["events"], "not a readable CSV")
+    given = _copy(files, tmp_path / "3")
+    doubled = pd.concat([pd.read_csv(given["events"])] * 2)
+    doubled.to_csv(given["events"], index=False)
+    refused(run_cli(*_drag(given, tmp_path / "d.csv")), events.name, "appears more than once")
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("smoothing:\n  comment: 'caf\u00e9'\n".encode("latin-1"), "not UTF-8 text"),
+        (b"synthesize:\n  seed: " + b"7" * 5000 + b"\n", "not usable YAML"),
+    ],
+    ids=["latin-1", "5000-digit seed"],
+)
+def test_params_messages_name_the_file(tmp_path: Path, content: bytes, message) -> None:
+    path = tmp_path / "params.yaml"
+    path.write_bytes(content)
+    line = refused(run_cli("check-params", path), path, message)
+    assert len(line) < 400
+
+
+def test_a_region_of_interest_too_small_for_the_marker(video, tmp_path: Path) -> None:
+    done = run_cli("track", video, "--cm-per-px", 0.04, "--roi", "0:1,0:18", "-o", tmp_path / "t")
+    refused(done, video, "has 1 rows; the marker and its edges need at least 8")
+
+
+def test_a_usage_error_is_one_line(tmp_path: Path) -> None:
+    refused(run_cli("track", "--cm-per-px", "x"), "invalid float value", "--help")
