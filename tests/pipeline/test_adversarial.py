@@ -445,7 +445,9 @@ def test_a_run_alone_in_its_group_is_named(small_campaign, tmp_path: Path) -> No
     tracks = tmp_path / "tracks"
     track_campaign(small_campaign["raw"], tracks, cli.TrackerConfig(), workers=1)
     kinematics_campaign(small_campaign["raw"], tracks, tmp_path / "kin", SmoothingConfig(), 9.81)
-    with pytest.warns(UserWarning, match=r"run\(s\) alone in their group.*sand_s1_w2.2"):
+    with pytest.warns(
+        UserWarning, match=r"1 run\(s\) alone in their group.*couscous_s2.1_w3.8_h40_1"
+    ):
         drag_campaign(small_campaign["raw"], tmp_path / "kin", tmp_path / "drag", cli.DragConfig())
 
 

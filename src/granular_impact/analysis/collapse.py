@@ -356,7 +356,7 @@ def collapse_campaign(
         ),
         "fits": {row["group"]: {k: v for k, v in row.items() if k != "group"} for row in fits},
     }
-    with staged_directory(out_dir) as out:
+    with staged_directory(out_dir, inputs=(raw_dir, kin_dir, drag_dir)) as out:
         write_csv(pd.DataFrame(fits, columns=_fit_columns(fits)), out / "fits.csv")
         write_csv(tip_table, out / "tip.csv")
     write_metrics(metrics, metrics_path)

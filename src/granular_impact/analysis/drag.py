@@ -323,7 +323,14 @@ def drag_campaign(
     Returns
     -------
     pandas.DataFrame
-        One row per group: pairs used and dropped, or why the group gave no curve.
+        One row per group: pairs used and dropped, or why the group gave no curve. A run alone
+        in its group is in no pair: such runs are named in a warning.
+
+    Raises
+    ------
+    DragError
+        A run of ``runs.csv`` without events, events or kinematics that are not finite (K_i_J
+        must be > 0), or a stop deeper than its run's kinematics reach.
     """
     runs = read_runs(Path(raw_dir) / "runs.csv", ("target", "slope", "width_cm", "mass_kg"))
     summary = read_events([Path(kin_dir) / "summary.csv"], list(runs["run"]))

@@ -355,8 +355,9 @@ def kinematics(
     Raises
     ------
     KinematicsError
-        The track is unreadable, has unbridged gaps, or gives no impact or stop; the message
-        names the file.
+        The track is unreadable, unevenly spaced or has unbridged gaps, does not move, moves
+        upward at impact, or gives no impact, no stop or non-finite values; the message names
+        the file.
     """
     t, z, bridged = read_track(track_path, config.max_gap_frames)
     return track_kinematics(t, z, bridged, mass_kg, slope, config, g, z_contact_cm, track_path)
