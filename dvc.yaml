@@ -19,6 +19,7 @@ stages:
       - src/granular_impact/experiment/forces.py
       - src/granular_impact/experiment/synthesis.py
       - src/granular_impact/geometry.py
+      - src/granular_impact/io/memory.py
       - src/granular_impact/io/outputs.py
       - src/granular_impact/io/photron.py
       - src/granular_impact/manuscript/config.py

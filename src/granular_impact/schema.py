@@ -29,3 +29,6 @@ MAX_FRAMES = 2_000_000
 #: Record rates (frames/s): Photron's slowest setting is 1, the fastest cameras (e.g. Shimadzu's
 #: HPV-X2) reach 10 million.
 MIN_FRAME_RATE, MAX_FRAME_RATE = 1.0, 1.0e7
+#: Pixels per frame: 2^24 (4096 x 4096) is beyond every high-speed sensor (the largest reach
+#: about 4 Mpx at full rate, e.g. 2048 x 1952); a larger frame is a corrupt header or a typo.
+MAX_FRAME_PIXELS = 2**24

@@ -260,6 +260,24 @@ def test_params_that_would_exhaust_memory(tmp_path: Path, case) -> None:
     assert len(line) < 300, "the message must not print the value"
 
 
+def test_a_region_of_interest_larger_than_a_sensor(tmp_path: Path) -> None:
+    path = write_params(tmp_path / "params.yaml", synthesize={"campaign": "small"},
+                        camera={"cm_per_px": 1.0e-5})  # fmt: skip
+    done = run_cli("synthesize", "--params", path, "--raw", tmp_path / "raw", "--truth",
+                   tmp_path / "truth", memory_limit=MEMORY_LIMIT)  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    # The refusal comes once the first run's travel is known: after the progress bar started.
+    assert "Traceback" not in done.stderr and done.stderr.count("error:") == 1
+    assert (
+        done.stderr.strip()
+        .splitlines()[-1]
+        .startswith(
+            "granular-impact synthesize: error: camera.cm_per_px = 1e-05: the region of interest"
+        )
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml"]
+
+
 def test_the_memory_probe_lets_a_valid_run_through(video, tmp_path: Path) -> None:
     done = run_cli("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
                    memory_limit=MEMORY_LIMIT)  # fmt: skip

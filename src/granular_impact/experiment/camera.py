@@ -15,7 +15,12 @@ import numpy as np
 from scipy.special import ndtr
 
 from granular_impact.experiment.config import CameraConfig, IntruderConfig
+from granular_impact.schema import MAX_FRAME_PIXELS
 
+#: Frames rendered per block, and an upper estimate of the bytes each pixel of a block needs
+#: (the float64 band and rod tables, the float32 signal and noise).
+RENDER_CHUNK = 256
+RENDER_BYTES_PER_PIXEL = 32
 #: Horizontal positions of the tilted rod are drawn from a table at this spacing (px); only the
 #: vertical position is measured, so this quantisation does not touch the tracked coordinate.
 _SHIFT_STEP_PX = 1.0 / 32.0
@@ -59,7 +64,8 @@ def plan_scene(
     tilt_rad: float,
     col_offset_px: float,
 ) -> Scene:
-    """A region of interest that just holds the band's travel and the leaning rod."""
+    """A region of interest that just holds the band's travel and the leaning rod; refused if
+    larger than any sensor (``schema.MAX_FRAME_PIXELS``)."""
     band = rod.marker_height_cm / cam.cm_per_px
     rod_w = rod.rod_width_cm / cam.cm_per_px
     travel = (z_deepest_m - z_first_m) * 100.0 / cam.cm_per_px
@@ -67,6 +73,11 @@ def plan_scene(
     lean = abs(np.tan(tilt_rad)) * height
     width = int(np.ceil(rod_w + lean + 2 * cam.roi_side_px))
     width += width % 2  # 12-bit packing stores pixel pairs
+    if height * width > MAX_FRAME_PIXELS:
+        raise ValueError(
+            f"camera.cm_per_px = {cam.cm_per_px:g}: the region of interest would be {height} x "
+            f"{width} px, more than the {MAX_FRAME_PIXELS} px of any high-speed sensor"
+        )
     row0 = cam.roi_margin_px + band / 2.0 - z_first_m * 100.0 / cam.cm_per_px
     return Scene(height, width, row0, (width - 1) / 2.0 + col_offset_px, tilt_rad, band, rod_w)
 
@@ -151,7 +162,7 @@ def render(
     band_rows: Callable[[np.ndarray], tuple],
     n_frames: int,
     rng: np.random.Generator,
-    chunk: int = 256,
+    chunk: int = RENDER_CHUNK,
 ) -> Iterator[np.ndarray]:
     """Frames as (n, height, width) uint16 blocks of at most ``chunk`` frames.
 

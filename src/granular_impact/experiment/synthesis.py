@@ -29,7 +29,7 @@ from granular_impact.experiment.forces import (
     lognormal_field,
 )
 from granular_impact.geometry import Intruder
-from granular_impact.io import photron
+from granular_impact.io import memory, photron
 from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.params import Params
 from granular_impact.pipeline.workers import map_runs
@@ -155,6 +155,12 @@ def synthesize_run(run: Run, params: Params, raw_dir: Path, truth_dir: Path) -> 
         float(max(z_close.max(), z.max())),
         real.tilt_rad,
         real.col_offset_px,
+    )
+    memory.check(
+        camera.RENDER_BYTES_PER_PIXEL * camera.RENDER_CHUNK * scene.height_px * scene.width_px,
+        f"run {run.run_id}: rendering its {scene.height_px} x {scene.width_px} px region of "
+        f"interest (camera.cm_per_px = {cam.cm_per_px:g})",
+        ValueError,
     )
 
     def band_rows(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from granular_impact.schema import MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
+from granular_impact.schema import MAX_FRAME_PIXELS, MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
 
 __all__ = [
     "PhotronError",
@@ -35,10 +35,6 @@ WRITABLE_BITS = (8, 12)
 HEADER_SUFFIXES = (".cih", ".cihx")
 #: Largest header read: camera software writes 2-20 KB (the .cihx samples are 11 and 19 KB).
 MAX_HEADER_BYTES = 2**20
-#: Largest frame: 16 Mpx (4096 x 4096) is beyond every high-speed sensor (the largest, about
-#: 4 Mpx at full rate, e.g. 2048 x 1952); larger sizes are corrupt headers. Frames per record
-#: are bounded by ``schema.MAX_FRAMES``.
-MAX_FRAME_PIXELS = 2**24
 
 
 class PhotronError(ValueError):
