@@ -456,17 +456,41 @@ def test_drag_inputs_that_would_drop_a_run(files, tmp_path, table, column, value
     assert not (tmp_path / "d.csv").exists()
 
 
-def test_a_run_alone_in_its_group_is_named(small_campaign, tmp_path: Path) -> None:
-    from granular_impact.analysis.drag import drag_campaign
+@pytest.fixture(scope="module")
+def stage_outputs(small_campaign, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The small campaign's tracks and kinematics, as their stages write them."""
     from granular_impact.analysis.kinematics import kinematics_campaign
 
-    tracks = tmp_path / "tracks"
-    track_campaign(small_campaign["raw"], tracks, cli.TrackerConfig(), workers=1)
-    kinematics_campaign(small_campaign["raw"], tracks, tmp_path / "kin", SmoothingConfig(), 9.81)
+    folder = tmp_path_factory.mktemp("stages")
+    track_campaign(small_campaign["raw"], folder / "tracks", cli.TrackerConfig(), workers=1)
+    kinematics_campaign(
+        small_campaign["raw"], folder / "tracks", folder / "kin", SmoothingConfig(), 9.81
+    )
+    return {"raw": small_campaign["raw"], "kin": folder / "kin"}
+
+
+def test_a_run_alone_in_its_group_is_named(stage_outputs, tmp_path: Path) -> None:
+    from granular_impact.analysis.drag import drag_campaign
+
     with pytest.warns(
         UserWarning, match=r"1 run\(s\) alone in their group.*couscous_s2.1_w3.8_h40_1"
     ):
-        drag_campaign(small_campaign["raw"], tmp_path / "kin", tmp_path / "drag", cli.DragConfig())
+        drag_campaign(
+            stage_outputs["raw"], stage_outputs["kin"], tmp_path / "drag", cli.DragConfig()
+        )
+
+
+@pytest.mark.parametrize("value", ["inf", "-0.1"])
+def test_a_bad_k_i_in_the_drag_stage(stage_outputs, tmp_path: Path, value) -> None:
+    kin = tmp_path / "kin"
+    shutil.copytree(stage_outputs["kin"], kin)
+    summary = pd.read_csv(kin / "summary.csv", dtype=str)
+    summary.loc[summary["run"] == RUN, "K_i_J"] = value
+    summary.to_csv(kin / "summary.csv", index=False)
+    error = stage_refused("drag", tmp_path, raw_dir=str(stage_outputs["raw"]),
+                          kinematics_dir=str(kin), drag_dir=str(tmp_path / "drag"))  # fmt: skip
+    assert "DragError" in error and f"run {RUN!r} has K_i_J = {value!r}" in error
+    assert not (tmp_path / "drag").exists()
 
 
 # --------------------------------------------------------------------------------------------
