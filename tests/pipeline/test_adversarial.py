@@ -2,15 +2,20 @@
 
 Every bad input arrives through the ``granular-impact`` command (and, where it applies, a stage):
 it must end in exit status 2 and one line on stderr naming the file, run or key, write nothing
-and leave every input as it was. The memory probes run under an address-space limit
-(``helpers.MEMORY_LIMIT``), so that a regression fails at once instead of swapping the machine.
+and leave every input as it was. The command runs in this process (``cli.main`` with its
+argument list: quick), and in a fresh interpreter where that matters: the memory probes run
+under an address-space limit (``helpers.MEMORY_LIMIT``), so that a regression fails at once
+instead of swapping the machine.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import io
 import os
 import shutil
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +40,17 @@ def digest(*paths: Path) -> dict[str, str]:
     """sha256 of every file under ``paths``: what must not change."""
     files = [f for p in paths for f in ([p] if p.is_file() else sorted(p.rglob("*")))]
     return {str(f): hashlib.sha256(f.read_bytes()).hexdigest() for f in files if f.is_file()}
+
+
+def cli_run(*args: object, **options: object) -> subprocess.CompletedProcess:
+    """``granular-impact ARGS``: in this process, or (with ``cwd`` or ``memory_limit``, see
+    ``helpers.run_cli``) in a fresh interpreter."""
+    if options:
+        return run_cli(*args, **options)
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = cli.main([str(a) for a in args])
+    return subprocess.CompletedProcess(args, code, stdout.getvalue(), stderr.getvalue())
 
 
 def refused(done, *names: object) -> str:
@@ -109,7 +125,7 @@ def test_synthesize_refuses_a_folder_it_did_not_write(small_campaign, tmp_path: 
     thesis.mkdir()
     (thesis / "chapter.tex").write_text("years of work")
     before = digest(thesis)
-    done = run_cli("synthesize", "--params", small_campaign["params"], "--raw", thesis,
+    done = cli_run("synthesize", "--params", small_campaign["params"], "--raw", thesis,
                    "--truth", tmp_path / "truth")  # fmt: skip
     refused(done, thesis, "not written by granular-impact")
     assert digest(thesis) == before
@@ -121,7 +137,7 @@ def test_synthesize_raw_dot_dot_leaves_the_parent_alone(small_campaign, tmp_path
     work.mkdir()
     (tmp_path / "notes.txt").write_text("mine")
     before = digest(tmp_path)
-    done = run_cli("synthesize", "--params", small_campaign["params"], "--raw", "..",
+    done = cli_run("synthesize", "--params", small_campaign["params"], "--raw", "..",
                    "--truth", "truth", cwd=work)  # fmt: skip
     refused(done, tmp_path)
     assert digest(tmp_path) == before
@@ -138,7 +154,7 @@ def test_synthesize_bad_folders_are_refused_before_any_work(
         "raw is a file": (tmp_path / "file.txt", tmp_path / "truth"),
         "truth inside raw": (tmp_path / "out", tmp_path / "out" / "truth"),
     }[case]
-    done = run_cli("synthesize", "--params", small_campaign["params"], "--raw", raw, "--truth",
+    done = cli_run("synthesize", "--params", small_campaign["params"], "--raw", raw, "--truth",
                    truth)  # fmt: skip
     refused(done, raw)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
@@ -196,7 +212,7 @@ def test_an_output_onto_an_input_is_refused(video, files, tmp_path: Path, case) 
         "drag -o kinematics": _drag(given, given["kinematics"][1]),
     }[case]  # fmt: skip
     before = digest(tmp_path)
-    refused(run_cli(*args), "would overwrite")
+    refused(cli_run(*args), "would overwrite")
     assert digest(tmp_path) == before
 
 
@@ -210,7 +226,7 @@ def test_a_planted_symlink_does_not_redirect_the_output(files, tmp_path: Path) -
     victim = tmp_path / "victim.txt"
     victim.write_text("keep")
     (tmp_path / ".out.csv.partial").symlink_to(victim)
-    done = run_cli("kinematics", given["track"], "--mass-kg", 0.101, "-o", tmp_path / "out.csv")
+    done = cli_run("kinematics", given["track"], "--mass-kg", 0.101, "-o", tmp_path / "out.csv")
     assert done.returncode == 0, done.stderr
     assert victim.read_text() == "keep"
     assert pd.read_csv(tmp_path / "out.csv").shape[0] > 0
@@ -256,14 +272,14 @@ def test_params_that_would_exhaust_memory(tmp_path: Path, case) -> None:
     make, message = PARAMS_BOMBS[case]
     path = tmp_path / "params.yaml"
     make(path)
-    line = refused(run_cli("check-params", path, memory_limit=MEMORY_LIMIT), path, message)
+    line = refused(cli_run("check-params", path, memory_limit=MEMORY_LIMIT), path, message)
     assert len(line) < 300, "the message must not print the value"
 
 
 def test_a_region_of_interest_larger_than_a_sensor(tmp_path: Path) -> None:
     path = write_params(tmp_path / "params.yaml", synthesize={"campaign": "small"},
                         camera={"cm_per_px": 1.0e-5})  # fmt: skip
-    done = run_cli("synthesize", "--params", path, "--raw", tmp_path / "raw", "--truth",
+    done = cli_run("synthesize", "--params", path, "--raw", tmp_path / "raw", "--truth",
                    tmp_path / "truth", memory_limit=MEMORY_LIMIT)  # fmt: skip
     assert done.returncode == 2, done.stderr
     # The refusal comes once the first run's travel is known: after the progress bar started.
@@ -279,7 +295,7 @@ def test_a_region_of_interest_larger_than_a_sensor(tmp_path: Path) -> None:
 
 
 def test_the_memory_probe_lets_a_valid_run_through(video, tmp_path: Path) -> None:
-    done = run_cli("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
+    done = cli_run("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
                    memory_limit=MEMORY_LIMIT)  # fmt: skip
     assert done.returncode == 0, done.stderr
 
@@ -297,12 +313,12 @@ def test_a_header_of_a_huge_sparse_recording(video, tmp_path: Path) -> None:
     assert 8 * 8 * frames * header.height > 8 * MEMORY_LIMIT
     _edit(video, "Total Frame", frames)
     os.truncate(video.with_suffix(".mraw"), frames * frame_bytes)
-    done = run_cli("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
+    done = cli_run("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
                    memory_limit=MEMORY_LIMIT)  # fmt: skip
     refused(done, video, "GiB of memory")
     _edit(video, "Total Frame", 3_000_000)
     os.truncate(video.with_suffix(".mraw"), 3_000_000 * frame_bytes)
-    done = run_cli("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
+    done = cli_run("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
                    memory_limit=MEMORY_LIMIT)  # fmt: skip
     refused(done, video, "more than the 2000000 frames")
 
@@ -314,7 +330,7 @@ def test_a_gigabyte_of_nuls(tmp_path: Path, name) -> None:
         file.truncate(2**30)
     command = (["track", path, "--cm-per-px", 0.04] if name.endswith(".cih")
                else ["kinematics", path, "--mass-kg", 0.101])  # fmt: skip
-    done = run_cli(*command, "-o", tmp_path / "out.csv", memory_limit=MEMORY_LIMIT)
+    done = cli_run(*command, "-o", tmp_path / "out.csv", memory_limit=MEMORY_LIMIT)
     refused(done, path, "bytes")
 
 
@@ -323,7 +339,7 @@ def test_drag_with_a_stop_deeper_than_its_run(files, tmp_path: Path) -> None:
     events = pd.read_csv(given["events"])
     events.loc[0, "z_stop_cm"] = 1.0e7
     events.to_csv(given["events"], index=False)
-    done = run_cli(*_drag(given, tmp_path / "d.csv"), memory_limit=MEMORY_LIMIT)
+    done = cli_run(*_drag(given, tmp_path / "d.csv"), memory_limit=MEMORY_LIMIT)
     refused(done, RUN, "z_stop_cm = 1e+07 is deeper than its kinematics reach")
 
 
@@ -383,7 +399,7 @@ def test_a_track_that_gives_no_right_result_is_refused(files, tmp_path: Path, ca
     edit, message = TRACK_FAULTS[case]
     path = tmp_path / "track.csv"
     edit(pd.read_csv(files["track"])).to_csv(path, index=False)
-    done = run_cli("kinematics", path, "--mass-kg", 0.101, "-o", tmp_path / "k.csv")
+    done = cli_run("kinematics", path, "--mass-kg", 0.101, "-o", tmp_path / "k.csv")
     refused(done, path, message)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["track.csv"]
 
@@ -426,12 +442,12 @@ def test_a_track_with_bridged_frames_in_the_kinematics_stage(
 )
 def test_a_header_that_gives_infinite_or_shifted_times(video, tmp_path, key, value, message):
     _edit(video, key, value)
-    done = run_cli("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv")
+    done = cli_run("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv")
     refused(done, video, key, message)
 
 
 def test_an_absurd_scale_is_refused(video, tmp_path: Path) -> None:
-    done = run_cli("track", video, "--cm-per-px", "1e308", "-o", tmp_path / "t.csv")
+    done = cli_run("track", video, "--cm-per-px", "1e308", "-o", tmp_path / "t.csv")
     refused(done, "--cm-per-px = 1e+308 is out of range")
 
 
@@ -452,7 +468,7 @@ def test_drag_inputs_that_would_drop_a_run(files, tmp_path, table, column, value
     frame = pd.read_csv(path, dtype=str, keep_default_na=False)
     frame[column] = value  # every row: an all-NaN v is the case the issue found
     frame.to_csv(path, index=False)
-    refused(run_cli(*_drag(given, tmp_path / "d.csv")), path.name, message)
+    refused(cli_run(*_drag(given, tmp_path / "d.csv")), path.name, message)
     assert not (tmp_path / "d.csv").exists()
 
 
@@ -517,7 +533,7 @@ def test_an_os_error_is_one_line_naming_the_file(files, monkeypatch, capsys, tmp
 def test_an_unwritable_output_is_one_line(files, tmp_path: Path, case) -> None:
     (tmp_path / "file.txt").write_text("x")
     output = tmp_path if case == "output is a folder" else tmp_path / "file.txt" / "k.csv"
-    done = run_cli("kinematics", files["track"], "--mass-kg", 0.101, "-o", output)
+    done = cli_run("kinematics", files["track"], "--mass-kg", 0.101, "-o", output)
     refused(done, tmp_path)
     assert (tmp_path / "file.txt").read_text() == "x"
 
@@ -542,7 +558,7 @@ def test_a_bug_is_one_line_and_a_log_of_its_traceback(files, monkeypatch, capsys
 def test_events_without_k_i_are_one_line(files, tmp_path: Path) -> None:
     given = _copy(files, tmp_path)
     pd.read_csv(given["events"]).drop(columns="K_i_J").to_csv(given["events"], index=False)
-    refused(run_cli(*_drag(given, tmp_path / "d.csv")), given["events"], "missing column(s) K_i_J")
+    refused(cli_run(*_drag(given, tmp_path / "d.csv")), given["events"], "missing column(s) K_i_J")
 
 
 # --------------------------------------------------------------------------------------------
@@ -606,16 +622,16 @@ def test_drag_messages_name_the_file(files, tmp_path: Path) -> None:
     given = _copy(files, tmp_path)
     events, first = given["events"], given["kinematics"][0]
     pd.read_csv(first).drop(columns="v_m_s").to_csv(first, index=False)
-    refused(run_cli(*_drag(given, tmp_path / "d.csv")), first, "missing column(s) v_m_s")
+    refused(cli_run(*_drag(given, tmp_path / "d.csv")), first, "missing column(s) v_m_s")
     given = _copy(files, tmp_path / "2")
     pd.read_csv(given["events"]).drop(columns="run").to_csv(given["events"], index=False)
-    refused(run_cli(*_drag(given, tmp_path / "d.csv")), given["events"], "missing column(s) run")
+    refused(cli_run(*_drag(given, tmp_path / "d.csv")), given["events"], "missing column(s) run")
     given["events"].write_text("")
-    refused(run_cli(*_drag(given, tmp_path / "d.csv")), given["events"], "not a readable CSV")
+    refused(cli_run(*_drag(given, tmp_path / "d.csv")), given["events"], "not a readable CSV")
     given = _copy(files, tmp_path / "3")
     doubled = pd.concat([pd.read_csv(given["events"])] * 2)
     doubled.to_csv(given["events"], index=False)
-    refused(run_cli(*_drag(given, tmp_path / "d.csv")), events.name, "appears more than once")
+    refused(cli_run(*_drag(given, tmp_path / "d.csv")), events.name, "appears more than once")
 
 
 @pytest.mark.parametrize(
@@ -629,12 +645,12 @@ def test_drag_messages_name_the_file(files, tmp_path: Path) -> None:
 def test_params_messages_name_the_file(tmp_path: Path, content: bytes, message) -> None:
     path = tmp_path / "params.yaml"
     path.write_bytes(content)
-    line = refused(run_cli("check-params", path), path, message)
+    line = refused(cli_run("check-params", path), path, message)
     assert len(line) < 400
 
 
 def test_a_region_of_interest_too_small_for_the_marker(video, tmp_path: Path) -> None:
-    done = run_cli("track", video, "--cm-per-px", 0.04, "--roi", "0:1,0:18", "-o", tmp_path / "t")
+    done = cli_run("track", video, "--cm-per-px", 0.04, "--roi", "0:1,0:18", "-o", tmp_path / "t")
     refused(done, video, "has 1 rows; the marker and its edges need at least 8")
 
 
