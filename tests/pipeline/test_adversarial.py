@@ -111,8 +111,16 @@ def _copy(files: dict[str, Path], tmp_path: Path) -> dict[str, Path]:
 
 
 def _drag(given: dict, output: Path, events: Path | None = None) -> list:
-    return ["drag", *given["kinematics"], "--events", events or given["events"], "--mass-kg",
-            0.101, "-o", output]  # fmt: skip
+    return [
+        "drag",
+        *given["kinematics"],
+        "--events",
+        events or given["events"],
+        "--mass-kg",
+        0.101,
+        "-o",
+        output,
+    ]
 
 
 # --------------------------------------------------------------------------------------------
@@ -125,8 +133,15 @@ def test_synthesize_refuses_a_folder_it_did_not_write(small_campaign, tmp_path: 
     thesis.mkdir()
     (thesis / "chapter.tex").write_text("years of work")
     before = digest(thesis)
-    done = cli_run("synthesize", "--params", small_campaign["params"], "--raw", thesis,
-                   "--truth", tmp_path / "truth")  # fmt: skip
+    done = cli_run(
+        "synthesize",
+        "--params",
+        small_campaign["params"],
+        "--raw",
+        thesis,
+        "--truth",
+        tmp_path / "truth",
+    )
     refused(done, thesis, "not written by granular-impact")
     assert digest(thesis) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis"]
@@ -137,8 +152,16 @@ def test_synthesize_raw_dot_dot_leaves_the_parent_alone(small_campaign, tmp_path
     work.mkdir()
     (tmp_path / "notes.txt").write_text("mine")
     before = digest(tmp_path)
-    done = cli_run("synthesize", "--params", small_campaign["params"], "--raw", "..",
-                   "--truth", "truth", cwd=work)  # fmt: skip
+    done = cli_run(
+        "synthesize",
+        "--params",
+        small_campaign["params"],
+        "--raw",
+        "..",
+        "--truth",
+        "truth",
+        cwd=work,
+    )
     refused(done, tmp_path)
     assert digest(tmp_path) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "work"]
@@ -154,8 +177,9 @@ def test_synthesize_bad_folders_are_refused_before_any_work(
         "raw is a file": (tmp_path / "file.txt", tmp_path / "truth"),
         "truth inside raw": (tmp_path / "out", tmp_path / "out" / "truth"),
     }[case]
-    done = cli_run("synthesize", "--params", small_campaign["params"], "--raw", raw, "--truth",
-                   truth)  # fmt: skip
+    done = cli_run(
+        "synthesize", "--params", small_campaign["params"], "--raw", raw, "--truth", truth
+    )
     refused(done, raw)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
     assert (tmp_path / "file.txt").read_text() == "keep"
@@ -165,8 +189,13 @@ def test_synthesize_stage_refuses_a_foreign_folder(small_campaign, tmp_path: Pat
     foreign = tmp_path / "raw"
     foreign.mkdir()
     (foreign / "mine.txt").write_text("x")
-    error = stage_refused("synthesize", tmp_path, params_path=str(small_campaign["params"]),
-                          raw_dir=str(foreign), truth_dir=str(tmp_path / "truth"))  # fmt: skip
+    error = stage_refused(
+        "synthesize",
+        tmp_path,
+        params_path=str(small_campaign["params"]),
+        raw_dir=str(foreign),
+        truth_dir=str(tmp_path / "truth"),
+    )
     assert "OutputError" in error and "not written by granular-impact" in error
     assert sorted(p.name for p in foreign.iterdir()) == ["mine.txt"]
 
@@ -204,13 +233,29 @@ def test_an_output_onto_an_input_is_refused(video, files, tmp_path: Path, case) 
         "track -o .mraw": ["track", video, "--cm-per-px", 0.04, "-o", video.with_suffix(".mraw")],
         "track -o .cih": ["track", video, "--cm-per-px", 0.04, "-o", video],
         "kinematics -o track": ["kinematics", track, "--mass-kg", 0.101, "-o", track],
-        "kinematics --events = -o": ["kinematics", track, "--mass-kg", 0.101, "-o", out,
-                                     "--events", out],
-        "kinematics --events = track": ["kinematics", track, "--mass-kg", 0.101, "-o", out,
-                                        "--events", track],
+        "kinematics --events = -o": [
+            "kinematics",
+            track,
+            "--mass-kg",
+            0.101,
+            "-o",
+            out,
+            "--events",
+            out,
+        ],
+        "kinematics --events = track": [
+            "kinematics",
+            track,
+            "--mass-kg",
+            0.101,
+            "-o",
+            out,
+            "--events",
+            track,
+        ],
         "drag -o events": _drag(given, given["events"]),
         "drag -o kinematics": _drag(given, given["kinematics"][1]),
-    }[case]  # fmt: skip
+    }[case]
     before = digest(tmp_path)
     refused(cli_run(*args), "would overwrite")
     assert digest(tmp_path) == before
@@ -277,10 +322,19 @@ def test_params_that_would_exhaust_memory(tmp_path: Path, case) -> None:
 
 
 def test_a_region_of_interest_larger_than_a_sensor(tmp_path: Path) -> None:
-    path = write_params(tmp_path / "params.yaml", synthesize={"campaign": "small"},
-                        camera={"cm_per_px": 1.0e-5})  # fmt: skip
-    done = cli_run("synthesize", "--params", path, "--raw", tmp_path / "raw", "--truth",
-                   tmp_path / "truth", memory_limit=MEMORY_LIMIT)  # fmt: skip
+    path = write_params(
+        tmp_path / "params.yaml", synthesize={"campaign": "small"}, camera={"cm_per_px": 1.0e-5}
+    )
+    done = cli_run(
+        "synthesize",
+        "--params",
+        path,
+        "--raw",
+        tmp_path / "raw",
+        "--truth",
+        tmp_path / "truth",
+        memory_limit=MEMORY_LIMIT,
+    )
     assert done.returncode == 2, done.stderr
     # The refusal comes once the first run's travel is known: after the progress bar started.
     assert "Traceback" not in done.stderr and done.stderr.count("error:") == 1
@@ -295,8 +349,9 @@ def test_a_region_of_interest_larger_than_a_sensor(tmp_path: Path) -> None:
 
 
 def test_the_memory_probe_lets_a_valid_run_through(video, tmp_path: Path) -> None:
-    done = cli_run("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
-                   memory_limit=MEMORY_LIMIT)  # fmt: skip
+    done = cli_run(
+        "track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv", memory_limit=MEMORY_LIMIT
+    )
     assert done.returncode == 0, done.stderr
 
 
@@ -313,13 +368,15 @@ def test_a_header_of_a_huge_sparse_recording(video, tmp_path: Path) -> None:
     assert 8 * 8 * frames * header.height > 8 * MEMORY_LIMIT
     _edit(video, "Total Frame", frames)
     os.truncate(video.with_suffix(".mraw"), frames * frame_bytes)
-    done = cli_run("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
-                   memory_limit=MEMORY_LIMIT)  # fmt: skip
+    done = cli_run(
+        "track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv", memory_limit=MEMORY_LIMIT
+    )
     refused(done, video, "GiB of memory")
     _edit(video, "Total Frame", 3_000_000)
     os.truncate(video.with_suffix(".mraw"), 3_000_000 * frame_bytes)
-    done = cli_run("track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv",
-                   memory_limit=MEMORY_LIMIT)  # fmt: skip
+    done = cli_run(
+        "track", video, "--cm-per-px", 0.04, "-o", tmp_path / "t.csv", memory_limit=MEMORY_LIMIT
+    )
     refused(done, video, "more than the 2000000 frames")
 
 
@@ -328,8 +385,11 @@ def test_a_gigabyte_of_nuls(tmp_path: Path, name) -> None:
     path = tmp_path / name
     with open(path, "wb") as file:
         file.truncate(2**30)
-    command = (["track", path, "--cm-per-px", 0.04] if name.endswith(".cih")
-               else ["kinematics", path, "--mass-kg", 0.101])  # fmt: skip
+    command = (
+        ["track", path, "--cm-per-px", 0.04]
+        if name.endswith(".cih")
+        else ["kinematics", path, "--mass-kg", 0.101]
+    )
     done = cli_run(*command, "-o", tmp_path / "out.csv", memory_limit=MEMORY_LIMIT)
     refused(done, path, "bytes")
 
@@ -425,8 +485,13 @@ def test_a_track_with_bridged_frames_in_the_kinematics_stage(
     for run in pd.read_csv(small_campaign["raw"] / "runs.csv")["run"]:
         write_csv(pd.read_csv(files["track"]), tracks / f"{run}.csv")
     write_csv(_drop_rows(pd.read_csv(files["track"])), tracks / f"{RUN}.csv")
-    error = stage_refused("kinematics", tmp_path, raw_dir=str(small_campaign["raw"]),
-                          tracks_dir=str(tracks), kinematics_dir=str(tmp_path / "kin"))  # fmt: skip
+    error = stage_refused(
+        "kinematics",
+        tmp_path,
+        raw_dir=str(small_campaign["raw"]),
+        tracks_dir=str(tracks),
+        kinematics_dir=str(tmp_path / "kin"),
+    )
     assert f"{tracks / RUN}.csv: 41 frames without a position" in error
     assert not (tmp_path / "kin").exists()
 
@@ -503,8 +568,13 @@ def test_a_bad_k_i_in_the_drag_stage(stage_outputs, tmp_path: Path, value) -> No
     summary = pd.read_csv(kin / "summary.csv", dtype=str)
     summary.loc[summary["run"] == RUN, "K_i_J"] = value
     summary.to_csv(kin / "summary.csv", index=False)
-    error = stage_refused("drag", tmp_path, raw_dir=str(stage_outputs["raw"]),
-                          kinematics_dir=str(kin), drag_dir=str(tmp_path / "drag"))  # fmt: skip
+    error = stage_refused(
+        "drag",
+        tmp_path,
+        raw_dir=str(stage_outputs["raw"]),
+        kinematics_dir=str(kin),
+        drag_dir=str(tmp_path / "drag"),
+    )
     assert "DragError" in error and f"run {RUN!r} has K_i_J = {value!r}" in error
     assert not (tmp_path / "drag").exists()
 
@@ -521,8 +591,9 @@ def test_an_os_error_is_one_line_naming_the_file(files, monkeypatch, capsys, tmp
         raise PermissionError(13, "Permission denied", str(path))
 
     monkeypatch.setattr(module, "kinematics", unreadable)
-    code = cli.main(["kinematics", str(files["track"]), "--mass-kg", "0.101", "-o",
-                     str(tmp_path / "k.csv")])  # fmt: skip
+    code = cli.main(
+        ["kinematics", str(files["track"]), "--mass-kg", "0.101", "-o", str(tmp_path / "k.csv")]
+    )
     assert code == 2
     assert capsys.readouterr().err == (
         f"granular-impact kinematics: error: {files['track']}: Permission denied\n"
@@ -607,8 +678,13 @@ def test_a_runs_table_without_rows_in_the_kinematics_stage(small_campaign, tmp_p
     raw = tmp_path / "raw"
     raw.mkdir()
     pd.read_csv(small_campaign["raw"] / "runs.csv").head(0).to_csv(raw / "runs.csv", index=False)
-    error = stage_refused("kinematics", tmp_path, raw_dir=str(raw), tracks_dir=str(tmp_path),
-                          kinematics_dir=str(tmp_path / "kin"))  # fmt: skip
+    error = stage_refused(
+        "kinematics",
+        tmp_path,
+        raw_dir=str(raw),
+        tracks_dir=str(tmp_path),
+        kinematics_dir=str(tmp_path / "kin"),
+    )
     assert "RunsError" in error and "no runs" in error
     assert not (tmp_path / "kin").exists()
 

@@ -27,8 +27,27 @@ from granular_impact.pipeline import cli
 from tests.helpers import ROOT
 
 SAMPLES = Path("/work/shared/photron-samples")
-TOKENS = [b"", b"nan", b"inf", b"-1", b"0", b"1e308", b"1e-324", b"abc", b",", b"\n", b":",
-          b"\x00", b"\xff\xfe", b"<", b"</cih>", b"*a", b"&a", b"[", b"{"]  # fmt: skip
+TOKENS = [
+    b"",
+    b"nan",
+    b"inf",
+    b"-1",
+    b"0",
+    b"1e308",
+    b"1e-324",
+    b"abc",
+    b",",
+    b"\n",
+    b":",
+    b"\x00",
+    b"\xff\xfe",
+    b"<",
+    b"</cih>",
+    b"*a",
+    b"&a",
+    b"[",
+    b"{",
+]
 FUZZ = settings(
     max_examples=25,
     deadline=None,
@@ -76,8 +95,14 @@ def small_video(tmp_path_factory: pytest.TempPathFactory) -> Path:
     rows = np.arange(48)[None, :, None]
     centre = 8 + np.arange(60)[:, None, None] * 0.5
     frames = (300 + 3000 * np.exp(-0.5 * ((rows - centre) / 2.0) ** 2)) * np.ones((1, 1, 16))
-    photron.write_video(folder / "v.cih", [frames.astype(np.uint16)], color_bit=12,
-                        frame_rate=30000, shutter_s=2e-5, trigger_frame=5)  # fmt: skip
+    photron.write_video(
+        folder / "v.cih",
+        [frames.astype(np.uint16)],
+        color_bit=12,
+        frame_rate=30000,
+        shutter_s=2e-5,
+        trigger_frame=5,
+    )
     return folder / "v.cih"
 
 
@@ -135,8 +160,9 @@ def test_random_track_csv(track_csv: bytes, data) -> None:
         path, out = Path(tmp) / "track.csv", Path(tmp) / "k.csv"
         path.write_bytes(data.draw(mutations(track_csv)))
         events = Path(tmp) / "events.csv"
-        outcome(["kinematics", str(path), "--mass-kg", "0.101", "--events", str(events)],
-                [path], out)  # fmt: skip
+        outcome(
+            ["kinematics", str(path), "--mass-kg", "0.101", "--events", str(events)], [path], out
+        )
         assert events.exists() == out.exists()
 
 
@@ -158,8 +184,11 @@ def test_the_unchanged_inputs_give_results(small_video: Path, track_csv: bytes, 
         assert (tmp_path / "t.csv").is_file()
         (tmp_path / "t.csv").unlink()
     (tmp_path / "track.csv").write_bytes(track_csv)
-    outcome(["kinematics", str(tmp_path / "track.csv"), "--mass-kg", "0.101"],
-            [tmp_path / "track.csv"], tmp_path / "k.csv")  # fmt: skip
+    outcome(
+        ["kinematics", str(tmp_path / "track.csv"), "--mass-kg", "0.101"],
+        [tmp_path / "track.csv"],
+        tmp_path / "k.csv",
+    )
     assert (tmp_path / "k.csv").is_file()
     stderr = io.StringIO()
     with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):

@@ -14,11 +14,23 @@ import resource
 def budget() -> int:
     """Bytes this process may still allocate: the memory the system has available, and no more
     than its address-space limit (``RLIMIT_AS``) leaves."""
-    available = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    available = _available_memory()
     soft, _ = resource.getrlimit(resource.RLIMIT_AS)
     if soft != resource.RLIM_INFINITY:
         available = min(available, soft - _address_space())
     return max(available, 0)
+
+
+def _available_memory() -> int:
+    """Linux's MemAvailable (free memory plus the page cache it can drop), else free pages."""
+    try:
+        with open("/proc/meminfo") as meminfo:
+            for line in meminfo:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
 
 
 def _address_space() -> int:

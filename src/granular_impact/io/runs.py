@@ -78,6 +78,8 @@ def read_runs(path: str | Path, columns: Sequence[str]) -> pd.DataFrame:
 
 def _check_ids(path: Path, ids: pd.Series) -> None:
     for run in ids:
+        if pd.isna(run):
+            raise RunsError(f"{path}: a run id is empty")
         if isinstance(run, int | float | np.number) and not isinstance(run, bool):
             raise RunsError(
                 f"{path}: run id {run!r} is a number; give runs names with a letter (e.g. "
