@@ -41,7 +41,7 @@ from granular_impact.manuscript.config import FiguresConfig
 from granular_impact.schema import MAX_FRAMES, bounded
 
 DEFAULT_PATH = Path("params.yaml")
-#: params.yaml is a page of knobs (about 10 KB, 5 levels, 600 nodes). These limits are far above
+#: params.yaml is a page of knobs (8.5 KB, 5 levels, 430 nodes). These limits are far above
 #: it and far below what hurts: an 8.7 KB alias bomb expands to billions of nodes, and a nest
 #: 100 000 deep exhausts the recursion of any tree walk.
 MAX_BYTES = 2**20

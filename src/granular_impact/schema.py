@@ -1,8 +1,10 @@
 """Field helpers for the ``...Config`` dataclasses that mirror the sections of params.yaml.
 
 A field's metadata carries its bounds or its allowed choices; ``params.load`` checks every value
-against them, and the command line checks its options against the same fields. This module
-imports nothing numerical, so that loading params.yaml stays quick in every stage.
+against them, and the command line checks its options against the same fields. The bounds
+of a recording (frames, frame rate, frame size) are here too: the params, the Photron reader,
+the tracker and the kinematics all check against the same numbers. This module imports nothing
+numerical, so that loading params.yaml stays quick in every stage.
 """
 
 from __future__ import annotations
@@ -22,12 +24,13 @@ def choice(*choices: Any) -> Any:
     return field(metadata={"choices": choices})
 
 
-#: Frames in one record at most. A high-speed camera's memory holds it: 2 million frames is a
-#: FASTCAM SA-Z's 128 GB at 256 x 256 px (a drop needs tens of thousands); sizes derived from a
-#: frame count (a header's, a params value's) are checked against it before any allocation.
+#: Frames in one record at most. A high-speed camera's memory sets it: a FASTCAM SA-Z's 128 GB
+#: holds about 1.3 million 12-bit frames of 256 x 256 px (a drop needs tens of thousands);
+#: sizes derived from a frame count (a header's, a params value's) are checked against it
+#: before any allocation.
 MAX_FRAMES = 2_000_000
-#: Record rates (frames/s): Photron's slowest setting is 1, the fastest cameras (e.g. Shimadzu's
-#: HPV-X2) reach 10 million.
+#: Record rates (frames/s): 1 is below any high-speed camera's slowest setting, and the fastest
+#: cameras (e.g. Shimadzu's HPV-X2) reach 10 million.
 MIN_FRAME_RATE, MAX_FRAME_RATE = 1.0, 1.0e7
 #: Pixels per frame: 2^24 (4096 x 4096) is beyond every high-speed sensor (the largest reach
 #: about 4 Mpx at full rate, e.g. 2048 x 1952); a larger frame is a corrupt header or a typo.
