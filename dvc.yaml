@@ -272,6 +272,7 @@ stages:
       - src/granular_impact/manuscript/figures/provenance.py
       - src/granular_impact/manuscript/figures/selection.py
       - src/granular_impact/manuscript/figures/style.py
+      - src/granular_impact/schema.py
     outs:
       - paper/figures/fig2.pdf
   figure_3:

@@ -69,7 +69,8 @@ class ConstantsConfig:
     """The ``constants`` section: physical constants that the analysis and the virtual
     experiment share."""
 
-    g_m_s2: float = bounded(9.81, ge=0.0)  # standard gravity unless params.yaml says otherwise
+    # Standard gravity unless params.yaml says otherwise; at most the 100 g of a centrifuge.
+    g_m_s2: float = bounded(9.81, ge=0.0, le=1000.0)
 
 
 @dataclass(frozen=True)

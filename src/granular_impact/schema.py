@@ -2,8 +2,8 @@
 
 A field's metadata carries its bounds or its allowed choices; ``params.load`` checks every value
 against them, and the command line checks its options against the same fields. The bounds
-of a recording (frames, frame rate, frame size) are here too: the params, the Photron reader,
-the tracker and the kinematics all check against the same numbers. This module imports nothing
+of a recording (frames, frame rate, frame size) are here too: params.yaml, the Photron reader
+and the kinematics all check against the same numbers. This module imports nothing
 numerical, so that loading params.yaml stays quick in every stage.
 """
 

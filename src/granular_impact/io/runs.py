@@ -15,13 +15,15 @@ import numpy as np
 import pandas as pd
 
 from granular_impact.io.tables import check_numbers, obeys, read_table, wanted
+from granular_impact.schema import MAX_FRAME_RATE
 
 #: Numeric columns that must be > 0, and those that must be >= 0.
 POSITIVE = ("cm_per_px", "mass_kg", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
 NON_NEGATIVE = ("slope",)
-#: Upper bounds: a pixel of a metre films no drop, and no camera exceeds 10 million frames/s
-#: (the fastest, e.g. Shimadzu's HPV-X2, reach 10 Mfps); larger values are typing errors.
-MAXIMUM = {"cm_per_px": 100.0, "frame_rate_hz": 1.0e7}
+#: Upper bounds: a pixel of a metre films no drop, no camera exceeds 10 million frames/s (the
+#: fastest, e.g. Shimadzu's HPV-X2), and a tonne is beyond any laboratory drop; larger values
+#: are typing errors.
+MAXIMUM = {"cm_per_px": 100.0, "frame_rate_hz": MAX_FRAME_RATE, "mass_kg": 1000.0}
 #: Numeric columns that may be left empty.
 OPTIONAL = ("contact_row_px",)
 #: Columns holding a path relative to the raw folder (the second may be left empty).
