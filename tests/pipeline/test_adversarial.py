@@ -516,6 +516,12 @@ def test_an_absurd_scale_is_refused(video, tmp_path: Path) -> None:
     refused(done, "--cm-per-px = 1e+308 is out of range")
 
 
+def test_an_absurd_mass_is_refused(files, tmp_path: Path) -> None:
+    """1e308 kg still gives a finite K_i (1.6e308 J): only the bound catches it."""
+    done = cli_run("kinematics", files["track"], "--mass-kg", "1e308", "-o", tmp_path / "k.csv")
+    refused(done, "--mass-kg = 1e+308 is out of range; it must be a finite number > 0 and <= 1000")
+
+
 @pytest.mark.parametrize(
     ("table", "column", "value", "message"),
     [
