@@ -57,6 +57,16 @@ def _same_file(a: Path, b: Path) -> bool:
     return a.resolve() == b.resolve()
 
 
+def _read_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+# Read once, at import: setting the umask to read it is not thread-safe.
+_UMASK = _read_umask()
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a fresh temporary sibling of ``path``; rename it to ``path`` if the block succeeds."""
@@ -70,16 +80,10 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield tmp
         # mkstemp makes the file private (0600); an output gets the permissions of any new file.
-        os.chmod(tmp, 0o666 & ~_umask())
+        os.chmod(tmp, 0o666 & ~_UMASK)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def write_csv(frame: pd.DataFrame, path: str | Path, float_format: str = "%.10g") -> None:
@@ -153,7 +157,7 @@ def staged_directory(path: str | Path, inputs: Iterable[str | Path] = ()) -> Ite
             if (stale / MARKER).is_file():
                 shutil.rmtree(stale)
         stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
-        os.chmod(stage, 0o777 & ~_umask())  # mkdtemp's folder is private; outputs are not
+        os.chmod(stage, 0o777 & ~_UMASK)  # mkdtemp's folder is private; outputs are not
         (stage / MARKER).write_text(_MARKER_TEXT)
         try:
             yield stage
