@@ -20,6 +20,7 @@ stages:
       - src/granular_impact/experiment/scene.py
       - src/granular_impact/experiment/synthesis.py
       - src/granular_impact/geometry.py
+      - src/granular_impact/io/memory.py
       - src/granular_impact/io/outputs.py
       - src/granular_impact/io/photron.py
       - src/granular_impact/manuscript/config.py
@@ -53,6 +54,7 @@ stages:
       - src/granular_impact/analysis/tracking.py
       - src/granular_impact/checks/config.py
       - src/granular_impact/experiment/config.py
+      - src/granular_impact/io/memory.py
       - src/granular_impact/io/outputs.py
       - src/granular_impact/io/photron.py
       - src/granular_impact/io/runs.py
@@ -199,6 +201,7 @@ stages:
       - src/granular_impact/experiment/scene.py
       - src/granular_impact/experiment/synthesis.py
       - src/granular_impact/geometry.py
+      - src/granular_impact/io/memory.py
       - src/granular_impact/io/outputs.py
       - src/granular_impact/io/photron.py
       - src/granular_impact/io/runs.py
@@ -307,6 +310,7 @@ stages:
       - src/granular_impact/manuscript/figures/provenance.py
       - src/granular_impact/manuscript/figures/selection.py
       - src/granular_impact/manuscript/figures/style.py
+      - src/granular_impact/schema.py
     outs:
       - paper/figures/fig2.pdf
   figure_3:

@@ -28,6 +28,7 @@ from scipy import fft as sp_fft
 from scipy import ndimage
 
 from granular_impact.analysis.config import TrackerConfig
+from granular_impact.io import memory
 from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.io.photron import Video
 from granular_impact.io.runs import read_runs
@@ -49,6 +50,12 @@ FLAT_FRACTION = 0.01
 DEFECT_SNR = 8.0
 #: Frames in the median that stands for the end of the record.
 LAST_FRAMES = 9
+#: Rows a region of interest needs at least: the marker's two edges and their padding.
+MIN_ROI_ROWS = 2 * EDGE_PAD_PX + 2
+#: Peak memory of tracking one video, per byte of its row profiles (frames x rows float64): the
+#: profiles, their plain and normalised correlations with the template, the path's running
+#: totals and the refinement's work arrays.
+PEAK_PER_PROFILE_BYTE = 12
 TRACK_COLUMNS = ["frame", "t_s", "z_px", "z_cm", "quality", "match", "residual"]
 #: A track whose positions span less than this (px) has locked onto something static.
 STATIC_PX = 0.5
@@ -82,10 +89,16 @@ class Roi:
         return cls(r0, r1, c0, c1)
 
     def check(self, height: int, width: int, where: str) -> None:
+        """Refuse a region outside the frame, or too short to hold the marker and its edges."""
         ok = 0 <= self.row_start < self.row_stop <= height and 0 <= self.col_start < self.col_stop
         if not ok or self.col_stop > width:
             raise TrackingError(
                 f"{where}: region of interest {self} is outside the {height} x {width} frame"
+            )
+        if self.row_stop - self.row_start < MIN_ROI_ROWS:
+            raise TrackingError(
+                f"{where}: region of interest {self} has {self.row_stop - self.row_start} rows; "
+                f"the marker and its edges need at least {MIN_ROI_ROWS}"
             )
 
 
@@ -536,6 +549,8 @@ def lock_and_track(
     chosen = roi is not None
     roi = roi or _auto_roi(video)
     roi.check(header.height, header.width, where)
+    rows = roi.row_stop - roi.row_start
+    memory.check(PEAK_PER_PROFILE_BYTE * 8 * len(video) * rows, f"{where}: tracking", TrackingError)
     marker = lock_marker(video, roi, chosen, where)
     profiles = row_profiles(video, roi, marker, settings.chunk_frames)
     shift, match, at_edge = coarse_positions(profiles, marker.window, settings.max_step_px)
@@ -635,6 +650,8 @@ def measure_still(path: str | Path, tracked: Tracked, settings: TrackerConfig) -
             f"{where}: frames of {video.header.height} x {video.header.width} px, not the "
             f"run's {tracked.frame_shape[0]} x {tracked.frame_shape[1]}: a different framing"
         )
+    rows = roi.row_stop - roi.row_start
+    memory.check(8 * len(video) * rows, f"{where}: reading the still", TrackingError)
     profile = row_profiles(video, roi, marker, settings.chunk_frames).mean(axis=0)[None, :]
     top, bottom = marker.window
     template, _ = tracked.template(np.arange(top, bottom, dtype=float))
@@ -717,7 +734,7 @@ def track_campaign(
                 raise TrackingError(
                     f"{raw_dir / 'runs.csv'}: run {run_id!r} lists {path}, which does not exist"
                 )
-    with staged_directory(tracks_dir) as out:
+    with staged_directory(tracks_dir, inputs=(raw_dir,)) as out:
         work = partial(_track_run, settings=settings, out_dir=out)
         rows = map_runs(
             work, jobs, workers=workers, desc="track", scheduler_address=scheduler_address

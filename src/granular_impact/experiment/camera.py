@@ -20,6 +20,10 @@ from scipy.special import ndtr
 from granular_impact.experiment import scene as lab
 from granular_impact.experiment.config import CameraConfig, SceneConfig
 
+#: Frames rendered per block, and an upper estimate of the bytes each pixel of a block needs
+#: (the rod, body, ejecta, static picture and signal layers, the noise).
+RENDER_CHUNK = 256
+RENDER_BYTES_PER_PIXEL = 64
 #: Horizontal positions of the tilted rod are drawn from a table at this spacing (px); only the
 #: vertical position is measured, so this quantisation does not touch the tracked coordinate.
 _SHIFT_STEP_PX = 1.0 / 32.0
@@ -222,7 +226,7 @@ def render(
     times: np.ndarray,
     g_m_s2: float,
     rng: np.random.Generator,
-    chunk: int = 256,
+    chunk: int = RENDER_CHUNK,
 ) -> Iterator[np.ndarray]:
     """Frames as (n, height, width) uint16 blocks of at most ``chunk`` frames.
 

@@ -23,6 +23,7 @@ from scipy.integrate import cumulative_trapezoid
 from granular_impact.experiment import accelerometer, camera
 from granular_impact.experiment import scene as lab
 from granular_impact.experiment.campaign import Run, plan, runs_table
+from granular_impact.experiment.config import CameraConfig
 from granular_impact.experiment.forces import (
     DepthProfile,
     Floor,
@@ -32,10 +33,11 @@ from granular_impact.experiment.forces import (
     lognormal_field,
 )
 from granular_impact.geometry import Intruder
-from granular_impact.io import photron
+from granular_impact.io import memory, photron
 from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.params import Params
 from granular_impact.pipeline.workers import map_runs
+from granular_impact.schema import MAX_FRAME_PIXELS
 
 #: Depth step of the tabulated force law; well below the smallest correlation length (3 mm).
 DEPTH_STEP_M = 1.0e-4
@@ -185,7 +187,26 @@ def plan_framings(params: Params, extents: list[Extent], runs: list[Run]) -> dic
         above = max(by_run[r.run_id].above_px for r in runs if r.framing == run.framing)
         height_cm = deepest[run.intruder.label] + rod.band_clearance_cm + band_px * cam.cm_per_px
         framings[run.framing] = lab.plan_framing(cam, height_cm / cam.cm_per_px, above, band_px)
+    for name, framing in sorted(framings.items()):
+        _check_framing(cam, name, framing)
     return framings
+
+
+def _check_framing(cam: CameraConfig, name: str, framing: lab.Framing) -> None:
+    """Refuse a region of interest larger than any sensor, or one whose frames cannot be
+    rendered in the memory available."""
+    pixels = framing.height_px * framing.width_px
+    where = f"framing {name}: the region of interest of {framing.height_px} x {framing.width_px} px"
+    if pixels > MAX_FRAME_PIXELS:
+        raise ValueError(
+            f"{where} (camera.cm_per_px = {cam.cm_per_px:g}) is more than the "
+            f"{MAX_FRAME_PIXELS} px of any high-speed sensor"
+        )
+    memory.check(
+        camera.RENDER_BYTES_PER_PIXEL * camera.RENDER_CHUNK * pixels,
+        f"{where}: rendering",
+        ValueError,
+    )
 
 
 def _shot(
@@ -356,10 +377,15 @@ def synthesize_campaign(params: Params, raw_dir: str | Path, truth_dir: str | Pa
 
     The drops are simulated twice: once to frame the camera for each intruder and target (the
     region must hold the fastest drop's first frame and the deepest stop), once to film them.
+    Each folder must be a new one, or one this function wrote before (``staged_directory``), and
+    neither may hold the other; all of it is checked before any work.
     """
     runs = plan(params)
     workers = params.synthesize.workers
-    with staged_directory(raw_dir) as raw, staged_directory(truth_dir) as truth:
+    with (
+        staged_directory(raw_dir, inputs=(truth_dir,)) as raw,
+        staged_directory(truth_dir) as truth,
+    ):
         models = {(run.target, run.intruder.label): (run.target, run.intruder) for run in runs}
         for (target, label), (_, intruder) in sorted(models.items()):
             write_csv(
