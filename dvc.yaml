@@ -258,7 +258,17 @@ stages:
       - physics.container_depth_cm
       - scatter.packing_rel
       - scatter.tilt_deg
+      - scatter.surface_cm
       - camera.bit_depth
+      - camera.roi_width_px
+      - camera.flicker_rel
+      - camera.flicker_hz
+      - camera.vignetting
+      - camera.prnu_rel
+      - camera.hot_pixels
+      - scene.ejecta_count
+      - scene.shake_px
+      - scene.shake_hz
       - accelerometer.full_scale_g
       - accelerometer.bandwidth_hz
       - accelerometer.sample_rate_hz
@@ -542,6 +552,7 @@ stages:
       - collapse.shape_target
       - smoothing.width_fraction
       - smoothing.stop_fit_s
+      - smoothing.max_gap_frames
       - drag
       - collapse.plateau_energy_j
       - collapse.min_energy_ratio

@@ -128,7 +128,7 @@ camera:
   flicker_rel: 0.02        # mains-driven lights: relative amplitude of the brightness ripple...
   flicker_hz: 100.0        # ...at twice the mains frequency
   vignetting: 0.05         # relative brightness lost at the corner of the region farthest from the axis
-  prnu_rel: 0.01           # fixed-pattern noise: std of the pixels' relative gains
+  prnu_rel: 0.005          # fixed-pattern noise left after the camera's shading correction: std of pixel gains
   hot_pixels: 4            # pixels stuck near full scale
 
 scene:
@@ -142,9 +142,9 @@ scene:
   ejecta_count: 10         # grains thrown up at impact that fly through the region
   ejecta_speed_rel: 0.3    # their launch speed, as a fraction of the impact speed (at most)
   ejecta_spread_s: 0.005   # launch times after impact
-  shake_px: 0.3            # the camera rings after the impact: amplitude of the image shift...
-  shake_hz: 150.0          # ...its frequency...
-  shake_decay_s: 0.004     # ...and decay time
+  shake_px: 0.1            # the camera rings after the impact: amplitude of the image shift...
+  shake_hz: 60.0           # ...its frequency (the tripod on the lab floor)...
+  shake_decay_s: 0.01      # ...and decay time
 
 accelerometer:
   full_scale_g: 200.0      # ADXL377 range

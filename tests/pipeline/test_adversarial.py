@@ -342,7 +342,7 @@ def test_a_region_of_interest_larger_than_a_sensor(tmp_path: Path) -> None:
         done.stderr.strip()
         .splitlines()[-1]
         .startswith(
-            "granular-impact synthesize: error: camera.cm_per_px = 1e-05: the region of interest"
+            "granular-impact synthesize: error: framing couscous_s0_w3.8: the region of interest"
         )
     )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml"]
@@ -485,6 +485,8 @@ def test_a_track_with_bridged_frames_in_the_kinematics_stage(
     for run in pd.read_csv(small_campaign["raw"] / "runs.csv")["run"]:
         write_csv(pd.read_csv(files["track"]), tracks / f"{run}.csv")
     write_csv(_drop_rows(pd.read_csv(files["track"])), tracks / f"{RUN}.csv")
+    runs = pd.read_csv(small_campaign["raw"] / "runs.csv")["run"]
+    write_csv(pd.DataFrame({"run": runs, "contact_row_px": np.nan}), tracks / "summary.csv")
     error = stage_refused(
         "kinematics",
         tmp_path,

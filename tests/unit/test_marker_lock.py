@@ -14,7 +14,7 @@ import pytest
 
 from granular_impact import params
 from granular_impact.analysis.config import TrackerConfig
-from granular_impact.analysis.tracking import TrackingError, lock_and_track, measure_still
+from granular_impact.analysis.tracking import Roi, TrackingError, lock_and_track, measure_still
 from granular_impact.experiment import synthesis
 from granular_impact.experiment.campaign import plan
 from granular_impact.io import photron
@@ -82,13 +82,14 @@ def test_contact_still_measured_with_the_runs_template(tmp_path: Path) -> None:
         lock_and_track(still, cfg.camera.cm_per_px)
 
 
-def test_a_still_is_refused_even_in_a_chosen_region(tmp_path: Path) -> None:
+def test_a_still_in_a_chosen_region_gives_its_constant_row(tmp_path: Path) -> None:
+    """With --roi the user says where the marker is: at rest is then an answer, not a lock on
+    something static."""
     _, still, _, _, cfg = film(tmp_path, "sand_s0_w3.8_h16_1", QUIET)
     header = photron.read_header(still)
-    from granular_impact.analysis.tracking import Roi
-
-    with pytest.raises(TrackingError, match="does not move"):
-        lock_and_track(still, cfg.camera.cm_per_px, roi=Roi(0, 60, 0, header.width))
+    track = lock_and_track(still, cfg.camera.cm_per_px, roi=Roi(0, 60, 0, header.width)).track
+    assert (track["quality"] == "ok").all()
+    assert np.ptp(track["z_px"]) < 0.05  # noise only (achieved 0.02 px)
 
 
 def test_two_objects_moving_side_by_side_are_refused(tmp_path: Path, small_campaign) -> None:

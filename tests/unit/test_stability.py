@@ -128,7 +128,8 @@ def test_marker_lost_refused_then_bridged(ctx) -> None:
 def test_saturated_pixels_still_tracked(ctx) -> None:
     result = stability.case_saturated(ctx)
     assert result.outcome == "finite"
-    assert "100% of frames tracked" in result.setup
+    tracked = float(result.setup.split("clipped; ")[1].split("%")[0])
+    assert tracked >= 97.0, result.setup  # the rest: grains thrown up across the band (98 % kept)
     assert result.error < 0.05  # px
 
 

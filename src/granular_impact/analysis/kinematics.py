@@ -267,7 +267,8 @@ def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
 
     Frames without a position, and frames missing from the table (a step of t_s of several
     frame intervals), are bridged by linear interpolation only when ``max_gap_frames`` allows,
-    and marked; steps that are not whole frames are refused.
+    and marked; at the record's ends they are cut off. Steps that are not whole frames are
+    refused.
     """
     path = Path(path)
     track = read_table(path, ("t_s", "z_cm", "quality"), KinematicsError, "track")
@@ -281,14 +282,20 @@ def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
     z, bad = np.full(t.size, np.nan), np.ones(t.size, dtype=bool)
     z[rows] = z_read
     bad[rows] = ~np.isfinite(z_read) | (track["quality"].to_numpy() != "ok")
+    # The record is what was measured: flagged frames at its ends are cut, not bridged.
+    measured = np.flatnonzero(~bad)
+    if measured.size < 10:
+        raise KinematicsError(f"{path}: fewer than 10 frames with a position")
+    keep = slice(int(measured[0]), int(measured[-1]) + 1)
+    t, z, bad = t[keep], z[keep], bad[keep]
     if bad.any():
         runs = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
         starts, stops = np.flatnonzero(runs == 1), np.flatnonzero(runs == -1)
         longest = int(np.max(stops - starts))
-        if longest > max_gap_frames or bad[0] or bad[-1]:
+        if longest > max_gap_frames:
             raise KinematicsError(
                 f"{path}: {int(bad.sum())} frames without a position (longest gap {longest} "
-                f"frames, from frame {int(starts[np.argmax(stops - starts)])}); "
+                f"frames, from frame {int(starts[np.argmax(stops - starts)]) + keep.start}); "
                 f"smoothing.max_gap_frames = {max_gap_frames} allows bridging gaps up to that "
                 f"length inside the record"
             )

@@ -461,6 +461,10 @@ def refine_positions(
             [residual.sum(axis=1), (value * residual).sum(axis=1), (bs * residual).sum(axis=1)],
             axis=1,
         )
+        # A frame without the marker drives its gain, and so one column, to zero: a ridge 1e-12
+        # of the trace keeps the system solvable and moves nothing measurable elsewhere.
+        ridge = 1e-12 * np.trace(normal, axis1=1, axis2=2)
+        normal += ridge[:, None, None] * np.eye(3)
         delta = np.linalg.solve(normal, rhs[..., None])[..., 0]
         offset += delta[:, 0]
         gain += delta[:, 1]
@@ -506,14 +510,14 @@ def _ends(video: Video, roi: Roi) -> tuple[np.ndarray, np.ndarray]:
 
 def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> Marker:
     """The moving marker in the region; in a region the user chose where nothing moves (a
-    still), its strongest vertical structure."""
+    still) or several things do, its strongest vertical structure."""
     first, last = _ends(video, roi)
     defects = defective_pixels(first, last)
     first, last = _patched(first, defects), _patched(last, defects)
     try:
         rows = locate_moving(first, last, where)
-    except TrackingError as error:
-        if not chosen or "nothing in view moves" not in str(error):
+    except TrackingError:
+        if not chosen:
             raise
         rows = locate_strongest(first, where)
     return marker_from(first, rows[:2], rows[2], defects)
@@ -574,7 +578,9 @@ def lock_and_track(
     quality[~found | _flag_crossings(rms, found, settings.max_residual_ratio)] = "lost"
     quality[clipped | at_edge] = "edge"
     moved = d[quality == "ok"]
-    if moved.size == 0 or np.ptp(moved) < STATIC_PX:
+    # In a region the user chose, a marker at rest is an answer; found on its own, it means
+    # the lock is on something static.
+    if not chosen and (moved.size == 0 or np.ptp(moved) < STATIC_PX):
         raise TrackingError(
             f"{where}: the tracked structure does not move (less than {STATIC_PX} px over the "
             f"record); give the marker's region with --roi"

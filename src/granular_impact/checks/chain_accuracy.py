@@ -58,14 +58,26 @@ def load_group(
     truth = pd.read_csv(truth_dir / "runs.csv").set_index("run")
     contacts = read_contacts(tracks_dir / "summary.csv", rows["run"])
     rows = rows.assign(contact_row_px=rows["run"].map(contacts))
+    tracks = [read_track(tracks_dir / f"{run}.csv", max_gap_frames) for run in rows["run"]]
     return Group(
         label,
         rows.reset_index(drop=True),
-        [read_track(tracks_dir / f"{run}.csv", max_gap_frames) for run in rows["run"]],
+        tracks,
         truth.loc[rows["run"]].reset_index(),
-        [pd.read_csv(truth_dir / "runs" / f"{run}.csv") for run in rows["run"]],
+        [
+            _truth_at(truth_dir / "runs" / f"{run}.csv", tracks_dir / f"{run}.csv", track[0])
+            for run, track in zip(rows["run"], tracks, strict=True)
+        ],
         pd.read_csv(truth_dir / "models" / f"{label}.csv"),
     )
+
+
+def _truth_at(truth_path: Path, track_path: Path, t: np.ndarray) -> pd.DataFrame:
+    """The true frames the chain kept (a track's flagged ends are cut off), row for row."""
+    track = pd.read_csv(track_path, usecols=["frame", "t_s"])
+    rate = 1.0 / float(np.median(np.diff(track["t_s"])))
+    frames = track["frame"].iloc[0] + np.rint((t - track["t_s"].iloc[0]) * rate).astype(int)
+    return pd.read_csv(truth_path).set_index("frame").loc[frames].reset_index()
 
 
 def acceleration_error(recovered: pd.DataFrame, truth: pd.DataFrame, t_stop: float) -> float:

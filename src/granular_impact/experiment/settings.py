@@ -18,20 +18,24 @@ _PHYSICS = (
     "correlation_grains",
     "container_depth_cm",
 )
-_SCATTER = ("packing_rel", "tilt_deg")
+_SCATTER = ("packing_rel", "tilt_deg", "surface_cm")
+_CAMERA = ("bit_depth", "roi_width_px", "flicker_rel", "flicker_hz", "vignetting", "prnu_rel")
+_SCENE = ("ejecta_count", "shake_px", "shake_hz")
 _ACCELEROMETER = ("full_scale_g", "bandwidth_hz", "sample_rate_hz")
 
 
 def quoted_settings(config: Params) -> dict:
-    """The force law's constants, the scatter, the camera's bit depth, the accelerometer's range
-    and rates, and the mean h (kg/m) the model gives the flat intruder of the shape family."""
+    """The force law's constants, the scatter, the camera and the scene it films, the
+    accelerometer's range and rates, and the mean h (kg/m) the model gives the flat intruder of
+    the shape family."""
     target = config.collapse.shape_target
     rho_kg_m3 = 1000.0 * config.targets[target].grain_density_g_cm3
     width_m = config.collapse.shape_width_cm / 100.0
     return {
         "physics": {key: getattr(config.physics, key) for key in _PHYSICS},
         "scatter": {key: getattr(config.scatter, key) for key in _SCATTER},
-        "camera": {"bit_depth": config.camera.bit_depth},
+        "camera": {key: getattr(config.camera, key) for key in (*_CAMERA, "hot_pixels")},
+        "scene": {key: getattr(config.scene, key) for key in _SCENE},
         "accelerometer": {key: getattr(config.accelerometer, key) for key in _ACCELEROMETER},
         # The mean drag at s = 0, where the tip term vanishes: C rho_g w^2.
         "flat_h_kg_m": {target: config.physics.drag_coefficient * rho_kg_m3 * width_m**2},

@@ -61,6 +61,7 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
         "FrameUs": _number(1e6 / runs["frame_rate_hz"].iloc[0], 1),
         "SmoothingPct": f"{100 * config.smoothing.width_fraction:g}",
         "StopFitMs": f"{1000 * config.smoothing.stop_fit_s:g}",
+        "MaxGapFrames": str(config.smoothing.max_gap_frames),
         "KpCutoff": f"{config.drag.kp_cutoff:g}",
         "MinRelativeDkPct": f"{100 * config.drag.min_relative_dk:g}",
         "TaperCm": f"{config.drag.taper_cm:g}",
@@ -160,9 +161,19 @@ def settings_values(settings: dict) -> dict[str, str]:
     """The virtual experiment's force law, scatter, camera and accelerometer settings, and the
     mean h its model gives the flat intruder (e.g. ``\\TrueHFlatSand``, kg/m)."""
     physics, scatter = settings["physics"], settings["scatter"]
-    accelerometer = settings["accelerometer"]
+    accelerometer, cam, scene = settings["accelerometer"], settings["camera"], settings["scene"]
     return {
-        "BitDepth": str(settings["camera"]["bit_depth"]),
+        "BitDepth": str(cam["bit_depth"]),
+        "RoiWidthPx": str(cam["roi_width_px"]),
+        "FlickerPct": f"{100 * cam['flicker_rel']:g}",
+        "FlickerHz": f"{cam['flicker_hz']:g}",
+        "VignettingPct": f"{100 * cam['vignetting']:g}",
+        "PrnuPct": f"{100 * cam['prnu_rel']:g}",
+        "HotPixels": str(cam["hot_pixels"]),
+        "EjectaCount": str(scene["ejecta_count"]),
+        "ShakePx": f"{scene['shake_px']:g}",
+        "ShakeHz": f"{scene['shake_hz']:g}",
+        "SurfaceScatterMm": f"{10 * scatter['surface_cm']:g}",
         "ContainerDepthCm": f"{physics['container_depth_cm']:g}",
         "DragCoefficient": f"{physics['drag_coefficient']:g}",
         "TipCoefficient": f"{physics['tip_coefficient']:g}",
@@ -199,7 +210,7 @@ def drag_error_values(validation: dict) -> dict[str, str]:
 
 def validation_values(validation: dict) -> dict[str, str]:
     """Tracking and stop errors against the truth of the virtual experiment."""
-    track, stops = validation["tracking"], validation["stops"]
+    track, stops, contact = validation["tracking"], validation["stops"], validation["contact"]
     # The depth from which int h dz was scored; the validation stage records it with every group.
     from_cm = {group["from_cm"] for group in validation["drag"].values()}
     return {
@@ -208,6 +219,9 @@ def validation_values(validation: dict) -> dict[str, str]:
         "TrackRmsMaxPx": _number(track["rms_px_max"], 3),
         "TrackBiasMaxPx": _number(track["abs_bias_px_max"], 2),
         "TrackKeptPct": _percent(track["frames_kept_fraction"], 1),
+        "ContactErrorRmsPx": _number(contact["error_px_rms"], 2),
+        "ContactErrorMaxPx": _number(contact["error_px_max_abs"], 2),
+        "ContactStillErrorMaxPx": _number(contact["still_error_px_max_abs"], 3),
         "NStopRuns": str(stops["runs"]),
         "NOtherRuns": str(track["runs"] - stops["runs"]),
         "TstopWithinFramePct": _percent(stops["t_stop_within_1_frame"]),
