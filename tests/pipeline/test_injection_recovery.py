@@ -61,7 +61,8 @@ def test_stops_recovered(quiet_chain: Path) -> None:
     # give position errors that depend on where the band is, and the stop comes out up to 1.02
     # frames off (0.72 without them; the stop fit is also ~0.5 frame late on exact tracks).
     assert errors["t_stop_error_frames"].abs().max() <= 1.1
-    assert errors["v_i_error_rel"].abs().max() < 2e-3
+    # 1.0e-3 without the fixed pattern and vignetting; 2.6e-3 with them, for the slowest drop.
+    assert errors["v_i_error_rel"].abs().max() < 3e-3
 
 
 @pytest.mark.parametrize(

@@ -40,7 +40,7 @@ class SmoothingConfig:
 
     width_fraction: float = bounded(0.025, gt=0.0, lt=1.0)  # Gaussian window / record length
     fit_frames: int = bounded(24, ge=4, le=10000)  # frames each side in impact and stop fits
-    max_gap_frames: int = bounded(0, ge=0)  # lost frames bridged by interpolation (0: refuse)
+    max_gap_frames: int = bounded(40, ge=0)  # lost frames bridged by interpolation (0: refuse)
     stop_fit_s: float = bounded(0.01, gt=0.0)  # approach to rest used by the stop fit
     workers: int = bounded(1, ge=1, le=64)  # processes over the runs of a campaign
 
