@@ -7,3 +7,6 @@ source scripts/bootstrap.sh
 scripts/install-tex.sh
 export SOURCE_DATE_EPOCH=0 FORCE_SOURCE_DATE=1
 dvc repro "$@"
+# DVC copies a stage's new outputs into its cache; linking them back keeps one copy of the
+# ~7 GB of raw videos on disk instead of two.
+dvc checkout --relink --quiet

@@ -123,8 +123,9 @@ def defective_pixels(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, n
         image = image.astype(float)
         deviation = image - ndimage.median_filter(image, size=3, mode="nearest")
         noise = max(1.4826 * float(np.median(np.abs(deviation))), 1e-12)
-        above = image - ndimage.maximum_filter(image, footprint=ring, mode="nearest")
-        below = ndimage.minimum_filter(image, footprint=ring, mode="nearest") - image
+        # "mirror" leaves the pixel itself out of its neighbours at the frame's border too.
+        above = image - ndimage.maximum_filter(image, footprint=ring, mode="mirror")
+        below = ndimage.minimum_filter(image, footprint=ring, mode="mirror") - image
         spikes.append(np.maximum(above, below) > DEFECT_SNR * noise)
     return np.nonzero(spikes[0] & spikes[1])
 
@@ -183,7 +184,16 @@ def locate_moving(first: np.ndarray, last: np.ndarray, where: str) -> tuple[int,
             f"give the marker's region with --roi"
         )
     strong = moved > max(MOTION_SNR * noise, MOTION_FRACTION * peak)
-    top, bottom = _clusters(strong.any(axis=1), MERGE_GAP_PX)[0]
+    # A moving edge blurred by the optics covers a few pixels; a lone one is a defect or noise.
+    found = [
+        (a, b) for a, b in _clusters(strong.any(axis=1), MERGE_GAP_PX) if strong[a:b].sum() >= 4
+    ]
+    if not found:
+        raise TrackingError(
+            f"{where}: nothing in view moves between the first and the last frames; "
+            f"give the marker's region with --roi"
+        )
+    top, bottom = found[0]
     columns = ndimage.binary_dilation(strong[top:bottom].any(axis=0), iterations=2)
     objects = _clusters(columns, 0)
     if len(objects) > 1:

@@ -218,7 +218,7 @@ def validation_values(validation: dict) -> dict[str, str]:
         "TrackRmsMedianPx": _number(track["rms_px_median"], 3),
         "TrackRmsMaxPx": _number(track["rms_px_max"], 3),
         "TrackBiasMaxPx": _number(track["abs_bias_px_max"], 2),
-        "TrackKeptPct": _percent(track["frames_kept_fraction"], 1),
+        "TrackKeptPct": _percent(track["frames_kept_fraction"], 2),
         "ContactErrorRmsPx": _number(contact["error_px_rms"], 2),
         "ContactErrorMaxPx": _number(contact["error_px_max_abs"], 2),
         "ContactStillErrorMaxPx": _number(contact["still_error_px_max_abs"], 3),
