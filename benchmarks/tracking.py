@@ -75,6 +75,8 @@ REPEATS = 3
 #: Columns cut from each side of frame 0 for the template, so the match can also move sideways.
 TEMPLATE_COL_MARGIN = 2
 PCC_UPSAMPLE = 100
+#: Rows on each side of the band's resting row that the Cramer-Rao reference reads.
+BAND_REACH_PX = 12
 #: Phase correlation uses every frame if that is estimated to take at most this long.
 PCC_BUDGET_S = 45.0
 PCC_PROBE_FRAMES = 50
@@ -204,11 +206,16 @@ def pcc_stride(video: Video, normalization: str | None) -> tuple[int, float]:
     return max(1, math.ceil(per_frame * len(video) / PCC_BUDGET_S)), per_frame
 
 
-def cramer_rao(video: Video, truth: pd.DataFrame) -> tuple[float, float, int] | None:
+def cramer_rao(
+    video: Video, truth: pd.DataFrame, columns: tuple[int, int]
+) -> tuple[float, float, int] | None:
     """Cramer-Rao bound (px) on the band row of one frame, from the frames at rest.
 
     The mean of the resting frames is the noiseless image, their per-pixel variance the noise
-    (shot, read, quantisation). The row derivative is spectral (ramp removed per column) since a
+    (shot, read, quantisation). Only the band's neighbourhood counts (the columns our tracker
+    locked onto, widened by 3 px, and 12 rows about the band's resting row): the static bed and
+    wall also have row derivatives, but they say where the camera is, not where the band is.
+    The row derivative is spectral (ramp removed per column) since a
     central difference underestimates the slope of edges blurred by a sub-pixel PSF. Returns the
     bound with the position alone unknown, with a free offset and gain per frame as well (as
     our tracker fits), and the number of resting frames; None without 100 resting frames.
@@ -221,7 +228,14 @@ def cramer_rao(video: Video, truth: pd.DataFrame) -> tuple[float, float, int] | 
     first, stop = runs[np.argmax(runs[:, 1] - runs[:, 0])]
     if stop - first < 100:
         return None
-    frames = video.read(frames=slice(int(first), int(stop))).astype(float)
+    rest_row = int(round(float(truth["marker_row_px"].iloc[int(first)])))
+    rows_near = slice(max(rest_row - BAND_REACH_PX, 0), rest_row + BAND_REACH_PX + 1)
+    cols_near = slice(max(columns[0] - 3, 0), columns[1] + 3)
+    frames = video.read(frames=slice(int(first), int(stop)), rows=rows_near, cols=cols_near)
+    frames = frames.astype(float)
+    # Flickering lamps change every frame's gain: taken out, or it would count as pixel noise.
+    brightness = frames.mean(axis=(1, 2))
+    frames *= (brightness.mean() / brightness)[:, None, None]
     mean = frames.mean(axis=0)
     var = frames.var(axis=0, ddof=1)
     rows = mean.shape[0]
@@ -229,7 +243,9 @@ def cramer_rao(video: Video, truth: pd.DataFrame) -> tuple[float, float, int] | 
     spectrum = np.fft.rfft(mean - ramp, axis=0)
     spectrum *= (2j * np.pi * np.fft.rfftfreq(rows))[:, None]
     slope = np.fft.irfft(spectrum, rows, axis=0) + (mean[-1] - mean[0])[None, :] / (rows - 1)
-    weight = 1.0 / np.maximum(var, 1e-12)
+    # A pixel that never varies (stuck hot, or clipped) carries no information: it is left out,
+    # as is any pixel quieter than the rounding to integer levels could make it.
+    weight = np.where(var >= 1.0 / 12.0, 1.0 / np.maximum(var, 1.0 / 12.0), 0.0)
     jac = np.stack([np.ones_like(mean), mean, -slope], axis=-1).reshape(-1, 3)
     fisher = jac.T @ (jac * weight.reshape(-1, 1))
     alone = 1.0 / math.sqrt(fisher[2, 2])
@@ -362,7 +378,7 @@ def main() -> None:
     print(f"(probed per frame: {'; '.join(probes)}; load average {os.getloadavg()[0]:.2f})")
 
     if truth_px is not None:
-        print_cramer_rao(video, header_path, rms["ours"])
+        print_cramer_rao(video, header_path, rms["ours"], lock)
 
     vs_read = throughput["ours"] / throughput["plain read"]
     speed_ok = vs_read >= TARGET_VS_READ
@@ -383,16 +399,17 @@ def main() -> None:
         print(profile_ours(header_path, cm_per_px))
 
 
-def print_cramer_rao(video: Video, header_path: Path, rms_ours: float) -> None:
+def print_cramer_rao(video: Video, header_path: Path, rms_ours: float, lock: Tracked) -> None:
     """The bound from the frames at rest, beside our RMS error."""
     run = header_path.name.removesuffix(".cih")
-    bound = cramer_rao(video, pd.read_csv(TRUTH / f"{run}.csv"))
+    bound = cramer_rao(video, pd.read_csv(TRUTH / f"{run}.csv"), lock.columns)
     if bound is None:
         print("\nCramer-Rao reference: skipped (fewer than 100 frames at rest)")
         return
     alone, with_gain, n_rest = bound
     print(
-        f"\nCramer-Rao reference (noise and image from {n_rest} frames at rest, all pixels): "
+        f"\nCramer-Rao reference (noise and image from {n_rest} frames at rest, the band's "
+        f"pixels): "
         f"{alone:.4f} px per frame with only the row unknown, {with_gain:.4f} px with a free "
         f"offset and gain; ours is {rms_ours / with_gain:.2f}x the latter"
     )
