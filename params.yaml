@@ -76,7 +76,7 @@ intruder:
   mass_kg: 0.101           # all intruders share this mass (the cone is hollowed to match)
   rod_width_cm: 0.20       # tracking rod on top of the intruder, seen from the side
   marker_height_cm: 0.40   # bright band painted on the dark rod; the tracked feature
-  body_height_cm: 2.5      # the cylinder above the cone, seen dark against the backlight
+  body_height_cm: 2.5      # the cylinder above the cone, seen dark against the backlight (0: none)
   band_clearance_cm: 0.5   # the band sits this far above the bed at the intruder's deepest stop
 
 targets:

@@ -39,13 +39,12 @@ def film_one(cfg: params.Params, run_id: str, out: Path) -> tuple[dict, Path, Pa
 def plain_scene(cfg: params.Params, **camera_keys) -> params.Params:
     """The rod and band over the backlight and the bed, every other effect switched off, but
     the camera's ring after impact (the truth must follow it)."""
-    scene = dataclasses.replace(
-        cfg.scene, ejecta_count=0, wall_width_px=0, body_level=1.0, shake_px=1.0
-    )
+    scene = dataclasses.replace(cfg.scene, ejecta_count=0, wall_width_px=0, shake_px=1.0)
     cam = dataclasses.replace(
         cfg.camera, flicker_rel=0.0, vignetting=0.0, prnu_rel=0.0, hot_pixels=0, **camera_keys
     )
-    return dataclasses.replace(cfg, scene=scene, camera=cam)
+    intruder = dataclasses.replace(cfg.intruder, body_height_cm=0.0)
+    return dataclasses.replace(cfg, scene=scene, camera=cam, intruder=intruder)
 
 
 def marker_rows(frames: np.ndarray, band_px: float, near: np.ndarray) -> np.ndarray:

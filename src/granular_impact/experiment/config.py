@@ -36,7 +36,7 @@ class IntruderConfig:
     mass_kg: float = bounded(gt=0.0)
     rod_width_cm: float = bounded(gt=0.0)
     marker_height_cm: float = bounded(gt=0.0)
-    body_height_cm: float = bounded(gt=0.0, le=100.0)
+    body_height_cm: float = bounded(ge=0.0, le=100.0)  # 0: the body is not drawn
     band_clearance_cm: float = bounded(gt=0.0, le=100.0)
 
 

@@ -241,7 +241,7 @@ def _shot(
         band_above_tip_px=framing.band_above_tip_px,
         slope=run.intruder.slope,
         width_px=run.intruder.width_cm / cam.cm_per_px,
-        body_px=rod.body_height_cm / cam.cm_per_px if set_cfg.body_level < 1.0 else 0.0,
+        body_px=rod.body_height_cm / cam.cm_per_px,
         ejecta=lab.launch_ejecta(set_cfg, cam, framing.width_px, v_impact, grain_px, rng),
         gain=camera.sensor_gain(shape, cam, sensor),
         hot=hot,
