@@ -163,7 +163,7 @@ tracking:
     cutoff_cycles_per_px: 0.75 # template band limit: sheds the one-pixel bias of self-calibration
     rounds: 1                  # template rebuild and least-squares refinement passes
     max_step_px: 12            # fastest the marker moves between frames (12 px: 14 m/s here)
-    max_residual_ratio: 2.5    # a frame fitting this much worse than the cleanest ones is crossed (lost)
+    max_residual_ratio: 2.5    # a frame fitting this much worse than the frames around it is crossed (lost)
 
 smoothing:
   width_fraction: 0.025    # Gaussian window (+-3 sigma) for v(t), a(t), as a fraction of the record

@@ -141,7 +141,7 @@ def good_track(small_campaign, tmp_path_factory: pytest.TempPathFactory) -> pd.D
 
 
 def _nan_positions(track: pd.DataFrame) -> pd.DataFrame:
-    track.loc[300:302, ["z_px", "z_cm"]] = np.nan  # quality still says ok
+    track.loc[300:344, ["z_px", "z_cm"]] = np.nan  # quality still says ok; more than 40 frames
     return track
 
 
@@ -152,7 +152,7 @@ def _lost_frames(track: pd.DataFrame) -> pd.DataFrame:
 
 
 TRACK_FAULTS = {
-    "NaN positions": (_nan_positions, "3 frames without a position"),
+    "NaN positions": (_nan_positions, "45 frames without a position"),
     "lost frames": (_lost_frames, "41 frames without a position"),
 }
 

@@ -40,7 +40,7 @@ def test_gaps_are_refused_unless_allowed(tmp_path: Path) -> None:
     z[500:505] = np.nan
     path = write_track(tmp_path / "gappy.csv", t, z, quality)
     with pytest.raises(KinematicsError, match=r"gappy.csv: 5 frames without a position"):
-        kinematics(path, MASS, 0.0, SmoothingConfig(), G)
+        kinematics(path, MASS, 0.0, SmoothingConfig(max_gap_frames=4), G)
     frame, _ = kinematics(path, MASS, 0.0, SmoothingConfig(max_gap_frames=5), G)
     assert (frame["quality"].iloc[500:505] == "bridged").all()
 

@@ -52,7 +52,7 @@ def film(tmp_path: Path, run_id: str, scene: dict, camera: dict | None = None) -
         ("sand_s1_w3.8_h16_1", QUIET, {"flicker_rel": 0.15}),  # lamps flickering by 15 %
         ("sand_s0_w3.8_h90_1", {"ejecta_count": 0, "shake_px": 1.5}, {}),  # the camera rings
         ("sand_s2.1_w3.8_h90_1", QUIET, {"hot_pixels": 8, "prnu_rel": 0.02}),  # a worse sensor
-        ("couscous_s0_w3.8_h90_1", {"ejecta_count": 40}, {}),  # a cloud of 5-px grains
+        ("couscous_s0_w3.8_h90_1", {"ejecta_count": 60, "ejecta_speed_rel": 0.6}, {}),
     ],
     ids=["bed-and-rim", "flicker", "shake", "defects", "ejecta"],
 )
@@ -67,6 +67,44 @@ def test_each_scene_within_one_and_a_half_cramer_rao(
     # Ejecta crossing the band are flagged, not mis-located (worst kept error seen: 0.06 px).
     assert r["worst"] < 0.1, summary
     assert r["kept"] > (0.8 if scene.get("ejecta_count") else 0.99), summary
+
+
+def test_a_grain_crossing_the_band_is_flagged_not_mislocated(
+    tmp_path: Path, small_campaign
+) -> None:
+    """A dark 5-px grain (couscous) drawn across the band during 30 frames of the penetration."""
+    run = "couscous_s1_w3.8_h40_1"
+    source = photron.Video(small_campaign["raw"] / "videos" / f"{run}.cih")
+    truth = pd.read_csv(small_campaign["truth"] / "runs" / f"{run}.csv")
+    crossing = np.arange(400, 430)
+    rows, cols = np.mgrid[0 : source.header.height, 0 : source.header.width]
+
+    def frames():
+        for first, block in source.iter_chunks(256):
+            block = block.astype(float)
+            for k in crossing[(crossing >= first) & (crossing < first + len(block))]:
+                col = 20.0 + (k - crossing[0]) * 24.0 / crossing.size  # left to right
+                disc = (rows - truth["marker_row_px"][k]) ** 2 + (cols - col) ** 2 <= 2.5**2
+                block[k - first][disc] *= 0.2
+            yield np.rint(block).astype(np.uint16)
+
+    out = tmp_path / f"{run}.cih"
+    photron.write_video(
+        out,
+        frames(),
+        color_bit=12,
+        frame_rate=source.header.frame_rate,
+        shutter_s=source.header.shutter_s,
+        trigger_frame=source.header.trigger_frame,
+    )
+    track = lock_and_track(out, 0.04).track
+    error = (track["z_px"] - truth["marker_row_px"]).to_numpy()
+    ok = (track["quality"] == "ok").to_numpy()
+    offset = np.median(error[ok])
+    assert (~ok[crossing]).sum() >= 5, "the crossing is flagged"
+    # The frames kept during the crossing (the grain beside the band) are not mis-located.
+    assert np.max(np.abs(error[crossing][ok[crossing]] - offset), initial=0.0) < 0.1
+    assert ok[np.r_[0:380, 450 : len(track)]].mean() > 0.99
 
 
 def test_contact_still_measured_with_the_runs_template(tmp_path: Path) -> None:

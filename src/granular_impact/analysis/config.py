@@ -22,7 +22,7 @@ class TrackerConfig:
     cutoff_cycles_per_px: float = bounded(0.75, gt=0.0)  # template band limit
     rounds: int = bounded(1, ge=1, le=10)  # template rebuild + refine passes
     max_step_px: int = bounded(12, ge=1, le=1000)  # fastest the marker moves between frames
-    max_residual_ratio: float = bounded(2.5, gt=1.0)  # fit residual / clean level: crossed
+    max_residual_ratio: float = bounded(2.5, gt=1.0)  # fit residual / running median: crossed
 
 
 @dataclass(frozen=True)

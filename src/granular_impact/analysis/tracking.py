@@ -59,8 +59,8 @@ PEAK_PER_PROFILE_BYTE = 12
 TRACK_COLUMNS = ["frame", "t_s", "z_px", "z_cm", "quality", "match", "residual"]
 #: A track whose positions span less than this (px) has locked onto something static.
 STATIC_PX = 0.5
-#: Running percentile of the residuals, over this many frames, that stands for a clean frame's.
-CLEAN_PERCENTILE = 10
+#: Running percentile (the median) of the residuals over this many frames: a clean frame's.
+CLEAN_PERCENTILE = 50
 CLEAN_WINDOW = 301
 
 
@@ -122,7 +122,8 @@ def defective_pixels(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, n
     for image in (first, last):
         image = image.astype(float)
         deviation = image - ndimage.median_filter(image, size=3, mode="nearest")
-        noise = max(1.4826 * float(np.median(np.abs(deviation))), 1e-12)
+        # Never below one level: a clipped (saturated) region has no noise to measure.
+        noise = max(1.4826 * float(np.median(np.abs(deviation))), 1.0)
         # "mirror" leaves the pixel itself out of its neighbours at the frame's border too.
         above = image - ndimage.maximum_filter(image, footprint=ring, mode="mirror")
         below = ndimage.minimum_filter(image, footprint=ring, mode="mirror") - image
@@ -534,14 +535,13 @@ def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> Marker:
 
 
 def _flag_crossings(rms: np.ndarray, good: np.ndarray, ratio: float) -> np.ndarray:
-    """Frames whose fit residual is far above that of the cleanest frames around them:
-    something (a thrown-up grain) crossed the marker.
+    """Frames whose fit residual is far above that of the frames around them: something (a
+    thrown-up grain) crossed the marker.
 
-    The baseline is a low running percentile of the residuals over a long window: the noise,
-    and the fixed pattern of the pixels under the marker at that point of its travel, which
-    changes only as the marker moves. A crossing lasts a few tens of frames and does not reach
-    the low percentile; motion blur alone raises the residual of the fastest frames by about
-    2x at most (one template for all).
+    The baseline is the running median of the residuals over a long window: the noise, and the
+    fixed pattern of the pixels under the marker at that point of its travel, which changes
+    only as the marker moves. A crossing lasts a few tens of frames, far fewer than half the
+    window; motion blur or clipping change the residual by less than the ratio, and slowly.
     """
     level = np.where(good, rms, np.nan)
     filled = pd.Series(level).interpolate(limit_direction="both").to_numpy()
