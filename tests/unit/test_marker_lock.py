@@ -63,6 +63,7 @@ def test_each_scene_within_one_and_a_half_cramer_rao(
     tracked = lock_and_track(video, cfg.camera.cm_per_px)
     r = accuracy_report(raw, truth, cfg, run_id, tracked.track, tracked.columns)
     summary = ", ".join(f"{k} {v:.4f}" for k, v in r.items())
+    print(f"{run_id} {scene} {camera}: {summary}, ratio {r['rms'] / r['crb']:.2f}")
     assert r["rms"] <= 1.5 * r["crb"], summary
     # Ejecta crossing the band are flagged, not mis-located (worst kept error seen: 0.06 px).
     assert r["worst"] < 0.1, summary
