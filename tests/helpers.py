@@ -1,5 +1,6 @@
 """What the tests share besides fixtures: the repository's root, a params file with overrides,
-the command line in a fresh interpreter, and a small copy of the repository run by DVC."""
+the command line in a fresh interpreter, a stage notebook that must refuse, and a small copy of
+the repository run by DVC."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import papermill
+import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -158,3 +161,20 @@ def constant_drag_track(v_i: float, t_i: float) -> tuple[np.ndarray, np.ndarray,
     tau = np.minimum(t[~before] - t_i, t_stop)
     z[~before] = MASS / b * np.log(np.cos(w * (t_stop - tau)) / np.cos(w * t_stop))
     return t, z, {"t_stop": t_stop, "z_stop": z_stop}
+
+
+def run_stage_refused(
+    stage: str, tmp_path: Path, **parameters: str
+) -> papermill.PapermillExecutionError:
+    """Execute the stage's notebook as dvc does; it must fail, and its error is returned."""
+    with pytest.raises(papermill.PapermillExecutionError) as info:
+        papermill.execute_notebook(
+            str(ROOT / "notebooks" / f"{stage}.ipynb"),
+            str(tmp_path / f"{stage}.ipynb"),
+            kernel_name="python3",
+            cwd=str(ROOT / "notebooks"),
+            progress_bar=False,
+            parameters=parameters,
+        )
+    assert "\n" not in info.value.evalue, "the refusal must be one line"
+    return info.value

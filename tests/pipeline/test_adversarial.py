@@ -20,7 +20,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import papermill
 import pytest
 
 from granular_impact.analysis.config import SmoothingConfig
@@ -30,7 +29,7 @@ from granular_impact.io import photron
 from granular_impact.io.outputs import OutputError, staged_directory, write_csv
 from granular_impact.io.runs import RunsError, read_runs
 from granular_impact.pipeline import cli
-from tests.helpers import MEMORY_LIMIT, ROOT, run_cli, write_params
+from tests.helpers import MEMORY_LIMIT, run_cli, run_stage_refused, write_params
 
 RUNS = ("sand_s0_w3.8_h16_1", "sand_s0_w3.8_h90_1")
 RUN = RUNS[0]
@@ -66,17 +65,8 @@ def refused(done, *names: object) -> str:
 
 def stage_refused(stage: str, tmp_path: Path, **parameters: str) -> str:
     """Run a stage's notebook as dvc does; it must fail with a one-line error, returned."""
-    with pytest.raises(papermill.PapermillExecutionError) as info:
-        papermill.execute_notebook(
-            str(ROOT / "notebooks" / f"{stage}.ipynb"),
-            str(tmp_path / f"{stage}.ipynb"),
-            kernel_name="python3",
-            cwd=str(ROOT / "notebooks"),
-            progress_bar=False,
-            parameters=parameters,
-        )
-    assert "\n" not in info.value.evalue
-    return f"{info.value.ename}: {info.value.evalue}"
+    error = run_stage_refused(stage, tmp_path, **parameters)
+    return f"{error.ename}: {error.evalue}"
 
 
 @pytest.fixture

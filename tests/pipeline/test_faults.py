@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import papermill
 import pytest
 import yaml
 
@@ -26,7 +25,7 @@ from granular_impact.analysis.tracking import track_video
 from granular_impact.io import photron
 from granular_impact.io.outputs import write_csv
 from granular_impact.io.runs import RunsError, read_runs
-from tests.helpers import ROOT, dvc, run_cli, write_params
+from tests.helpers import dvc, run_cli, run_stage_refused, write_params
 
 RUN = "sand_s0_w3.8_h16_1"
 
@@ -199,23 +198,6 @@ def test_bad_option_on_the_command_line(
 # --------------------------------------------------------------------------------------------
 # runs.csv and the videos it lists, through the track stage's notebook
 # --------------------------------------------------------------------------------------------
-
-
-def run_stage_refused(
-    stage: str, tmp_path: Path, **parameters: str
-) -> papermill.PapermillExecutionError:
-    """Execute the stage's notebook as dvc does; it must fail, and its error is returned."""
-    with pytest.raises(papermill.PapermillExecutionError) as info:
-        papermill.execute_notebook(
-            str(ROOT / "notebooks" / f"{stage}.ipynb"),
-            str(tmp_path / f"{stage}.ipynb"),
-            kernel_name="python3",
-            cwd=str(ROOT / "notebooks"),
-            progress_bar=False,
-            parameters=parameters,
-        )
-    assert "\n" not in info.value.evalue, "the refusal must be one line"
-    return info.value
 
 
 def _drop_video(raw: Path) -> tuple[str, ...]:

@@ -93,10 +93,7 @@ def test_a_grain_crossing_the_band_is_flagged_not_mislocated(
     photron.write_video(
         out,
         frames(),
-        color_bit=12,
-        frame_rate=source.header.frame_rate,
-        shutter_s=source.header.shutter_s,
-        trigger_frame=source.header.trigger_frame,
+        **photron.recording_of(source.header),
     )
     track = lock_and_track(out, 0.04).track
     error = (track["z_px"] - truth["marker_row_px"]).to_numpy()

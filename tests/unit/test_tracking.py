@@ -113,10 +113,7 @@ def _copy_with(tmp_path: Path, video: Path, edit) -> Path:
     photron.write_video(
         out,
         chunks(),
-        color_bit=header.color_bit,
-        frame_rate=header.frame_rate,
-        shutter_s=header.shutter_s,
-        trigger_frame=header.trigger_frame,
+        **photron.recording_of(header),
     )
     return out
 

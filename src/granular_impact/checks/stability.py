@@ -345,10 +345,7 @@ def case_saturated(ctx: Context) -> CaseResult:
     photron.write_video(
         out,
         chunks(),
-        color_bit=header.color_bit,
-        frame_rate=header.frame_rate,
-        shutter_s=header.shutter_s,
-        trigger_frame=header.trigger_frame,
+        **photron.recording_of(header),
     )
     track = track_video(out, float(_run_row(ctx).cm_per_px), settings=ctx.params.tracking.method)
     truth = pd.read_csv(ctx.truth_dir / "runs" / f"{ctx.run_id}.csv")

@@ -150,7 +150,7 @@ class Shot:
     """Everything drawn in one recording that is fixed before its first frame."""
 
     scene: Scene  # the rod and its band
-    setting: lab.Set  # the static picture: backlight, wall, bed
+    backdrop: lab.Backdrop  # the static picture: backlight, wall, bed
     band_above_tip_px: float
     slope: float
     width_px: float
@@ -189,12 +189,12 @@ def _frame_signal(
 ) -> np.ndarray:
     """Noise-free frames (n, rows, cols), full scale: the static picture, the rod, band and
     body hidden below the surface, the ejecta, then the light and the sensor's gains."""
-    scene, setting = shot.scene, shot.setting
+    scene, backdrop = shot.scene, shot.backdrop
     dy = shot.shake(times, scene_cfg)
     start, stop = start + dy, stop + dy
-    image = lab.shifted(setting.static, dy)
+    image = lab.shifted(backdrop.static, dy)
     rows = np.arange(scene.height_px, dtype=np.float32)[None, :]
-    surface = (setting.surface_row + dy)[:, None]
+    surface = (backdrop.surface_row + dy)[:, None]
     visible = (1.0 - ndtr((rows - surface) / cam.psf_sigma_px)).astype(np.float32)[:, :, None]
     tip = 0.5 * (start + stop) + shot.band_above_tip_px
     body_top = tip - (shot.slope * shot.width_px / 2.0 + shot.body_px)
@@ -208,7 +208,7 @@ def _frame_signal(
         )
         image -= (image - scene_cfg.body_level) * (body * visible)
     blocked = lab.ejecta_occlusion(
-        shot.ejecta, times, setting.surface_row, g_px_s2, image.shape[1:], cam.psf_sigma_px
+        shot.ejecta, times, backdrop.surface_row, g_px_s2, image.shape[1:], cam.psf_sigma_px
     )
     image *= 1.0 - blocked
     light = 1.0 + cam.flicker_rel * np.sin(

@@ -31,12 +31,11 @@ class Framing:
 
 
 @dataclass(frozen=True)
-class Set:
-    """The static picture of one run (bed, wall), and what the moving parts need of the run."""
+class Backdrop:
+    """The static picture of one run (backlight, wall, bed) and where its bed surface is."""
 
     static: np.ndarray  # (rows, cols) backlit background, wall and bed, blurred by the optics
     surface_row: float  # this run's bed surface (the bed is levelled anew for every drop)
-    hidden: np.ndarray  # (rows,) fraction of a moving object hidden by the bed in front of it
 
 
 @dataclass(frozen=True)
@@ -60,14 +59,14 @@ def plan_framing(
     return Framing(height, width, contact, band_above_tip_px)
 
 
-def build_set(
+def build_backdrop(
     framing: Framing,
     cam: CameraConfig,
     set_cfg: SceneConfig,
     surface_row: float,
     grain_px: float,
     rng: np.random.Generator,
-) -> Set:
+) -> Backdrop:
     """Background, container wall and grain-textured bed for one run, blurred by the optics."""
     rows = np.arange(framing.height_px, dtype=float)[:, None]
     cols = np.arange(framing.width_px, dtype=float)[None, :]
@@ -84,7 +83,7 @@ def build_set(
         )
         image = image * (1.0 - wall) + set_cfg.wall_level * wall
     image = ndimage.gaussian_filter(image, sigma, mode="nearest")
-    return Set(image.astype(np.float32), surface_row, in_bed[:, 0].astype(np.float32))
+    return Backdrop(image.astype(np.float32), surface_row)
 
 
 def body_occupancy(

@@ -19,7 +19,15 @@ _PHYSICS = (
     "container_depth_cm",
 )
 _SCATTER = ("packing_rel", "tilt_deg", "surface_cm")
-_CAMERA = ("bit_depth", "roi_width_px", "flicker_rel", "flicker_hz", "vignetting", "prnu_rel")
+_CAMERA = (
+    "bit_depth",
+    "roi_width_px",
+    "flicker_rel",
+    "flicker_hz",
+    "vignetting",
+    "prnu_rel",
+    "hot_pixels",
+)
 _SCENE = ("ejecta_count", "shake_px", "shake_hz")
 _ACCELEROMETER = ("full_scale_g", "bandwidth_hz", "sample_rate_hz")
 
@@ -34,7 +42,7 @@ def quoted_settings(config: Params) -> dict:
     return {
         "physics": {key: getattr(config.physics, key) for key in _PHYSICS},
         "scatter": {key: getattr(config.scatter, key) for key in _SCATTER},
-        "camera": {key: getattr(config.camera, key) for key in (*_CAMERA, "hot_pixels")},
+        "camera": {key: getattr(config.camera, key) for key in _CAMERA},
         "scene": {key: getattr(config.scene, key) for key in _SCENE},
         "accelerometer": {key: getattr(config.accelerometer, key) for key in _ACCELEROMETER},
         # The mean drag at s = 0, where the tip term vanishes: C rho_g w^2.

@@ -150,7 +150,6 @@ class Extent:
     """How far one drop's band travels in view: what the framing must hold."""
 
     run: str
-    framing: str
     above_px: float  # band rows above its contact position in the first frame's exposure
     deepest_cm: float  # deepest tip position
 
@@ -169,7 +168,7 @@ def extent(run: Run, params: Params) -> Extent:
     cam = params.camera
     z_open = trajectory.position(times[:1] - 0.5 * cam.shutter_s)[0]
     deepest = max(float(trajectory.position(times).max()), trajectory.z_stop)
-    return Extent(run.run_id, run.framing, -z_open * 100.0 / cam.cm_per_px, deepest * 100.0)
+    return Extent(run.run_id, -z_open * 100.0 / cam.cm_per_px, deepest * 100.0)
 
 
 def plan_framings(params: Params, extents: list[Extent], runs: list[Run]) -> dict[str, lab.Framing]:
@@ -178,15 +177,19 @@ def plan_framings(params: Params, extents: list[Extent], runs: list[Run]) -> dic
     cam, rod = params.camera, params.intruder
     band_px = rod.marker_height_cm / cam.cm_per_px
     by_run = {e.run: e for e in extents}
-    deepest: dict[str, float] = {}
+    deepest: dict[str, float] = {}  # per intruder, over every target
+    above: dict[str, float] = {}  # per framing
+    intruder: dict[str, str] = {}
     for run in runs:
+        extent = by_run[run.run_id]
         label = run.intruder.label
-        deepest[label] = max(deepest.get(label, 0.0), by_run[run.run_id].deepest_cm)
+        deepest[label] = max(deepest.get(label, 0.0), extent.deepest_cm)
+        above[run.framing] = max(above.get(run.framing, 0.0), extent.above_px)
+        intruder[run.framing] = label
     framings = {}
-    for run in runs:
-        above = max(by_run[r.run_id].above_px for r in runs if r.framing == run.framing)
-        height_cm = deepest[run.intruder.label] + rod.band_clearance_cm + band_px * cam.cm_per_px
-        framings[run.framing] = lab.plan_framing(cam, height_cm / cam.cm_per_px, above, band_px)
+    for name, label in intruder.items():
+        height_cm = deepest[label] + rod.band_clearance_cm + band_px * cam.cm_per_px
+        framings[name] = lab.plan_framing(cam, height_cm / cam.cm_per_px, above[name], band_px)
     for name, framing in sorted(framings.items()):
         _check_framing(cam, name, framing)
     return framings
@@ -226,7 +229,7 @@ def _shot(
         rod.rod_width_cm / cam.cm_per_px,
     )
     shape = (framing.height_px, framing.width_px)
-    setting = lab.build_set(framing, cam, set_cfg, surface_row, grain_px, rng)
+    backdrop = lab.build_backdrop(framing, cam, set_cfg, surface_row, grain_px, rng)
     v_impact = float(np.sqrt(2.0 * params.constants.g_m_s2 * real.release_height_cm / 100.0))
     # The sensor and the lens belong to the framing: every run filmed in it and its still share
     # the same pixel gains, hot pixels and vignetting.
@@ -237,7 +240,7 @@ def _shot(
     )
     return camera.Shot(
         scene=scene,
-        setting=setting,
+        backdrop=backdrop,
         band_above_tip_px=framing.band_above_tip_px,
         slope=run.intruder.slope,
         width_px=run.intruder.width_cm / cam.cm_per_px,

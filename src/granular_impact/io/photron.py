@@ -678,6 +678,16 @@ def _cih_text(
     return "\n".join(lines) + "\n"
 
 
+def recording_of(header: VideoHeader) -> dict:
+    """``write_video``'s recording settings of an existing video: to write an edited copy."""
+    return {
+        "color_bit": header.color_bit,
+        "frame_rate": header.frame_rate,
+        "shutter_s": header.shutter_s,
+        "trigger_frame": header.trigger_frame,
+    }
+
+
 def write_video(
     header_path: str | Path,
     chunks: Iterable[np.ndarray],
