@@ -252,7 +252,10 @@ stages:
       - targets
       - physics.drag_coefficient
       - physics.tip_coefficient
-      - physics.static_coefficient
+      - physics.tip_min_slope
+      - physics.bearing_factor
+      - physics.static_saturation_cm
+      - physics.cone_friction
       - physics.fluctuation_amplitude
       - physics.correlation_grains
       - physics.container_depth_cm

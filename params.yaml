@@ -89,11 +89,14 @@ targets:
 
 physics:
   drag_coefficient: 0.80       # C in h = C rho_g w_eff^2 / (1 + s^2): collisions normal to the cone face
-  tip_coefficient: 0.045       # C_tip in the tip term C_tip rho_g w_eff^2 (1 - exp(-2 s))
-  static_coefficient: 3.6      # c in f = c rho_g g w_eff^2 z (Katsuragi-Durian k proportional to rho_g and area)
+  tip_coefficient: 0.045       # C_tip in the tip term C_tip rho_g w_eff^2 (1 - exp(-2 s))...
+  tip_min_slope: 1.0           # ...carried by cones sharper than this only (the reference's assumption)
+  bearing_factor: 8.8          # N in f = N rho_g g lambda (1 - exp(-z/lambda)) (1 + mu s) w_eff^2
+  static_saturation_cm: 2.5    # lambda: below a few lambda the static pressure saturates (arching)
+  cone_friction: 0.6           # mu: Coulomb friction on a cone face
   fluctuation_amplitude: 0.25  # relative std of the collisional drag along depth (log-normal field)
   correlation_grains: 10       # correlation length of the fluctuations, in grain diameters
-  container_depth_cm: 20.0     # an intruder tip reaching this depth meets the floor
+  container_depth_cm: 30.0     # an intruder tip reaching this depth meets the floor
   floor_stiffness_n_m: 1.0e7   # very stiff floor contact
   floor_damping_n_s_m: 200.0   # energy lost in the floor contact
   integrator: RK45             # chosen by benchmarks/integrators.py (error against cost)

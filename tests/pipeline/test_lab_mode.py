@@ -27,7 +27,7 @@ pytestmark = pytest.mark.skipif(
 #: Simulator knobs (params.yaml key: value) and the number that would print if the text quoted it.
 SENTINELS = {
     ("physics", "drag_coefficient"): (0.7317, "0.7317"),
-    ("physics", "static_coefficient"): (3.913, "3.913"),
+    ("physics", "bearing_factor"): (8.913, "8.913"),
     ("physics", "correlation_grains"): (13.73, "13.73"),
     ("physics", "container_depth_cm"): (23.73, "23.73"),
     ("scatter", "packing_rel"): (0.01373, "1.373"),

@@ -300,7 +300,10 @@ def force_law(slope: float, width_cm: float = 3.8) -> ForceLaw:
         RHO_SAND,
         PHYS.drag_coefficient,
         PHYS.tip_coefficient,
-        PHYS.static_coefficient,
+        PHYS.tip_min_slope,
+        PHYS.bearing_factor,
+        PHYS.static_saturation_cm / 100.0,
+        PHYS.cone_friction,
         G,
     )
 
@@ -320,19 +323,39 @@ def test_cone_drag_below_tip(slope: float, width_cm: float) -> None:
     l_tip = law.intruder.tip_length_cm / 100.0
     z = l_tip + np.linspace(0.0, 0.1, 21)
     c, c_tip = PHYS.drag_coefficient, PHYS.tip_coefficient
-    expected = RHO_SAND * w**2 * (c / (1.0 + slope**2) + c_tip * (1.0 - np.exp(-2.0 * slope)))
+    tip = c_tip * (1.0 - np.exp(-2.0 * slope)) if slope > PHYS.tip_min_slope else 0.0
+    expected = RHO_SAND * w**2 * (c / (1.0 + slope**2) + tip)
     np.testing.assert_allclose(law.drag(z), expected, rtol=1e-12)
     # while the tip is entering, only part of the width is penetrated
     assert np.all(law.drag(np.linspace(0.01, 0.99, 9) * l_tip) < expected)
 
 
-@pytest.mark.parametrize("slope", [0.0, 0.5, 2.1])
-def test_static_grows_with_depth(slope: float) -> None:
+@pytest.mark.parametrize("slope", [0.0, 1.0, 1.4, 2.1])
+def test_tip_term_only_beyond_the_tip_slope(slope: float) -> None:
+    """Below the tip, h / (rho w^2) is the face term, plus the tip term for s > tip_min_slope."""
     law = force_law(slope)
-    z = np.linspace(1e-4, 0.2, 400)
-    f = law.static(z)
-    assert np.all(f > 0.0)
-    assert np.all(np.diff(f) > 0.0)
+    z = law.intruder.tip_length_cm / 100.0 + 0.01
+    face = PHYS.drag_coefficient / (1.0 + slope**2)
+    tip = PHYS.tip_coefficient * (1.0 - np.exp(-2.0 * slope))
+    has_tip = slope > PHYS.tip_min_slope
+    assert law.drag(z) / (RHO_SAND * 0.038**2) == pytest.approx(face + has_tip * tip, rel=1e-14)
+
+
+@pytest.mark.parametrize("slope", [0.0, 0.5, 2.1])
+def test_static_force_saturates(slope: float) -> None:
+    """f follows its closed form: N rho g z (1 + mu s) w_eff^2 near the surface, then a plateau."""
+    law = force_law(slope)
+    lam = PHYS.static_saturation_cm / 100.0
+    friction = 1.0 + PHYS.cone_friction * slope
+    plateau = PHYS.bearing_factor * RHO_SAND * G * lam * friction * 0.038**2
+    z = np.linspace(1e-4, 0.3, 400)
+    w = law.intruder.effective_width_m(z)
+    expected = PHYS.bearing_factor * RHO_SAND * G * lam * friction * w**2 * (1 - np.exp(-z / lam))
+    np.testing.assert_allclose(law.static(z), expected, rtol=1e-13)
+    assert np.all(np.diff(law.static(z)) > 0.0)
+    # Ten saturation lengths below the tip the force is within e^-10 of its plateau.
+    deep = law.intruder.tip_length_cm / 100.0 + 10 * lam
+    assert law.static(deep) == pytest.approx(plateau, rel=5e-5)
     np.testing.assert_array_equal(law.static(np.array([-0.01, 0.0])), 0.0)
 
 

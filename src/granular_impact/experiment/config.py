@@ -50,7 +50,10 @@ class TargetConfig:
 class PhysicsConfig:
     drag_coefficient: float = bounded(ge=0.0)
     tip_coefficient: float = bounded(ge=0.0)
-    static_coefficient: float = bounded(ge=0.0)
+    tip_min_slope: float = bounded(ge=0.0)
+    bearing_factor: float = bounded(ge=0.0, le=1000.0)
+    static_saturation_cm: float = bounded(gt=0.0, le=1000.0)
+    cone_friction: float = bounded(ge=0.0, le=10.0)
     fluctuation_amplitude: float = bounded(ge=0.0, le=3.0)
     correlation_grains: float = bounded(gt=0.0)
     container_depth_cm: float = bounded(gt=0.0)

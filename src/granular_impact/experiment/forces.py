@@ -2,8 +2,9 @@
 
 m z'' = m g - f(z) - h(z) z'^2, z positive downward, z = 0 at the bed surface, t = 0 at impact.
 The mean h(z) is the collisional model (momentum lost to force-chain clusters hit by the cone
-face), f(z) is a Katsuragi-Durian static resistance growing with depth; a run realises both on a
-depth grid, with sporadic-collision fluctuations and its own packing density.
+face, plus a tip term for sharp cones); f(z) is the bed's quasi-static bearing resistance, linear
+in depth near the surface and saturating below it. A run realises both on a depth grid, with
+sporadic-collision fluctuations and its own packing density.
 """
 
 from __future__ import annotations
@@ -28,27 +29,46 @@ class ForceLaw:
     grain_density_kg_m3: float
     drag_coefficient: float
     tip_coefficient: float
-    static_coefficient: float
+    tip_min_slope: float
+    bearing_factor: float
+    static_saturation_m: float
+    cone_friction: float
     g: float
 
     def drag(self, depth_m: np.ndarray | float) -> np.ndarray:
         """Inertial drag coefficient h(z) in kg/m.
 
         Normal collisions with a cone face of slope s transfer a fraction 1 / (1 + s^2) of the
-        momentum a flat face would; the tip term (zero for s = 0) grows with s, matters for s > 1.
+        momentum a flat face would. Cones sharper than ``tip_min_slope`` also carry a tip term
+        C_tip (1 - exp(-2 s)) (the 2-D photoelastic fit's shape); blunter ones carry none, as
+        the reference's analysis assumes.
         """
         s = self.intruder.slope
         w = self.intruder.effective_width_m(depth_m)
-        shape = self.drag_coefficient / (1.0 + s * s)
-        if s > 0.0:
-            shape += self.tip_coefficient * (1.0 - np.exp(-2.0 * s))
+        shape = self.drag_coefficient / (1.0 + s * s) + self.tip_term(s)
         return self.grain_density_kg_m3 * w * w * shape
 
+    def tip_term(self, slope: float) -> float:
+        """Dimensionless tip contribution to h / (rho_g w_eff^2) of a cone of this slope."""
+        if slope <= self.tip_min_slope:
+            return 0.0
+        return self.tip_coefficient * (1.0 - np.exp(-2.0 * slope))
+
     def static(self, depth_m: np.ndarray | float) -> np.ndarray:
-        """Static resistance f(z) in N: a pressure rho_g g z on the penetrated area."""
+        """Static resistance f(z) in N.
+
+        f = N rho_g g lambda (1 - exp(-z / lambda)) (1 + mu s) w_eff^2: near the surface the
+        bearing pressure N rho_g g z of a punch (N, the bearing factor, of order 10 for sand);
+        below a few lambda the grains' arching carries the overburden to the sides and the
+        pressure saturates at N rho_g g lambda. Coulomb friction mu on a cone face adds a
+        vertical share s mu of the normal stress.
+        """
         z = np.maximum(np.asarray(depth_m, dtype=float), 0.0)
         w = self.intruder.effective_width_m(z)
-        return self.static_coefficient * self.grain_density_kg_m3 * self.g * w * w * z
+        lam = self.static_saturation_m
+        pressure = self.bearing_factor * self.grain_density_kg_m3 * self.g * lam
+        friction = 1.0 + self.cone_friction * self.intruder.slope
+        return pressure * friction * w * w * -np.expm1(-z / lam)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,10 @@ from granular_impact.params import Params
 _PHYSICS = (
     "drag_coefficient",
     "tip_coefficient",
-    "static_coefficient",
+    "tip_min_slope",
+    "bearing_factor",
+    "static_saturation_cm",
+    "cone_friction",
     "fluctuation_amplitude",
     "correlation_grains",
     "container_depth_cm",

@@ -66,7 +66,10 @@ def force_law(params: Params, intruder: Intruder, target: str) -> ForceLaw:
         rho,
         ph.drag_coefficient,
         ph.tip_coefficient,
-        ph.static_coefficient,
+        ph.tip_min_slope,
+        ph.bearing_factor,
+        ph.static_saturation_cm / 100.0,
+        ph.cone_friction,
         params.constants.g_m_s2,
     )
 
