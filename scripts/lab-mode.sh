@@ -9,7 +9,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ -x .venv/bin/dvc ]; then PATH="$PWD/.venv/bin:$PATH"; fi
 dvc remove synthesize virtual_settings validation numerics
-rm -rf data/truth paper/figures/numerics
+rm -rf data/truth data/validation paper/figures/numerics
+# Figure 6 draws the true tip terms beside the recovered ones only in the virtual build.
+sed -i '/^      - data\/validation\/tip.csv$/d' dvc.yaml
 rm -f metrics/virtual_experiment.json metrics/validation.json metrics/numerics.json
 # The only key named `validation` at this depth is manuscript.validation.
 sed -i 's/^\(  validation:\) true/\1 false/' params.yaml

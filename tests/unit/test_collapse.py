@@ -8,6 +8,7 @@ import pytest
 
 from granular_impact.analysis.collapse import (
     fit_law,
+    plateau_trend,
     scaled_spread,
     shape_collapse,
     spread,
@@ -67,3 +68,34 @@ def test_shape_collapse_finds_the_tip_term() -> None:
     assert table.set_index("slope").loc[2.1, "h_tip_kg_m"] == pytest.approx(0.2, rel=1e-3)
     assert metrics["h_spread_with_tip"] < 1e-3 < metrics["h_spread_1_plus_s2"]
     assert metrics["h_spread_1_plus_s2"] < metrics["h_spread_unscaled"]
+
+
+def test_tip_error_follows_the_band() -> None:
+    """h's error is the band at the ends of the fitted range over their distance (here a band
+    of 1 g at both ends of a 6 cm range beyond a tip at 4 cm), and the tip term's adds the face
+    term's error scaled by 1 / (1 + s^2)."""
+    z = np.linspace(0, 10, 501)
+    curves = {
+        s: pd.DataFrame(
+            {"z_cm": z, "int_h_kg": 0.5 * z / 100, "int_h_std_kg": np.full_like(z, 1e-3)}
+        )
+        for s in (0.0, 2.0)
+    }
+    _, table = shape_collapse(curves, 4.0, 1.0)
+    rows = table.set_index("slope")
+    h_err = np.hypot(1e-3, 1e-3) / 0.06
+    assert rows.loc[2.0, "h_plateau_err_kg_m"] == pytest.approx(h_err, rel=1e-12)
+    assert rows.loc[2.0, "h_tip_err_kg_m"] == pytest.approx(
+        np.hypot(h_err, np.hypot(1e-3, 1e-3) / 0.1 / 5.0), rel=1e-12
+    )
+    assert rows.loc[0.0, "h_tip_err_kg_m"] == 0.0
+
+
+def test_plateau_trend_of_a_straight_line() -> None:
+    k_i = np.geomspace(0.06, 2.0, 9)
+    t = 0.040 + 0.003 * np.log10(k_i)
+    trend = plateau_trend(k_i, t, 0.5)
+    assert trend["t_stop_trend_s_per_decade"] == pytest.approx(0.003, rel=1e-12)
+    assert trend["t_stop_trend_err"] < 1e-12
+    assert trend["t_stop_plateau_s"] == pytest.approx(np.mean(t[k_i > 0.5]), rel=1e-15)
+    assert np.isnan(plateau_trend(k_i[:7], t[:7], 0.5)["t_stop_trend_s_per_decade"])

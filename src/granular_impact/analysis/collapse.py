@@ -30,11 +30,15 @@ class CollapseError(ValueError):
 
 #: Columns of fits.csv (a ``<law>_note`` column is added when a fit fails), present even when
 #: no group could be fitted.
-FIT_COLUMNS = ["group", "runs"] + [
-    f"{law}_{key}"
-    for law in ("eq3", "eq4")
-    for key in ("b_kg_m", "b_err", "f_N", "f_err", "rms_rel", "at_bound")
-]
+FIT_COLUMNS = (
+    ["group", "runs"]
+    + [
+        f"{law}_{key}"
+        for law in ("eq3", "eq4")
+        for key in ("b_kg_m", "b_err", "f_N", "f_err", "rms_rel", "at_bound")
+    ]
+    + ["t_stop_plateau_s", "t_stop_trend_s_per_decade", "t_stop_trend_err"]
+)
 
 
 def z_stop_law(k_i: np.ndarray, b: float, f: float, m: float, g: float) -> np.ndarray:
@@ -101,6 +105,20 @@ def fit_law(law, k_i: np.ndarray, y: np.ndarray, m: float, g: float) -> dict:
     }
 
 
+def plateau_trend(k_i: np.ndarray, t_stop: np.ndarray, from_j: float) -> dict:
+    """Mean t_stop above ``from_j`` and its trend d t_stop / d log10 K_i there, with the trend's
+    standard error (NaN with fewer than three energies above ``from_j``)."""
+    high = k_i > from_j
+    trend = {"t_stop_plateau_s": float(np.mean(t_stop[high])) if high.any() else float("nan")}
+    if np.unique(np.round(k_i[high], 3)).size < 3:
+        return trend | {"t_stop_trend_s_per_decade": np.nan, "t_stop_trend_err": np.nan}
+    (slope, _), cov = np.polyfit(np.log10(k_i[high]), t_stop[high], 1, cov=True)
+    return trend | {
+        "t_stop_trend_s_per_decade": float(slope),
+        "t_stop_trend_err": float(np.sqrt(cov[0, 0])),
+    }
+
+
 def spread(
     curves: list[tuple[np.ndarray, np.ndarray]], lo: float, hi: float, points: int = 200
 ) -> float:
@@ -121,12 +139,23 @@ def _common_range(curves: list[tuple[np.ndarray, np.ndarray]], lo: float) -> tup
     return max([lo] + [float(c[0][0]) for c in curves]), min(float(c[0][-1]) for c in curves)
 
 
-def plateau_slope(z_cm: np.ndarray, integral: np.ndarray, from_cm: float) -> float:
-    """d(int h dz)/dz beyond ``from_cm`` (kg/m), by a straight-line fit."""
+def plateau_slope(curve: pd.DataFrame, from_cm: float) -> tuple[float, float]:
+    """d(int h dz)/dz beyond ``from_cm`` (kg/m) by a straight-line fit, and its error.
+
+    The error is the 1-sigma band at the two ends of the fitted range added in quadrature over
+    their distance: the band of int h dz is correlated along depth, so the fit's own residuals
+    would understate it. NaN where the curve has no band (a true model) or too few points.
+    """
+    z_cm, integral = curve["z_cm"].to_numpy(), curve["int_h_kg"].to_numpy()
     beyond = z_cm >= from_cm
     if beyond.sum() < 5:
-        return float("nan")
-    return float(np.polyfit(z_cm[beyond] / 100.0, integral[beyond], 1)[0])
+        return float("nan"), float("nan")
+    slope = float(np.polyfit(z_cm[beyond] / 100.0, integral[beyond], 1)[0])
+    if "int_h_std_kg" not in curve:
+        return slope, float("nan")
+    band = curve["int_h_std_kg"].to_numpy()[beyond]
+    length_m = (z_cm[beyond][-1] - z_cm[beyond][0]) / 100.0
+    return slope, float(np.hypot(band[0], band[-1]) / length_m)
 
 
 def tip_factor(slope: float, h_side: float, h_tip: float) -> float:
@@ -158,33 +187,40 @@ def shape_collapse(
         Per slope: h beyond the tip (``h_plateau_kg_m``), its face and tip parts, both scalings.
     """
     tips = {s: s * width_cm / 2.0 for s in curves}
-    plateau = {
-        s: plateau_slope(c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy(), tips[s])
-        for s, c in curves.items()
-    }
-    side = np.nanmean([plateau[s] * (1 + s * s) for s in curves if s <= tip_slope])
+    plateau = {s: plateau_slope(c, tips[s]) for s, c in curves.items()}
+    blunt = [s for s in curves if s <= tip_slope]
+    # The face term C rho w^2 from the cones without a tip term, each scaled back by (1 + s^2).
+    side = np.nanmean([plateau[s][0] * (1 + s * s) for s in blunt])
+    side_err = np.sqrt(np.nansum([(plateau[s][1] * (1 + s * s)) ** 2 for s in blunt])) / max(
+        len(blunt), 1
+    )
     rows, raw, scaled, corrected, slopes = [], [], [], [], {"raw": [], "scaled": [], "tip": []}
     for s, c in sorted(curves.items()):
         z, y = c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy()
-        tip = plateau[s] - side / (1 + s * s) if s > tip_slope else 0.0
+        h, h_err = plateau[s]
+        sharp = s > tip_slope
+        tip = h - side / (1 + s * s) if sharp else 0.0
+        tip_err = float(np.hypot(h_err, side_err / (1 + s * s))) if sharp else 0.0
         factor = tip_factor(s, side / (1 + s * s), tip)
         rows.append(
             {
                 "slope": s,
                 "tip_length_cm": tips[s],
-                "h_plateau_kg_m": plateau[s],
+                "h_plateau_kg_m": h,
+                "h_plateau_err_kg_m": h_err,
                 "h_side_kg_m": side / (1 + s * s),
                 "h_tip_kg_m": tip,
-                "h_scaled_1_plus_s2_kg_m": plateau[s] * (1 + s * s),
-                "h_scaled_with_tip_kg_m": plateau[s] * factor,
+                "h_tip_err_kg_m": tip_err,
+                "h_scaled_1_plus_s2_kg_m": h * (1 + s * s),
+                "h_scaled_with_tip_kg_m": h * factor,
             }
         )
         raw.append((z, y))
         scaled.append((z, y * (1 + s * s)))
         corrected.append((z, y * factor))
-        slopes["raw"].append(plateau[s])
-        slopes["scaled"].append(plateau[s] * (1 + s * s))
-        slopes["tip"].append(plateau[s] * factor)
+        slopes["raw"].append(h)
+        slopes["scaled"].append(h * (1 + s * s))
+        slopes["tip"].append(h * factor)
     lo, hi = _common_range(raw, max(tips.values()))
 
     def rel(values: list[float]) -> float:
@@ -232,8 +268,10 @@ def scaled_spread(curves: dict[float, pd.DataFrame], scale: dict[float, float], 
 
 
 def stop_scaling(events: pd.DataFrame, density: dict[str, float], plateau_energy: float) -> dict:
-    """rho_g z_stop (against log K_i) and rho_g^(1/2) t_stop (above the plateau energy)."""
-    z_curves, z_scaled, t_raw, t_scaled = [], [], [], []
+    """rho_g z_stop (against log K_i), and rho_g^(1/2) t_stop (the reference's scaling) and
+    rho_g t_stop (eq. 4's plateau when f - m g and h both scale with rho_g) above the plateau
+    energy."""
+    z_curves, z_scaled, t_raw, t_scaled, t_rho = [], [], [], [], []
     for target, rows in events.groupby("target"):
         rows = rows.sort_values("K_i_J")
         log_k = np.log(rows["K_i_J"].to_numpy())
@@ -242,6 +280,7 @@ def stop_scaling(events: pd.DataFrame, density: dict[str, float], plateau_energy
         high = rows[rows["K_i_J"] > plateau_energy]["t_stop_s"].to_numpy()
         t_raw.append(np.mean(high))
         t_scaled.append(np.mean(high) * np.sqrt(density[target]))
+        t_rho.append(np.mean(high) * density[target])
     lo, hi = _common_range(z_curves, -np.inf)
 
     def rel(values: list[float]) -> float:
@@ -252,7 +291,11 @@ def stop_scaling(events: pd.DataFrame, density: dict[str, float], plateau_energy
             "spread_unscaled": spread(z_curves, lo, hi),
             "spread_rho": spread(z_scaled, lo, hi),
         },
-        "t_stop_plateau": {"spread_unscaled": rel(t_raw), "spread_rho_half": rel(t_scaled)},
+        "t_stop_plateau": {
+            "spread_unscaled": rel(t_raw),
+            "spread_rho_half": rel(t_scaled),
+            "spread_rho": rel(t_rho),
+        },
     }
 
 
@@ -312,6 +355,7 @@ def collapse_campaign(
         if np.unique(np.round(k_i, 3)).size < 3 or k_i.max() < config.min_energy_ratio * k_i.min():
             continue
         row = {"group": group_label(target, slope, width), "runs": len(rows)}
+        row |= plateau_trend(k_i, rows["t_stop_s"].to_numpy(), config.plateau_energy_j)
         for name, law, column in (
             ("eq3", z_stop_law, "z_stop_cm"),
             ("eq4", t_stop_law, "t_stop_s"),

@@ -18,7 +18,7 @@ import pandas as pd
 
 from granular_impact.analysis.collapse import scaled_spread, shape_collapse
 from granular_impact.analysis.config import CollapseConfig
-from granular_impact.io.outputs import write_metrics
+from granular_impact.io.outputs import staged_directory, write_csv, write_metrics
 from granular_impact.io.runs import group_label, read_runs
 
 #: Depth (cm) from which int h dz is compared with the truth: above it the curve is a few grams
@@ -129,10 +129,26 @@ def _truncate(model: pd.DataFrame, like: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame({"z_cm": z, "int_h_kg": np.interp(z, model["z_cm"], model["int_h_kg"])})
 
 
+def tip_side_by_side(recovered: pd.DataFrame, true: pd.DataFrame, tip_slope: float) -> pd.DataFrame:
+    """Tip terms h_tip(s) of the sharp cones, recovered (with error) beside the true model's."""
+    both = recovered.merge(true[["slope", "h_tip_kg_m"]], on="slope", suffixes=("", "_true"))
+    both = both[both["slope"] > tip_slope]
+    return pd.DataFrame(
+        {
+            "slope": both["slope"],
+            "h_tip_kg_m": both["h_tip_kg_m"],
+            "h_tip_err_kg_m": both["h_tip_err_kg_m"],
+            "h_tip_true_kg_m": both["h_tip_kg_m_true"],
+            "rel_error": both["h_tip_kg_m"] / both["h_tip_kg_m_true"] - 1.0,
+        }
+    )
+
+
 def collapse_side_by_side(
     drag_dir: Path, models_dir: Path, runs: pd.DataFrame, config: CollapseConfig
-) -> dict:
-    """(1 + s^2), w^2 and rho_g collapse numbers: recovered and true, side by side."""
+) -> tuple[dict, pd.DataFrame]:
+    """(1 + s^2), w^2 and rho_g collapse numbers, recovered and true side by side, and the
+    tip terms of the shape family."""
     out: dict = {}
 
     def family(keys: list[tuple[str, float, float]]) -> tuple[dict, dict]:
@@ -146,12 +162,14 @@ def collapse_side_by_side(
 
     slopes = sorted(runs.loc[runs["target"] == config.shape_target, "slope"].unique())
     rec, true = family([(config.shape_target, s, config.shape_width_cm) for s in slopes])
-    out["shape_1_plus_s2"] = {
+    shape = {
         name: shape_collapse(
             {k[1]: c for k, c in curves.items()}, config.shape_width_cm, config.tip_slope
-        )[0]
+        )
         for name, curves in (("recovered", rec), ("true", true))
     }
+    out["shape_1_plus_s2"] = {name: metrics for name, (metrics, _) in shape.items()}
+    tips = tip_side_by_side(shape["recovered"][1], shape["true"][1], config.tip_slope)
     widths = sorted(runs.loc[runs["target"] == config.width_target, "width_cm"].unique())
     rec, true = family([(config.width_target, config.width_slope, w) for w in widths])
     lo = config.width_slope * max(widths) / 2.0
@@ -169,7 +187,7 @@ def collapse_side_by_side(
         )
         for name, curves in (("recovered", rec), ("true", true))
     }
-    return out
+    return out, tips
 
 
 def validate(
@@ -178,11 +196,13 @@ def validate(
     truth_dir: str | Path,
     kin_dir: str | Path,
     drag_dir: str | Path,
+    out_dir: str | Path,
     metrics_path: str | Path,
     config: CollapseConfig,
     from_cm: float = FROM_CM,
 ) -> dict:
-    """Write the validation metrics (JSON) and return them."""
+    """Write the validation metrics (JSON) and ``tip.csv`` (``tip_side_by_side``) to
+    ``out_dir``, and return the metrics."""
     raw_dir, truth_dir, drag_dir = Path(raw_dir), Path(truth_dir), Path(drag_dir)
     columns = ("target", "slope", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
     runs = read_runs(raw_dir / "runs.csv", columns)
@@ -202,6 +222,7 @@ def validate(
     }
     tracks = track_errors(Path(tracks_dir), truth_dir, runs["run"])
     contact = contact_errors(Path(tracks_dir), truth_dir)
+    collapse, tips = collapse_side_by_side(drag_dir, truth_dir / "models", runs, config)
     metrics = {
         "tracking": {
             "runs": len(tracks),
@@ -225,7 +246,15 @@ def validate(
         },
         "drag": drag,
         "drag_coverage_2_sigma_all_groups": _pooled_coverage(drag),
-        "collapse": collapse_side_by_side(drag_dir, truth_dir / "models", runs, config),
+        "collapse": collapse,
+        "tip": {
+            "sharp_cones": len(tips),
+            "max_abs_rel_error": float(tips["rel_error"].abs().max()) if len(tips) else np.nan,
+        },
     }
+    with staged_directory(
+        out_dir, inputs=(raw_dir, tracks_dir, truth_dir, kin_dir, drag_dir)
+    ) as out:
+        write_csv(tips, out / "tip.csv")
     write_metrics(metrics, metrics_path)
     return metrics
