@@ -7,7 +7,9 @@ import pandas as pd
 import pytest
 
 from granular_impact.analysis.collapse import (
+    autocorrelation_time,
     fit_law,
+    plateau_slope,
     plateau_trend,
     scaled_spread,
     shape_collapse,
@@ -70,25 +72,34 @@ def test_shape_collapse_finds_the_tip_term() -> None:
     assert metrics["h_spread_1_plus_s2"] < metrics["h_spread_unscaled"]
 
 
-def test_tip_error_follows_the_band() -> None:
-    """h's error is the band at the ends of the fitted range over their distance (here a band
-    of 1 g at both ends of a 6 cm range beyond a tip at 4 cm), and the tip term's adds the face
-    term's error scaled by 1 / (1 + s^2)."""
+def test_plateau_slope_weights_the_band_and_counts_correlated_depths() -> None:
+    """A wild end with a wide band does not pull the slope; the error grows with the residuals'
+    correlation (here a slow wiggle), and white residuals leave it at the formal error."""
+    rng = np.random.default_rng(3)
     z = np.linspace(0, 10, 501)
-    curves = {
-        s: pd.DataFrame(
-            {"z_cm": z, "int_h_kg": 0.5 * z / 100, "int_h_std_kg": np.full_like(z, 1e-3)}
-        )
-        for s in (0.0, 2.0)
-    }
-    _, table = shape_collapse(curves, 4.0, 1.0)
-    rows = table.set_index("slope")
-    h_err = np.hypot(1e-3, 1e-3) / 0.06
-    assert rows.loc[2.0, "h_plateau_err_kg_m"] == pytest.approx(h_err, rel=1e-12)
-    assert rows.loc[2.0, "h_tip_err_kg_m"] == pytest.approx(
-        np.hypot(h_err, np.hypot(1e-3, 1e-3) / 0.1 / 5.0), rel=1e-12
+    band = np.where(z < 8, 1e-4, 1e-1)
+    wild = np.where(z < 8, 0.0, 0.05)  # the end of the curve, 500 bands off
+    white = rng.normal(0.0, 1e-4, z.size)
+    straight = pd.DataFrame(
+        {"z_cm": z, "int_h_kg": 0.5 * z / 100 + wild + white, "int_h_std_kg": band}
     )
-    assert rows.loc[0.0, "h_tip_err_kg_m"] == 0.0
+    slope, err_white = plateau_slope(straight, 0.0)
+    assert slope == pytest.approx(0.5, rel=1e-3)  # achieved 2e-4
+    wiggle = 3e-4 * np.sin(z)
+    _, err_wiggle = plateau_slope(straight.assign(int_h_kg=0.5 * z / 100 + wild + wiggle), 0.0)
+    assert err_wiggle > 5 * err_white
+    assert np.isnan(plateau_slope(straight.drop(columns="int_h_std_kg"), 0.0)[1])
+
+
+def test_autocorrelation_time() -> None:
+    rng = np.random.default_rng(1)
+    assert autocorrelation_time(rng.normal(size=20000)) == pytest.approx(1.0, abs=0.05)
+    # An AR(1) series with coefficient a has tau = (1 + a) / (1 - a) = 3 for a = 0.5.
+    x = np.zeros(200000)
+    noise = rng.normal(size=x.size)
+    for i in range(1, x.size):
+        x[i] = 0.5 * x[i - 1] + noise[i]
+    assert autocorrelation_time(x) == pytest.approx(3.0, rel=0.05)
 
 
 def test_plateau_trend_of_a_straight_line() -> None:

@@ -142,20 +142,41 @@ def _common_range(curves: list[tuple[np.ndarray, np.ndarray]], lo: float) -> tup
 def plateau_slope(curve: pd.DataFrame, from_cm: float) -> tuple[float, float]:
     """d(int h dz)/dz beyond ``from_cm`` (kg/m) by a straight-line fit, and its error.
 
-    The error is the 1-sigma band at the two ends of the fitted range added in quadrature over
-    their distance: the band of int h dz is correlated along depth, so the fit's own residuals
-    would understate it. NaN where the curve has no band (a true model) or too few points.
+    Each depth is weighted by its band (``int_h_std_kg``): the end of a curve, where only the
+    deepest runs remain, would otherwise pull the slope. The band is correlated along depth, so
+    the fit's formal error is inflated by the integrated autocorrelation time of its normalised
+    residuals (the number of depths per independent one). Without a band (a true model) the fit
+    is unweighted and the error NaN; NaN for both with fewer than five depths.
     """
-    z_cm, integral = curve["z_cm"].to_numpy(), curve["int_h_kg"].to_numpy()
-    beyond = z_cm >= from_cm
-    if beyond.sum() < 5:
+    beyond = curve[curve["z_cm"] >= from_cm]
+    if "int_h_std_kg" not in beyond:
+        if len(beyond) < 5:
+            return float("nan"), float("nan")
+        return float(np.polyfit(beyond["z_cm"] / 100.0, beyond["int_h_kg"], 1)[0]), float("nan")
+    band = beyond["int_h_std_kg"].to_numpy()
+    banded = beyond[np.isfinite(band) & (band > 0.0)]
+    if len(banded) < 5:
         return float("nan"), float("nan")
-    slope = float(np.polyfit(z_cm[beyond] / 100.0, integral[beyond], 1)[0])
-    if "int_h_std_kg" not in curve:
-        return slope, float("nan")
-    band = curve["int_h_std_kg"].to_numpy()[beyond]
-    length_m = (z_cm[beyond][-1] - z_cm[beyond][0]) / 100.0
-    return slope, float(np.hypot(band[0], band[-1]) / length_m)
+    z_m, y = banded["z_cm"].to_numpy() / 100.0, banded["int_h_kg"].to_numpy()
+    sigma = banded["int_h_std_kg"].to_numpy()
+    coef, cov = np.polyfit(z_m, y, 1, w=1.0 / sigma, cov=True)
+    residual = (y - np.polyval(coef, z_m)) / sigma
+    return float(coef[0]), float(np.sqrt(cov[0, 0] * autocorrelation_time(residual)))
+
+
+def autocorrelation_time(series: np.ndarray) -> float:
+    """1 + 2 sum of the autocorrelation up to its first non-positive lag (1 for white noise)."""
+    centred = series - series.mean()
+    power = float(centred @ centred)
+    if power == 0.0:
+        return 1.0
+    tau = 1.0
+    for lag in range(1, centred.size):
+        rho = float(centred[lag:] @ centred[:-lag]) / power
+        if rho <= 0.0:
+            break
+        tau += 2.0 * rho
+    return tau
 
 
 def tip_factor(slope: float, h_side: float, h_tip: float) -> float:

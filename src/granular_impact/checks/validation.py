@@ -85,12 +85,16 @@ def stop_errors(
 
 
 def drag_errors(recovered: pd.DataFrame, model: pd.DataFrame, from_cm: float) -> dict:
-    """Largest relative error of int h dz beyond ``from_cm``, and the 2-spread coverage."""
+    """Largest relative error of int h dz beyond ``from_cm``, the 2-sigma coverage, and the number
+    of depth steps where the recovered int h dz decreases (a negative h, which the drag stage
+    must not report)."""
     z = recovered["z_cm"].to_numpy()
     true = np.interp(z, model["z_cm"], model["int_h_kg"])
     keep = z >= from_cm
+    decreasing = int(np.sum(np.diff(recovered["int_h_kg"].to_numpy()) < 0.0))
     if not keep.any():
         return {
+            "decreasing_steps": decreasing,
             "from_cm": from_cm,
             "to_cm": float(z[-1]),
             "max_rel_error": float("nan"),
@@ -103,6 +107,7 @@ def drag_errors(recovered: pd.DataFrame, model: pd.DataFrame, from_cm: float) ->
     band = 2.0 * recovered["int_h_std_kg"].to_numpy()[keep]
     banded = np.isfinite(band)  # a two-run group has no error estimate
     return {
+        "decreasing_steps": decreasing,
         "from_cm": from_cm,
         "to_cm": float(z[-1]),
         "max_rel_error": float(np.max(np.abs(rel))),
