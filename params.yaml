@@ -77,7 +77,7 @@ intruder:
   rod_width_cm: 0.20       # tracking rod on top of the intruder, seen from the side
   marker_height_cm: 0.40   # bright band painted on the dark rod; the tracked feature
   body_height_cm: 2.5      # the cylinder above the cone, seen dark against the backlight (0: none)
-  band_clearance_cm: 0.5   # the band sits this far above the bed at the intruder's deepest stop
+  band_clearance_cm: 0.5   # the band sits this far above the body and above the bed at the deepest stop
 
 targets:
   sand:

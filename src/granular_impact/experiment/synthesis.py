@@ -175,23 +175,27 @@ def extent(run: Run, params: Params) -> Extent:
 
 
 def plan_framings(params: Params, extents: list[Extent], runs: list[Run]) -> dict[str, lab.Framing]:
-    """One framing per intruder and target; the band sits high enough on each intruder to stay
-    above the bed at its deepest stop in any target, as a lab would mount it."""
+    """One framing per intruder and target; the band is painted on the rod above the intruder's
+    body, high enough to stay above the bed at its deepest stop in any target, as a lab would
+    mount it."""
     cam, rod = params.camera, params.intruder
     band_px = rod.marker_height_cm / cam.cm_per_px
     by_run = {e.run: e for e in extents}
-    deepest: dict[str, float] = {}  # per intruder, over every target
+    # Per intruder, over every target: how far above its tip the band must clear, the top of
+    # the body or the bed at the deepest stop, whichever is higher.
+    clear: dict[str, float] = {}
     above: dict[str, float] = {}  # per framing
     intruder: dict[str, str] = {}
     for run in runs:
         extent = by_run[run.run_id]
         label = run.intruder.label
-        deepest[label] = max(deepest.get(label, 0.0), extent.deepest_cm)
+        body_top_cm = run.intruder.tip_length_cm + rod.body_height_cm
+        clear[label] = max(clear.get(label, body_top_cm), extent.deepest_cm)
         above[run.framing] = max(above.get(run.framing, 0.0), extent.above_px)
         intruder[run.framing] = label
     framings = {}
     for name, label in intruder.items():
-        height_cm = deepest[label] + rod.band_clearance_cm + band_px * cam.cm_per_px
+        height_cm = clear[label] + rod.band_clearance_cm + band_px * cam.cm_per_px
         framings[name] = lab.plan_framing(cam, height_cm / cam.cm_per_px, above[name], band_px)
     for name, framing in sorted(framings.items()):
         _check_framing(cam, name, framing)

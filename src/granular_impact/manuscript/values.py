@@ -19,6 +19,7 @@ import pandas as pd
 
 from granular_impact import params
 from granular_impact.io.outputs import atomic_path
+from granular_impact.io.runs import group_label
 from granular_impact.manuscript.build import ManuscriptError
 
 #: The virtual experiment's metrics: all present in virtual mode, none in lab mode.
@@ -114,6 +115,7 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
         "ZstopSpreadRho": _percent(stops["z_stop"]["spread_rho"]),
         "TstopSpreadRaw": _percent(stops["t_stop_plateau"]["spread_unscaled"]),
         "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
+        "TstopSpreadRho": _percent(stops["t_stop_plateau"]["spread_rho"]),
     }
     fitted = fits[fits["eq3_b_kg_m"].notna()]
     out["NFitGroups"] = str(len(fitted))
@@ -127,9 +129,82 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
         "EqThreeF": _number(row.get("eq3_f_N", np.nan), 2),
         "EqThreeFErr": _number(row.get("eq3_f_err", np.nan), 2),
         "EqThreeRmsPct": _percent(row.get("eq3_rms_rel", np.nan), 1),
-        "EqFourRmsPct": _percent(row.get("eq4_rms_rel", np.nan), 1),
     }
     return out
+
+
+def _group_fit(fits: pd.DataFrame, target: str, slope: float, width_cm: float) -> pd.Series:
+    """The fits.csv row of one intruder in one target; empty if that group was not fitted."""
+    rows = fits[fits["group"] == group_label(target, slope, width_cm)]
+    return rows.iloc[0] if not rows.empty else pd.Series(dtype=float)
+
+
+def stopping_law_values(fits: pd.DataFrame, runs: pd.DataFrame, config) -> dict[str, str]:
+    """Eq. 4 for the flat cylinder in each target, eq. 3 for the sharpest cone of the shape
+    family, the stopping time's trend above the plateau energy (ms per decade of K_i) and the
+    groups whose eq. 4 fit is pinned at a bound."""
+    c = config.collapse
+    out = {}
+    for target in sorted(runs["target"].unique()):
+        row = _group_fit(fits, target, c.density_slope, c.density_width_cm)
+        label = target.capitalize()
+        out |= {
+            f"EqFourB{label}": _number(row.get("eq4_b_kg_m", np.nan), 0),
+            f"EqFourF{label}": _number(row.get("eq4_f_N", np.nan), 2),
+            f"EqFourRms{label}Pct": _percent(row.get("eq4_rms_rel", np.nan), 1),
+            f"TstopTrend{label}": _number(1000 * row.get("t_stop_trend_s_per_decade", np.nan), 1),
+            f"TstopTrend{label}Err": _number(1000 * row.get("t_stop_trend_err", np.nan), 1),
+        }
+    shape = runs[
+        (runs["target"] == c.shape_target) & np.isclose(runs["width_cm"], c.shape_width_cm)
+    ]
+    shape_fits = pd.DataFrame(
+        [
+            _group_fit(fits, c.shape_target, s, c.shape_width_cm)
+            for s in sorted(shape["slope"].unique())
+        ]
+    )
+    shape_trends = 1000 * shape_fits.get("t_stop_trend_s_per_decade", pd.Series(dtype=float))
+    sharpest = float(shape["slope"].max()) if not shape.empty else np.nan
+    row = _group_fit(fits, c.shape_target, sharpest, c.shape_width_cm)
+    widths = runs.loc[runs["target"] == c.width_target, "width_cm"]
+    narrowest = _group_fit(fits, c.width_target, c.width_slope, float(widths.min()))
+    pinned = fits[fits["eq4_at_bound"].fillna(False).astype(bool)]["group"]
+    return out | {
+        "SharpestSlope": f"{sharpest:g}",
+        "EqThreeRmsSharpPct": _percent(row.get("eq3_rms_rel", np.nan), 1),
+        "TstopTrendShapeMin": _number(shape_trends.min(), 0),
+        "TstopTrendShapeMax": _number(shape_trends.max(), 0),
+        "TstopTrendNarrowest": _number(
+            1000 * narrowest.get("t_stop_trend_s_per_decade", np.nan), 0
+        ),
+        "NarrowestWidthCm": f"{widths.min():g}" if not widths.empty else "--",
+        "EqFourPinnedGroups": ", ".join(g.replace("_", " ") for g in pinned) or "none",
+    }
+
+
+def repeat_values(runs: pd.DataFrame, summary: pd.DataFrame) -> dict[str, str]:
+    """Mean and standard deviation of t_stop (ms) over the repeatability series (figure 2)."""
+    both = runs.merge(summary, on="run")
+    repeats = both[both["series"].str.split("+").apply(lambda s: "repeatability" in s)]
+    t_ms = 1000 * repeats.loc[repeats["stopped"], "t_stop_s"]
+    return {
+        "TstopRepeatMs": _number(t_ms.mean(), 1),
+        "TstopRepeatStdMs": _number(t_ms.std(), 1),
+        "RepeatHeightCm": f"{repeats['release_height_cm'].iloc[0]:g}" if len(repeats) else "--",
+    }
+
+
+def tip_values(tips: pd.DataFrame, config) -> dict[str, str]:
+    """The tip terms recovered for the cones sharper than ``collapse.tip_slope`` (kg/m)."""
+    sharp = tips[tips["slope"] > config.collapse.tip_slope]
+    return {
+        "TipSlopes": _list(sharp["slope"].tolist()),
+        "TipRecovered": ", ".join(
+            f"${_number(h, 2)}\\pm{_number(e, 2)}$"
+            for h, e in zip(sharp["h_tip_kg_m"], sharp["h_tip_err_kg_m"], strict=True)
+        ),
+    }
 
 
 def flat_drag_values(tips: pd.DataFrame, config) -> dict[str, str]:
@@ -232,6 +307,11 @@ def validation_values(validation: dict) -> dict[str, str]:
         "ZstopMaxErrorCm": _number(stops["z_stop_max_abs_error_cm"], 3),
         "ViMaxErrorPct": _percent(stops["v_i_max_abs_error_rel"], 2),
     }
+
+
+def true_tip_values(validation: dict) -> dict[str, str]:
+    """The largest relative error of the recovered tip terms against the true model's."""
+    return {"TipErrorMaxPct": _percent(validation["tip"]["max_abs_rel_error"])}
 
 
 def true_collapse_values(validation: dict) -> dict[str, str]:
@@ -344,13 +424,18 @@ def collect_values(
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     summary = pd.read_csv(Path(kin_dir) / "summary.csv")
     collapse = json.loads((Path(metrics_dir) / "collapse.json").read_text())
+    fits = pd.read_csv(Path(collapse_dir) / "fits.csv")
+    tips = pd.read_csv(Path(collapse_dir) / "tip.csv")
     out = (
         campaign_values(runs, summary, config)
         | target_values(runs)
         | drag_values(pd.read_csv(Path(drag_dir) / "summary.csv"))
-        | collapse_values(collapse, pd.read_csv(Path(collapse_dir) / "fits.csv"))
+        | collapse_values(collapse, fits)
         | plateau_values(runs, summary, config)
-        | flat_drag_values(pd.read_csv(Path(collapse_dir) / "tip.csv"), config)
+        | stopping_law_values(fits, runs, config)
+        | repeat_values(runs, summary)
+        | tip_values(tips, config)
+        | flat_drag_values(tips, config)
     )
     virtual = virtual_metrics(metrics_dir, config.manuscript.validation)
     if virtual:
@@ -359,6 +444,7 @@ def collect_values(
             | drag_error_values(virtual["validation"])
             | validation_values(virtual["validation"])
             | true_collapse_values(virtual["validation"])
+            | true_tip_values(virtual["validation"])
             | numerics_values(virtual["numerics"])
         )
     return out
