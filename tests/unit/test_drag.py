@@ -117,30 +117,104 @@ def test_command_line_kinematics_then_drag(tmp_path: Path) -> None:
     assert bad.returncode == 2 and "no events for run(s)" in bad.stderr
 
 
-def test_energy_regression_band_covers_the_truth() -> None:
-    """Nine runs whose K(z) carry a run-to-run relative drag error (as the fluctuating bed gives)
-    plus a velocity-noise term: the 2-sigma band holds the true K_p in about 95 % of draws."""
+def _fluctuating_group(
+    rng: np.random.Generator, k_i: np.ndarray, z: np.ndarray, kp_true: np.ndarray, f: float
+) -> np.ndarray:
+    """K(z) of runs whose drag integral carries its own accumulated fluctuation (a random walk
+    in depth, as the bed's collisions give) and a little velocity noise."""
+    walk = np.cumsum(rng.standard_normal((k_i.size, z.size)), axis=1) * 2e-3
+    return (
+        k_i[:, None] * kp_true * np.exp(walk)
+        - f * z / z[-1]
+        + 2e-5 * rng.standard_normal((k_i.size, z.size))
+    )
+
+
+def test_int_h_band_holds_the_truth_at_the_gaussian_two_sigma_rate() -> None:
+    """Nine runs as in the paper campaign: the jackknife band with Student's t on the effective
+    degrees of freedom holds the true int h dz at least as often as +-2 sigma would (95.45 %);
+    the plain +-2 jackknife errors, on about 5.7 degrees of freedom, less often."""
     rng = np.random.default_rng(7)
     k_i = np.array([0.06, 0.1, 0.16, 0.25, 0.4, 0.6, 0.9, 1.4, 2.0])
-    kp_true, f_true = 0.5, 0.04
-    inside = []
-    for _ in range(2000):
-        relative = 1.0 + 0.05 * rng.standard_normal(k_i.size)
-        k = k_i * kp_true * relative - f_true + 2e-4 * rng.standard_normal(k_i.size)
-        kp, error = energy_regression(k, k_i)
-        inside.append(abs(kp - kp_true) <= 2.0 * error)
-    coverage = float(np.mean(inside))
-    print(f"\n2-sigma coverage of the regression band: {coverage:.3f}")
-    assert 0.9 <= coverage <= 0.99
+    z = np.arange(60) * 2e-4
+    kp_true = np.exp(-2.0 * 2.0 * z / MASS)
+    config = DragConfig(max_band_fraction=1e9)
+    inside, inside_plain = [], []
+    for _ in range(400):
+        table, _ = integral_of_drag(
+            _fluctuating_group(rng, k_i, z, kp_true, 0.02), k_i, MASS, config
+        )
+        error = abs(table["int_h_kg"].iloc[-1] - 2.0 * z[table.index[-1]])
+        inside.append(error <= table["int_h_band_kg"].iloc[-1])
+        inside_plain.append(error <= 2.0 * table["int_h_std_kg"].iloc[-1])
+    coverage, plain = float(np.mean(inside)), float(np.mean(inside_plain))
+    print(f"\n2-sigma coverage: {coverage:.3f} (plain 2 x jackknife error: {plain:.3f})")
+    # The nominal 95.45 % at least (conservative here: the runs' scatter in y is homoscedastic,
+    # where a jackknife overstates the error), the plain band below it.
+    assert 0.95 <= coverage <= 0.998
+    assert plain < coverage
 
 
 def test_energy_regression_is_exact_on_a_line_and_unit_free() -> None:
     k_i = np.array([0.3, 0.8, 1.1, 2.5])
-    k = 0.37 * k_i - 0.05
-    kp, error = energy_regression(k, k_i)
-    assert kp == pytest.approx(0.37, rel=1e-12) and error == pytest.approx(0.0, abs=1e-12)
-    assert energy_regression(1e3 * k, 1e3 * k_i)[0] == pytest.approx(kp, rel=1e-12)
-    assert np.isnan(energy_regression(k[:2], k_i[:2])[1])
+    energies = np.column_stack([0.37 * k_i - 0.05, 0.2 * k_i - 0.01])
+    weights = np.ones_like(energies)
+    kp, dof = energy_regression(energies, k_i, weights)
+    assert kp == pytest.approx([0.37, 0.2], rel=1e-12)
+    assert np.all(dof > 1.0) and np.all(dof < k_i.size - 2 + 1e-9)
+    assert energy_regression(1e3 * energies, 1e3 * k_i, weights)[0] == pytest.approx(kp, rel=1e-12)
+    two = energy_regression(energies[:2], k_i[:2], weights[:2])
+    assert two[0] == pytest.approx(kp, rel=1e-12) and np.isnan(two[1]).all()
+
+
+def _staggered_group(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eight runs stopping one after another, with a drag noisy enough that -(m/2) ln K_p
+    decreases in places; returns K_i, K(z) and the number of runs still moving at each depth."""
+    rng = np.random.default_rng(seed)
+    k_i = np.geomspace(0.1, 2.0, 8)
+    z = np.arange(400) * 2e-4
+    energies = _fluctuating_group(rng, k_i, z, np.exp(-2.0 * 1.0 * z / MASS), 0.01)
+    stops = np.linspace(100, 399, k_i.size).astype(int)
+    for run, stop in enumerate(stops):
+        energies[run, stop:] = np.nan
+    return k_i, energies, (np.isfinite(energies)).sum(axis=0)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_int_h_never_decreases_and_ends_where_too_few_runs_remain(seed: int) -> None:
+    k_i, energies, _ = _staggered_group(seed)
+    config = DragConfig(min_runs=5, max_band_fraction=1e9, taper_cm=0.0)
+    raw = -0.5 * MASS * np.log(energy_regression(energies, k_i, np.isfinite(energies) * 1.0)[0])
+    assert (np.diff(raw[np.isfinite(raw)]) < 0).any()  # the estimate itself decreases in places
+    table, stats = integral_of_drag(energies, k_i, MASS, config)
+    assert (np.diff(table["int_h_kg"]) >= 0).all() and (table["h_kg_m"] >= 0).all()
+    # It ends at the first depth where only four runs move.
+    moving = (np.isfinite(energies)).sum(axis=0)
+    assert len(table) == int(np.argmax(moving < 5)) and table["n_runs"].min() == 5
+    assert "drag.min_runs" in stats["ends_at"]
+
+
+def test_int_h_ends_where_its_band_is_too_wide() -> None:
+    k_i, energies, _ = _staggered_group(4)
+    loose = integral_of_drag(energies, k_i, MASS, DragConfig(min_runs=3, max_band_fraction=1e9))[0]
+    relative = loose["int_h_band_kg"] / loose["int_h_kg"]
+    table, stats = integral_of_drag(
+        energies, k_i, MASS, DragConfig(min_runs=3, max_band_fraction=0.2)
+    )
+    end = len(table)
+    assert end < len(loose) and relative.iloc[end] > 0.2
+    assert (relative.iloc[int(np.nanargmin(relative)) : end] <= 0.2).all()
+    assert "drag.max_band_fraction" in stats["ends_at"]
+
+
+def test_flat_intruder_h_does_not_dip_at_the_surface() -> None:
+    """A constant h from z = 0 (the flat intruder) stays constant to the first grid point."""
+    z = np.arange(0, 301) * 2e-4
+    k_i = np.array([0.4, 0.9, 1.5, 2.0])
+    phi = 0.02  # J
+    energies = (k_i[:, None] + phi) * np.exp(-2.0 * 2.0 * z / MASS) - phi
+    table, _ = integral_of_drag(energies, k_i, MASS, DragConfig())
+    assert np.allclose(table["h_kg_m"], 2.0, rtol=1e-3)
 
 
 def test_pair_table_holds_every_run_and_every_usable_pair(tmp_path: Path) -> None:

@@ -54,6 +54,8 @@ class DragConfig:
     min_relative_dk: float = bounded(0.2, ge=0.0, lt=2.0)  # |dK_i| / mean K_i to keep a pair
     h_smoothing_cm: float = bounded(0.3, gt=0.0)  # Gaussian sigma of the derivative giving h
     taper_cm: float = bounded(0.5, ge=0.0)  # a run's weight fades to 0 over this before its end
+    min_runs: int = bounded(4, ge=2)  # the curves end where fewer runs than this remain
+    max_band_fraction: float = bounded(0.5, gt=0.0)  # ... or where the 2-sigma band exceeds this
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from scipy.ndimage import gaussian_filter1d
+from scipy.optimize import isotonic_regression
+from scipy.stats import norm
+from scipy.stats import t as student_t
 
 from granular_impact.analysis.config import DragConfig
 from granular_impact.io.outputs import staged_directory, write_csv
@@ -102,30 +105,44 @@ def usable_pairs(k_i: np.ndarray, min_relative_dk: float) -> tuple[list[tuple[in
 
 
 def energy_regression(
-    k: np.ndarray, k_i: np.ndarray, weights: np.ndarray | None = None
-) -> tuple[float, float]:
-    """K_p and its standard error at one depth, from the runs that reach it.
+    energies: np.ndarray, k_i: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """K_p at every depth (column) from the runs that reach it, and the effective degrees of
+    freedom of its scatter.
 
     Dividing K = K_i K_p - F by K_i gives y = K / K_i = K_p - F / K_i: a straight line in
     x = 1 / K_i whose intercept is K_p. The line through two runs is that pair's K_p, so the fit
     over all runs is the least-squares combination of the pairs. The drag fluctuations of a run
     shift its y by K_p times a relative error that does not grow with K_i, so the runs are
-    equally weighted in y; the standard error is the leverage-corrected sandwich (HC3) because
-    the F term's fluctuations and the velocity noise still make y's scatter differ by run. With
-    two runs the line is exact and the error unknown (NaN). ``weights`` (default 1) let a run
-    fade out near its stop instead of leaving the fit at once.
+    equally weighted in y, apart from ``weights`` (runs, grid; 0 where a run is absent), which
+    let a run fade out near its stop instead of leaving the fit at once. The degrees of freedom
+    are Bell and McCaffrey's (Satterthwaite's for a leverage-corrected variance of the
+    intercept): with nine runs about 5.7, not 7, because the slowest runs' leverage is high.
+    K_p is NaN where fewer than two distinct K_i carry weight, the degrees of freedom where
+    fewer than three do.
     """
-    root_w = np.sqrt(np.ones_like(k) if weights is None else weights)
-    x, y = 1.0 / k_i, root_w * k / k_i
-    design = np.column_stack([np.ones_like(x), x]) * root_w[:, None]
-    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
-    if x.size < 3:
-        return float(coef[0]), float("nan")
-    bread = np.linalg.inv(design.T @ design)
-    leverage = np.einsum("ij,jk,ik->i", design, bread, design)
-    residual = y - design @ coef
-    meat = (design.T * (residual / (1.0 - leverage)) ** 2) @ design
-    return float(coef[0]), float(np.sqrt((bread @ meat @ bread)[0, 0]))
+    x = (1.0 / k_i)[:, None]
+    y = np.where(weights > 0, energies / k_i[:, None], 0.0)
+    s0 = weights.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x_mean = (weights * x).sum(axis=0) / s0
+        dx = x - x_mean
+        sxx = (weights * dx**2).sum(axis=0)
+        line = sxx > 1e-12 * s0 * (weights * x**2).sum(axis=0)  # two distinct x at least
+        y_mean = (weights * y).sum(axis=0) / s0
+        slope = (weights * dx * (y - y_mean)).sum(axis=0) / sxx
+        kp = np.where(line, y_mean - slope * x_mean, np.nan)
+        # Hat matrix of the weighted design and each run's weight on the intercept.
+        root_w = np.sqrt(weights)
+        hat = root_w[:, None] * root_w[None, :] * (1.0 / s0 + dx[:, None] * dx[None, :] / sxx)
+        on_intercept = root_w * (1.0 / s0 - x_mean * dx / sxx)
+        residual_maker = np.eye(k_i.size)[:, :, None] - hat
+        leverage = np.einsum("iij->ij", hat)
+        c = on_intercept / np.sqrt(1.0 - leverage)
+        gram = c[:, None] * residual_maker * c[None, :]
+        dof = np.einsum("iij->j", gram) ** 2 / (gram**2).sum(axis=(0, 1))
+    enough = line & ((weights > 0).sum(axis=0) >= 3) & np.isfinite(dof)
+    return kp, np.where(enough, dof, np.nan)
 
 
 def pair_curves(
@@ -154,15 +171,77 @@ def fade_out(energies: np.ndarray, taper_cells: float) -> np.ndarray:
     return np.clip((last[:, None] - cells[None, :]) / taper_cells, 0.0, 1.0) ** 2
 
 
+def jackknife_std(replicates: np.ndarray, present: np.ndarray) -> np.ndarray:
+    """Delete-one-run jackknife standard error at each depth: ``replicates`` (runs, grid) holds
+    the estimate without each run, ``present`` which runs the estimate used there."""
+    use = present & np.isfinite(replicates)
+    n = use.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(use, replicates, 0.0).sum(axis=0) / n
+        spread = np.where(use, (replicates - mean) ** 2, 0.0).sum(axis=0)
+        return np.where(n >= 2, np.sqrt((n - 1) / n * spread), np.nan)
+
+
+def drag_from_integral(int_h: np.ndarray, config: DragConfig) -> np.ndarray:
+    """h(z) (kg/m): the depth derivative of int h dz, smoothed by a Gaussian of
+    ``h_smoothing_cm``. The derivative is taken first and the ends held at their values, so a
+    non-decreasing int h dz gives h >= 0 and the flat intruder's h does not dip at z = 0."""
+    if int_h.size < 2:
+        return np.full(int_h.size, np.nan)
+    slope = np.gradient(int_h) / (config.dz_cm / 100.0)
+    return gaussian_filter1d(slope, config.h_smoothing_cm / config.dz_cm, mode="nearest")
+
+
+def curve_end(
+    kp: np.ndarray, int_h: np.ndarray, band: np.ndarray, n_runs: np.ndarray, config: DragConfig
+) -> tuple[int, str]:
+    """Where int h dz ends (the number of depths kept) and why.
+
+    It ends at the first depth where K_p is not above ``kp_cutoff``, where fewer than
+    ``min_runs`` runs remain (a group smaller than that: where its first run leaves), or where
+    the 2-sigma ``band`` exceeds ``max_band_fraction`` of int h dz, deeper than where the band
+    is narrowest relative to it.
+    """
+    needed = min(config.min_runs, int(n_runs.max(initial=0)))
+    with np.errstate(invalid="ignore"):
+        tests = [
+            (~(kp > config.kp_cutoff), f"K_p at drag.kp_cutoff = {config.kp_cutoff:g}"),
+            (n_runs < needed, f"fewer than {needed} runs (drag.min_runs = {config.min_runs})"),
+        ]
+        relative = np.where(int_h > 0, band / int_h, np.nan)  # NaN band (two runs): no test
+    # Near the surface a cone's int h dz is still ~0 while its band is not: the test starts where
+    # the band is narrowest relative to int h dz.
+    if np.isfinite(relative).any():
+        past_best = np.arange(kp.size) >= np.nanargmin(relative)
+        tests.append(
+            (
+                past_best & (relative > config.max_band_fraction),
+                f"band above drag.max_band_fraction = {config.max_band_fraction:g}",
+            )
+        )
+    end, why = kp.size, "the last run's stop"
+    for failed, reason in tests:
+        first = int(np.argmax(failed)) if failed.any() else kp.size
+        if first < end:
+            end, why = first, reason
+    return end, why
+
+
 def integral_of_drag(
     energies: np.ndarray, k_i: np.ndarray, mass_kg: float, config: DragConfig
 ) -> tuple[pd.DataFrame, dict]:
-    """int h dz = -(m/2) ln K_p on the common grid, its standard error, h(z), and the pairs'
-    K_p mean and spread (the reference's way of showing them).
+    """int h dz = -(m/2) ln K_p on the common grid with its band, h(z) with its band, and the
+    pairs' K_p mean and spread (the reference's way of showing them).
 
     ``energies`` is (runs, grid) K(z), NaN where a run has stopped; ``k_i`` the impact
-    energies. K_p comes from :func:`energy_regression` over the usable runs at each depth; the
-    curve ends where fewer than two runs with distinct K_i remain or K_p falls below the cutoff.
+    energies. K_p comes from :func:`energy_regression` over the runs at each depth. int h dz is
+    the non-decreasing least-squares fit (isotonic regression) to -(m/2) ln K_p, since h >= 0;
+    h(z) its smoothed derivative. Their standard errors are jackknifed over runs (each run left
+    out in turn, the whole curve redone); the 2-sigma bands are the intervals that hold the
+    truth as often as +-2 sigma of a Gaussian (95.45 %), from Student's t on the effective
+    degrees of freedom, which nine runs need (t = 2.55 at 5.7). int h dz's band does not
+    narrow with depth: its error accumulates what the shallower depths left. The curve ends as
+    :func:`curve_end` says.
     """
     _, pairs, dropped = pair_curves(energies, k_i, config)
     if not pairs.size:
@@ -171,35 +250,44 @@ def integral_of_drag(
             f"impact energies that differ by at least drag.min_relative_dk = "
             f"{config.min_relative_dk:g} of their mean"
         )
-    n_grid = energies.shape[1]
     weights = fade_out(energies, config.taper_cm / config.dz_cm)
-    kp, kp_error, n_runs = np.full(n_grid, np.nan), np.full(n_grid, np.nan), np.zeros(n_grid, int)
-    for j in range(n_grid):
-        present = weights[:, j] > 0
-        if not np.isfinite(pairs[:, j]).any() or np.unique(k_i[present]).size < 2:
-            break
-        kp[j], kp_error[j] = energy_regression(
-            energies[present, j], k_i[present], weights[present, j]
-        )
-        n_runs[j] = present.sum()
-        if not kp[j] > config.kp_cutoff:
-            break
-    end = int(np.argmin(kp > config.kp_cutoff)) if not (kp > config.kp_cutoff).all() else n_grid
-    int_h = -0.5 * mass_kg * np.log(kp[:end])
-    sigma_cells = config.h_smoothing_cm / config.dz_cm
-    h = (
-        gaussian_filter1d(int_h, sigma_cells, order=1, mode="nearest") / (config.dz_cm / 100.0)
-        if end > 1
-        else np.full(end, np.nan)
+    present = weights > 0
+    kp, dof = energy_regression(energies, k_i, weights)
+    # Each run left out in turn; where a run is absent its replicate is the full estimate.
+    left_out = np.array(
+        [
+            energy_regression(
+                energies, k_i, np.where(np.arange(k_i.size)[:, None] == r, 0, weights)
+            )[0]
+            for r in range(k_i.size)
+        ]
     )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        raw = -0.5 * mass_kg * np.log(kp)
+        raw_left_out = -0.5 * mass_kg * np.log(left_out)
+    std = jackknife_std(raw_left_out, present)
+    coverage = 2.0 * norm.cdf(2.0) - 1.0
+    t_factor = student_t.ppf(0.5 + 0.5 * coverage, dof)
+    band = np.fmax.accumulate(t_factor * std)
+    n_runs = present.sum(axis=0)
+    end, why = curve_end(kp, raw, band, n_runs, config)
+    if end < 2:
+        raise DragError(f"int h dz ends at the surface ({why}): no curve among {k_i.size} runs")
+    int_h = isotonic_regression(raw[:end]).x
+    h = drag_from_integral(int_h, config)
+    h_left_out = np.array([drag_from_integral(curve[:end], config) for curve in raw_left_out])
+    h_band = t_factor[:end] * jackknife_std(h_left_out, present[:, :end])
     live = pairs[:, :end]
     table = pd.DataFrame(
         {
             "z_cm": np.arange(end) * config.dz_cm,
             "int_h_kg": int_h,
-            "int_h_std_kg": 0.5 * mass_kg * kp_error[:end] / kp[:end],
+            "int_h_std_kg": std[:end],
+            "int_h_band_kg": band[:end],
             "n_runs": n_runs[:end],
+            "dof": dof[:end],
             "h_kg_m": h,
+            "h_band_kg_m": h_band,
             "kp": kp[:end],
             "kp_pairs_mean": _column_stat(live, np.nanmean),
             "kp_pairs_std": _column_stat(live, np.nanstd),
@@ -211,6 +299,7 @@ def integral_of_drag(
         "pairs": len(pairs) + dropped,
         "pairs_used": len(pairs),
         "pairs_dropped_ill_conditioned": dropped,
+        "ends_at": why,
     }
     return table, stats
 
