@@ -35,7 +35,14 @@ def draw_top_view(ax: Axes) -> None:
     ax.add_patch(Circle((0, 0), 1.0, fill=False, lw=0.8))
     ax.text(0.0, -1.25, "granular bed", ha="center", fontsize=6)
     ax.add_patch(Circle((0, 0), 0.12, color="0.3"))
-    ax.text(0.17, 0.12, "intruder", fontsize=6)
+    # Outside the bed's circle, clear of the light paths that cross it.
+    ax.annotate(
+        "intruder",
+        xy=(-0.1, 0.08),
+        xytext=(-1.55, 0.75),
+        fontsize=6,
+        arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.3"},
+    )
     ax.add_patch(Rectangle((-0.25, -2.6), 0.5, 0.55, color="0.2"))
     ax.add_patch(Polygon([[-0.12, -2.05], [0.12, -2.05], [0.2, -1.85], [-0.2, -1.85]], color="0.4"))
     ax.text(0.35, -2.4, "high-speed\ncamera", fontsize=6, va="center")
@@ -74,7 +81,8 @@ def draw_collision(ax: Axes, slope: float = 1.0) -> None:
     _arrow(ax, (-0.45, tip + 0.2), (-0.45, tip - 0.6), color="tab:red")
     ax.text(-0.4, tip - 0.55, r"$\vec v$", color="tab:red")
     ax.plot([contact[0], contact[0]], [contact[1], contact[1] - 0.6], color="black", lw=0.6, ls=":")
-    ax.text(contact[0] + 0.08, contact[1] - 0.3, r"$\theta$")
+    # Left of the vertical, where neither the chain nor the face is drawn.
+    ax.text(contact[0] - 0.1, contact[1] - 0.45, r"$\theta$", ha="right")
     ax.set(xlim=(-1.2, 1.9), ylim=(-0.8, tip + 0.8), aspect="equal")
     ax.axis("off")
 

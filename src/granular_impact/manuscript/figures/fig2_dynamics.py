@@ -8,7 +8,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import mean_and_std
+from granular_impact.manuscript.figures.selection import mean_and_std, repeated_runs
 from granular_impact.manuscript.figures.style import COLUMN_IN, band, figure, panel_label
 
 QUANTITIES = [
@@ -16,14 +16,6 @@ QUANTITIES = [
     ("v_m_s", r"$\dot z$ (m/s)"),
     ("a_m_s2", r"$\ddot z$ (m/s$^2$)"),
 ]
-
-
-def repeated_runs(runs: pd.DataFrame) -> pd.DataFrame:
-    """The runs of the repeatability series (one intruder, one height, several drops)."""
-    chosen = runs[runs["series"].str.split("+").apply(lambda s: "repeatability" in s)]
-    if len(chosen) < 2:
-        raise ValueError("figure 2 needs the repeatability series: fewer than two runs in runs.csv")
-    return chosen
 
 
 def draw(chosen: pd.DataFrame, kin_dir: str | Path, frame_rate_hz: float) -> Figure:

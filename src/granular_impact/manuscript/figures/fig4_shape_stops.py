@@ -1,19 +1,26 @@
 """Figure 4: trajectories and stopping of the cone family: z(t), v(t) at one release height,
-z_stop(K_i) with eq. 3 fits and t_stop(K_i) with the eq. 4 fit."""
+z_stop(K_i) with eq. 3 fits and t_stop(K_i) with the eq. 4 fit.
+
+Error bars: one standard deviation of z_stop and t_stop over the repeatability series (the same
+drop repeated, figure 2), as a fraction of each value. A fit pinned at a bound of its parameters
+(fits.csv ``eqN_at_bound``) is drawn dashed in gray and labelled "at bound".
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact import params
 from granular_impact.analysis.collapse import t_stop_law, z_stop_law
 from granular_impact.io.runs import group_label
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import events, group_runs
+from granular_impact.manuscript.figures.selection import events, group_runs, repeat_scatter
 from granular_impact.manuscript.figures.style import (
     PAGE_IN,
     figure,
@@ -23,64 +30,143 @@ from granular_impact.manuscript.figures.style import (
     slope_norm,
 )
 
+#: The line of a fit pinned at a bound (a converged fit is solid, in its slope's colour).
+PINNED_STYLE = {"color": "0.5", "linestyle": "--"}
 
-def _fit_curve(fits: pd.DataFrame, group: str, law: str, k: np.ndarray, m: float, g: float):
-    """The fitted law of ``group`` on energies ``k`` (NaN if the group was not fitted)."""
-    known = "group" in fits.columns and group in set(fits["group"])
-    row = fits.set_index("group").loc[group] if known else None
-    if row is None or not np.isfinite(row.get(f"{law}_b_kg_m", np.nan)):
+
+@dataclass(frozen=True)
+class Inputs:
+    """Events of the cone family, the runs' kinematics, the stopping-law fits, the relative
+    scatter of the repeated drops, and what else the figure needs."""
+
+    family: pd.DataFrame
+    kinematics: dict[str, pd.DataFrame]
+    fits: pd.DataFrame
+    scatter: dict[str, float]
+    height_cm: float
+    g: float
+    paths: list[Path] = field(default_factory=list)
+
+
+def load(params_path: str, raw_dir: str, kin_dir: str, collapse_dir: str) -> Inputs:
+    """The shape family named in ``collapse``, one drop per slope near
+    ``figures.trajectory_height_cm``, the fits and the repeats' scatter."""
+    config = params.load(params_path)
+    table = events(raw_dir, kin_dir)
+    family = group_runs(table, config.collapse.shape_target, None, config.collapse.shape_width_cm)
+    height = config.figures.trajectory_height_cm
+    drops = [
+        rows.iloc[int(np.argmin(np.abs(rows["release_height_cm"] - height)))]["run"]
+        for _, rows in family.groupby("slope")
+    ]
+    return Inputs(
+        family,
+        {run: pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in drops},
+        pd.read_csv(Path(collapse_dir) / "fits.csv"),
+        repeat_scatter(table, ["z_stop_cm", "t_stop_s"]),
+        height,
+        config.constants.g_m_s2,
+        [Path(raw_dir) / "runs.csv", Path(kin_dir), Path(collapse_dir) / "fits.csv"],
+    )
+
+
+def fit_curve(
+    fits: pd.DataFrame, group: str, law: str, k: np.ndarray, m: float, g: float
+) -> tuple[np.ndarray, bool]:
+    """The fitted law (``eq3``: z_stop in m, ``eq4``: t_stop in s) of ``group`` on energies
+    ``k``, and whether the fit is pinned at a bound (NaN, False if it was not fitted)."""
+    rows = fits.set_index("group") if "group" in fits.columns else pd.DataFrame()
+    if group not in rows.index or not np.isfinite(rows.loc[group, f"{law}_b_kg_m"]):
         return np.full_like(k, np.nan), False
+    row = rows.loc[group]
     func = z_stop_law if law == "eq3" else t_stop_law
     return func(k, row[f"{law}_b_kg_m"], row[f"{law}_f_N"], m, g), bool(row[f"{law}_at_bound"])
 
 
-def draw(
-    family: pd.DataFrame,
-    kin_dir: str | Path,
-    fits: pd.DataFrame,
-    height_cm: float,
-    g: float,
-) -> Figure:
-    """``family``: events of every slope of one width in one target."""
-    slopes = sorted(family["slope"].unique())
-    norm = slope_norm(slopes)
+def draw_fit(ax: Axes, k: np.ndarray, y: np.ndarray, pinned: bool, label: str, color) -> None:
+    """A fitted law: solid in ``color``, or dashed gray and labelled "at bound" when pinned."""
+    style = PINNED_STYLE if pinned else {"color": color, "linestyle": "-"}
+    ax.plot(k, y, **style, label=label + (" (at bound)" if pinned else ""))
+
+
+def layout(inputs: Inputs) -> tuple[Figure, np.ndarray]:
     fig, axes = figure(PAGE_IN, 4.4, nrows=2, ncols=2)
-    (ax_z, ax_v), (ax_zs, ax_ts) = axes
-    m = float(family["mass_kg"].iloc[0])
-    target, width = family["target"].iloc[0], float(family["width_cm"].iloc[0])
-    for s in slopes:
-        rows = family[family["slope"] == s]
-        color = slope_color(s, norm)
-        drop = rows.iloc[int(np.argmin(np.abs(rows["release_height_cm"] - height_cm)))]
-        kin = pd.read_csv(Path(kin_dir) / f"{drop['run']}.csv")
+    slope_colorbar(fig, axes, slope_norm(inputs.family["slope"].unique()))
+    return fig, axes
+
+
+def draw_trajectories(ax_z: Axes, ax_v: Axes, inputs: Inputs) -> None:
+    """(a, b) z(t) and v(t) of one drop per slope, for the first 80 ms."""
+    norm = slope_norm(inputs.family["slope"].unique())
+    for run, kin in inputs.kinematics.items():
+        slope = float(inputs.family.set_index("run").loc[run, "slope"])
         shown = kin["t_s"] <= 0.08
-        ax_z.plot(kin.loc[shown, "t_s"], kin.loc[shown, "z_cm"], color=color)
-        ax_v.plot(kin.loc[shown, "t_s"], kin.loc[shown, "v_m_s"], color=color)
-        stopped = rows[rows["stopped"]]
-        ax_zs.plot(stopped["K_i_J"], stopped["z_stop_cm"], "o", color=color)
-        ax_ts.plot(stopped["K_i_J"], stopped["t_stop_s"], "o", color=color)
-    k = np.geomspace(family["K_i_J"].min(), family["K_i_J"].max(), 200)
-    for s, style in ((slopes[0], "-"), (slopes[-1], "--")):
-        z_fit, _ = _fit_curve(fits, group_label(target, s, width), "eq3", k, m, g)
-        ax_zs.plot(k, 100.0 * z_fit, style, color="black", label=f"eq. (3), $s$={s:g}")
-    t_fit, pinned = _fit_curve(fits, group_label(target, slopes[0], width), "eq4", k, m, g)
-    label = f"eq. (4), $s$={slopes[0]:g}" + (" (at bound)" if pinned else "")
-    ax_ts.plot(k, t_fit, "-", color="black", label=label)
+        ax_z.plot(kin.loc[shown, "t_s"], kin.loc[shown, "z_cm"], color=slope_color(slope, norm))
+        ax_v.plot(kin.loc[shown, "t_s"], kin.loc[shown, "v_m_s"], color=slope_color(slope, norm))
     ax_z.set(xlabel="$t$ (s)", ylabel="$z$ (cm)")
     ax_z.invert_yaxis()
     ax_v.set(xlabel="$t$ (s)", ylabel=r"$\dot z$ (m/s)")
-    ax_zs.set(xlabel="$K_i$ (J)", ylabel="$z_{stop}$ (cm)", xscale="log")
-    ax_ts.set(xlabel="$K_i$ (J)", ylabel="$t_{stop}$ (s)", xscale="log")
-    for ax in (ax_zs, ax_ts):
-        ax.legend(frameon=False, loc="lower right" if ax is ax_zs else "lower left")
-    ax_z.set_title(f"{target}, $w$={width:g} cm, drops from {height_cm:g} cm", fontsize=7)
-    for ax, letter in zip(axes.ravel(), "abcd", strict=True):
-        panel_label(
-            ax,
-            letter,
-            {"a": "lower left", "b": "upper right", "c": "upper left", "d": "upper right"}[letter],
+    family = inputs.family
+    ax_z.set_title(
+        f"{family['target'].iloc[0]}, $w$={family['width_cm'].iloc[0]:g} cm, "
+        f"drops from {inputs.height_cm:g} cm",
+        fontsize=7,
+    )
+
+
+def draw_stops(ax: Axes, inputs: Inputs, column: str) -> None:
+    """(c, d) z_stop or t_stop of every stopped run against K_i, with the repeats' error bar."""
+    norm = slope_norm(inputs.family["slope"].unique())
+    for s, rows in inputs.family[inputs.family["stopped"]].groupby("slope"):
+        ax.errorbar(
+            rows["K_i_J"],
+            rows[column],
+            yerr=inputs.scatter[column] * rows[column],
+            fmt="o",
+            color=slope_color(s, norm),
+            capsize=1.5,
+            lw=0.6,
         )
-    slope_colorbar(fig, axes, norm)
+    ax.set_xscale("log")
+    ax.set_xlabel("$K_i$ (J)")
+
+
+def draw_fits(ax_zs: Axes, ax_ts: Axes, inputs: Inputs) -> None:
+    """Eq. 3 for the flattest and the sharpest cone, eq. 4 for the flattest."""
+    family = inputs.family
+    slopes = sorted(family["slope"].unique())
+    m = float(family["mass_kg"].iloc[0])
+    target, width = family["target"].iloc[0], float(family["width_cm"].iloc[0])
+    k = np.geomspace(family["K_i_J"].min(), family["K_i_J"].max(), 200)
+    norm = slope_norm(slopes)
+    for s in (slopes[0], slopes[-1]):
+        z_fit, pinned = fit_curve(inputs.fits, group_label(target, s, width), "eq3", k, m, inputs.g)
+        draw_fit(ax_zs, k, 100.0 * z_fit, pinned, f"eq. (3), $s$={s:g}", slope_color(s, norm))
+    t_fit, pinned = fit_curve(
+        inputs.fits, group_label(target, slopes[0], width), "eq4", k, m, inputs.g
+    )
+    draw_fit(ax_ts, k, t_fit, pinned, f"eq. (4), $s$={slopes[0]:g}", slope_color(slopes[0], norm))
+    ax_zs.set_ylabel("$z_{stop}$ (cm)")
+    ax_ts.set_ylabel("$t_{stop}$ (s)")
+    for ax in (ax_zs, ax_ts):
+        ax.legend(frameon=False, loc="best")  # where it covers the fewest points
+
+
+def label_panels(axes: np.ndarray) -> None:
+    corners = {"a": "lower left", "b": "upper right", "c": "upper left", "d": "upper right"}
+    for ax, letter in zip(axes.ravel(), "abcd", strict=True):
+        panel_label(ax, letter, corners[letter])
+
+
+def draw(inputs: Inputs) -> Figure:
+    """The figure, panel by panel (the notebook makes the same calls)."""
+    fig, axes = layout(inputs)
+    (ax_z, ax_v), (ax_zs, ax_ts) = axes
+    draw_trajectories(ax_z, ax_v, inputs)
+    draw_stops(ax_zs, inputs, "z_stop_cm")
+    draw_stops(ax_ts, inputs, "t_stop_s")
+    draw_fits(ax_zs, ax_ts, inputs)
+    label_panels(axes)
     return fig
 
 
@@ -88,12 +174,7 @@ def make(
     params_path: str, raw_dir: str, kin_dir: str, collapse_dir: str, output: str, notebook: str
 ) -> Figure:
     """Figure 4 for the shape family named in ``collapse``."""
-    config = params.load(params_path)
-    family = group_runs(
-        events(raw_dir, kin_dir), config.collapse.shape_target, None, config.collapse.shape_width_cm
-    )
-    fits = pd.read_csv(Path(collapse_dir) / "fits.csv")
-    fig = draw(family, kin_dir, fits, config.figures.trajectory_height_cm, config.constants.g_m_s2)
-    inputs = [Path(raw_dir) / "runs.csv", Path(kin_dir), Path(collapse_dir) / "fits.csv"]
-    save(fig, output, notebook, inputs)
+    inputs = load(params_path, raw_dir, kin_dir, collapse_dir)
+    fig = draw(inputs)
+    save(fig, output, notebook, inputs.paths)
     return fig

@@ -1,12 +1,19 @@
-"""Figure 5: from K(z) of single drops to the pair ratio K_p, int h dz and h(z)."""
+"""Figure 5: from K(z) of single drops to the pair ratio K_p, int h dz and h(z).
+
+Bands: (a) the pairs' K_p, mean +- one standard deviation over the pairs (the reference's way of
+showing them); (b, c) int h dz and h(z) with their 2-sigma bands from the drag stage (a
+delete-one-run jackknife, Student's t on the effective degrees of freedom, 95.45 %).
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from itertools import combinations
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact import params
@@ -15,6 +22,7 @@ from granular_impact.manuscript.figures.selection import drag_curve, events, gro
 from granular_impact.manuscript.figures.style import (
     COLUMN_IN,
     band,
+    clear_inset,
     figure,
     panel_label,
     slope_color,
@@ -22,48 +30,108 @@ from granular_impact.manuscript.figures.style import (
 )
 
 
-def draw(group: pd.DataFrame, pairs: pd.DataFrame, curve: pd.DataFrame, kp_cutoff: float) -> Figure:
-    """``group``: events of one intruder in one target; ``pairs`` and ``curve``: the drag stage's
-    pair table (``pairs/<group>.csv``) and curve (``<group>.csv``) of it."""
-    k_i = group["K_i_J"].to_numpy()
-    z_cm = pairs["z_cm"]
-    # In the order of the figure's own sorted runs, so that the PDF does not depend on the row
-    # order of runs.csv (run ids hold no spaces).
-    by_pair = {frozenset(c.split()[1:]): c for c in pairs.columns if c.startswith("K_p ")}
-    kp_columns = [
+@dataclass(frozen=True)
+class Inputs:
+    """What figure 5 draws: the group's events, its pair table and curve, and the files read."""
+
+    group: pd.DataFrame
+    pairs: pd.DataFrame
+    curve: pd.DataFrame
+    kp_cutoff: float
+    paths: list[Path] = field(default_factory=list)
+
+
+def load(params_path: str, raw_dir: str, kin_dir: str, drag_dir: str) -> Inputs:
+    """The runs of the intruder named in ``figures`` and the drag stage's tables of it."""
+    config = params.load(params_path)
+    chosen = config.figures
+    intruder = (chosen.pairs_target, chosen.pairs_slope, chosen.pairs_width_cm)
+    group = group_runs(events(raw_dir, kin_dir), *intruder)
+    curve_path = drag_curve(drag_dir, *intruder)
+    pairs_path = drag_curve(drag_dir, *intruder, pairs=True)
+    paths = [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv", curve_path, pairs_path]
+    return Inputs(
+        group, pd.read_csv(pairs_path), pd.read_csv(curve_path), config.drag.kp_cutoff, paths
+    )
+
+
+def pair_columns(inputs: Inputs) -> list[str]:
+    """The pair table's K_p columns in the order of the figure's own sorted runs, so that the
+    PDF does not depend on the row order of runs.csv (run ids hold no spaces)."""
+    by_pair = {frozenset(c.split()[1:]): c for c in inputs.pairs.columns if c.startswith("K_p ")}
+    return [
         by_pair[frozenset(pair)]
-        for pair in combinations(group["run"], 2)
+        for pair in combinations(inputs.group["run"], 2)
         if frozenset(pair) in by_pair
     ]
+
+
+def layout() -> tuple[Figure, np.ndarray]:
+    """Three panels over a shared depth axis."""
     fig, axes = figure(COLUMN_IN, 6.0, nrows=3, sharex=True)
-    ax_kp, ax_int, ax_h = axes[:, 0]
-    for column in kp_columns:
-        ax_kp.plot(z_cm, pairs[column], color="0.55", lw=0.3, zorder=0)
-    band(ax_kp, curve["z_cm"], curve["kp_pairs_mean"], curve["kp_pairs_std"], label="mean of pairs")
-    ax_kp.plot(curve["z_cm"], curve["kp"], "--", color="tab:blue", label="least-squares $K_p$")
-    ax_kp.axhline(kp_cutoff, color="black", lw=0.5, ls=":")
-    ax_kp.set(ylabel="$K_p$", ylim=(0.0, 1.05))
-    ax_kp.legend(frameon=False, loc="lower left", fontsize=6)
-    inset = ax_kp.inset_axes([0.55, 0.5, 0.42, 0.42])
-    norm = slope_norm(np.log(k_i))
-    for run, k in zip(group["run"], k_i, strict=True):
-        inset.plot(z_cm, pairs[f"K_J {run}"], color=slope_color(np.log(k), norm), lw=0.7)
-    inset.set_xlabel("$z$ (cm)", fontsize=6, labelpad=1)
-    inset.set_ylabel("$K$ (J)", fontsize=6, labelpad=1)
-    inset.tick_params(labelsize=5)
-    band(ax_int, curve["z_cm"], curve["int_h_kg"], curve["int_h_std_kg"])
-    ax_int.set_ylabel(r"$\int h\,dz$ (kg)")
-    ax_h.plot(curve["z_cm"], curve["h_kg_m"], color="black")
-    ax_h.set(xlabel="$z$ (cm)", ylabel="$h$ (kg/m)")
-    ax_h.set_ylim(0.0, None)
-    first = group.iloc[0]
-    ax_kp.set_title(
+    return fig, axes[:, 0]
+
+
+def draw_pairs(ax: Axes, inputs: Inputs) -> None:
+    """(a) Every pair's K_p (gray), their mean and spread, the least-squares K_p, the cutoff."""
+    curve = inputs.curve
+    columns = pair_columns(inputs)
+    for column in columns:
+        ax.plot(inputs.pairs["z_cm"], inputs.pairs[column], color="0.55", lw=0.3, zorder=0)
+    band(ax, curve["z_cm"], curve["kp_pairs_mean"], curve["kp_pairs_std"], label="mean of pairs")
+    ax.plot(curve["z_cm"], curve["kp"], "--", color="tab:blue", label="least-squares $K_p$")
+    ax.axhline(inputs.kp_cutoff, color="black", lw=0.5, ls=":")
+    ax.set(ylabel="$K_p$", ylim=(0.0, 1.05))
+    ax.legend(frameon=False, loc="lower left", fontsize=6)
+    first = inputs.group.iloc[0]
+    ax.set_title(
         f"$s$={first['slope']:g}, $w$={first['width_cm']:g} cm into {first['target']}, "
-        f"{len(group)} drops, {len(kp_columns)} pairs",
+        f"{len(inputs.group)} drops, {len(columns)} pairs",
         fontsize=7,
     )
-    for ax, letter in zip(axes[:, 0], "abc", strict=True):
+
+
+def draw_energies_inset(ax: Axes, inputs: Inputs) -> Axes:
+    """(a, inset) K(z) of every drop, coloured by ln K_i, where no pair curve passes."""
+    k_i = inputs.group["K_i_J"].to_numpy()
+    inset = clear_inset(ax, 0.4, 0.4, ["upper right", "lower right"])
+    norm = slope_norm(np.log(k_i))
+    for run, k in zip(inputs.group["run"], k_i, strict=True):
+        energy = inputs.pairs[f"K_J {run}"]
+        inset.plot(inputs.pairs["z_cm"], energy, color=slope_color(np.log(k), norm), lw=0.7)
+    inset.set_xlabel("$z$ (cm)", fontsize=6, labelpad=1)
+    inset.set_ylabel("$K$ (J)", fontsize=6, labelpad=1)
+    inset.tick_params(labelsize=5, pad=1.5)
+    return inset
+
+
+def draw_integral(ax: Axes, curve: pd.DataFrame) -> None:
+    """(b) int h dz with its 2-sigma band, down to where the drag stage ended it."""
+    band(ax, curve["z_cm"], curve["int_h_kg"], curve["int_h_band_kg"])
+    ax.set_ylabel(r"$\int h\,dz$ (kg)")
+    ax.set_ylim(0.0, None)
+
+
+def draw_drag(ax: Axes, curve: pd.DataFrame) -> None:
+    """(c) h(z) with its 2-sigma band."""
+    band(ax, curve["z_cm"], curve["h_kg_m"], curve["h_band_kg_m"])
+    ax.set(xlabel="$z$ (cm)", ylabel="$h$ (kg/m)")
+    ax.set_ylim(0.0, None)
+
+
+def label_panels(axes: np.ndarray) -> None:
+    for ax, letter in zip(axes, "abc", strict=True):
         panel_label(ax, letter, "lower right")
+
+
+def draw(inputs: Inputs) -> Figure:
+    """The figure, panel by panel (the notebook makes the same calls)."""
+    fig, axes = layout()
+    draw_pairs(axes[0], inputs)
+    draw_energies_inset(axes[0], inputs)
+    draw_integral(axes[1], inputs.curve)
+    draw_drag(axes[2], inputs.curve)
+    label_panels(axes)
     return fig
 
 
@@ -71,15 +139,7 @@ def make(
     params_path: str, raw_dir: str, kin_dir: str, drag_dir: str, output: str, notebook: str
 ) -> Figure:
     """Figure 5 for the intruder named in ``figures``."""
-    config = params.load(params_path)
-    chosen = config.figures
-    group = group_runs(
-        events(raw_dir, kin_dir), chosen.pairs_target, chosen.pairs_slope, chosen.pairs_width_cm
-    )
-    intruder = (chosen.pairs_target, chosen.pairs_slope, chosen.pairs_width_cm)
-    curve_path = drag_curve(drag_dir, *intruder)
-    pairs_path = drag_curve(drag_dir, *intruder, pairs=True)
-    fig = draw(group, pd.read_csv(pairs_path), pd.read_csv(curve_path), config.drag.kp_cutoff)
-    inputs = [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv", curve_path, pairs_path]
-    save(fig, output, notebook, inputs)
+    inputs = load(params_path, raw_dir, kin_dir, drag_dir)
+    fig = draw(inputs)
+    save(fig, output, notebook, inputs.paths)
     return fig

@@ -1,10 +1,19 @@
-"""Figure 6: int h dz of the cone family, raw, scaled by (1 + s^2), and with the tip term."""
+"""Figure 6: int h dz of the cone family, raw, scaled by (1 + s^2), and with the tip term; the
+inset of (c) sets the recovered tip term h_tip(s) beside the virtual bed's.
+
+Bands: 2-sigma of int h dz from the drag stage (a delete-one-run jackknife, Student's t on the
+effective degrees of freedom, 95.45 %), scaled as the curve. Inset error bars: the collapse
+stage's standard error of h_tip (``h_tip_err_kg_m``), where it gives one.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact import params
@@ -13,6 +22,7 @@ from granular_impact.manuscript.figures.provenance import save
 from granular_impact.manuscript.figures.selection import drag_curve, group_runs
 from granular_impact.manuscript.figures.style import (
     COLUMN_IN,
+    clear_inset,
     figure,
     panel_label,
     slope_color,
@@ -21,36 +31,19 @@ from granular_impact.manuscript.figures.style import (
 )
 
 
-def draw(
-    curves: dict[float, pd.DataFrame], tips: pd.DataFrame, target: str, width_cm: float
-) -> Figure:
-    """``curves``: the drag table of each slope; ``tips``: the collapse stage's tip terms."""
-    norm = slope_norm(curves)
-    tip_rows = tips.set_index("slope")
-    fig, axes = figure(COLUMN_IN, 6.0, nrows=3, sharex=True)
-    ax_raw, ax_scaled, ax_tip = axes[:, 0]
-    for s, curve in sorted(curves.items()):
-        color = slope_color(s, norm)
-        z, y = curve["z_cm"], curve["int_h_kg"]
-        row = tip_rows.loc[s]
-        ax_raw.plot(z, y, color=color)
-        ax_scaled.plot(z, y * (1 + s * s), color=color)
-        ax_tip.plot(z, y * tip_factor(s, row["h_side_kg_m"], row["h_tip_kg_m"]), color=color)
-    ax_raw.set_ylabel(r"$\int h\,dz$ (kg)")
-    ax_scaled.set_ylabel(r"$(1+s^2)\int h\,dz$ (kg)")
-    ax_tip.set_ylabel(r"$\frac{1+s^2}{1+h_{tip}/h_{side}}\int h\,dz$ (kg)")
-    ax_tip.set_xlabel("$z$ (cm)")
-    ax_raw.set_title(f"{target}, $w$={width_cm:g} cm", fontsize=7)
-    for ax, letter in zip(axes[:, 0], "abc", strict=True):
-        panel_label(ax, letter, "upper left")
-    slope_colorbar(fig, axes, norm)
-    return fig
+@dataclass(frozen=True)
+class Inputs:
+    """The drag table of each slope, the collapse stage's tip terms, and the files read."""
+
+    curves: dict[float, pd.DataFrame]
+    tips: pd.DataFrame
+    target: str
+    width_cm: float
+    paths: list[Path] = field(default_factory=list)
 
 
-def make(
-    params_path: str, raw_dir: str, drag_dir: str, collapse_dir: str, output: str, notebook: str
-) -> Figure:
-    """Figure 6 for the shape family named in ``collapse``."""
+def load(params_path: str, raw_dir: str, drag_dir: str, collapse_dir: str) -> Inputs:
+    """The shape family named in ``collapse``: every slope at its width in its target."""
     config = params.load(params_path).collapse
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     family = group_runs(runs, config.shape_target, None, config.shape_width_cm)
@@ -59,7 +52,118 @@ def make(
         for s in sorted(family["slope"].unique())
     }
     tips = Path(collapse_dir) / "tip.csv"
-    curves = {s: pd.read_csv(p) for s, p in paths.items()}
-    fig = draw(curves, pd.read_csv(tips), config.shape_target, config.shape_width_cm)
-    save(fig, output, notebook, [Path(raw_dir) / "runs.csv", *paths.values(), tips])
+    return Inputs(
+        {s: pd.read_csv(p) for s, p in paths.items()},
+        pd.read_csv(tips),
+        config.shape_target,
+        config.shape_width_cm,
+        [Path(raw_dir) / "runs.csv", *paths.values(), tips],
+    )
+
+
+def scale_factors(inputs: Inputs) -> pd.DataFrame:
+    """Per slope, what panels (b) and (c) multiply int h dz by: 1 + s^2, and 1 + s^2 over
+    1 + h_tip / h_side."""
+    rows = inputs.tips.set_index("slope")
+    return pd.DataFrame(
+        {
+            "slope": sorted(inputs.curves),
+            "one_plus_s2": [1.0 + s * s for s in sorted(inputs.curves)],
+            "with_tip": [
+                tip_factor(s, rows.loc[s, "h_side_kg_m"], rows.loc[s, "h_tip_kg_m"])
+                for s in sorted(inputs.curves)
+            ],
+        }
+    )
+
+
+def layout(inputs: Inputs) -> tuple[Figure, np.ndarray]:
+    fig, axes = figure(COLUMN_IN, 6.0, nrows=3, sharex=True)
+    slope_colorbar(fig, axes, slope_norm(inputs.curves))
+    return fig, axes[:, 0]
+
+
+def draw_scaled(ax: Axes, inputs: Inputs, factors: dict[float, float], ylabel: str) -> None:
+    """int h dz of every slope times its factor, with its 2-sigma band in the slope's colour."""
+    norm = slope_norm(inputs.curves)
+    for s, curve in sorted(inputs.curves.items()):
+        color, k = slope_color(s, norm), factors[s]
+        y, half = k * curve["int_h_kg"], k * curve["int_h_band_kg"]
+        ax.fill_between(curve["z_cm"], y - half, y + half, color=color, alpha=0.2, linewidth=0)
+        ax.plot(curve["z_cm"], y, color=color)
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(0.0, None)
+
+
+def draw_tip_inset(ax: Axes, tips: pd.DataFrame) -> Axes | None:
+    """(c, inset) h_tip(s) of the cones with a tip term: recovered (with its error bar where the
+    collapse stage gives one) beside the virtual bed's (``h_tip_true_kg_m``, if present)."""
+    cones = tips[tips["h_tip_kg_m"] != 0].sort_values("slope")
+    if cones.empty:
+        return None
+    inset = clear_inset(ax, 0.36, 0.36, ["upper left", "lower right"])
+    error = cones.get("h_tip_err_kg_m")
+    inset.errorbar(
+        cones["slope"],
+        cones["h_tip_kg_m"],
+        yerr=error,
+        fmt="o",
+        color="black",
+        markersize=2.5,
+        capsize=1.5,
+        lw=0.6,
+        label="recovered",
+    )
+    if "h_tip_true_kg_m" in cones:
+        inset.plot(
+            cones["slope"],
+            cones["h_tip_true_kg_m"],
+            "s",
+            mfc="none",
+            color="tab:red",
+            markersize=3,
+            label="true",
+        )
+    inset.axhline(0.0, color="0.6", lw=0.4)
+    inset.set_xlabel("$s$", fontsize=6, labelpad=1)
+    inset.set_ylabel("$h_{tip}$ (kg/m)", fontsize=6, labelpad=2)
+    inset.tick_params(labelsize=5, pad=1.5)
+    inset.legend(frameon=False, fontsize=5, loc="best", handletextpad=0.2, borderaxespad=0.2)
+    return inset
+
+
+def label_panels(axes: np.ndarray, inputs: Inputs) -> None:
+    axes[0].set_title(f"{inputs.target}, $w$={inputs.width_cm:g} cm", fontsize=7)
+    axes[-1].set_xlabel("$z$ (cm)")
+    # Every curve starts at 0 at the surface, so the upper left is free (the inset takes (c)'s).
+    for ax, letter, corner in zip(
+        axes, "abc", ["upper left", "upper left", "upper right"], strict=True
+    ):
+        panel_label(ax, letter, corner)
+
+
+def draw(inputs: Inputs) -> Figure:
+    """The figure, panel by panel (the notebook makes the same calls)."""
+    factors = scale_factors(inputs).set_index("slope")
+    fig, axes = layout(inputs)
+    draw_scaled(axes[0], inputs, {s: 1.0 for s in inputs.curves}, r"$\int h\,dz$ (kg)")
+    draw_scaled(axes[1], inputs, factors["one_plus_s2"].to_dict(), r"$(1+s^2)\int h\,dz$ (kg)")
+    draw_scaled(
+        axes[2],
+        inputs,
+        factors["with_tip"].to_dict(),
+        r"$\frac{1+s^2}{1+h_{tip}/h_{side}}\int h\,dz$ (kg)",
+    )
+    draw_tip_inset(axes[2], inputs.tips)
+    label_panels(axes, inputs)
+    return fig
+
+
+def make(
+    params_path: str, raw_dir: str, drag_dir: str, collapse_dir: str, output: str, notebook: str
+) -> Figure:
+    """Figure 6 for the shape family named in ``collapse``."""
+    inputs = load(params_path, raw_dir, drag_dir, collapse_dir)
+    fig = draw(inputs)
+    save(fig, output, notebook, inputs.paths)
     return fig

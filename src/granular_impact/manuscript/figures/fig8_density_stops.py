@@ -1,5 +1,9 @@
 """Figure 8: z_stop and t_stop of the flat intruder in both targets, raw and scaled by rho_g and
-rho_g^(1/2)."""
+rho_g^(1/2).
+
+Error bars: one standard deviation of z_stop and t_stop over the repeatability series (the same
+drop repeated, figure 2), as a fraction of each value, scaled as the value.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +15,7 @@ from matplotlib.figure import Figure
 
 from granular_impact import params
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import events, group_runs
+from granular_impact.manuscript.figures.selection import events, group_runs, repeat_scatter
 from granular_impact.manuscript.figures.style import (
     PAGE_IN,
     TARGET_COLORS,
@@ -21,8 +25,9 @@ from granular_impact.manuscript.figures.style import (
 )
 
 
-def draw(family: pd.DataFrame, plateau_energy_j: float) -> Figure:
-    """``family``: events of one intruder in every target (stopped runs are drawn)."""
+def draw(family: pd.DataFrame, scatter: dict[str, float], plateau_energy_j: float) -> Figure:
+    """``family``: events of one intruder in every target (stopped runs are drawn); ``scatter``:
+    the relative error bar of ``z_stop_cm`` and ``t_stop_s`` (``selection.repeat_scatter``)."""
     fig, axes = figure(PAGE_IN, 4.4, nrows=2, ncols=2, sharex=True)
     (ax_z, ax_zr), (ax_t, ax_tr) = axes
     for target, rows in sorted(family[family["stopped"]].groupby("target")):
@@ -31,13 +36,16 @@ def draw(family: pd.DataFrame, plateau_energy_j: float) -> Figure:
             "marker": TARGET_MARKERS.get(target, "s"),
             "color": TARGET_COLORS.get(target, "tab:gray"),
             "linestyle": "none",
+            "capsize": 1.5,
+            "lw": 0.6,
             "label": rf"{target} ($\rho_g$={rho:g} g/cm$^3$)",
         }
-        k = rows["K_i_J"]
-        ax_z.plot(k, rows["z_stop_cm"], **style)
-        ax_zr.plot(k, rows["z_stop_cm"] * rho, **style)
-        ax_t.plot(k, rows["t_stop_s"], **style)
-        ax_tr.plot(k, rows["t_stop_s"] * np.sqrt(rho), **style)
+        k, z, t = rows["K_i_J"], rows["z_stop_cm"], rows["t_stop_s"]
+        dz, dt = scatter["z_stop_cm"] * z, scatter["t_stop_s"] * t
+        ax_z.errorbar(k, z, yerr=dz, **style)
+        ax_zr.errorbar(k, z * rho, yerr=dz * rho, **style)
+        ax_t.errorbar(k, t, yerr=dt, **style)
+        ax_tr.errorbar(k, t * np.sqrt(rho), yerr=dt * np.sqrt(rho), **style)
     for ax in (ax_t, ax_tr):
         ax.axvline(plateau_energy_j, color="0.5", lw=0.5, ls=":")
         ax.set_xlabel("$K_i$ (J)")
@@ -56,9 +64,8 @@ def draw(family: pd.DataFrame, plateau_energy_j: float) -> Figure:
 def make(params_path: str, raw_dir: str, kin_dir: str, output: str, notebook: str) -> Figure:
     """Figure 8 for the density family named in ``collapse``."""
     config = params.load(params_path).collapse
-    family = group_runs(
-        events(raw_dir, kin_dir), None, config.density_slope, config.density_width_cm
-    )
-    fig = draw(family, config.plateau_energy_j)
+    table = events(raw_dir, kin_dir)
+    family = group_runs(table, None, config.density_slope, config.density_width_cm)
+    fig = draw(family, repeat_scatter(table, ["z_stop_cm", "t_stop_s"]), config.plateau_energy_j)
     save(fig, output, notebook, [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv"])
     return fig

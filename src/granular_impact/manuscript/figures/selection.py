@@ -67,3 +67,18 @@ def drag_curve(
     if not path.exists():
         raise FileNotFoundError(f"{path}: the drag stage wrote no table for this intruder")
     return path
+
+
+def repeated_runs(runs: pd.DataFrame) -> pd.DataFrame:
+    """The runs of the repeatability series (one intruder, one height, several drops)."""
+    chosen = runs[runs["series"].str.split("+").apply(lambda s: "repeatability" in s)]
+    if len(chosen) < 2:
+        raise ValueError("the repeatability series is needed: fewer than two runs in runs.csv")
+    return chosen
+
+
+def repeat_scatter(table: pd.DataFrame, columns: list[str]) -> dict[str, float]:
+    """Relative standard deviation of ``columns`` over the repeatability series: the error bar
+    of one run's value as a fraction of it."""
+    repeats = repeated_runs(table)
+    return {c: float(repeats[c].std(ddof=1) / repeats[c].mean()) for c in columns}

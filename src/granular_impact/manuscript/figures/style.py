@@ -1,6 +1,6 @@
 """The house style of the figures: page widths, fonts, the colour scale of the cone slope, the
-gray one-standard-deviation band, panel labels and the scaled-with-inset drawing that figures 7
-and 9 share."""
+gray band, insets placed clear of the data, panel labels and the scaled-with-inset drawing that
+figures 7 and 9 share."""
 
 from __future__ import annotations
 
@@ -66,29 +66,108 @@ def slope_colorbar(fig: Figure, axes, norm: Normalize) -> None:
     bar.set_label("$s$")
 
 
-def band(ax: Axes, x: np.ndarray, mean: np.ndarray, std: np.ndarray, **line) -> None:
-    """A curve with its gray band of one standard deviation."""
-    ax.fill_between(x, mean - std, mean + std, color=BAND_COLOR, linewidth=0, zorder=1)
+def band(ax: Axes, x, mean, half_width, **line) -> None:
+    """A curve with its gray band of ``half_width`` either side (the caller says which band)."""
+    ax.fill_between(
+        x, mean - half_width, mean + half_width, color=BAND_COLOR, linewidth=0, zorder=1
+    )
     ax.plot(x, mean, zorder=2, **{"color": "black", **line})
+
+
+#: Corners an inset may take, in axes fractions (x0, y0) for a given width and height.
+CORNERS = {
+    "upper right": lambda w, h: (0.97 - w, 0.95 - h),
+    "lower right": lambda w, h: (0.97 - w, 0.13),
+    "upper left": lambda w, h: (0.14, 0.95 - h),
+    "lower left": lambda w, h: (0.14, 0.13),
+}
+
+
+def data_points(ax: Axes) -> np.ndarray:
+    """Every plotted vertex of ``ax`` (lines, markers, bands, error bars) in axes fractions."""
+    ax.autoscale_view()
+    parts = [line.get_xydata() for line in ax.get_lines()]
+    parts += [path.vertices for c in ax.collections for path in c.get_paths()]
+    points = np.concatenate([np.asarray(p, float).reshape(-1, 2) for p in parts if len(p)])
+    points = points[np.isfinite(points).all(axis=1)]
+    to_axes = ax.transData + ax.transAxes.inverted()
+    return to_axes.transform(points) if len(points) else points
+
+
+def clear_inset(ax: Axes, width: float, height: float, corners: Iterable[str]) -> Axes:
+    """An inset of ``width`` x ``height`` (axes fractions) in the first of ``corners`` where
+    no plotted point of ``ax`` lies under it; if none is clear, the first corner, with the
+    y range widened until it is. Tick labels of the inset sit inside it (margins of the
+    corners), so they cover nothing either."""
+    corners = list(corners)
+    for corner in corners:
+        x0, y0 = CORNERS[corner](width, height)
+        if not _covers(data_points(ax), x0, y0, width, height):
+            return ax.inset_axes([x0, y0, width, height])
+    x0, y0 = CORNERS[corners[0]](width, height)
+    lo, hi = ax.get_ylim()
+    for _ in range(50):
+        if not _covers(data_points(ax), x0, y0, width, height):
+            break
+        span = hi - lo
+        lo, hi = (lo, hi + 0.1 * span) if y0 > 0.5 - height / 2 else (lo - 0.1 * span, hi)
+        ax.set_ylim(lo, hi)
+    return ax.inset_axes([x0, y0, width, height])
+
+
+#: What an inset takes beyond its own box, in axes fractions: its tick and axis labels on the
+#: left and below, a small gap elsewhere.
+INSET_MARGINS = {"left": 0.13, "bottom": 0.12, "right": 0.02, "top": 0.02}
+
+
+def inset_footprint(x0: float, y0: float, width: float, height: float) -> tuple[float, ...]:
+    """The box (x0, y0, x1, y1) an inset with its labels covers, in axes fractions."""
+    m = INSET_MARGINS
+    return (x0 - m["left"], y0 - m["bottom"], x0 + width + m["right"], y0 + height + m["top"])
+
+
+def _covers(points: np.ndarray, x0: float, y0: float, width: float, height: float) -> bool:
+    left, bottom, right, top = inset_footprint(x0, y0, width, height)
+    inside = (
+        (points[:, 0] >= left)
+        & (points[:, 0] <= right)
+        & (points[:, 1] >= bottom)
+        & (points[:, 1] <= top)
+    )
+    return bool(inside.any())
 
 
 def scaled_with_inset(
     series: list[tuple[str, str, pd.DataFrame, float]], ylabel: str, title: str
 ) -> Figure:
-    """int h dz of each (label, colour, drag table, scale) divided by its scale (main panel) and
-    unscaled (inset): a collapse and what it collapses."""
-    fig, axes = figure(COLUMN_IN, 2.8)
+    """int h dz of each (label, colour, drag table, scale) divided by its scale, with its 2-sigma
+    band (main panel), and unscaled (inset): a collapse and what it collapses. The legend sits
+    above the panel and the inset where no curve or band passes."""
+    fig, axes = figure(COLUMN_IN, 3.0)
     ax = axes[0, 0]
-    inset = ax.inset_axes([0.58, 0.1, 0.38, 0.4])
     for label, color, curve, scale in series:
-        ax.plot(curve["z_cm"], curve["int_h_kg"] / scale, color=color, label=label)
-        inset.plot(curve["z_cm"], curve["int_h_kg"], color=color)
+        y, half = curve["int_h_kg"] / scale, curve["int_h_band_kg"] / scale
+        ax.fill_between(curve["z_cm"], y - half, y + half, color=color, alpha=0.2, linewidth=0)
+        ax.plot(curve["z_cm"], y, color=color, label=label)
     ax.set(xlabel="$z$ (cm)", ylabel=ylabel)
-    ax.legend(frameon=False, loc="upper left")
-    ax.set_title(title, fontsize=7)
+    ax.set_ylim(0.0, None)
+    ax.legend(
+        frameon=False,
+        loc="lower left",
+        bbox_to_anchor=(0.0, 1.0),
+        ncols=2,
+        title=title,
+        fontsize=6,
+        title_fontsize=7,
+        borderaxespad=0.2,
+    )
+    inset = clear_inset(ax, 0.36, 0.36, ["upper left", "lower right"])
+    for _, color, curve, _ in series:
+        inset.plot(curve["z_cm"], curve["int_h_kg"], color=color)
     inset.set_xlabel("$z$ (cm)", fontsize=6, labelpad=1)
-    inset.set_ylabel(r"$\int h\,dz$ (kg)", fontsize=6, labelpad=1)
-    inset.tick_params(labelsize=5)
+    inset.set_ylabel(r"$\int h\,dz$ (kg)", fontsize=6, labelpad=2)
+    inset.tick_params(labelsize=5, pad=1.5)
+    inset.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(3))
     return fig
 
 
