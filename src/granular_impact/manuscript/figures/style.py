@@ -88,10 +88,12 @@ def data_points(ax: Axes) -> np.ndarray:
     ax.autoscale_view()
     parts = [line.get_xydata() for line in ax.get_lines()]
     parts += [path.vertices for c in ax.collections for path in c.get_paths()]
-    points = np.concatenate([np.asarray(p, float).reshape(-1, 2) for p in parts if len(p)])
+    points = np.concatenate(
+        [np.asarray(p, float).reshape(-1, 2) for p in parts] or [np.empty((0, 2))]
+    )
     points = points[np.isfinite(points).all(axis=1)]
     to_axes = ax.transData + ax.transAxes.inverted()
-    return to_axes.transform(points) if len(points) else points
+    return to_axes.transform(points)
 
 
 def clear_inset(ax: Axes, width: float, height: float, corners: Iterable[str]) -> Axes:
