@@ -424,6 +424,7 @@ stages:
       - data/raw/runs.csv
       - data/drag
       - data/collapse/tip.csv
+      - data/validation/tip.csv
       - src/granular_impact/analysis/collapse.py
       - src/granular_impact/analysis/config.py
       - src/granular_impact/checks/config.py
@@ -439,6 +440,7 @@ stages:
       - src/granular_impact/params.py
       - src/granular_impact/schema.py
     params:
+      - manuscript.validation
       - collapse.shape_target
       - collapse.shape_width_cm
     outs:
@@ -545,6 +547,8 @@ stages:
       - src/granular_impact/checks/config.py
       - src/granular_impact/experiment/config.py
       - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
       - src/granular_impact/manuscript/build.py
       - src/granular_impact/manuscript/config.py
       - src/granular_impact/manuscript/values.py

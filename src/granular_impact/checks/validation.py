@@ -85,9 +85,9 @@ def stop_errors(
 
 
 def drag_errors(recovered: pd.DataFrame, model: pd.DataFrame, from_cm: float) -> dict:
-    """Largest relative error of int h dz beyond ``from_cm``, the 2-sigma coverage, and the number
-    of depth steps where the recovered int h dz decreases (a negative h, which the drag stage
-    must not report)."""
+    """Largest relative error of int h dz beyond ``from_cm``, the coverage of the 2-sigma band,
+    and the number of depth steps where the recovered int h dz decreases (a negative h, which the
+    drag stage must not report)."""
     z = recovered["z_cm"].to_numpy()
     true = np.interp(z, model["z_cm"], model["int_h_kg"])
     keep = z >= from_cm
@@ -104,7 +104,7 @@ def drag_errors(recovered: pd.DataFrame, model: pd.DataFrame, from_cm: float) ->
         }
     error = (recovered["int_h_kg"].to_numpy() - true)[keep]
     rel = error / true[keep]
-    band = 2.0 * recovered["int_h_std_kg"].to_numpy()[keep]
+    band = recovered["int_h_band_kg"].to_numpy()[keep]  # the drag stage's 2-sigma band
     banded = np.isfinite(band)  # a two-run group has no error estimate
     return {
         "decreasing_steps": decreasing,

@@ -42,22 +42,33 @@ class Inputs:
     paths: list[Path] = field(default_factory=list)
 
 
-def load(params_path: str, raw_dir: str, drag_dir: str, collapse_dir: str) -> Inputs:
-    """The shape family named in ``collapse``: every slope at its width in its target."""
-    config = params.load(params_path).collapse
+def load(
+    params_path: str, raw_dir: str, drag_dir: str, collapse_dir: str, validation_dir: str
+) -> Inputs:
+    """The shape family named in ``collapse``: every slope at its width in its target, and, in
+    the virtual build (``manuscript.validation``), the true tip terms beside the recovered ones."""
+    config = params.load(params_path)
+    shape = config.collapse
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
-    family = group_runs(runs, config.shape_target, None, config.shape_width_cm)
+    family = group_runs(runs, shape.shape_target, None, shape.shape_width_cm)
     paths = {
-        s: drag_curve(drag_dir, config.shape_target, s, config.shape_width_cm)
+        s: drag_curve(drag_dir, shape.shape_target, s, shape.shape_width_cm)
         for s in sorted(family["slope"].unique())
     }
-    tips = Path(collapse_dir) / "tip.csv"
+    tip_path = Path(collapse_dir) / "tip.csv"
+    tips = pd.read_csv(tip_path)
+    read = [Path(raw_dir) / "runs.csv", *paths.values(), tip_path]
+    if config.manuscript.validation:
+        truth_path = Path(validation_dir) / "tip.csv"
+        truth = pd.read_csv(truth_path)[["slope", "h_tip_true_kg_m"]]
+        tips = tips.merge(truth, on="slope", how="left")
+        read.append(truth_path)
     return Inputs(
         {s: pd.read_csv(p) for s, p in paths.items()},
-        pd.read_csv(tips),
-        config.shape_target,
-        config.shape_width_cm,
-        [Path(raw_dir) / "runs.csv", *paths.values(), tips],
+        tips,
+        shape.shape_target,
+        shape.shape_width_cm,
+        read,
     )
 
 
@@ -160,10 +171,16 @@ def draw(inputs: Inputs) -> Figure:
 
 
 def make(
-    params_path: str, raw_dir: str, drag_dir: str, collapse_dir: str, output: str, notebook: str
+    params_path: str,
+    raw_dir: str,
+    drag_dir: str,
+    collapse_dir: str,
+    validation_dir: str,
+    output: str,
+    notebook: str,
 ) -> Figure:
     """Figure 6 for the shape family named in ``collapse``."""
-    inputs = load(params_path, raw_dir, drag_dir, collapse_dir)
+    inputs = load(params_path, raw_dir, drag_dir, collapse_dir, validation_dir)
     fig = draw(inputs)
     save(fig, output, notebook, inputs.paths)
     return fig
