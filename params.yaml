@@ -182,7 +182,7 @@ drag:
   h_smoothing_cm: 0.3      # Gaussian sigma of the derivative that turns int h dz into h(z)
   taper_cm: 0.5            # a run fades out of the fit over this depth before its stop (no jumps in int h dz)
   min_runs: 4              # int h dz and h(z) end where fewer runs than this remain (a smaller group: where one leaves)
-  max_band_fraction: 0.5   # ... or where the 2-sigma band of int h dz exceeds this fraction of it
+  max_band_fraction: 1.0   # ... or where the 2-sigma band of int h dz exceeds this fraction of it (1: reaches zero)
 
 collapse:
   shape_target: sand       # the shape family: every slope in this target at this width

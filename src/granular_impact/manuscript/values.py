@@ -66,6 +66,8 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
         "KpCutoff": f"{config.drag.kp_cutoff:g}",
         "MinRelativeDkPct": f"{100 * config.drag.min_relative_dk:g}",
         "TaperCm": f"{config.drag.taper_cm:g}",
+        "MinRuns": str(config.drag.min_runs),
+        "MaxBandPct": f"{100 * config.drag.max_band_fraction:g}",
         "HSmoothingCm": f"{config.drag.h_smoothing_cm:g}",
         "DzCm": f"{config.drag.dz_cm:g}",
         "PlateauEnergy": f"{config.collapse.plateau_energy_j:g}",
