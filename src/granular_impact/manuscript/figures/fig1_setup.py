@@ -3,6 +3,7 @@ silhouettes of the intruders, drawn by the geometry code the virtual experiment 
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -26,12 +27,55 @@ from granular_impact.manuscript.figures.style import (
 BODY_HEIGHT_CM = 2.5  # cylinder drawn above the tip; the real body is taller
 
 
+@dataclass(frozen=True)
+class Inputs:
+    """The slopes of the shape family as run, their width and mass, and the files read."""
+
+    slopes: list[float]
+    width_cm: float
+    mass_kg: float
+    paths: list[Path] = field(default_factory=list)
+
+
+def load(params_path: str, raw_dir: str) -> Inputs:
+    """The shape family named in ``collapse`` (its slopes as run in runs.csv)."""
+    config = params.load(params_path).collapse
+    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    family = group_runs(runs, config.shape_target, None, config.shape_width_cm)
+    return Inputs(
+        sorted(family["slope"].unique()),
+        config.shape_width_cm,
+        float(family["mass_kg"].iloc[0]),
+        [Path(raw_dir) / "runs.csv"],
+    )
+
+
+def shapes(inputs: Inputs) -> pd.DataFrame:
+    """Per intruder of panel (c): its slope, tip length l_tip = s w / 2 and the angle theta
+    between a face's normal and the velocity (cos^2 theta = 1 / (1 + s^2))."""
+    intruders = [Intruder(s, inputs.width_cm, inputs.mass_kg) for s in inputs.slopes]
+    return pd.DataFrame(
+        {
+            "slope": [i.slope for i in intruders],
+            "width_cm": [i.width_cm for i in intruders],
+            "tip_length_cm": [i.tip_length_cm for i in intruders],
+            "theta_deg": [np.degrees(np.arctan(i.slope)) for i in intruders],
+        }
+    )
+
+
+def layout() -> tuple[Figure, np.ndarray]:
+    """Three panels in a row, the silhouettes widest."""
+    fig, axes = figure(PAGE_IN, 2.0, ncols=3, gridspec_kw={"width_ratios": [1.1, 1.0, 1.9]})
+    return fig, axes[0]
+
+
 def _arrow(ax: Axes, start, end, **style) -> None:
     ax.add_patch(FancyArrowPatch(start, end, arrowstyle="-|>", mutation_scale=7, lw=0.8, **style))
 
 
 def draw_top_view(ax: Axes) -> None:
-    """Camera, backlight, the bed with the intruder and the 45-degree mirror, seen from above."""
+    """(a) Camera, backlight, the bed with the intruder and the 45-degree mirror, seen from above."""
     ax.add_patch(Circle((0, 0), 1.0, fill=False, lw=0.8))
     ax.text(0.0, -1.25, "granular bed", ha="center", fontsize=6)
     ax.add_patch(Circle((0, 0), 0.12, color="0.3"))
@@ -58,7 +102,7 @@ def draw_top_view(ax: Axes) -> None:
 
 
 def draw_collision(ax: Axes, slope: float = 1.0) -> None:
-    """A cone face of slope s meets a chain of grains: the chain pushes along the face normal n,
+    """(b) A cone face of slope s meets a chain of grains: the chain pushes along the face normal n,
     at the angle theta to the velocity v, with cos^2 theta = 1 / (1 + s^2)."""
     half = 1.0
     tip = slope * half
@@ -88,7 +132,7 @@ def draw_collision(ax: Axes, slope: float = 1.0) -> None:
 
 
 def draw_silhouettes(ax: Axes, slopes: list[float], width_cm: float, mass_kg: float) -> None:
-    """Side views of the intruders, tip down, coloured by s as in the later figures."""
+    """(c) Side views of the intruders, tip down, coloured by s as in the later figures."""
     norm = slope_norm(slopes)
     gap = 1.0
     for k, s in enumerate(sorted(slopes)):
@@ -104,24 +148,24 @@ def draw_silhouettes(ax: Axes, slopes: list[float], width_cm: float, mass_kg: fl
     ax.axis("off")
 
 
-def draw(slopes: list[float], width_cm: float, mass_kg: float) -> Figure:
-    """The three panels; ``slopes`` are those of the shape family (width ``width_cm``)."""
-    fig, axes = figure(PAGE_IN, 2.0, ncols=3, gridspec_kw={"width_ratios": [1.1, 1.0, 1.9]})
-    draw_top_view(axes[0, 0])
-    draw_collision(axes[0, 1])
-    draw_silhouettes(axes[0, 2], slopes, width_cm, mass_kg)
-    for ax, letter in zip(axes[0], "abc", strict=True):
+def label_panels(axes: np.ndarray) -> None:
+    for ax, letter in zip(axes, "abc", strict=True):
         panel_label(ax, letter)
+
+
+def draw(inputs: Inputs) -> Figure:
+    """The figure, panel by panel (the notebook makes the same calls)."""
+    fig, axes = layout()
+    draw_top_view(axes[0])
+    draw_collision(axes[1])
+    draw_silhouettes(axes[2], inputs.slopes, inputs.width_cm, inputs.mass_kg)
+    label_panels(axes)
     return fig
 
 
 def make(params_path: str, raw_dir: str, output: str, notebook: str) -> Figure:
     """Figure 1 for the shape family named in ``collapse`` (its slopes as run in runs.csv)."""
-    config = params.load(params_path).collapse
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
-    family = group_runs(runs, config.shape_target, None, config.shape_width_cm)
-    fig = draw(
-        sorted(family["slope"].unique()), config.shape_width_cm, float(family["mass_kg"].iloc[0])
-    )
-    save(fig, output, notebook, [Path(raw_dir) / "runs.csv"])
+    inputs = load(params_path, raw_dir)
+    fig = draw(inputs)
+    save(fig, output, notebook, inputs.paths)
     return fig

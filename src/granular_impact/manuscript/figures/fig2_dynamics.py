@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact.manuscript.figures.provenance import save
@@ -18,38 +21,79 @@ QUANTITIES = [
 ]
 
 
-def draw(chosen: pd.DataFrame, kin_dir: str | Path, frame_rate_hz: float) -> Figure:
-    """Mean and standard deviation over ``chosen`` runs of their kinematics, on a shared clock
-    (t = 0 at each run's impact)."""
-    kinematics = [pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in chosen["run"]]
-    stats = mean_and_std(kinematics, "t_s", [q for q, _ in QUANTITIES], 1.0 / frame_rate_hz)
+@dataclass(frozen=True)
+class Inputs:
+    """The runs of the repeatability series, their kinematics, the camera's frame rate and the
+    files read."""
+
+    chosen: pd.DataFrame
+    kinematics: dict[str, pd.DataFrame]
+    frame_rate_hz: float
+    paths: list[Path] = field(default_factory=list)
+
+
+def load(raw_dir: str, kin_dir: str) -> Inputs:
+    """The repeatability series of runs.csv and each of its drops' kinematics (t = 0 at the
+    drop's impact)."""
+    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    chosen = repeated_runs(runs)
+    files = [Path(kin_dir) / f"{run}.csv" for run in chosen["run"]]
+    return Inputs(
+        chosen,
+        {run: pd.read_csv(path) for run, path in zip(chosen["run"], files, strict=True)},
+        float(chosen["frame_rate_hz"].iloc[0]),
+        [Path(raw_dir) / "runs.csv", *files],
+    )
+
+
+def statistics(inputs: Inputs) -> pd.DataFrame:
+    """Mean and standard deviation over the drops of z, v and a, on a shared clock of one
+    frame's step, where every drop has data."""
+    columns = [q for q, _ in QUANTITIES]
+    return mean_and_std(list(inputs.kinematics.values()), "t_s", columns, 1.0 / inputs.frame_rate_hz)
+
+
+def layout() -> tuple[Figure, np.ndarray]:
+    """Three panels over a shared time axis."""
     fig, axes = figure(COLUMN_IN, 4.6, nrows=3, sharex=True)
-    corners = ["upper right", "upper right", "lower right"]
-    for ax, (column, label), letter, corner in zip(
-        axes[:, 0], QUANTITIES, "abc", corners, strict=True
+    return fig, axes[:, 0]
+
+
+def draw_mean(ax: Axes, stats: pd.DataFrame, column: str) -> None:
+    """One quantity's mean over the drops with its one-standard-deviation band."""
+    band(ax, stats["t_s"], stats[column], stats[f"{column}_std"])
+    ax.set_ylabel(dict(QUANTITIES)[column])
+
+
+def label_panels(axes: np.ndarray, inputs: Inputs) -> None:
+    """Depth downward, the time axis, the series in the title and the panel letters."""
+    for ax, letter, corner in zip(
+        axes, "abc", ["upper right", "upper right", "lower right"], strict=True
     ):
-        band(ax, stats["t_s"], stats[column], stats[f"{column}_std"])
-        ax.set_ylabel(label)
         panel_label(ax, letter, corner)
-    axes[0, 0].invert_yaxis()  # depth grows downward, as in the bed
-    axes[-1, 0].set_xlabel("$t$ (s)")
-    first = chosen.iloc[0]
-    axes[0, 0].set_title(
+    axes[0].invert_yaxis()  # depth grows downward, as in the bed
+    axes[-1].set_xlabel("$t$ (s)")
+    first = inputs.chosen.iloc[0]
+    axes[0].set_title(
         f"$s$={first['slope']:g}, $w$={first['width_cm']:g} cm into {first['target']}, "
-        f"{len(chosen)} drops from {first['release_height_cm']:g} cm",
+        f"{len(inputs.chosen)} drops from {first['release_height_cm']:g} cm",
         fontsize=7,
     )
+
+
+def draw(inputs: Inputs) -> Figure:
+    """The figure, panel by panel (the notebook makes the same calls)."""
+    stats = statistics(inputs)
+    fig, axes = layout()
+    for ax, (column, _) in zip(axes, QUANTITIES, strict=True):
+        draw_mean(ax, stats, column)
+    label_panels(axes, inputs)
     return fig
 
 
 def make(raw_dir: str, kin_dir: str, output: str, notebook: str) -> Figure:
     """Figure 2 from the repeatability series."""
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
-    chosen = repeated_runs(runs)
-    fig = draw(chosen, kin_dir, float(chosen["frame_rate_hz"].iloc[0]))
-    save(fig, output, notebook, [Path(raw_dir) / "runs.csv", *_inputs(chosen, kin_dir)])
+    inputs = load(raw_dir, kin_dir)
+    fig = draw(inputs)
+    save(fig, output, notebook, inputs.paths)
     return fig
-
-
-def _inputs(chosen: pd.DataFrame, kin_dir: str) -> list[Path]:
-    return [Path(kin_dir) / f"{run}.csv" for run in chosen["run"]]

@@ -7,10 +7,12 @@ drop repeated, figure 2), as a fraction of each value, scaled as the value.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact import params
@@ -24,48 +26,126 @@ from granular_impact.manuscript.figures.style import (
     panel_label,
 )
 
+#: The panels: (column of ``scaled_stops`` drawn, its error bar's column, y label).
+PANELS = {
+    "a": ("z_stop_cm", "z_stop_err_cm", "$z_{stop}$ (cm)"),
+    "b": ("rho_z_stop", "rho_z_stop_err", r"$\rho_g\,z_{stop}$ (g cm$^{-2}$)"),
+    "c": ("t_stop_s", "t_stop_err_s", "$t_{stop}$ (s)"),
+    "d": (
+        "sqrt_rho_t_stop",
+        "sqrt_rho_t_stop_err",
+        r"$\rho_g^{1/2}\,t_{stop}$ (s g$^{1/2}$ cm$^{-3/2}$)",
+    ),
+}
 
-def draw(family: pd.DataFrame, scatter: dict[str, float], plateau_energy_j: float) -> Figure:
-    """``family``: events of one intruder in every target (stopped runs are drawn); ``scatter``:
-    the relative error bar of ``z_stop_cm`` and ``t_stop_s`` (``selection.repeat_scatter``)."""
-    fig, axes = figure(PAGE_IN, 4.4, nrows=2, ncols=2, sharex=True)
-    (ax_z, ax_zr), (ax_t, ax_tr) = axes
-    for target, rows in sorted(family[family["stopped"]].groupby("target")):
+
+@dataclass(frozen=True)
+class Inputs:
+    """Events of one intruder in every target, the relative scatter of the repeated drops, the
+    energy above which t_stop plateaus, and the files read."""
+
+    family: pd.DataFrame
+    scatter: dict[str, float]
+    plateau_energy_j: float
+    paths: list[Path] = field(default_factory=list)
+
+
+def load(params_path: str, raw_dir: str, kin_dir: str) -> Inputs:
+    """The density family named in ``collapse`` and the repeats' scatter."""
+    config = params.load(params_path).collapse
+    table = events(raw_dir, kin_dir)
+    return Inputs(
+        group_runs(table, None, config.density_slope, config.density_width_cm),
+        repeat_scatter(table, ["z_stop_cm", "t_stop_s"]),
+        config.plateau_energy_j,
+        [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv"],
+    )
+
+
+def scaled_stops(inputs: Inputs) -> pd.DataFrame:
+    """Per stopped run, by target: K_i, z_stop and t_stop with their error bars (the repeats'
+    relative scatter times the value), raw and scaled by rho_g and rho_g^(1/2)."""
+    parts = []
+    for target, rows in sorted(inputs.family[inputs.family["stopped"]].groupby("target")):
         rho = float(rows["grain_density_g_cm3"].iloc[0])
-        style = {
-            "marker": TARGET_MARKERS.get(target, "s"),
-            "color": TARGET_COLORS.get(target, "tab:gray"),
-            "linestyle": "none",
-            "capsize": 1.5,
-            "lw": 0.6,
-            "label": rf"{target} ($\rho_g$={rho:g} g/cm$^3$)",
-        }
-        k, z, t = rows["K_i_J"], rows["z_stop_cm"], rows["t_stop_s"]
-        dz, dt = scatter["z_stop_cm"] * z, scatter["t_stop_s"] * t
-        ax_z.errorbar(k, z, yerr=dz, **style)
-        ax_zr.errorbar(k, z * rho, yerr=dz * rho, **style)
-        ax_t.errorbar(k, t, yerr=dt, **style)
-        ax_tr.errorbar(k, t * np.sqrt(rho), yerr=dt * np.sqrt(rho), **style)
+        z, t = rows["z_stop_cm"], rows["t_stop_s"]
+        dz, dt = inputs.scatter["z_stop_cm"] * z, inputs.scatter["t_stop_s"] * t
+        parts.append(
+            pd.DataFrame(
+                {
+                    "target": target,
+                    "rho_g_g_cm3": rho,
+                    "K_i_J": rows["K_i_J"],
+                    "z_stop_cm": z,
+                    "z_stop_err_cm": dz,
+                    "rho_z_stop": z * rho,
+                    "rho_z_stop_err": dz * rho,
+                    "t_stop_s": t,
+                    "t_stop_err_s": dt,
+                    "sqrt_rho_t_stop": t * np.sqrt(rho),
+                    "sqrt_rho_t_stop_err": dt * np.sqrt(rho),
+                }
+            )
+        )
+    columns = ["target", "rho_g_g_cm3", "K_i_J", *(c for panel in PANELS.values() for c in panel[:2])]
+    return pd.concat(parts) if parts else pd.DataFrame(columns=columns)
+
+
+def layout() -> tuple[Figure, np.ndarray]:
+    """Raw (left) and scaled (right), z_stop above t_stop, over a shared K_i axis."""
+    return figure(PAGE_IN, 4.4, nrows=2, ncols=2, sharex=True)
+
+
+def draw_stops(ax: Axes, stops: pd.DataFrame, letter: str) -> None:
+    """One panel of ``PANELS``: every target's stopped runs against K_i with error bars."""
+    column, error, ylabel = PANELS[letter]
+    for target, rows in stops.groupby("target", sort=True):
+        rho = float(rows["rho_g_g_cm3"].iloc[0])
+        ax.errorbar(
+            rows["K_i_J"],
+            rows[column],
+            yerr=rows[error],
+            marker=TARGET_MARKERS.get(target, "s"),
+            color=TARGET_COLORS.get(target, "tab:gray"),
+            linestyle="none",
+            capsize=1.5,
+            lw=0.6,
+            label=rf"{target} ($\rho_g$={rho:g} g/cm$^3$)",
+        )
+    ax.set_ylabel(ylabel)
+
+
+def draw_plateau(axes: np.ndarray, energy_j: float) -> None:
+    """The energy above which t_stop plateaus (dotted), on the t_stop panels."""
+    for ax in axes:
+        ax.axvline(energy_j, color="0.5", lw=0.5, ls=":")
+
+
+def label_panels(axes: np.ndarray) -> None:
+    (_, ax_zr), (ax_t, ax_tr) = axes
     for ax in (ax_t, ax_tr):
-        ax.axvline(plateau_energy_j, color="0.5", lw=0.5, ls=":")
         ax.set_xlabel("$K_i$ (J)")
     for ax in axes.ravel():
         ax.set_xscale("log")
-    ax_z.set_ylabel("$z_{stop}$ (cm)")
-    ax_zr.set_ylabel(r"$\rho_g\,z_{stop}$ (g cm$^{-2}$)")
-    ax_t.set_ylabel("$t_{stop}$ (s)")
-    ax_tr.set_ylabel(r"$\rho_g^{1/2}\,t_{stop}$ (s g$^{1/2}$ cm$^{-3/2}$)")
     ax_zr.legend(frameon=False, loc="lower right")
     for ax, letter in zip(axes.ravel(), "abcd", strict=True):
         panel_label(ax, letter, "upper left" if letter in "ab" else "upper right")
+
+
+def draw(inputs: Inputs) -> Figure:
+    """The figure, panel by panel (the notebook makes the same calls)."""
+    stops = scaled_stops(inputs)
+    fig, axes = layout()
+    for ax, letter in zip(axes.ravel(), "abcd", strict=True):
+        draw_stops(ax, stops, letter)
+    draw_plateau(axes[1], inputs.plateau_energy_j)
+    label_panels(axes)
     return fig
 
 
 def make(params_path: str, raw_dir: str, kin_dir: str, output: str, notebook: str) -> Figure:
     """Figure 8 for the density family named in ``collapse``."""
-    config = params.load(params_path).collapse
-    table = events(raw_dir, kin_dir)
-    family = group_runs(table, None, config.density_slope, config.density_width_cm)
-    fig = draw(family, repeat_scatter(table, ["z_stop_cm", "t_stop_s"]), config.plateau_energy_j)
-    save(fig, output, notebook, [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv"])
+    inputs = load(params_path, raw_dir, kin_dir)
+    fig = draw(inputs)
+    save(fig, output, notebook, inputs.paths)
     return fig

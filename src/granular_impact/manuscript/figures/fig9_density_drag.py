@@ -1,35 +1,46 @@
-"""Figure 9: int h dz of the flat intruder in both targets (inset) and divided by rho_g."""
+"""Figure 9: int h dz of the flat intruder in both targets (inset) and divided by rho_g.
+
+Bands: 2-sigma of int h dz from the drag stage (a delete-one-run jackknife, Student's t on the
+effective degrees of freedom, 95.45 %), scaled as the curve.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact import params
 from granular_impact.manuscript.figures.provenance import save
 from granular_impact.manuscript.figures.selection import drag_curve, group_runs
-from granular_impact.manuscript.figures.style import TARGET_COLORS, scaled_with_inset
+from granular_impact.manuscript.figures.style import (
+    TARGET_COLORS,
+    Series,
+    draw_scaled_series,
+    draw_unscaled_inset,
+    scaled_layout,
+    scaled_legend,
+)
+
+YLABEL = r"$\int h\,dz\,/\,\rho_g$ (kg cm$^3$/g)"
 
 
-def draw(curves: dict[str, pd.DataFrame], density: dict[str, float], slope: float) -> Figure:
-    """``curves``: the drag table of each target; ``density``: its grain density (g/cm^3)."""
-    series = [
-        (
-            rf"{target}, $\rho_g$={density[target]:g} g/cm$^3$",
-            TARGET_COLORS.get(target, "tab:gray"),
-            curve,
-            density[target],
-        )
-        for target, curve in sorted(curves.items())
-    ]
-    ylabel = r"$\int h\,dz\,/\,\rho_g$ (kg cm$^3$/g)"
-    return scaled_with_inset(series, ylabel, f"$s$={slope:g}")
+@dataclass(frozen=True)
+class Inputs:
+    """The drag table of each target, its grain density (g/cm^3), the intruder's slope, and
+    the files read."""
+
+    curves: dict[str, pd.DataFrame]
+    density: dict[str, float]
+    slope: float
+    paths: list[Path] = field(default_factory=list)
 
 
-def make(params_path: str, raw_dir: str, drag_dir: str, output: str, notebook: str) -> Figure:
-    """Figure 9 for the density family named in ``collapse``."""
+def load(params_path: str, raw_dir: str, drag_dir: str) -> Inputs:
+    """The density family named in ``collapse``: one intruder in every target."""
     config = params.load(params_path).collapse
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     family = group_runs(runs, None, config.density_slope, config.density_width_cm)
@@ -37,6 +48,59 @@ def make(params_path: str, raw_dir: str, drag_dir: str, output: str, notebook: s
     paths = {
         t: drag_curve(drag_dir, t, config.density_slope, config.density_width_cm) for t in density
     }
-    fig = draw({t: pd.read_csv(p) for t, p in paths.items()}, density, config.density_slope)
-    save(fig, output, notebook, [Path(raw_dir) / "runs.csv", *paths.values()])
+    return Inputs(
+        {t: pd.read_csv(p) for t, p in paths.items()},
+        density,
+        config.density_slope,
+        [Path(raw_dir) / "runs.csv", *paths.values()],
+    )
+
+
+def series(inputs: Inputs) -> list[Series]:
+    """Per target, in name order: its label, colour, drag table and scale rho_g (g/cm^3)."""
+    return [
+        (
+            rf"{target}, $\rho_g$={inputs.density[target]:g} g/cm$^3$",
+            TARGET_COLORS.get(target, "tab:gray"),
+            curve,
+            inputs.density[target],
+        )
+        for target, curve in sorted(inputs.curves.items())
+    ]
+
+
+def layout() -> tuple[Figure, Axes]:
+    return scaled_layout()
+
+
+def draw_collapse(ax: Axes, drawn: list[Series]) -> None:
+    """(main) int h dz / rho_g of every target with its 2-sigma band."""
+    draw_scaled_series(ax, drawn, YLABEL)
+
+
+def draw_inset(ax: Axes, drawn: list[Series]) -> Axes:
+    """(inset) int h dz as measured, where no curve or band of the main panel passes."""
+    return draw_unscaled_inset(ax, drawn)
+
+
+def label(ax: Axes, inputs: Inputs) -> None:
+    """The legend above the panel, titled with the intruder's slope."""
+    scaled_legend(ax, f"$s$={inputs.slope:g}")
+
+
+def draw(inputs: Inputs) -> Figure:
+    """The figure, step by step (the notebook makes the same calls)."""
+    drawn = series(inputs)
+    fig, ax = layout()
+    draw_collapse(ax, drawn)
+    label(ax, inputs)
+    draw_inset(ax, drawn)
+    return fig
+
+
+def make(params_path: str, raw_dir: str, drag_dir: str, output: str, notebook: str) -> Figure:
+    """Figure 9 for the density family named in ``collapse``."""
+    inputs = load(params_path, raw_dir, drag_dir)
+    fig = draw(inputs)
+    save(fig, output, notebook, inputs.paths)
     return fig

@@ -139,20 +139,47 @@ def _covers(points: np.ndarray, x0: float, y0: float, width: float, height: floa
     return bool(inside.any())
 
 
-def scaled_with_inset(
-    series: list[tuple[str, str, pd.DataFrame, float]], ylabel: str, title: str
-) -> Figure:
-    """int h dz of each (label, colour, drag table, scale) divided by its scale, with its 2-sigma
-    band (main panel), and unscaled (inset): a collapse and what it collapses. The legend sits
-    above the panel and the inset where no curve or band passes."""
+#: One curve of figures 7 and 9: its legend label, colour, drag table and the scale int h dz is
+#: divided by.
+Series = tuple[str, str, pd.DataFrame, float]
+
+
+def series_table(series: list[Series]) -> pd.DataFrame:
+    """Per series: its scale, the deepest z of its curve, int h dz there and the same divided by
+    the scale (a collapse brings the last column together)."""
+    ends = [curve.dropna(subset=["int_h_kg"]).iloc[-1] for _, _, curve, _ in series]
+    return pd.DataFrame(
+        {
+            "label": [label for label, _, _, _ in series],
+            "scale": [scale for _, _, _, scale in series],
+            "z_max_cm": [float(end["z_cm"]) for end in ends],
+            "int_h_kg": [float(end["int_h_kg"]) for end in ends],
+            "int_h_scaled": [
+                float(end["int_h_kg"]) / scale
+                for end, (_, _, _, scale) in zip(ends, series, strict=True)
+            ],
+        }
+    )
+
+
+def scaled_layout() -> tuple[Figure, Axes]:
+    """The one panel of a scaled-with-inset figure."""
     fig, axes = figure(COLUMN_IN, 3.0)
-    ax = axes[0, 0]
+    return fig, axes[0, 0]
+
+
+def draw_scaled_series(ax: Axes, series: list[Series], ylabel: str) -> None:
+    """int h dz of each series divided by its scale, with its 2-sigma band in its colour."""
     for label, color, curve, scale in series:
         y, half = curve["int_h_kg"] / scale, curve["int_h_band_kg"] / scale
         ax.fill_between(curve["z_cm"], y - half, y + half, color=color, alpha=0.2, linewidth=0)
         ax.plot(curve["z_cm"], y, color=color, label=label)
     ax.set(xlabel="$z$ (cm)", ylabel=ylabel)
     ax.set_ylim(0.0, None)
+
+
+def scaled_legend(ax: Axes, title: str) -> None:
+    """The legend above the panel, in two columns, under ``title``."""
     ax.legend(
         frameon=False,
         loc="lower left",
@@ -163,6 +190,11 @@ def scaled_with_inset(
         title_fontsize=7,
         borderaxespad=0.2,
     )
+
+
+def draw_unscaled_inset(ax: Axes, series: list[Series]) -> Axes:
+    """int h dz of each series as measured, in an inset where no curve or band of ``ax``
+    passes."""
     inset = clear_inset(ax, 0.36, 0.36, ["upper left", "lower right"])
     for _, color, curve, _ in series:
         inset.plot(curve["z_cm"], curve["int_h_kg"], color=color)
@@ -170,6 +202,17 @@ def scaled_with_inset(
     inset.set_ylabel(r"$\int h\,dz$ (kg)", fontsize=6, labelpad=2)
     inset.tick_params(labelsize=5, pad=1.5)
     inset.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(3))
+    return inset
+
+
+def scaled_with_inset(series: list[Series], ylabel: str, title: str) -> Figure:
+    """int h dz of each (label, colour, drag table, scale) divided by its scale, with its 2-sigma
+    band (main panel), and unscaled (inset): a collapse and what it collapses. The legend sits
+    above the panel and the inset where no curve or band passes."""
+    fig, ax = scaled_layout()
+    draw_scaled_series(ax, series, ylabel)
+    scaled_legend(ax, title)
+    draw_unscaled_inset(ax, series)
     return fig
 
 
