@@ -1,12 +1,19 @@
 """Figure behaviour on small hand-made tables: where insets go, how a pinned fit is drawn, the
-tip-term inset."""
+tip-term inset, and that a figure notebook's steps write the bytes of its module's make()."""
 
 from __future__ import annotations
+
+import importlib
+import inspect
+import json
+from pathlib import Path
 
 import matplotlib
 import numpy as np
 import pandas as pd
+import pytest
 
+from granular_impact.io.runs import group_label
 from granular_impact.manuscript.figures import fig4_shape_stops, fig6_shape_drag
 from granular_impact.manuscript.figures.style import (
     COLUMN_IN,
@@ -16,8 +23,22 @@ from granular_impact.manuscript.figures.style import (
     inset_footprint,
     scaled_with_inset,
 )
+from tests.helpers import ROOT
 
 matplotlib.use("Agg")
+
+#: The figure modules, by figure number.
+MODULES = {
+    1: "fig1_setup",
+    2: "fig2_dynamics",
+    3: "fig3_accelerometer",
+    4: "fig4_shape_stops",
+    5: "fig5_pairs",
+    6: "fig6_shape_drag",
+    7: "fig7_width",
+    8: "fig8_density_stops",
+    9: "fig9_density_drag",
+}
 
 
 def _inset_box(ax, inset) -> tuple[float, ...]:
@@ -110,3 +131,112 @@ def test_tip_inset_draws_recovered_with_error_bars_beside_true() -> None:
         figure(COLUMN_IN, 2.5)[1][0, 0], tips.drop(columns=["h_tip_err_kg_m", "h_tip_true_kg_m"])
     )
     assert not [line for line in bare.get_lines() if line.get_label() == "true"]
+
+
+@pytest.mark.parametrize("number", sorted(MODULES))
+def test_figure_module_has_the_notebook_steps(number: int) -> None:
+    """load, layout, draw and make, make taking load's arguments then the output and notebook:
+    the parameters cell's values, in its order."""
+    module = importlib.import_module(f"granular_impact.manuscript.figures.{MODULES[number]}")
+    for name in ("Inputs", "load", "layout", "draw", "make"):
+        assert hasattr(module, name), f"{module.__name__} has no {name}"
+    loads = list(inspect.signature(module.load).parameters)
+    assert list(inspect.signature(module.make).parameters) == [*loads, "output", "notebook"]
+    assert len(_parameters(number)) == len(loads) + 2
+
+
+def _cells(number: int) -> list[dict]:
+    notebook = json.loads((ROOT / "notebooks" / f"figure_{number}.ipynb").read_text())
+    return [c for c in notebook["cells"] if c["cell_type"] == "code"]
+
+
+def _parameters(number: int) -> dict[str, object]:
+    """The parameters cell's names and default values, in its order."""
+    (cell,) = [c for c in _cells(number) if "parameters" in c["metadata"].get("tags", [])]
+    values: dict[str, object] = {}
+    exec("".join(cell["source"]), {}, values)
+    return values
+
+
+def _trajectory(t: np.ndarray, scale: float) -> pd.DataFrame:
+    z = scale * 8.0 * (1.0 - np.exp(-np.clip(t, 0.0, None) / 0.02))
+    v = np.gradient(z, t) / 100.0
+    return pd.DataFrame({"t_s": t, "z_cm": z, "v_m_s": v, "a_m_s2": np.gradient(v, t)})
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """A hand-made raw folder, kinematics and drag tables with the families params.yaml names:
+    the shape family (sand, w = 3.8 cm), the width family (s = 1 in sand), the density family
+    (s = 0, w = 3.8 cm in both targets), a repeatability series and an accelerometer run."""
+    root = tmp_path_factory.mktemp("figures")
+    raw, kin, drag = root / "raw", root / "kinematics", root / "drag"
+    for folder in (raw / "accel", kin, drag):
+        folder.mkdir(parents=True)
+    density = {"sand": 2.1, "couscous": 1.2}
+    intruders = [("sand", s, 3.8) for s in (0.0, 0.5, 1.0, 2.1)]
+    intruders += [("sand", 1.0, w) for w in (2.2, 3.0)] + [("couscous", 0.0, 3.8)]
+    rows = []
+    for target, slope, width in intruders:
+        for height in (10, 40, 90):
+            rows.append((target, slope, width, height, 1, "campaign"))
+    rows += [("sand", 1.0, 3.8, 40, k, "repeatability") for k in (2, 3, 4)]
+    runs = pd.DataFrame(
+        rows, columns=["target", "slope", "width_cm", "release_height_cm", "k", "series"]
+    )
+    runs.insert(0, "run", [f"{group_label(*r[:3])}_h{r[3]}_{r[4]}" for r in rows])
+    runs.loc[runs["run"] == "sand_s1_w3.8_h40_1", "series"] = "campaign+repeatability"
+    runs["mass_kg"] = 0.101
+    runs["grain_density_g_cm3"] = runs["target"].map(density)
+    runs["frame_rate_hz"] = 30000.0
+    runs["accelerometer"] = ""
+    runs.loc[runs["run"] == "sand_s1_w3.8_h40_2", "accelerometer"] = "accel/sand_s1_w3.8_h40_2.csv"
+    runs.drop(columns="k").to_csv(raw / "runs.csv", index=False)
+    generator = np.random.default_rng(0)
+    spread = 1.0 + 0.02 * generator.standard_normal(len(runs))
+    energy = 0.101 * 9.81 * runs["release_height_cm"] / 100.0
+    pd.DataFrame(
+        {
+            "run": runs["run"],
+            "t_impact_s": 1.0e-3,
+            "K_i_J": energy * spread,
+            "t_stop_s": 0.04 * spread / np.sqrt(runs["grain_density_g_cm3"]),
+            "z_stop_cm": 4.0 * energy**0.3 * spread / runs["grain_density_g_cm3"],
+            "stopped": True,
+        }
+    ).to_csv(kin / "summary.csv", index=False)
+    for k, run in enumerate(runs.loc[runs["series"].str.contains("repeatability"), "run"]):
+        t = np.arange(-60 - k, 3000) / 30000.0
+        _trajectory(t, 1.0 + 0.02 * k).to_csv(kin / f"{run}.csv", index=False)
+    t = np.arange(0.0, 0.1, 1.0 / 500.0)
+    force = pd.DataFrame({"t_s": t, "specific_force_g": 3.0 * np.exp(-t / 0.02)})
+    force.to_csv(raw / "accel" / "sand_s1_w3.8_h40_2.csv", index=False)
+    for target, slope, width in intruders + [("sand", 1.0, 3.8)]:
+        z = np.linspace(0.0, 6.0 + width, 120)
+        scale = density[target] * width**2 / (1.0 + slope**2) / 1000.0
+        curve = pd.DataFrame({"z_cm": z, "int_h_kg": scale * z, "int_h_band_kg": 0.1 * scale * z})
+        curve.to_csv(drag / f"{group_label(target, slope, width)}.csv", index=False)
+    return {
+        "params_path": ROOT / "params.yaml",
+        "raw_dir": raw,
+        "kinematics_dir": kin,
+        "drag_dir": drag,
+    }
+
+
+@pytest.mark.parametrize("number", [1, 2, 3, 7, 8, 9])
+def test_notebook_steps_write_the_bytes_of_make(
+    number: int, campaign: dict[str, Path], tmp_path: Path
+) -> None:
+    """The notebook's cells after its parameters cell, run on hand-made tables, write the PDF
+    that make() writes from the same arguments."""
+    parameters = _parameters(number)
+    values = {name: str(campaign.get(name, value)) for name, value in parameters.items()}
+    module = importlib.import_module(f"granular_impact.manuscript.figures.{MODULES[number]}")
+    module.make(*{**values, "output": str(tmp_path / "make.pdf")}.values())
+    namespace = {**values, "output": str(tmp_path / "notebook.pdf")}
+    for cell in _cells(number):
+        if "parameters" not in cell["metadata"].get("tags", []):
+            exec("".join(cell["source"]), namespace)
+    made, stepped = (tmp_path / "make.pdf").read_bytes(), (tmp_path / "notebook.pdf").read_bytes()
+    assert made.startswith(b"%PDF") and made == stepped

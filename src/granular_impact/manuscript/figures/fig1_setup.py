@@ -75,7 +75,7 @@ def _arrow(ax: Axes, start, end, **style) -> None:
 
 
 def draw_top_view(ax: Axes) -> None:
-    """(a) Camera, backlight, the bed with the intruder and the 45-degree mirror, seen from above."""
+    """(a) Camera, backlight, the bed with the intruder and the 45-degree mirror, from above."""
     ax.add_patch(Circle((0, 0), 1.0, fill=False, lw=0.8))
     ax.text(0.0, -1.25, "granular bed", ha="center", fontsize=6)
     ax.add_patch(Circle((0, 0), 0.12, color="0.3"))

@@ -49,8 +49,8 @@ def load(raw_dir: str, kin_dir: str) -> Inputs:
 def statistics(inputs: Inputs) -> pd.DataFrame:
     """Mean and standard deviation over the drops of z, v and a, on a shared clock of one
     frame's step, where every drop has data."""
-    columns = [q for q, _ in QUANTITIES]
-    return mean_and_std(list(inputs.kinematics.values()), "t_s", columns, 1.0 / inputs.frame_rate_hz)
+    tables = list(inputs.kinematics.values())
+    return mean_and_std(tables, "t_s", [q for q, _ in QUANTITIES], 1.0 / inputs.frame_rate_hz)
 
 
 def layout() -> tuple[Figure, np.ndarray]:

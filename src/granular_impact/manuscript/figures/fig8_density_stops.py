@@ -87,8 +87,10 @@ def scaled_stops(inputs: Inputs) -> pd.DataFrame:
                 }
             )
         )
-    columns = ["target", "rho_g_g_cm3", "K_i_J", *(c for panel in PANELS.values() for c in panel[:2])]
-    return pd.concat(parts) if parts else pd.DataFrame(columns=columns)
+    if not parts:
+        drawn = [c for column, error, _ in PANELS.values() for c in (column, error)]
+        return pd.DataFrame(columns=["target", "rho_g_g_cm3", "K_i_J", *drawn])
+    return pd.concat(parts)
 
 
 def layout() -> tuple[Figure, np.ndarray]:
