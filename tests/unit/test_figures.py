@@ -9,6 +9,7 @@ import json
 from pathlib import Path
 
 import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
@@ -228,8 +229,8 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 def test_notebook_steps_write_the_bytes_of_make(
     number: int, campaign: dict[str, Path], tmp_path: Path
 ) -> None:
-    """The notebook's cells after its parameters cell, run on hand-made tables, write the PDF
-    that make() writes from the same arguments."""
+    """The notebook's cells after its parameters cell, run on hand-made tables as Jupyter runs
+    them, write the PDF that make() writes from the same arguments."""
     parameters = _parameters(number)
     values = {name: str(campaign.get(name, value)) for name, value in parameters.items()}
     module = importlib.import_module(f"granular_impact.manuscript.figures.{MODULES[number]}")
@@ -238,5 +239,8 @@ def test_notebook_steps_write_the_bytes_of_make(
     for cell in _cells(number):
         if "parameters" not in cell["metadata"].get("tags", []):
             exec("".join(cell["source"]), namespace)
+            # What Jupyter's inline backend does when a cell ends: draw the figures pyplot holds.
+            for num in plt.get_fignums():
+                plt.figure(num).canvas.draw()
     made, stepped = (tmp_path / "make.pdf").read_bytes(), (tmp_path / "notebook.pdf").read_bytes()
     assert made.startswith(b"%PDF") and made == stepped

@@ -43,7 +43,7 @@ def load(params_path: str, raw_dir: str) -> Inputs:
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     family = group_runs(runs, config.shape_target, None, config.shape_width_cm)
     return Inputs(
-        sorted(family["slope"].unique()),
+        [float(s) for s in sorted(family["slope"].unique())],
         config.shape_width_cm,
         float(family["mass_kg"].iloc[0]),
         [Path(raw_dir) / "runs.csv"],

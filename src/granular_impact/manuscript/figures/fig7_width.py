@@ -45,7 +45,7 @@ def load(params_path: str, raw_dir: str, drag_dir: str) -> Inputs:
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     family = group_runs(runs, config.width_target, config.width_slope, None)
     paths = {
-        w: drag_curve(drag_dir, config.width_target, config.width_slope, w)
+        float(w): drag_curve(drag_dir, config.width_target, config.width_slope, w)
         for w in sorted(family["width_cm"].unique())
     }
     return Inputs(

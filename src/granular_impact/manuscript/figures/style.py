@@ -41,11 +41,17 @@ STYLE = {
 
 
 def figure(width_in: float, height_in: float, **grid) -> tuple[Figure, np.ndarray]:
-    """A new figure in the house style with a grid of axes (``plt.subplots`` arguments)."""
+    """A new figure in the house style with a grid of axes (``plt.subplots`` arguments).
+
+    The figure is released from pyplot at once: a notebook that draws it panel by panel, a cell
+    each, shows it where it asks (``fig`` on a cell's last line) and never half-built at the end
+    of a cell. Drawing a half-built figure would leave the constrained layout where it settled
+    for the first panels, and the saved PDF would differ in its last digits from ``make``'s."""
     matplotlib.rcParams.update(STYLE)  # labels and legends added later read the global style
     fig, axes = plt.subplots(
         figsize=(width_in, height_in), squeeze=False, layout="constrained", **grid
     )
+    plt.close(fig)
     return fig, axes
 
 
@@ -145,18 +151,21 @@ Series = tuple[str, str, pd.DataFrame, float]
 
 
 def series_table(series: list[Series]) -> pd.DataFrame:
-    """Per series: its scale, the deepest z of its curve, int h dz there and the same divided by
-    the scale (a collapse brings the last column together)."""
-    ends = [curve.dropna(subset=["int_h_kg"]).iloc[-1] for _, _, curve, _ in series]
+    """Per series: its scale, the deepest z of its curve, and int h dz as measured and divided
+    by the scale at the deepest z that every curve reaches (a collapse brings the last column
+    together)."""
+    curves = [curve.dropna(subset=["int_h_kg"]) for _, _, curve, _ in series]
+    depth = min(float(curve["z_cm"].iloc[-1]) for curve in curves)
+    at_depth = [float(np.interp(depth, curve["z_cm"], curve["int_h_kg"])) for curve in curves]
     return pd.DataFrame(
         {
             "label": [label for label, _, _, _ in series],
             "scale": [scale for _, _, _, scale in series],
-            "z_max_cm": [float(end["z_cm"]) for end in ends],
-            "int_h_kg": [float(end["int_h_kg"]) for end in ends],
+            "z_max_cm": [float(curve["z_cm"].iloc[-1]) for curve in curves],
+            "z_cm": depth,
+            "int_h_kg": at_depth,
             "int_h_scaled": [
-                float(end["int_h_kg"]) / scale
-                for end, (_, _, _, scale) in zip(ends, series, strict=True)
+                value / scale for value, (_, _, _, scale) in zip(at_depth, series, strict=True)
             ],
         }
     )
