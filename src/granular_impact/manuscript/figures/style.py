@@ -41,11 +41,17 @@ STYLE = {
 
 
 def figure(width_in: float, height_in: float, **grid) -> tuple[Figure, np.ndarray]:
-    """A new figure in the house style with a grid of axes (``plt.subplots`` arguments)."""
+    """A new figure in the house style with a grid of axes (``plt.subplots`` arguments).
+
+    The figure is released from pyplot at once: a notebook that draws it panel by panel, a cell
+    each, shows it where it asks (``fig`` on a cell's last line) and never half-built at the end
+    of a cell. Drawing a half-built figure would leave the constrained layout where it settled
+    for the first panels, and the saved PDF would differ in its last digits from ``make``'s."""
     matplotlib.rcParams.update(STYLE)  # labels and legends added later read the global style
     fig, axes = plt.subplots(
         figsize=(width_in, height_in), squeeze=False, layout="constrained", **grid
     )
+    plt.close(fig)
     return fig, axes
 
 
@@ -139,20 +145,50 @@ def _covers(points: np.ndarray, x0: float, y0: float, width: float, height: floa
     return bool(inside.any())
 
 
-def scaled_with_inset(
-    series: list[tuple[str, str, pd.DataFrame, float]], ylabel: str, title: str
-) -> Figure:
-    """int h dz of each (label, colour, drag table, scale) divided by its scale, with its 2-sigma
-    band (main panel), and unscaled (inset): a collapse and what it collapses. The legend sits
-    above the panel and the inset where no curve or band passes."""
+#: One curve of figures 7 and 9: its legend label, colour, drag table and the scale int h dz is
+#: divided by.
+Series = tuple[str, str, pd.DataFrame, float]
+
+
+def series_table(series: list[Series]) -> pd.DataFrame:
+    """Per series: its scale, the deepest z of its curve, and int h dz as measured and divided
+    by the scale at the deepest z that every curve reaches (a collapse brings the last column
+    together)."""
+    curves = [curve.dropna(subset=["int_h_kg"]) for _, _, curve, _ in series]
+    depth = min(float(curve["z_cm"].iloc[-1]) for curve in curves)
+    at_depth = [float(np.interp(depth, curve["z_cm"], curve["int_h_kg"])) for curve in curves]
+    return pd.DataFrame(
+        {
+            "label": [label for label, _, _, _ in series],
+            "scale": [scale for _, _, _, scale in series],
+            "z_max_cm": [float(curve["z_cm"].iloc[-1]) for curve in curves],
+            "z_cm": depth,
+            "int_h_kg": at_depth,
+            "int_h_scaled": [
+                value / scale for value, (_, _, _, scale) in zip(at_depth, series, strict=True)
+            ],
+        }
+    )
+
+
+def scaled_layout() -> tuple[Figure, Axes]:
+    """The one panel of a scaled-with-inset figure."""
     fig, axes = figure(COLUMN_IN, 3.0)
-    ax = axes[0, 0]
+    return fig, axes[0, 0]
+
+
+def draw_scaled_series(ax: Axes, series: list[Series], ylabel: str) -> None:
+    """int h dz of each series divided by its scale, with its 2-sigma band in its colour."""
     for label, color, curve, scale in series:
         y, half = curve["int_h_kg"] / scale, curve["int_h_band_kg"] / scale
         ax.fill_between(curve["z_cm"], y - half, y + half, color=color, alpha=0.2, linewidth=0)
         ax.plot(curve["z_cm"], y, color=color, label=label)
     ax.set(xlabel="$z$ (cm)", ylabel=ylabel)
     ax.set_ylim(0.0, None)
+
+
+def scaled_legend(ax: Axes, title: str) -> None:
+    """The legend above the panel, in two columns, under ``title``."""
     ax.legend(
         frameon=False,
         loc="lower left",
@@ -163,6 +199,11 @@ def scaled_with_inset(
         title_fontsize=7,
         borderaxespad=0.2,
     )
+
+
+def draw_unscaled_inset(ax: Axes, series: list[Series]) -> Axes:
+    """int h dz of each series as measured, in an inset where no curve or band of ``ax``
+    passes."""
     inset = clear_inset(ax, 0.36, 0.36, ["upper left", "lower right"])
     for _, color, curve, _ in series:
         inset.plot(curve["z_cm"], curve["int_h_kg"], color=color)
@@ -170,6 +211,17 @@ def scaled_with_inset(
     inset.set_ylabel(r"$\int h\,dz$ (kg)", fontsize=6, labelpad=2)
     inset.tick_params(labelsize=5, pad=1.5)
     inset.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(3))
+    return inset
+
+
+def scaled_with_inset(series: list[Series], ylabel: str, title: str) -> Figure:
+    """int h dz of each (label, colour, drag table, scale) divided by its scale, with its 2-sigma
+    band (main panel), and unscaled (inset): a collapse and what it collapses. The legend sits
+    above the panel and the inset where no curve or band passes."""
+    fig, ax = scaled_layout()
+    draw_scaled_series(ax, series, ylabel)
+    scaled_legend(ax, title)
+    draw_unscaled_inset(ax, series)
     return fig
 
 
