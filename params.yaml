@@ -16,60 +16,137 @@ campaigns:
   # A run requested by several series is performed once and lists all of them.
   paper:
     shape:
-      targets: [sand]
-      widths_cm: [3.8]
-      slopes: [0.0, 0.2, 0.5, 1.0, 1.4, 1.7, 2.1]
-      heights_cm: [6, 10, 16, 25, 40, 60, 90, 140, 200]
+      targets:
+      - sand
+      widths_cm:
+      - 3.8
+      slopes:
+      - 0.0
+      - 0.2
+      - 0.5
+      - 1.0
+      - 1.4
+      - 1.7
+      - 2.1
+      heights_cm:
+      - 6
+      - 10
+      - 16
+      - 25
+      - 40
+      - 60
+      - 90
+      - 140
+      - 200
     width:
-      targets: [sand]
-      widths_cm: [2.2, 3.0, 3.8]
-      slopes: [1.0]
-      heights_cm: [6, 10, 16, 25, 40, 60, 90, 140, 200]
+      targets:
+      - sand
+      widths_cm:
+      - 2.2
+      - 3.0
+      - 3.8
+      slopes:
+      - 1.0
+      heights_cm:
+      - 6
+      - 10
+      - 16
+      - 25
+      - 40
+      - 60
+      - 90
+      - 140
+      - 200
     target:
-      targets: [sand, couscous]
-      widths_cm: [3.8]
-      slopes: [0.0]
-      heights_cm: [6, 10, 16, 25, 40, 60, 90, 140, 200]
+      targets:
+      - sand
+      - couscous
+      widths_cm:
+      - 3.8
+      slopes:
+      - 0.0
+      heights_cm:
+      - 6
+      - 10
+      - 16
+      - 25
+      - 40
+      - 60
+      - 90
+      - 140
+      - 200
     repeatability:
-      targets: [couscous]
-      widths_cm: [3.8]
-      slopes: [1.0]
-      heights_cm: [40]
+      targets:
+      - couscous
+      widths_cm:
+      - 3.8
+      slopes:
+      - 1.0
+      heights_cm:
+      - 40
       repeats: 5
     accelerometer:
-      targets: [couscous]
-      widths_cm: [3.8]
-      slopes: [2.1]
-      heights_cm: [60]
+      targets:
+      - couscous
+      widths_cm:
+      - 3.8
+      slopes:
+      - 2.1
+      heights_cm:
+      - 60
       accelerometer: true
-  small:
+  small:  # just enough for every figure: two drops per intruder, so each has a pair
     shape:
-      targets: [sand]
-      widths_cm: [3.8]
-      slopes: [0.0, 2.1]
-      heights_cm: [16, 90]
-    # Just enough for every figure: two drops per intruder, so each has a pair.
+      targets:
+      - sand
+      widths_cm:
+      - 3.8
+      slopes:
+      - 0.0
+      - 2.1
+      heights_cm:
+      - 16
+      - 90
     width:
-      targets: [sand]
-      widths_cm: [2.2, 3.8]
-      slopes: [1.0]
-      heights_cm: [16, 90]
+      targets:
+      - sand
+      widths_cm:
+      - 2.2
+      - 3.8
+      slopes:
+      - 1.0
+      heights_cm:
+      - 16
+      - 90
     target:
-      targets: [couscous]
-      widths_cm: [3.8]
-      slopes: [0.0]
-      heights_cm: [16, 90]
+      targets:
+      - couscous
+      widths_cm:
+      - 3.8
+      slopes:
+      - 0.0
+      heights_cm:
+      - 16
+      - 90
     repeatability:
-      targets: [couscous]
-      widths_cm: [3.8]
-      slopes: [1.0]
-      heights_cm: [40]
+      targets:
+      - couscous
+      widths_cm:
+      - 3.8
+      slopes:
+      - 1.0
+      heights_cm:
+      - 40
       repeats: 2
     accelerometer:
-      targets: [couscous]
-      widths_cm: [3.8]
-      slopes: [2.1]
-      heights_cm: [40]
+      targets:
+      - couscous
+      widths_cm:
+      - 3.8
+      slopes:
+      - 2.1
+      heights_cm:
+      - 40
       accelerometer: true
 
 intruder:
@@ -155,7 +232,7 @@ accelerometer:
 
 tracking:
   workers: 2               # local worker processes, one video each
-  scheduler_address: ""    # a running Dask scheduler (e.g. tcp://10.0.0.5:8786); "" = local processes
+  scheduler_address: ''    # a running Dask scheduler (e.g. tcp://10.0.0.5:8786); "" = local processes
   method:
     chunk_frames: 512          # frames read per block (memory map)
     lost_correlation: 0.6      # normalised match below this: the marker is lost in that frame
@@ -202,17 +279,51 @@ manuscript:
 numerics:
   # Work-precision of the forward model (cost: force-law evaluations; the default of `physics`
   # must be on this grid: atol_m = rtol * 1e-4)
-  methods: [RK45, DOP853, Radau, BDF, LSODA]
-  rtols: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9, 1.0e-10]
+  methods:
+  - RK45
+  - DOP853
+  - Radau
+  - BDF
+  - LSODA
+  rtols:
+  - 1.0e-4
+  - 1.0e-5
+  - 1.0e-6
+  - 1.0e-7
+  - 1.0e-8
+  - 1.0e-9
+  - 1.0e-10
   reference_method: LSODA      # reference of the full model (ODEPACK: apart from the RK family)
   reference_rtol: 1.0e-12
   max_evaluations: 5000        # a method's tighter rtols are skipped once one costs more
-  # Full-model drops (the second meets the floor); the first's video and track also feed the
-  # stability cases, so dvc.yaml's numerics stage lists that video among its deps.
-  runs: [sand_s0_w3.8_h200_1, sand_s1_w2.2_h200_1]
-  # Error of the analysis chain against the truth
-  groups: [sand_s0_w3.8, sand_s2.1_w3.8]  # intruder and target whose runs are re-analysed
-  width_fractions: [0.005, 0.01, 0.015, 0.02, 0.025, 0.035, 0.05, 0.1]
-  decimations: [1, 2, 4]       # keep every n-th frame: 30000, 15000, 7500 frames/s
+  # Per campaign (the one synthesize.campaign names is used; params.yaml checks that its runs
+  # and groups are in it). Full-model drops, the second meets the floor; the first's video and
+  # track also feed the stability cases, so dvc.yaml's numerics stage lists the videos.
+  runs:
+    paper:
+    - sand_s0_w3.8_h200_1
+    - sand_s1_w2.2_h200_1
+    small:
+    - sand_s0_w3.8_h90_1
+    - sand_s1_w2.2_h90_1
+  groups:  # error of the analysis chain against the truth: the intruders and targets re-analysed
+    paper:
+    - sand_s0_w3.8
+    - sand_s2.1_w3.8
+    small:
+    - sand_s0_w3.8
+  width_fractions:
+  - 0.005
+  - 0.01
+  - 0.015
+  - 0.02
+  - 0.025
+  - 0.035
+  - 0.05
+  - 0.1
+  decimations:                 # keep every n-th frame: 30000, 15000, 7500 frames/s
+  - 1
+  - 2
+  - 4
   subsets: 12                  # random subsets of runs per number of runs
   seed: 6

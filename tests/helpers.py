@@ -63,15 +63,13 @@ def run_cli(
 
 
 def campaign_params(campaign: str) -> dict[str, dict]:
-    """params.yaml overrides that run ``campaign``; on the small one the numerics report uses
-    runs it has and a coarse grid (the tests check reproducibility there, not its numbers)."""
+    """params.yaml overrides that run ``campaign``; on the small one the numerics report uses a
+    coarse grid (the tests check reproducibility there, not its numbers)."""
     overrides: dict[str, dict] = {"synthesize": {"campaign": campaign}}
     if campaign == "small":
         overrides["numerics"] = {
             "methods": ["RK45", "DOP853"],
             "rtols": [1.0e-6, 1.0e-8],
-            "runs": ["sand_s0_w3.8_h90_1", "sand_s1_w2.2_h90_1"],
-            "groups": ["sand_s0_w3.8"],
             "width_fractions": [0.02, 0.025],
             "subsets": 2,
         }

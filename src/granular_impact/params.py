@@ -39,7 +39,7 @@ from granular_impact.experiment.config import (
     TargetConfig,
 )
 from granular_impact.manuscript.config import FiguresConfig, ManuscriptConfig
-from granular_impact.schema import MAX_FRAMES, bounded
+from granular_impact.schema import MAX_FRAMES, bounded, group_label, run_label
 
 DEFAULT_PATH = Path("params.yaml")
 #: params.yaml is a page of knobs (8.5 KB, 5 levels, 430 nodes). These limits are far above
@@ -97,6 +97,14 @@ class Params:
     def campaign(self) -> dict[str, SeriesConfig]:
         """The series of the campaign selected by ``synthesize.campaign``."""
         return self.campaigns[self.synthesize.campaign]
+
+    def numerics_runs(self) -> list[str]:
+        """``numerics.runs`` of the selected campaign."""
+        return self.numerics.runs[self.synthesize.campaign]
+
+    def numerics_groups(self) -> list[str]:
+        """``numerics.groups`` of the selected campaign."""
+        return self.numerics.groups[self.synthesize.campaign]
 
 
 def load(path: str | Path = DEFAULT_PATH) -> Params:
@@ -201,6 +209,86 @@ def _check_references(params: Params) -> None:
                         f"campaigns.{name}.{sname}.targets: {target!r} is not defined under "
                         f"targets ({', '.join(sorted(params.targets))})"
                     )
+    for name, campaign in params.campaigns.items():  # so that switching campaigns cannot fail
+        _check_numerics(params, name, _drops(campaign))
+    if params.manuscript.validation:  # in lab mode the runs come from a lab's runs.csv
+        _check_selections(params, _drops(params.campaign()))
+
+
+#: A planned drop: target, slope, width (cm), release height (cm), repeat.
+_Drop = tuple[str, float, float, float, int]
+
+
+def _drops(campaign: dict[str, SeriesConfig]) -> list[_Drop]:
+    """Every drop the series of ``campaign`` plan (a drop asked by two series twice)."""
+    return [
+        (target, slope, width, height, repeat)
+        for s in campaign.values()
+        for target in s.targets
+        for width in s.widths_cm
+        for slope in s.slopes
+        for height in s.heights_cm
+        for repeat in range(1, s.repeats + 1)
+    ]
+
+
+def _check_numerics(params: Params, campaign: str, drops: list[_Drop]) -> None:
+    """``numerics.runs`` and ``numerics.groups`` of ``campaign`` name its drops and groups."""
+    planned = {
+        "runs": {run_label(*drop) for drop in drops},
+        "groups": {group_label(*drop[:3]) for drop in drops},
+    }
+    for key, names in planned.items():
+        per_campaign: dict[str, list[str]] = getattr(params.numerics, key)
+        for name in per_campaign:
+            if name not in params.campaigns:
+                raise ParamsError(
+                    f"numerics.{key}.{name}: no such campaign ({', '.join(params.campaigns)})"
+                )
+        if campaign not in per_campaign:
+            raise ParamsError(f"numerics.{key} has no entry for campaign {campaign!r}")
+        missing = [name for name in per_campaign[campaign] if name not in names]
+        if missing:
+            raise ParamsError(
+                f"numerics.{key}.{campaign}: {', '.join(missing)} not in campaign {campaign!r} "
+                f"(its {len(names)} {key} include {', '.join(sorted(names)[:3])}, ...)"
+            )
+
+
+def _check_selections(params: Params, drops: list[_Drop]) -> None:
+    """The families of ``collapse`` and the drops of ``figures`` exist in the chosen campaign."""
+    col, fig = params.collapse, params.figures
+    target, slope, width, height = range(4)  # positions in a _Drop
+    wanted = {
+        "collapse.shape_target, collapse.shape_width_cm": {
+            target: col.shape_target,
+            width: col.shape_width_cm,
+        },
+        "collapse.width_target, collapse.width_slope": {
+            target: col.width_target,
+            slope: col.width_slope,
+        },
+        "collapse.density_slope, collapse.density_width_cm": {
+            slope: col.density_slope,
+            width: col.density_width_cm,
+        },
+        "figures.trajectory_height_cm (in the shape family of collapse)": {
+            target: col.shape_target,
+            width: col.shape_width_cm,
+            height: fig.trajectory_height_cm,
+        },
+        "figures.pairs_target, figures.pairs_slope, figures.pairs_width_cm": {
+            target: fig.pairs_target,
+            slope: fig.pairs_slope,
+            width: fig.pairs_width_cm,
+        },
+    }
+    for keys, values in wanted.items():
+        if not any(all(drop[i] == v for i, v in values.items()) for drop in drops):
+            raise ParamsError(
+                f"{keys}: no drop of campaign {params.synthesize.campaign!r} (synthesize.campaign) "
+                "has these values"
+            )
 
 
 def _build(tp: Any, value: Any, key: str) -> Any:

@@ -3,7 +3,8 @@
 A field's metadata carries its bounds or its allowed choices; ``params.load`` checks every value
 against them, and the command line checks its options against the same fields. The bounds
 of a recording (frames, frame rate, frame size) are here too: params.yaml, the Photron reader
-and the kinematics all check against the same numbers. This module imports nothing
+and the kinematics all check against the same numbers, and the names of groups and planned
+runs, which params.yaml refers to. This module imports nothing
 numerical, so that loading params.yaml stays quick in every stage.
 """
 
@@ -22,6 +23,17 @@ def bounded(default: Any = dataclasses.MISSING, **bounds: float) -> Any:
 def choice(*choices: Any) -> Any:
     """A field that must take one of ``choices``."""
     return field(metadata={"choices": choices})
+
+
+def group_label(target: str, slope: float, width_cm: float) -> str:
+    """The name of the runs of one intruder in one target, ``<target>_s<slope>_w<width>``: the
+    drag stage's tables and the truth models are named so."""
+    return f"{target}_s{slope:g}_w{width_cm:g}"
+
+
+def run_label(target: str, slope: float, width_cm: float, height_cm: float, repeat: int) -> str:
+    """A planned drop's run id, e.g. ``sand_s1.4_w3.8_h90_1``."""
+    return f"{group_label(target, slope, width_cm)}_h{height_cm:g}_{repeat}"
 
 
 #: Frames in one record at most. A high-speed camera's memory sets it: a FASTCAM SA-Z's 128 GB

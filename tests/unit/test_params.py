@@ -52,6 +52,22 @@ def test_repository_params_load(repo_params: params.Params) -> None:
             "campaigns.paper.width.targets: 'mud' is not defined",
         ),
         (lambda r: r["physics"].update(integrator="Euler"), "physics.integrator = 'Euler'"),
+        (
+            lambda r: r["numerics"]["groups"].pop("small"),
+            "numerics.groups has no entry for campaign 'small'",
+        ),
+        (
+            lambda r: r["numerics"]["runs"].update(huge=["sand_s0_w3.8_h90_1"]),
+            "numerics.runs.huge: no such campaign",
+        ),
+        (
+            lambda r: r["figures"].update(trajectory_height_cm=33),
+            "figures.trajectory_height_cm (in the shape family of collapse): no drop of campaign",
+        ),
+        (
+            lambda r: r["collapse"].update(width_slope=0.7),
+            "collapse.width_target, collapse.width_slope: no drop of campaign 'paper'",
+        ),
     ],
 )
 def test_bad_params_name_the_key(tmp_path: Path, edit, message: str) -> None:
@@ -60,6 +76,37 @@ def test_bad_params_name_the_key(tmp_path: Path, edit, message: str) -> None:
         params.load(path)
     assert str(path) in str(err.value)
     assert message in str(err.value)
+
+
+def test_check_params_refuses_numerics_runs_the_campaign_lacks(tmp_path: Path) -> None:
+    """The campaign is one key: the paper campaign's runs under the small campaign are refused
+    before any work, naming the key, the run and the campaign."""
+
+    def edit(raw: dict) -> None:
+        raw["synthesize"]["campaign"] = "small"
+        raw["numerics"]["runs"]["small"] = raw["numerics"]["runs"]["paper"]
+
+    path = _edited(tmp_path, edit)
+    done = run_cli("check-params", path)
+    assert done.returncode == 2
+    assert (
+        "numerics.runs.small: sand_s0_w3.8_h200_1, sand_s1_w2.2_h200_1 not in campaign 'small'"
+        in (done.stderr)
+    )
+    small = _edited(tmp_path, lambda r: r["synthesize"].update(campaign="small"))
+    assert run_cli("check-params", small).returncode == 0
+
+
+def test_dvc_set_param_rewrites_nothing_else(tmp_path: Path) -> None:
+    """``dvc exp run -S`` rewrites params.yaml with ruamel (flow-style lists come back in block
+    style, comments after a list are lost): the file is written as it writes it."""
+    from dvc.utils.hydra import apply_overrides
+
+    copy = tmp_path / "params.yaml"
+    original = (ROOT / "params.yaml").read_text()
+    copy.write_text(original)
+    apply_overrides(copy, ["smoothing.width_fraction=0.025", "numerics.subsets=12"])
+    assert copy.read_text() == original
 
 
 def test_scientific_notation_without_sign_reads_as_number(tmp_path: Path) -> None:

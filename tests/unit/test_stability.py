@@ -2,7 +2,7 @@
 with a message naming what is wrong (never NaN, never a hang).
 
 The cases are those of the numerics report (``granular_impact.checks.stability``); the video
-and track cases read the repository's recorded run ``numerics.runs[0]`` from ``data/``.
+and track cases read the repository's recorded run, the first of ``numerics.runs``, from ``data/``.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ def ctx(
     campaign, synthesised and tracked here, so the video and track cases always run."""
     paper = load(ROOT / "params.yaml")
     work = tmp_path_factory.mktemp("stab")
-    if (DATA / "tracks" / f"{paper.numerics.runs[0]}.csv").exists():
+    if (DATA / "tracks" / f"{paper.numerics_runs()[0]}.csv").exists():
         return stability.Context(paper, DATA / "raw", DATA / "tracks", DATA / "truth", work)
     small = request.getfixturevalue("small_campaign")
     params = load(write_params(work / "params.yaml", **campaign_params("small")))

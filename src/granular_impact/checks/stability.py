@@ -76,7 +76,7 @@ class Context:
     @property
     def run_id(self) -> str:
         """The recorded run the video and track cases start from."""
-        return self.params.numerics.runs[0]
+        return self.params.numerics_runs()[0]
 
 
 def _integrate(

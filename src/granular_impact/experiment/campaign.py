@@ -13,6 +13,7 @@ import pandas as pd
 
 from granular_impact.geometry import Intruder
 from granular_impact.params import Params
+from granular_impact.schema import run_label
 
 #: Columns of ``data/raw/runs.csv``: what a lab records for each of its drops.
 RUNS_COLUMNS = [
@@ -69,7 +70,7 @@ class Run:
 
 def run_id(target: str, intruder: Intruder, height_cm: float, repeat: int) -> str:
     """Readable, stable identifier, e.g. ``sand_s1.4_w3.8_h90_1``."""
-    return f"{target}_{intruder.label}_h{height_cm:g}_{repeat}"
+    return run_label(target, intruder.slope, intruder.width_cm, height_cm, repeat)
 
 
 def plan(params: Params) -> list[Run]:

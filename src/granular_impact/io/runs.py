@@ -16,6 +16,7 @@ import pandas as pd
 
 from granular_impact.io.tables import check_numbers, obeys, read_table, wanted
 from granular_impact.schema import MAX_FRAME_RATE
+from granular_impact.schema import group_label as group_label  # named here for the lab's code
 
 #: Numeric columns that must be > 0, and those that must be >= 0.
 POSITIVE = ("cm_per_px", "mass_kg", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
@@ -119,9 +120,3 @@ def check_value(column: str, value: float, key: str) -> float:
             f"{key} = {value!r} is out of range; it must be {wanted(rule, MAXIMUM.get(column))}"
         )
     return number
-
-
-def group_label(target: str, slope: float, width_cm: float) -> str:
-    """The name of the runs of one intruder in one target, ``<target>_s<slope>_w<width>``: the
-    drag stage's tables and the truth models are named so."""
-    return f"{target}_s{slope:g}_w{width_cm:g}"
