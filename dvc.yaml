@@ -1,13 +1,16 @@
 # Each stage is a papermill-run notebook over library code in src/granular_impact.
-# Executed notebooks go to reports/notebooks/ (not outputs: papermill stamps them with times).
-# `--engine stage` (granular_impact.pipeline.notebook_engine) is papermill's nbclient engine with
-# an immediate kernel stop at the end; it changes no output, so no stage lists it as a dependency.
+# `--engine inprocess` (granular_impact.pipeline.notebook_engine) runs the cells in papermill's
+# own process, with no kernel to start; it changes no output, so no stage lists it as a
+# dependency. The stage's output paths are passed with -p: a notebook run by hand writes into
+# the git-ignored scratch/ instead. The executed copy (reports/notebooks/, no timings in it) is
+# an output of its stage, so that `dvc checkout` restores the one that goes with the data.
 stages:
   synthesize:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/synthesize.ipynb reports/notebooks/synthesize.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/synthesize.ipynb reports/notebooks/synthesize.ipynb
+      -p raw_dir ../data/raw -p truth_dir ../data/truth
     deps:
       - notebooks/synthesize.ipynb
       - src/granular_impact/analysis/config.py
@@ -41,11 +44,13 @@ stages:
     outs:
       - data/raw
       - data/truth
+      - reports/notebooks/synthesize.ipynb
   track:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/track.ipynb reports/notebooks/track.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/track.ipynb reports/notebooks/track.ipynb
+      -p tracks_dir ../data/tracks
     deps:
       - notebooks/track.ipynb
       - data/raw
@@ -67,11 +72,13 @@ stages:
       - tracking
     outs:
       - data/tracks
+      - reports/notebooks/track.ipynb
   kinematics:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/kinematics.ipynb reports/notebooks/kinematics.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/kinematics.ipynb reports/notebooks/kinematics.ipynb
+      -p kinematics_dir ../data/kinematics
     deps:
       - notebooks/kinematics.ipynb
       - data/raw/runs.csv
@@ -92,11 +99,13 @@ stages:
       - constants.g_m_s2
     outs:
       - data/kinematics
+      - reports/notebooks/kinematics.ipynb
   drag:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/drag.ipynb reports/notebooks/drag.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/drag.ipynb reports/notebooks/drag.ipynb
+      -p drag_dir ../data/drag
     deps:
       - notebooks/drag.ipynb
       - data/raw/runs.csv
@@ -115,11 +124,13 @@ stages:
       - drag
     outs:
       - data/drag
+      - reports/notebooks/drag.ipynb
   collapse:
     cmd: >-
       mkdir -p reports/notebooks metrics &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/collapse.ipynb reports/notebooks/collapse.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/collapse.ipynb reports/notebooks/collapse.ipynb
+      -p collapse_dir ../data/collapse -p metrics_path ../metrics/collapse.json
     deps:
       - notebooks/collapse.ipynb
       - data/raw/runs.csv
@@ -140,14 +151,16 @@ stages:
       - constants.g_m_s2
     outs:
       - data/collapse
+      - reports/notebooks/collapse.ipynb
     metrics:
       - metrics/collapse.json:
           cache: false
   validation:
     cmd: >-
       mkdir -p reports/notebooks metrics &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/validation.ipynb reports/notebooks/validation.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/validation.ipynb reports/notebooks/validation.ipynb
+      -p metrics_path ../metrics/validation.json
     deps:
       - notebooks/validation.ipynb
       - data/raw/runs.csv
@@ -168,14 +181,17 @@ stages:
       - src/granular_impact/schema.py
     params:
       - collapse
+    outs:
+      - reports/notebooks/validation.ipynb
     metrics:
       - metrics/validation.json:
           cache: false
   numerics:
     cmd: >-
       mkdir -p reports/notebooks metrics &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/numerics.ipynb reports/notebooks/numerics.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/numerics.ipynb reports/notebooks/numerics.ipynb
+      -p out_dir ../paper/figures/numerics -p metrics_path ../metrics/numerics.json
     deps:
       - notebooks/numerics.ipynb
       - data/raw/runs.csv
@@ -230,14 +246,16 @@ stages:
       - tracking.method
     outs:
       - paper/figures/numerics
+      - reports/notebooks/numerics.ipynb
     metrics:
       - metrics/numerics.json:
           cache: false
   virtual_settings:
     cmd: >-
       mkdir -p reports/notebooks metrics &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/virtual_settings.ipynb reports/notebooks/virtual_settings.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/virtual_settings.ipynb reports/notebooks/virtual_settings.ipynb
+      -p metrics_path ../metrics/virtual_experiment.json
     deps:
       - notebooks/virtual_settings.ipynb
       - src/granular_impact/analysis/config.py
@@ -274,14 +292,17 @@ stages:
       - accelerometer.sample_rate_hz
       - collapse.shape_target
       - collapse.shape_width_cm
+    outs:
+      - reports/notebooks/virtual_settings.ipynb
     metrics:
       - metrics/virtual_experiment.json:
           cache: false
   figure_1:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_1.ipynb reports/notebooks/figure_1.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_1.ipynb reports/notebooks/figure_1.ipynb
+      -p output ../paper/figures/fig1.pdf
     deps:
       - notebooks/figure_1.ipynb
       - data/raw/runs.csv
@@ -304,11 +325,13 @@ stages:
       - collapse.shape_width_cm
     outs:
       - paper/figures/fig1.pdf
+      - reports/notebooks/figure_1.ipynb
   figure_2:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_2.ipynb reports/notebooks/figure_2.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_2.ipynb reports/notebooks/figure_2.ipynb
+      -p output ../paper/figures/fig2.pdf
     deps:
       - notebooks/figure_2.ipynb
       - data/raw/runs.csv
@@ -323,11 +346,13 @@ stages:
       - src/granular_impact/schema.py
     outs:
       - paper/figures/fig2.pdf
+      - reports/notebooks/figure_2.ipynb
   figure_3:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_3.ipynb reports/notebooks/figure_3.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_3.ipynb reports/notebooks/figure_3.ipynb
+      -p output ../paper/figures/fig3.pdf
     deps:
       - notebooks/figure_3.ipynb
       - data/raw/runs.csv
@@ -350,11 +375,13 @@ stages:
       - constants.g_m_s2
     outs:
       - paper/figures/fig3.pdf
+      - reports/notebooks/figure_3.ipynb
   figure_4:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_4.ipynb reports/notebooks/figure_4.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_4.ipynb reports/notebooks/figure_4.ipynb
+      -p output ../paper/figures/fig4.pdf
     deps:
       - notebooks/figure_4.ipynb
       - data/raw/runs.csv
@@ -381,11 +408,13 @@ stages:
       - constants.g_m_s2
     outs:
       - paper/figures/fig4.pdf
+      - reports/notebooks/figure_4.ipynb
   figure_5:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_5.ipynb reports/notebooks/figure_5.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_5.ipynb reports/notebooks/figure_5.ipynb
+      -p output ../paper/figures/fig5.pdf
     deps:
       - notebooks/figure_5.ipynb
       - data/raw/runs.csv
@@ -411,11 +440,13 @@ stages:
       - figures.pairs_width_cm
     outs:
       - paper/figures/fig5.pdf
+      - reports/notebooks/figure_5.ipynb
   figure_6:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_6.ipynb reports/notebooks/figure_6.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_6.ipynb reports/notebooks/figure_6.ipynb
+      -p output ../paper/figures/fig6.pdf
     deps:
       - notebooks/figure_6.ipynb
       - data/raw/runs.csv
@@ -440,11 +471,13 @@ stages:
       - collapse.shape_width_cm
     outs:
       - paper/figures/fig6.pdf
+      - reports/notebooks/figure_6.ipynb
   figure_7:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_7.ipynb reports/notebooks/figure_7.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_7.ipynb reports/notebooks/figure_7.ipynb
+      -p output ../paper/figures/fig7.pdf
     deps:
       - notebooks/figure_7.ipynb
       - data/raw/runs.csv
@@ -467,11 +500,13 @@ stages:
       - collapse.width_slope
     outs:
       - paper/figures/fig7.pdf
+      - reports/notebooks/figure_7.ipynb
   figure_8:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_8.ipynb reports/notebooks/figure_8.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_8.ipynb reports/notebooks/figure_8.ipynb
+      -p output ../paper/figures/fig8.pdf
     deps:
       - notebooks/figure_8.ipynb
       - data/raw/runs.csv
@@ -495,11 +530,13 @@ stages:
       - collapse.plateau_energy_j
     outs:
       - paper/figures/fig8.pdf
+      - reports/notebooks/figure_8.ipynb
   figure_9:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_9.ipynb reports/notebooks/figure_9.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_9.ipynb reports/notebooks/figure_9.ipynb
+      -p output ../paper/figures/fig9.pdf
     deps:
       - notebooks/figure_9.ipynb
       - data/raw/runs.csv
@@ -522,11 +559,13 @@ stages:
       - collapse.density_width_cm
     outs:
       - paper/figures/fig9.pdf
+      - reports/notebooks/figure_9.ipynb
   manuscript:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/manuscript.ipynb reports/notebooks/manuscript.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/manuscript.ipynb reports/notebooks/manuscript.ipynb
+      -p paper_dir ../paper
     deps:
       - notebooks/manuscript.ipynb
       - paper/main.tex
@@ -562,6 +601,7 @@ stages:
       - paper/values.tex
       - paper/provenance.tex
       - paper/main.pdf
+      - reports/notebooks/manuscript.ipynb
 
 # Key curves for `dvc plots show` / `dvc plots diff` between experiments.
 plots:

@@ -1,9 +1,11 @@
-"""Wall time and peak memory of rebuilding the paper with DVC, in a fresh copy of the repository.
+"""Wall time and peak memory of rebuilding the small campaign with DVC, in a fresh copy.
 
-Usage: python benchmarks/rebuild.py [workdir]
+Usage: python benchmarks/rebuild.py [workdir] [--repo PATH] [--set KEY=VALUE ...]
 
-Copies the tracked files (what a clean clone has) into ``workdir`` (default: a temporary
-folder), then measures, one after the other:
+Copies the files git tracks in ``--repo`` (default: this repository; what a clean clone has)
+into ``workdir`` (default: a temporary folder, removed at the end), sets
+``synthesize.campaign: small`` and each ``--set`` (a dotted params.yaml key, a YAML value), then
+measures, one after the other:
 
 1. a full `dvc repro` from clean (targets: at most 3 min on the 2-core machine),
 2. `dvc repro` after editing `smoothing.width_fraction` (at most 45 s), three times, to three
@@ -18,6 +20,7 @@ edit ran, it is the part of that rebuild that no change to the analysis code can
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import re
@@ -28,6 +31,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import yaml
 from memory import PeakMemory
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,18 +39,44 @@ TARGETS_S = {"full rebuild": 180.0, "smoothing edit": 45.0, "no-op": 5.0}
 EDIT_WIDTHS = (0.03, 0.035, 0.04)
 
 
-def checkout(destination: Path) -> None:
-    """The files git tracks, copied (no data, no DVC cache: a clean build)."""
+def checkout(repo: Path, destination: Path) -> None:
+    """The files git tracks in ``repo``, copied (no data, no DVC cache: a clean build)."""
     names = subprocess.run(
-        ["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True
+        ["git", "ls-files", "-z"], cwd=repo, capture_output=True, check=True
     ).stdout.split(b"\0")
     for name in filter(None, names):
-        source = ROOT / name.decode()
+        source = repo / name.decode()
         if source.is_file():
             target = destination / name.decode()
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(source, target)
     subprocess.run(["git", "init", "-q"], cwd=destination, check=True)
+
+
+def set_params(workdir: Path, settings: list[str]) -> None:
+    """Apply ``KEY=VALUE`` settings (dotted key, YAML value) to the copy's params.yaml."""
+    path = workdir / "params.yaml"
+    raw = yaml.safe_load(path.read_text())
+    for setting in settings:
+        key, sep, value = setting.partition("=")
+        *parents, leaf = key.split(".")
+        section = raw
+        for name in parents:
+            section = section.get(name) if isinstance(section, dict) else None
+        if not sep or not isinstance(section, dict) or leaf not in section:
+            sys.exit(f"{path}: --set {setting!r}: no such key")
+        section[leaf] = yaml.safe_load(value)
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+
+
+def environment(workdir: Path) -> dict[str, str]:
+    """This interpreter's tools first on PATH, the copy's library first on PYTHONPATH."""
+    return os.environ | {
+        "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+        "PYTHONPATH": str(workdir / "src"),
+        "SOURCE_DATE_EPOCH": "0",
+        "FORCE_SOURCE_DATE": "1",
+    }
 
 
 def repro(workdir: Path) -> tuple[float, float, dict[str, float]]:
@@ -55,7 +85,6 @@ def repro(workdir: Path) -> tuple[float, float, dict[str, float]]:
     A stage's time runs from DVC's "Running stage" line to the next one (or to the end), so it
     includes DVC's own hashing and caching of that stage's outputs.
     """
-    env = os.environ | {"PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     marks: list[tuple[str, float]] = []
     lines: list[str] = []
     start = time.perf_counter()
@@ -64,7 +93,7 @@ def repro(workdir: Path) -> tuple[float, float, dict[str, float]]:
         subprocess.Popen(
             [sys.executable, "-m", "dvc", "repro"],
             cwd=workdir,
-            env=env,
+            env=environment(workdir),
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -83,18 +112,25 @@ def repro(workdir: Path) -> tuple[float, float, dict[str, float]]:
 
 
 def stage_floor(workdir: Path, repeats: int = 3) -> float:
-    """Fastest of ``repeats`` papermill runs of a notebook that only imports the figure code."""
+    """Fastest of ``repeats`` papermill runs of a notebook that only imports the figure code,
+    with the engine and kernel of the stages' command (figure_1's)."""
+    cmd = yaml.safe_load((workdir / "dvc.yaml").read_text())["stages"]["figure_1"]["cmd"]
+    options = re.findall(r"(--engine|-k) (\S+)", cmd)
     source = workdir / "floor.ipynb"
     cell = {"cell_type": "code", "metadata": {}, "outputs": [], "execution_count": None}
     cell["source"] = "import granular_impact.manuscript.figures.style"
     notebook = {"cells": [cell], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}
     source.write_text(json.dumps(notebook))
-    command = [sys.executable, "-m", "papermill", "--engine", "stage", "-k", "python3"]
+    command = [sys.executable, "-m", "papermill", *(word for pair in options for word in pair)]
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         subprocess.run(
-            [*command, source, workdir / "floor-out.ipynb"], check=True, capture_output=True
+            [*command, source, workdir / "floor-out.ipynb"],
+            check=True,
+            capture_output=True,
+            cwd=workdir,
+            env=environment(workdir),
         )
         times.append(time.perf_counter() - start)
     return min(times)
@@ -117,9 +153,21 @@ def report(build: str, label: str, wall: float, peak: float, stages: dict[str, f
 
 
 def main() -> None:
-    workdir = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp(prefix="rebuild-"))
-    checkout(workdir)
-    print(f"workdir {workdir}, load average {os.getloadavg()[0]:.1f}, {os.cpu_count()} cores")
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("workdir", nargs="?", type=Path, help="kept after the run when given")
+    parser.add_argument("--repo", type=Path, default=ROOT, help="the checkout to measure")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    args = parser.parse_args()
+    workdir = args.workdir or Path(tempfile.mkdtemp(prefix="rebuild-"))
+    checkout(args.repo.resolve(), workdir)
+    set_params(workdir, ["synthesize.campaign=small", *args.set])
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=args.repo, capture_output=True, text=True
+    ).stdout.strip()
+    print(
+        f"{args.repo} at {commit}, small campaign, workdir {workdir}, "
+        f"load average {os.getloadavg()[0]:.1f}, {os.cpu_count()} cores"
+    )
     print(f"{'build':<22}{'wall s':>8}{'target':>9}{'peak GiB':>9}  stages run (s)", flush=True)
     report("full rebuild", "full rebuild", *repro(workdir))
     # Widths not built before: DVC's run cache would restore a value it has seen.
@@ -139,7 +187,7 @@ def main() -> None:
         f"fixed cost of one notebook stage (papermill, kernel, figure imports): {floor:.1f} s; "
         f"x {ran} stages of the smoothing edit = {floor * ran:.0f} s"
     )
-    if len(sys.argv) <= 1:
+    if args.workdir is None:
         shutil.rmtree(workdir, ignore_errors=True)
 
 

@@ -36,7 +36,7 @@ def small_campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     papermill.execute_notebook(
         str(ROOT / "notebooks" / "synthesize.ipynb"),
         str(out),
-        kernel_name="python3",
+        kernel_name="granular-impact",
         cwd=str(ROOT / "notebooks"),
         progress_bar=False,
         parameters={

@@ -169,7 +169,7 @@ def run_stage_refused(
         papermill.execute_notebook(
             str(ROOT / "notebooks" / f"{stage}.ipynb"),
             str(tmp_path / f"{stage}.ipynb"),
-            kernel_name="python3",
+            kernel_name="granular-impact",
             cwd=str(ROOT / "notebooks"),
             progress_bar=False,
             parameters=parameters,

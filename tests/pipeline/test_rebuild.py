@@ -27,7 +27,9 @@ def test_hand_run_notebooks_rebuild_the_same_bytes(built_repo: Path, tmp_path: P
     for name in stages:
         notebook = by_hand / "notebooks" / f"{name}.ipynb"
         nb = nbformat.read(notebook, as_version=4)
-        NotebookClient(nb, kernel_name="python3", timeout=600).execute(cwd=str(notebook.parent))
+        NotebookClient(nb, kernel_name="granular-impact", timeout=600).execute(
+            cwd=str(notebook.parent)
+        )
     built, hand = outputs_digest(built_repo), outputs_digest(by_hand)
     assert built.keys() == hand.keys()
     differing = [path for path in built if built[path] != hand[path]]

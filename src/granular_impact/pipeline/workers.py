@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -12,13 +13,55 @@ from typing import Any
 
 import dask
 from dask.callbacks import Callback
-from tqdm.auto import tqdm
+from tqdm import tqdm
+
+
+def _in_jupyter_kernel() -> bool:
+    """True inside a Jupyter kernel (a reviewer's hand run), where a bar is a widget."""
+    shell = sys.modules.get("IPython") and sys.modules["IPython"].get_ipython()
+    return shell is not None and "IPKernelApp" in shell.config
+
+
+class _FinalLine:
+    """The progress bar of a log: nothing while it runs, its one final line when it closes."""
+
+    def __init__(self, total: int, desc: str, stream: Any) -> None:
+        self.total, self.desc, self.stream, self.n = total, desc, stream, 0
+        self.start = time.monotonic()
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+
+    def __enter__(self) -> _FinalLine:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        elapsed = time.monotonic() - self.start
+        line = tqdm.format_meter(self.n, self.total, elapsed, prefix=self.desc, unit="run")
+        print(line, file=self.stream, flush=True)
+
+
+def progress(total: int, desc: str) -> tqdm | _FinalLine:
+    """A progress bar over ``total`` runs: a widget in Jupyter; else on the process's stderr,
+    redrawn in place on a terminal and one final line in a log (stderr not a terminal).
+
+    Outside Jupyter it writes to the process's own stderr, never to a notebook cell's: the
+    executed notebook must not carry timings.
+    """
+    if _in_jupyter_kernel():
+        from tqdm.notebook import tqdm as widget
+
+        return widget(total=total, desc=desc, unit="run")
+    stream = sys.__stderr__
+    if stream is not None and stream.isatty():
+        return tqdm(total=total, desc=desc, unit="run", file=stream)
+    return _FinalLine(total, desc, stream)
 
 
 class _TqdmCallback(Callback):
     """Advance a progress bar each time one of the mapped tasks finishes."""
 
-    def __init__(self, bar: tqdm, keys: set) -> None:
+    def __init__(self, bar: tqdm | _FinalLine, keys: set) -> None:
         super().__init__()
         self._bar = bar
         self._keys = keys
@@ -45,7 +88,7 @@ def map_runs(
     ``scheduler_address`` the work goes to that running Dask cluster.
     """
     tasks = [dask.delayed(func, pure=False)(item) for item in items]
-    with tqdm(total=len(tasks), desc=desc, unit="run") as bar:
+    with progress(len(tasks), desc) as bar:
         if scheduler_address:
             from distributed import Client, as_completed
 
