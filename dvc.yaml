@@ -127,10 +127,10 @@ stages:
       - reports/notebooks/drag.ipynb
   collapse:
     cmd: >-
-      mkdir -p reports/notebooks metrics &&
+      mkdir -p reports/notebooks &&
       papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
       -k granular-impact notebooks/collapse.ipynb reports/notebooks/collapse.ipynb
-      -p collapse_dir ../data/collapse -p metrics_path ../metrics/collapse.json
+      -p collapse_dir ../data/collapse -p report_path ../reports/stages/collapse.json
     deps:
       - notebooks/collapse.ipynb
       - data/raw/runs.csv
@@ -152,15 +152,14 @@ stages:
     outs:
       - data/collapse
       - reports/notebooks/collapse.ipynb
-    metrics:
-      - metrics/collapse.json:
+      - reports/stages/collapse.json:
           cache: false
   validation:
     cmd: >-
-      mkdir -p reports/notebooks metrics &&
+      mkdir -p reports/notebooks &&
       papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
       -k granular-impact notebooks/validation.ipynb reports/notebooks/validation.ipynb
-      -p metrics_path ../metrics/validation.json
+      -p report_path ../reports/stages/validation.json
     deps:
       - notebooks/validation.ipynb
       - data/raw/runs.csv
@@ -183,15 +182,14 @@ stages:
       - collapse
     outs:
       - reports/notebooks/validation.ipynb
-    metrics:
-      - metrics/validation.json:
+      - reports/stages/validation.json:
           cache: false
   numerics:
     cmd: >-
-      mkdir -p reports/notebooks metrics &&
+      mkdir -p reports/notebooks &&
       papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
       -k granular-impact notebooks/numerics.ipynb reports/notebooks/numerics.ipynb
-      -p out_dir ../paper/figures/numerics -p metrics_path ../metrics/numerics.json
+      -p out_dir ../paper/figures/numerics -p report_path ../reports/stages/numerics.json
     deps:
       - notebooks/numerics.ipynb
       - data/raw/runs.csv
@@ -247,15 +245,14 @@ stages:
     outs:
       - paper/figures/numerics
       - reports/notebooks/numerics.ipynb
-    metrics:
-      - metrics/numerics.json:
+      - reports/stages/numerics.json:
           cache: false
   virtual_settings:
     cmd: >-
-      mkdir -p reports/notebooks metrics &&
+      mkdir -p reports/notebooks &&
       papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
       -k granular-impact notebooks/virtual_settings.ipynb reports/notebooks/virtual_settings.ipynb
-      -p metrics_path ../metrics/virtual_experiment.json
+      -p report_path ../reports/stages/virtual_experiment.json
     deps:
       - notebooks/virtual_settings.ipynb
       - src/granular_impact/analysis/config.py
@@ -294,8 +291,7 @@ stages:
       - collapse.shape_width_cm
     outs:
       - reports/notebooks/virtual_settings.ipynb
-    metrics:
-      - metrics/virtual_experiment.json:
+      - reports/stages/virtual_experiment.json:
           cache: false
   figure_1:
     cmd: >-
@@ -565,7 +561,7 @@ stages:
       mkdir -p reports/notebooks &&
       papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
       -k granular-impact notebooks/manuscript.ipynb reports/notebooks/manuscript.ipynb
-      -p paper_dir ../paper
+      -p paper_dir ../paper -p summary_path ../metrics/summary.json
     deps:
       - notebooks/manuscript.ipynb
       - paper/main.tex
@@ -576,7 +572,7 @@ stages:
       - data/drag/summary.csv
       - data/collapse/fits.csv
       - data/collapse/tip.csv
-      - metrics
+      - reports/stages
       - src/granular_impact/analysis/config.py
       - src/granular_impact/checks/config.py
       - src/granular_impact/experiment/config.py
@@ -602,6 +598,9 @@ stages:
       - paper/provenance.tex
       - paper/main.pdf
       - reports/notebooks/manuscript.ipynb
+    metrics:
+      - metrics/summary.json:
+          cache: false
 
 # Key curves for `dvc plots show` / `dvc plots diff` between experiments.
 plots:

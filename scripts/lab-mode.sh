@@ -10,7 +10,8 @@ cd "$(dirname "$0")/.."
 if [ -x .venv/bin/dvc ]; then PATH="$PWD/.venv/bin:$PATH"; fi
 dvc remove synthesize virtual_settings validation numerics
 rm -rf data/truth paper/figures/numerics
-rm -f metrics/virtual_experiment.json metrics/validation.json metrics/numerics.json
+rm -f reports/stages/virtual_experiment.json reports/stages/validation.json \
+  reports/stages/numerics.json
 # The only key named `validation` at this depth is manuscript.validation.
 sed -i 's/^\(  validation:\) true/\1 false/' params.yaml
 if ! grep -q '^  validation: false' params.yaml; then

@@ -54,7 +54,9 @@ def built_repo(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A copy of the repository on the small campaign, every stage built by ``dvc repro``.
 
     Tests that change it work on a copy (``shutil.copytree(built_repo, ..., symlinks=True)``).
+    What the build printed (stdout, then stderr) is kept beside it, in ``repro.log``.
     """
-    repo = copy_repository(tmp_path_factory.mktemp("built"))
-    dvc(repo, "repro")
+    repo = copy_repository(tmp_path_factory.mktemp("built") / "repo")
+    done = dvc(repo, "repro")
+    (repo.parent / "repro.log").write_text(done.stdout + done.stderr)
     return repo

@@ -1,5 +1,6 @@
 """A build right after a full one does nothing (two clean builds giving the same bytes is
-tests/test_rebuild.py, and CI rebuilds the paper campaign against the committed dvc.lock).
+tests/test_rebuild.py, and CI rebuilds the paper campaign against the committed dvc.lock); the
+build printed a few lines per stage and no warning; its metrics are plain numbers.
 
 On a copy of the repository running the small campaign through every stage of dvc.yaml, so a
 stage added later is covered without editing this test.
@@ -8,7 +9,11 @@ stage added later is covered without editing this test.
 from __future__ import annotations
 
 import json
+import math
+import re
 from pathlib import Path
+
+import yaml
 
 from tests.helpers import dvc
 
@@ -19,3 +24,34 @@ def test_repro_after_a_full_build_does_nothing(built_repo: Path) -> None:
     assert "Running stage" not in done.stdout, done.stdout
     assert json.loads(dvc(built_repo, "status", "--json").stdout) == {}
     assert (built_repo / "dvc.lock").read_bytes() == lock
+
+
+def test_repro_prints_a_few_lines_per_stage_and_no_warning(built_repo: Path) -> None:
+    """Warnings, tables and figures go to the executed notebooks, not the terminal."""
+    log = (built_repo.parent / "repro.log").read_text().splitlines()
+    noisy = [line for line in log if re.search(r"WARNING|Warning|Executing Cell", line)]
+    assert not noisy, noisy
+    stages = yaml.safe_load((built_repo / "dvc.yaml").read_text())["stages"]
+    # DVC's "Running stage", the command, "Updating lock file", a blank line; the stage's time,
+    # a progress bar; and DVC's closing advice.
+    assert len([line for line in log if line.strip()]) <= 6 * len(stages) + 6, "\n".join(log)
+    for name in stages:
+        assert any(re.fullmatch(rf"{name}: \d+ cells in [0-9.]+ s", line) for line in log), name
+
+
+def test_metrics_are_finite_numbers_under_plain_keys(built_repo: Path) -> None:
+    """What `dvc metrics show` and `dvc exp show` read: flat, numbers only, keys without spaces
+    or dots, a handful of them."""
+    stages = yaml.safe_load((built_repo / "dvc.yaml").read_text())["stages"]
+    files = [next(iter(m)) for s in stages.values() for m in s.get("metrics", [])]
+    assert files, "no stage declares a metric"
+    count = 0
+    for name in files:
+        metrics = json.loads((built_repo / name).read_text())
+        for key, value in metrics.items():
+            assert re.fullmatch(r"[A-Za-z0-9_]+", key), f"{name}: key {key!r}"
+            assert type(value) in (int, float) and math.isfinite(value), (
+                f"{name}: {key} = {value!r}"
+            )
+        count += len(metrics)
+    assert 0 < count <= 20

@@ -90,7 +90,8 @@ def test_lab_mode_leaves_out_the_virtual_experiment(lab_repo: dict) -> None:
         assert not any(str(p).split(".")[0] in simulator for p in stage.get("params", [])), name
         assert not any(str(d).startswith("data/truth") for d in stage["deps"]), name
     assert not (repo / "data/truth").exists()
-    assert sorted(p.name for p in (repo / "metrics").iterdir()) == ["collapse.json"]
+    assert sorted(p.name for p in (repo / "reports/stages").iterdir()) == ["collapse.json"]
+    assert sorted(p.name for p in (repo / "metrics").iterdir()) == ["summary.json"]
     assert "Running stage 'track'" in lab_repo["stdout"]
     assert "Running stage 'manuscript'" in lab_repo["stdout"]
 

@@ -1,5 +1,6 @@
 """The manuscript's mode is ``manuscript.validation``, checked against the virtual experiment's
-metrics that ``metrics/`` holds: a missing check, or a stale one in a lab's build, stops it."""
+reports that ``reports/stages/`` holds: a missing check, or a stale one in a lab's build, stops
+it."""
 
 from __future__ import annotations
 

@@ -1,11 +1,12 @@
 """``values.tex``: every number the text quotes, as macros (``\\NRuns`` ...), computed from the
-stage outputs and metrics, so no number is typed by hand.
+stage outputs and the stages' reports, so no number is typed by hand; and
+``metrics/summary.json``, the few headline numbers among them (the DVC metric).
 
-The analysis' numbers come from runs.csv, the stage outputs and ``metrics/collapse.json`` in
-both modes. The virtual experiment's settings and checks (``metrics/virtual_experiment.json``,
-``validation.json``, ``numerics.json``) are added when ``manuscript.validation`` is true, and
-values.tex then sets ``\\virtualtrue``, which puts in the text the sentences that quote them and
-the validation appendix.
+The analysis' numbers come from runs.csv, the stage outputs and ``reports/stages/collapse.json``
+in both modes. The virtual experiment's settings and checks (``reports/stages/``
+``virtual_experiment.json``, ``validation.json``, ``numerics.json``) are added when
+``manuscript.validation`` is true, and values.tex then sets ``\\virtualtrue``, which puts in
+the text the sentences that quote them and the validation appendix.
 """
 
 from __future__ import annotations
@@ -21,8 +22,36 @@ from granular_impact import params
 from granular_impact.io.outputs import atomic_path
 from granular_impact.manuscript.build import ManuscriptError
 
-#: The virtual experiment's metrics: all present in virtual mode, none in lab mode.
+#: The virtual experiment's reports (reports/stages/<name>.json): all present in virtual mode,
+#: none in lab mode.
 VIRTUAL_METRICS = ("virtual_experiment", "validation", "numerics")
+
+#: metrics/summary.json, the headline numbers the conclusions quote (unit in the key): report,
+#: dotted path in it, factor to the key's unit. The virtual experiment's are left out in lab mode.
+HEADLINES: dict[str, tuple[str, str, float]] = {
+    "shape_h_spread_unscaled_pct": ("collapse", "shape_1_plus_s2.h_spread_unscaled", 100.0),
+    "shape_h_spread_1_plus_s2_pct": ("collapse", "shape_1_plus_s2.h_spread_1_plus_s2", 100.0),
+    "shape_h_spread_with_tip_pct": ("collapse", "shape_1_plus_s2.h_spread_with_tip", 100.0),
+    "width_spread_unscaled_pct": ("collapse", "width_w2.spread_unscaled", 100.0),
+    "width_spread_w2_pct": ("collapse", "width_w2.spread_scaled", 100.0),
+    "density_spread_unscaled_pct": ("collapse", "density_rho.spread_unscaled", 100.0),
+    "density_spread_rho_pct": ("collapse", "density_rho.spread_scaled", 100.0),
+    "z_stop_spread_rho_pct": ("collapse", "density_stops.z_stop.spread_rho", 100.0),
+    "t_stop_spread_rho_half_pct": (
+        "collapse",
+        "density_stops.t_stop_plateau.spread_rho_half",
+        100.0,
+    ),
+    "track_rms_median_px": ("validation", "tracking.rms_px_median", 1.0),
+    "track_frames_kept_pct": ("validation", "tracking.frames_kept_fraction", 100.0),
+    "contact_error_rms_px": ("validation", "contact.error_px_rms", 1.0),
+    "t_stop_within_1_frame_pct": ("validation", "stops.t_stop_within_1_frame", 100.0),
+    "z_stop_max_error_mm": ("validation", "stops.z_stop_max_abs_error_cm", 10.0),
+    "v_i_max_error_pct": ("validation", "stops.v_i_max_abs_error_rel", 100.0),
+    "drag_coverage_2_sigma_pct": ("validation", "drag_coverage_2_sigma_all_groups", 100.0),
+    "integrator_error_nm": ("numerics", "work_precision.full_model.default.error", 1e9),
+    "integrator_evaluations": ("numerics", "work_precision.full_model.default.evaluations", 1.0),
+}
 
 
 def _number(value: float | None, digits: int) -> str:
@@ -308,10 +337,10 @@ def write_values(values: dict[str, str], path: str | Path, virtual: bool) -> Non
         tmp.write_text("\n".join(lines) + "\n")
 
 
-def virtual_metrics(metrics_dir: str | Path, validation: bool) -> dict[str, dict]:
-    """The virtual experiment's metrics by name if ``validation``, else none; either way checked
-    against what ``metrics_dir`` holds, so that a missing check or a stale one stops the build."""
-    paths = {name: Path(metrics_dir) / f"{name}.json" for name in VIRTUAL_METRICS}
+def virtual_metrics(reports_dir: str | Path, validation: bool) -> dict[str, dict]:
+    """The virtual experiment's reports by name if ``validation``, else none; either way checked
+    against what ``reports_dir`` holds, so that a missing check or a stale one stops the build."""
+    paths = {name: Path(reports_dir) / f"{name}.json" for name in VIRTUAL_METRICS}
     present = [str(path) for path in paths.values() if path.exists()]
     missing = [str(path) for path in paths.values() if not path.exists()]
     if validation and missing:
@@ -334,13 +363,13 @@ def collect_values(
     kin_dir: str | Path,
     drag_dir: str | Path,
     collapse_dir: str | Path,
-    metrics_dir: str | Path,
+    reports_dir: str | Path,
 ) -> dict[str, str]:
     """Every macro of values.tex from the stage outputs; the virtual experiment's settings and
     checks only when ``manuscript.validation`` is true."""
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     summary = pd.read_csv(Path(kin_dir) / "summary.csv")
-    collapse = json.loads((Path(metrics_dir) / "collapse.json").read_text())
+    collapse = json.loads((Path(reports_dir) / "collapse.json").read_text())
     out = (
         campaign_values(runs, summary, config)
         | target_values(runs)
@@ -349,7 +378,7 @@ def collect_values(
         | plateau_values(runs, summary, config)
         | flat_drag_values(pd.read_csv(Path(collapse_dir) / "tip.csv"), config)
     )
-    virtual = virtual_metrics(metrics_dir, config.manuscript.validation)
+    virtual = virtual_metrics(reports_dir, config.manuscript.validation)
     if virtual:
         out |= (
             settings_values(virtual["virtual_experiment"])
@@ -359,3 +388,20 @@ def collect_values(
             | numerics_values(virtual["numerics"])
         )
     return out
+
+
+def summary_metrics(reports_dir: str | Path, validation: bool) -> dict[str, float]:
+    """The headline numbers (``HEADLINES``) from the stages' reports, flat and finite only: a
+    number that could not be measured (null in its report) is left out, not written as null."""
+    reports = {"collapse": json.loads((Path(reports_dir) / "collapse.json").read_text())}
+    reports |= virtual_metrics(reports_dir, validation)
+    summary = {}
+    for key, (report, path, factor) in HEADLINES.items():
+        if report not in reports:
+            continue
+        value = reports[report]
+        for name in path.split("."):
+            value = value[name]
+        if value is not None and np.isfinite(value):
+            summary[key] = float(f"{value * factor:.4g}")
+    return summary
