@@ -8,6 +8,7 @@ failure (a bug) ends in one line naming a log file that holds the traceback, and
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import sys
 import tempfile
 import traceback
@@ -78,8 +79,13 @@ def _track(args: argparse.Namespace) -> None:
         from granular_impact.analysis.preview import save_preview
 
         save_preview(args.preview, args.video, track, tracked.window, tracked.columns)
-    counts = track["quality"].value_counts().to_dict()
-    print(f"{args.video}: {len(track)} frames -> {args.output} ({counts})")
+    counts = track["quality"].value_counts()
+    frames = ", ".join(f"{counts.get(q, 0)} {q}" for q in ("ok", "lost", "edge"))
+    z = track["z_cm"]
+    print(
+        f"{args.video}: {len(track)} frames ({frames}), z {z.min():.3f} to {z.max():.3f} cm "
+        f"-> {args.output}"
+    )
 
 
 def _kinematics(args: argparse.Namespace) -> None:
@@ -124,17 +130,47 @@ class _Parser(argparse.ArgumentParser):
         self.exit(REFUSED, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+class _Help(argparse.HelpFormatter):
+    """Help wrapped to the terminal, except the examples, which keep their lines."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        if text.startswith("examples:"):
+            return text
+        return super()._fill_text(text, width, indent)
+
+
+def _examples(*lines: str) -> dict[str, typing.Any]:
+    """The keywords that end a command's --help with examples."""
+    text = "\n".join(f"  granular-impact {line}" for line in lines)
+    return {"epilog": f"examples:\n{text}", "formatter_class": _Help}
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="granular-impact", description=__doc__)
+    parser = _Parser(
+        prog="granular-impact",
+        description=__doc__,
+        **_examples("check-params", "track run07.cihx --cm-per-px 0.04 -o run07_track.csv"),
+    )
+    version = importlib.metadata.version("granular-impact")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version}")
     commands = parser.add_subparsers(dest="command", required=True)
 
-    check = commands.add_parser("check-params", help="validate a params file and exit")
-    check.add_argument("params", nargs="?", default="params.yaml")
+    check = commands.add_parser(
+        "check-params",
+        help="validate a params file and exit",
+        description="Validate a params file: every key, bound and cross-reference (the chosen "
+        "campaign has the runs and groups numerics.*, figures.* and collapse.* name).",
+        **_examples("check-params", "check-params my-params.yaml"),
+    )
+    check.add_argument("params", nargs="?", default="params.yaml", help="(default: %(default)s)")
     check.set_defaults(func=_check_params)
 
     synth = commands.add_parser(
         "synthesize",
         help="perform the virtual experiment: raw videos, accelerometer records and the truth",
+        **_examples(
+            "synthesize", "synthesize --params params.yaml --raw /tmp/raw --truth /tmp/truth"
+        ),
     )
     synth.add_argument("--params", default="params.yaml", help="params file (default: %(default)s)")
     synth.add_argument(
@@ -154,7 +190,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="sub-pixel vertical position of a marker in every frame of a Photron video",
         description="Track a rigid marker (rod band, ball, intruder edge) moving mostly "
         "vertically. Writes frame, t_s (from the trigger frame), z_px, z_cm (down) and quality "
-        "(ok | lost | edge); positions of flagged frames are left empty.",
+        "(ok | lost | edge), match (normalised correlation) and residual (fit residual) per "
+        "frame; positions of flagged frames are left empty. Prints one line: frames ok, lost "
+        "and edge, and the z range.",
+        **_examples(
+            "track run07.cihx --cm-per-px 0.04 -o run07_track.csv",
+            "track run07.cih --cm-per-px 0.04 --roi 0:400,300:340 -o run07_track.csv",
+            "track run07.cihx --cm-per-px 0.04 -o run07_track.csv --preview run07.png",
+        ),
     )
     track.add_argument("video", help="the .cih or .cihx header (the .mraw sits beside it)")
     track.add_argument("--cm-per-px", type=float, required=True, help="image scale")
@@ -183,9 +226,14 @@ def build_parser() -> argparse.ArgumentParser:
         description="Smooth z(t) of a track CSV (frame, t_s, z_cm, quality) into v(t), a(t); "
         "locate impact and stop. Writes t_s, z_cm (both from impact), v_m_s, a_m_s2, quality and "
         "prints t_impact_s, v_i_m_s, K_i_J, t_stop_s, z_stop_cm.",
+        **_examples(
+            "kinematics run07_track.csv --mass-kg 0.101 -o run07_kin.csv",
+            "kinematics run07_track.csv --mass-kg 0.101 --slope 2.1 --contact-cm 1.25 "
+            "-o run07_kin.csv --events run07_events.csv",
+        ),
     )
     kin.add_argument("track", help="track CSV from 'granular-impact track'")
-    kin.add_argument("--mass-kg", type=float, required=True)
+    kin.add_argument("--mass-kg", type=float, required=True, help="intruder mass, kg")
     kin.add_argument("--slope", type=float, default=0.0, help="cone slope s (0: flat)")
     kin.add_argument(
         "--contact-cm",
@@ -206,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=params.ConstantsConfig.g_m_s2,
         help="gravity, m/s^2 (default: %(default)s)",
     )
-    kin.add_argument("-o", "--output", required=True)
+    kin.add_argument("-o", "--output", required=True, help="output kinematics CSV")
     kin.add_argument("--events", help="also write the events as a one-row CSV (run = output stem)")
     kin.set_defaults(func=_kinematics)
 
@@ -217,6 +265,10 @@ def build_parser() -> argparse.ArgumentParser:
         "run id in the summary CSV with K_i_J, t_stop_s, z_stop_cm) into int h dz = "
         "-(m/2) ln K_p. Writes z_cm, int_h_kg, int_h_std_kg, n_runs, h_kg_m, kp, the pairs' "
         "kp_pairs_mean, kp_pairs_std and n_pairs.",
+        **_examples(
+            "drag run07_kin.csv run08_kin.csv --events run07_events.csv run08_events.csv "
+            "--mass-kg 0.101 -o drag.csv",
+        ),
     )
     drag.add_argument("kinematics", nargs="+", help="kinematics CSVs, at least two")
     drag.add_argument(
@@ -225,14 +277,14 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         help="events CSVs of those runs ('kinematics --events', or the stage's summary.csv)",
     )
-    drag.add_argument("--mass-kg", type=float, required=True)
+    drag.add_argument("--mass-kg", type=float, required=True, help="intruder mass, kg")
     drag.add_argument(
         "--kp-cutoff",
         type=float,
         default=DragConfig.kp_cutoff,
         help="K_p below this is not used (default: %(default)s)",
     )
-    drag.add_argument("-o", "--output", required=True)
+    drag.add_argument("-o", "--output", required=True, help="output CSV of int h dz against z")
     drag.set_defaults(func=_drag)
     return parser
 
