@@ -605,29 +605,44 @@ stages:
 # Key curves for `dvc plots show` / `dvc plots diff` between experiments.
 plots:
   - trajectory:
+      title: "Depth of the flat intruder in sand (90 cm drop)"
       template: linear
       x: t_s
+      x_label: "t after impact (s)"
+      y_label: "z, downward (cm)"
       y:
         data/kinematics/sand_s0_w3.8_h90_1.csv: z_cm
   - velocity:
+      title: "Velocity of the flat intruder in sand (90 cm drop)"
       template: linear
       x: t_s
+      x_label: "t after impact (s)"
+      y_label: "v, downward (m/s)"
       y:
         data/kinematics/sand_s0_w3.8_h90_1.csv: v_m_s
   - integral_of_drag:
+      title: "Integral of h dz per intruder and target"
       template: linear
       x: z_cm
+      x_label: "z (cm)"
+      y_label: "int h dz (kg)"
       y:
         data/drag/sand_s0_w3.8.csv: int_h_kg
         data/drag/sand_s2.1_w3.8.csv: int_h_kg
         data/drag/couscous_s0_w3.8.csv: int_h_kg
   - stopping_depth:
+      title: "Stopping depth against impact energy (all runs)"
       template: scatter
       x: K_i_J
+      x_label: "K_i (J)"
+      y_label: "z_stop (cm)"
       y:
         data/kinematics/summary.csv: z_stop_cm
   - shape_collapse:
+      title: "Plateau drag against cone slope: raw, / (1 + s^2), with the tip term"
       template: linear
       x: slope
+      x_label: "cone slope s"
+      y_label: "h (kg/m)"
       y:
         data/collapse/tip.csv: [h_plateau_kg_m, h_scaled_1_plus_s2_kg_m, h_scaled_with_tip_kg_m]
