@@ -29,7 +29,8 @@ def test_repro_after_a_full_build_does_nothing(built_repo: Path) -> None:
 def test_repro_prints_a_few_lines_per_stage_and_no_warning(built_repo: Path) -> None:
     """Warnings, tables and figures go to the executed notebooks, not the terminal."""
     log = (built_repo.parent / "repro.log").read_text().splitlines()
-    noisy = [line for line in log if re.search(r"WARNING|Warning|Executing Cell", line)]
+    output = [line for line in log if not line.startswith("> ")]  # not DVC's echo of a command
+    noisy = [line for line in output if re.search(r"WARNING|Warning|Executing Cell", line)]
     assert not noisy, noisy
     stages = yaml.safe_load((built_repo / "dvc.yaml").read_text())["stages"]
     # DVC's "Running stage", the command, "Updating lock file", a blank line; the stage's time,

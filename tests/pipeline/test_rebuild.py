@@ -31,7 +31,7 @@ def test_hand_run_notebooks_rebuild_the_same_bytes(built_repo: Path, tmp_path: P
         notebook = by_hand / "notebooks" / f"{name}.ipynb"
         nb = nbformat.read(notebook, as_version=4)
         # The output paths dvc.yaml passes, in a cell after the parameters cell (papermill's way).
-        passed = re.findall(r"-p (\S+) (\S+)", stage["cmd"])
+        passed = re.findall(r"-p (\w+) (\S+)", stage["cmd"])
         cell = nbformat.v4.new_code_cell("\n".join(f"{k} = {v!r}" for k, v in passed))
         at = next(i for i, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", []))
         nb.cells.insert(at + 1, cell)

@@ -143,6 +143,9 @@ class InProcessEngine(Engine):
         for node in (nb, *nb.cells):
             for key in _TIMING_KEYS:
                 node.metadata.get("papermill", {}).pop(key, None)
+        for cell in nb.cells:
+            if "injected-parameters" in cell.metadata.get("tags", []):
+                cell.id = "injected-parameters"  # papermill gives it a random one
         return nb
 
     @classmethod
