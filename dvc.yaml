@@ -1,13 +1,16 @@
 # Each stage is a papermill-run notebook over library code in src/granular_impact.
-# Executed notebooks go to reports/notebooks/ (not outputs: papermill stamps them with times).
-# `--engine stage` (granular_impact.pipeline.notebook_engine) is papermill's nbclient engine with
-# an immediate kernel stop at the end; it changes no output, so no stage lists it as a dependency.
+# `--engine inprocess` (granular_impact.pipeline.notebook_engine) runs the cells in papermill's
+# own process, with no kernel to start; it changes no output, so no stage lists it as a
+# dependency. The stage's output paths are passed with -p: a notebook run by hand writes into
+# the git-ignored scratch/ instead. The executed copy (reports/notebooks/, no timings in it) is
+# an output of its stage, so that `dvc checkout` restores the one that goes with the data.
 stages:
   synthesize:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/synthesize.ipynb reports/notebooks/synthesize.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/synthesize.ipynb reports/notebooks/synthesize.ipynb
+      -p raw_dir ../data/raw -p truth_dir ../data/truth
     deps:
       - notebooks/synthesize.ipynb
       - src/granular_impact/analysis/config.py
@@ -41,11 +44,13 @@ stages:
     outs:
       - data/raw
       - data/truth
+      - reports/notebooks/synthesize.ipynb
   track:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/track.ipynb reports/notebooks/track.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/track.ipynb reports/notebooks/track.ipynb
+      -p tracks_dir ../data/tracks
     deps:
       - notebooks/track.ipynb
       - data/raw
@@ -67,11 +72,13 @@ stages:
       - tracking
     outs:
       - data/tracks
+      - reports/notebooks/track.ipynb
   kinematics:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/kinematics.ipynb reports/notebooks/kinematics.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/kinematics.ipynb reports/notebooks/kinematics.ipynb
+      -p kinematics_dir ../data/kinematics
     deps:
       - notebooks/kinematics.ipynb
       - data/raw/runs.csv
@@ -92,11 +99,13 @@ stages:
       - constants.g_m_s2
     outs:
       - data/kinematics
+      - reports/notebooks/kinematics.ipynb
   drag:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/drag.ipynb reports/notebooks/drag.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/drag.ipynb reports/notebooks/drag.ipynb
+      -p drag_dir ../data/drag
     deps:
       - notebooks/drag.ipynb
       - data/raw/runs.csv
@@ -115,11 +124,13 @@ stages:
       - drag
     outs:
       - data/drag
+      - reports/notebooks/drag.ipynb
   collapse:
     cmd: >-
-      mkdir -p reports/notebooks metrics &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/collapse.ipynb reports/notebooks/collapse.ipynb
+      mkdir -p reports/notebooks &&
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/collapse.ipynb reports/notebooks/collapse.ipynb
+      -p collapse_dir ../data/collapse -p report_path ../reports/stages/collapse.json
     deps:
       - notebooks/collapse.ipynb
       - data/raw/runs.csv
@@ -140,14 +151,15 @@ stages:
       - constants.g_m_s2
     outs:
       - data/collapse
-    metrics:
-      - metrics/collapse.json:
+      - reports/notebooks/collapse.ipynb
+      - reports/stages/collapse.json:
           cache: false
   validation:
     cmd: >-
-      mkdir -p reports/notebooks metrics &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/validation.ipynb reports/notebooks/validation.ipynb
+      mkdir -p reports/notebooks &&
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/validation.ipynb reports/notebooks/validation.ipynb
+      -p report_path ../reports/stages/validation.json -p validation_dir ../data/validation
     deps:
       - notebooks/validation.ipynb
       - data/raw/runs.csv
@@ -168,14 +180,16 @@ stages:
       - src/granular_impact/schema.py
     params:
       - collapse
-    metrics:
-      - metrics/validation.json:
+    outs:
+      - reports/notebooks/validation.ipynb
+      - reports/stages/validation.json:
           cache: false
   numerics:
     cmd: >-
-      mkdir -p reports/notebooks metrics &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/numerics.ipynb reports/notebooks/numerics.ipynb
+      mkdir -p reports/notebooks &&
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/numerics.ipynb reports/notebooks/numerics.ipynb
+      -p out_dir ../paper/figures/numerics -p report_path ../reports/stages/numerics.json
     deps:
       - notebooks/numerics.ipynb
       - data/raw/runs.csv
@@ -230,14 +244,15 @@ stages:
       - tracking.method
     outs:
       - paper/figures/numerics
-    metrics:
-      - metrics/numerics.json:
+      - reports/notebooks/numerics.ipynb
+      - reports/stages/numerics.json:
           cache: false
   virtual_settings:
     cmd: >-
-      mkdir -p reports/notebooks metrics &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/virtual_settings.ipynb reports/notebooks/virtual_settings.ipynb
+      mkdir -p reports/notebooks &&
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/virtual_settings.ipynb reports/notebooks/virtual_settings.ipynb
+      -p report_path ../reports/stages/virtual_experiment.json
     deps:
       - notebooks/virtual_settings.ipynb
       - src/granular_impact/analysis/config.py
@@ -277,14 +292,16 @@ stages:
       - accelerometer.sample_rate_hz
       - collapse.shape_target
       - collapse.shape_width_cm
-    metrics:
-      - metrics/virtual_experiment.json:
+    outs:
+      - reports/notebooks/virtual_settings.ipynb
+      - reports/stages/virtual_experiment.json:
           cache: false
   figure_1:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_1.ipynb reports/notebooks/figure_1.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_1.ipynb reports/notebooks/figure_1.ipynb
+      -p output ../paper/figures/fig1.pdf
     deps:
       - notebooks/figure_1.ipynb
       - data/raw/runs.csv
@@ -307,11 +324,13 @@ stages:
       - collapse.shape_width_cm
     outs:
       - paper/figures/fig1.pdf
+      - reports/notebooks/figure_1.ipynb
   figure_2:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_2.ipynb reports/notebooks/figure_2.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_2.ipynb reports/notebooks/figure_2.ipynb
+      -p output ../paper/figures/fig2.pdf
     deps:
       - notebooks/figure_2.ipynb
       - data/raw/runs.csv
@@ -326,11 +345,13 @@ stages:
       - src/granular_impact/schema.py
     outs:
       - paper/figures/fig2.pdf
+      - reports/notebooks/figure_2.ipynb
   figure_3:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_3.ipynb reports/notebooks/figure_3.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_3.ipynb reports/notebooks/figure_3.ipynb
+      -p output ../paper/figures/fig3.pdf
     deps:
       - notebooks/figure_3.ipynb
       - data/raw/runs.csv
@@ -353,11 +374,13 @@ stages:
       - constants.g_m_s2
     outs:
       - paper/figures/fig3.pdf
+      - reports/notebooks/figure_3.ipynb
   figure_4:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_4.ipynb reports/notebooks/figure_4.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_4.ipynb reports/notebooks/figure_4.ipynb
+      -p output ../paper/figures/fig4.pdf
     deps:
       - notebooks/figure_4.ipynb
       - data/raw/runs.csv
@@ -384,11 +407,13 @@ stages:
       - constants.g_m_s2
     outs:
       - paper/figures/fig4.pdf
+      - reports/notebooks/figure_4.ipynb
   figure_5:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_5.ipynb reports/notebooks/figure_5.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_5.ipynb reports/notebooks/figure_5.ipynb
+      -p output ../paper/figures/fig5.pdf
     deps:
       - notebooks/figure_5.ipynb
       - data/raw/runs.csv
@@ -414,11 +439,13 @@ stages:
       - figures.pairs_width_cm
     outs:
       - paper/figures/fig5.pdf
+      - reports/notebooks/figure_5.ipynb
   figure_6:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_6.ipynb reports/notebooks/figure_6.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_6.ipynb reports/notebooks/figure_6.ipynb
+      -p output ../paper/figures/fig6.pdf
     deps:
       - notebooks/figure_6.ipynb
       - data/raw/runs.csv
@@ -445,11 +472,13 @@ stages:
       - collapse.shape_width_cm
     outs:
       - paper/figures/fig6.pdf
+      - reports/notebooks/figure_6.ipynb
   figure_7:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_7.ipynb reports/notebooks/figure_7.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_7.ipynb reports/notebooks/figure_7.ipynb
+      -p output ../paper/figures/fig7.pdf
     deps:
       - notebooks/figure_7.ipynb
       - data/raw/runs.csv
@@ -472,11 +501,13 @@ stages:
       - collapse.width_slope
     outs:
       - paper/figures/fig7.pdf
+      - reports/notebooks/figure_7.ipynb
   figure_8:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_8.ipynb reports/notebooks/figure_8.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_8.ipynb reports/notebooks/figure_8.ipynb
+      -p output ../paper/figures/fig8.pdf
     deps:
       - notebooks/figure_8.ipynb
       - data/raw/runs.csv
@@ -500,11 +531,13 @@ stages:
       - collapse.plateau_energy_j
     outs:
       - paper/figures/fig8.pdf
+      - reports/notebooks/figure_8.ipynb
   figure_9:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/figure_9.ipynb reports/notebooks/figure_9.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/figure_9.ipynb reports/notebooks/figure_9.ipynb
+      -p output ../paper/figures/fig9.pdf
     deps:
       - notebooks/figure_9.ipynb
       - data/raw/runs.csv
@@ -527,11 +560,13 @@ stages:
       - collapse.density_width_cm
     outs:
       - paper/figures/fig9.pdf
+      - reports/notebooks/figure_9.ipynb
   manuscript:
     cmd: >-
       mkdir -p reports/notebooks &&
-      papermill --engine stage --cwd notebooks --log-output --no-progress-bar -k python3
-      notebooks/manuscript.ipynb reports/notebooks/manuscript.ipynb
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/manuscript.ipynb reports/notebooks/manuscript.ipynb
+      -p paper_dir ../paper -p summary_path ../metrics/summary.json
     deps:
       - notebooks/manuscript.ipynb
       - paper/main.tex
@@ -542,7 +577,7 @@ stages:
       - data/drag/summary.csv
       - data/collapse/fits.csv
       - data/collapse/tip.csv
-      - metrics
+      - reports/stages
       - src/granular_impact/analysis/config.py
       - src/granular_impact/checks/config.py
       - src/granular_impact/experiment/config.py
@@ -569,33 +604,52 @@ stages:
       - paper/values.tex
       - paper/provenance.tex
       - paper/main.pdf
+      - reports/notebooks/manuscript.ipynb
+    metrics:
+      - metrics/summary.json:
+          cache: false
 
 # Key curves for `dvc plots show` / `dvc plots diff` between experiments.
 plots:
   - trajectory:
+      title: "Depth of the flat intruder in sand (90 cm drop)"
       template: linear
       x: t_s
+      x_label: "t after impact (s)"
+      y_label: "z, downward (cm)"
       y:
         data/kinematics/sand_s0_w3.8_h90_1.csv: z_cm
   - velocity:
+      title: "Velocity of the flat intruder in sand (90 cm drop)"
       template: linear
       x: t_s
+      x_label: "t after impact (s)"
+      y_label: "v, downward (m/s)"
       y:
         data/kinematics/sand_s0_w3.8_h90_1.csv: v_m_s
   - integral_of_drag:
+      title: "Integral of h dz per intruder and target"
       template: linear
       x: z_cm
+      x_label: "z (cm)"
+      y_label: "int h dz (kg)"
       y:
         data/drag/sand_s0_w3.8.csv: int_h_kg
         data/drag/sand_s2.1_w3.8.csv: int_h_kg
         data/drag/couscous_s0_w3.8.csv: int_h_kg
   - stopping_depth:
+      title: "Stopping depth against impact energy (all runs)"
       template: scatter
       x: K_i_J
+      x_label: "K_i (J)"
+      y_label: "z_stop (cm)"
       y:
         data/kinematics/summary.csv: z_stop_cm
   - shape_collapse:
+      title: "Plateau drag against cone slope: raw, / (1 + s^2), with the tip term"
       template: linear
       x: slope
+      x_label: "cone slope s"
+      y_label: "h (kg/m)"
       y:
         data/collapse/tip.csv: [h_plateau_kg_m, h_scaled_1_plus_s2_kg_m, h_scaled_with_tip_kg_m]

@@ -12,7 +12,8 @@ dvc remove synthesize virtual_settings validation numerics
 rm -rf data/truth data/validation paper/figures/numerics
 # Figure 6 draws the true tip terms beside the recovered ones only in the virtual build.
 sed -i '/^      - data\/validation\/tip.csv$/d' dvc.yaml
-rm -f metrics/virtual_experiment.json metrics/validation.json metrics/numerics.json
+rm -f reports/stages/virtual_experiment.json reports/stages/validation.json \
+  reports/stages/numerics.json
 # The only key named `validation` at this depth is manuscript.validation.
 sed -i 's/^\(  validation:\) true/\1 false/' params.yaml
 if ! grep -q '^  validation: false' params.yaml; then
