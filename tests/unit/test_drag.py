@@ -11,11 +11,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
+from scipy.ndimage import gaussian_filter1d
 
 from granular_impact.analysis.config import DragConfig, SmoothingConfig
 from granular_impact.analysis.drag import (
     energies_on_grid,
     energy_regression,
+    fade_out,
     group_drag,
     integral_of_drag,
     pair_ratio,
@@ -260,3 +262,95 @@ def test_pair_table_holds_every_run_and_every_usable_pair(tmp_path: Path) -> Non
         worst = max(worst, float(np.max(np.abs(pairs[column][deep] / exact - 1))))
     print(f"largest relative error of K_p against exp(-2 b z / m), same depths: {worst:.2e}")
     assert worst_k < 5e-3 and worst < 3e-3
+
+
+#: Nine impact energies of the paper campaign's drops (6 cm to 2 m) and a cone of slope 1 and
+#: width 3.8 cm in sand: h = C rho w_eff^2 / (1 + s^2) with w_eff = min(2 z / s, w), a static
+#: force saturating over 2.5 cm; the tip ends at 1.9 cm.
+_TIP_K_I = MASS * G * np.array([6, 10, 16, 25, 40, 60, 90, 140, 200]) / 100.0
+_TIP_DZ = 1e-4
+_TIP_Z = np.arange(701) * _TIP_DZ
+_TIP_W = np.minimum(2.0 * _TIP_Z, 0.038)
+_TIP_H = 2100.0 * 0.8 / 2.0 * _TIP_W**2
+_TIP_F = 8.8 * 2100.0 * G * 0.025 * 1.6 * _TIP_W**2 * -np.expm1(-_TIP_Z / 0.025)
+
+
+def _cumulative(y: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * _TIP_DZ)])
+
+
+def _tip_group(
+    rng: np.random.Generator, fluctuation: float, packing: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exact K(z) of nine runs on the 0.02 cm grid (NaN past each stop) and the factor
+    exp(-(2/m) int h_run dz) of the drag each run met. Each run has its own packing (scaling h
+    and f) and its own log-normal drag field of relative std ``fluctuation`` with a 3 mm
+    (ten grains) correlation, the virtual bed's sporadic collisions."""
+    energies, decays = [], []
+    sigma = np.sqrt(np.log1p(fluctuation**2))
+    for k_i in _TIP_K_I:
+        density = 1.0 + packing * rng.standard_normal()
+        # A unit-variance Gaussian field correlated as exp(-dz^2 / (2 (3 mm)^2)), made log-normal.
+        cells = 3e-3 / _TIP_DZ / 2**0.5
+        gauss = gaussian_filter1d(rng.standard_normal(_TIP_Z.size), cells, mode="wrap")
+        gauss *= np.sqrt(2.0 * np.sqrt(np.pi) * cells)
+        drag = density * _TIP_H * np.exp(sigma * gauss - 0.5 * sigma**2)
+        decay = np.exp(-2.0 / MASS * _cumulative(drag))
+        energy = decay * (k_i - _cumulative((density * _TIP_F - MASS * G) / decay))
+        if (energy <= 0).any():
+            energy[np.argmax(energy <= 0) :] = np.nan
+        energies.append(energy[::2])
+        decays.append(decay[::2])
+    return np.array(energies), np.array(decays)
+
+
+def test_a_cone_tip_group_recovers_the_drag_its_runs_met_without_bias() -> None:
+    """The paper campaign's tip misses in sand, s = 1, w = 3.8 cm (int h dz 12-22 % low at 1-2 cm,
+    from the truth's exact trajectories as from the tracks) are the drag fields of its nine
+    runs, not a bias of the pair method.
+
+    Without fluctuations the method is exact in the tip, and the packing scatter alone (f no
+    longer cancels exactly in a pair) moves int h dz by under 3 %. With each run's drag field,
+    int h dz is, within 3 % of itself, the regression's own weighted mean of the drag the nine
+    runs met (the intercept weights favour the fast runs: about 4.7 effective runs of nine), so
+    a group can sit 15-25 % off the mean law; over a hundred groups the error has no mean
+    beyond its standard error (no Jensen bias from ln), the band holds the truth at a depth as
+    often as +-2 sigma would, and yet some groups keep it on fewer than 90 % of their depths:
+    one group's errors are correlated over the length of its drag fields' accumulated deficit,
+    so its depths are not independent trials.
+    """
+    rng = np.random.default_rng(3)
+    truth = _cumulative(_TIP_H)[::2]
+    tip = slice(50, 101)  # 1-2 cm
+    config = DragConfig()
+    exact = integral_of_drag(_tip_group(rng, 0.0, 0.0)[0], _TIP_K_I, MASS, config)[0]
+    assert np.abs(exact["int_h_kg"][tip] / truth[tip] - 1.0).max() < 1e-3
+    packed = integral_of_drag(_tip_group(rng, 0.0, 0.01)[0], _TIP_K_I, MASS, config)[0]
+    assert np.abs(packed["int_h_kg"][tip] / truth[tip] - 1.0).max() < 0.03
+
+    errors, inside, coverage, worst = [], [], [], 0.0
+    for _ in range(100):
+        energies, decays = _tip_group(rng, 0.25, 0.01)
+        table, _ = integral_of_drag(energies, _TIP_K_I, MASS, config)
+        n = len(table)
+        if n <= tip.stop:  # a band too wide near the surface ends the curve there (1 in 100)
+            continue
+        recovered, band = table["int_h_kg"].to_numpy(), table["int_h_band_kg"].to_numpy()
+        weights = fade_out(energies[:, :n], config.taper_cm / config.dz_cm)
+        met = (
+            -0.5
+            * MASS
+            * np.log(energy_regression(_TIP_K_I[:, None] * decays[:, :n], _TIP_K_I, weights)[0])
+        )
+        assert np.abs(recovered[tip] / met[tip] - 1.0).max() < 0.03
+        error = recovered - truth[:n]
+        errors.append(error[tip] / truth[tip])
+        inside.append(np.abs(error[tip]) <= band[tip])
+        deep = table["z_cm"].to_numpy() >= 1.0  # as validation.drag_errors scores it
+        coverage.append(np.mean(np.abs(error[deep]) <= band[deep]))
+        worst = min(worst, float(np.min(errors[-1])))
+    errors, coverage = np.array(errors), np.array(coverage)
+    standard_error = errors.std(axis=0) / np.sqrt(len(errors))
+    assert np.all(np.abs(errors.mean(axis=0)) < 3.0 * standard_error + 0.005)
+    assert np.mean(inside) >= 0.94
+    assert worst < -0.15 and 0.0 < np.mean(coverage < 0.9) < 0.25

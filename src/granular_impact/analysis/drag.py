@@ -242,6 +242,16 @@ def integral_of_drag(
     degrees of freedom, which nine runs need (t = 2.55 at 5.7). int h dz's band does not
     narrow with depth: its error accumulates what the shallower depths left. The curve ends as
     :func:`curve_end` says.
+
+    What the band is: a pointwise interval for the mean law. Each run meets its own drag (the
+    bed's collisions), and K_p is the regression's weighted mean of exp(-(2/m) int h_run dz)
+    over the group's runs, the fast runs weighted most (nine runs from 6 cm to 2 m count as
+    about 4.7). A group therefore recovers the drag its own runs met, which near a cone's tip
+    (few correlation lengths integrated) can lie 15-25 % off the mean law over a centimetre.
+    That is not a bias (exact trajectories of a cone, 200 groups of nine: mean error below 1 %
+    at 0.5-4 cm, the band holding the truth at 95-98 % of the groups at each depth), but one
+    group's errors are correlated in depth, so about 8 % of such groups keep the truth in
+    the band on fewer than 90 % of their depths.
     """
     _, pairs, dropped = pair_curves(energies, k_i, config)
     if not pairs.size:
