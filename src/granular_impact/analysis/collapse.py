@@ -202,8 +202,8 @@ def shape_collapse(
     Returns
     -------
     metrics : dict
-        Spreads of int h dz over the depths all curves reach (``range_cm``) and of h beyond each
-        cone's tip, unscaled, scaled by (1 + s^2) and with the tip term.
+        Spreads of int h dz beyond the longest tip (``range_cm``; NaN if a curve ends before it)
+        and of h beyond each cone's own tip, unscaled, scaled by (1 + s^2) and with the tip term.
     tips : pandas.DataFrame
         Per slope: h beyond the tip (``h_plateau_kg_m``), its face and tip parts, both scalings.
     """
@@ -242,9 +242,9 @@ def shape_collapse(
         slopes["raw"].append(h)
         slopes["scaled"].append(h * (1 + s * s))
         slopes["tip"].append(h * factor)
-    # The integrals are compared over every depth all curves reach, as the reference's figure
-    # does; the sharpest cones' tips may extend over all of it, which the h spreads avoid.
-    lo, hi = _common_range(raw, 0.0)
+    # Inside a tip the curves differ for geometric reasons, so the integrals are compared beyond
+    # the longest tip only: NaN when some curve ends before it (the h spreads still apply).
+    lo, hi = _common_range(raw, max(tips.values()))
 
     def rel(values: list[float]) -> float:
         return float(np.nanstd(values) / np.nanmean(values))

@@ -245,6 +245,9 @@ def validate(
         "stops": {
             "runs": len(stops),
             "t_stop_max_abs_error_frames": float(stops["t_stop_error_frames"].abs().max()),
+            "t_stop_mean_error_frames": float(stops["t_stop_error_frames"].mean()),
+            "z_stop_mean_error_cm": float(stops["z_stop_error_cm"].mean()),
+            "v_i_mean_error_rel": float(stops["v_i_error_rel"].mean()),
             "t_stop_within_1_frame": float((stops["t_stop_error_frames"].abs() <= 1).mean()),
             "z_stop_max_abs_error_cm": float(stops["z_stop_error_cm"].abs().max()),
             "v_i_max_abs_error_rel": float(stops["v_i_error_rel"].abs().max()),

@@ -131,14 +131,10 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
     shape, width, rho = collapse["shape_1_plus_s2"], collapse["width_w2"], collapse["density_rho"]
     stops = collapse["density_stops"]
     out = {
-        "ShapeSpreadRaw": _percent(shape["spread_unscaled"]),
-        "ShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
-        "ShapeSpreadTip": _percent(shape["spread_with_tip"]),
         "ShapeHSpreadRaw": _percent(shape["h_spread_unscaled"]),
         "ShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
         "ShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
-        "ShapeRangeLo": _number(shape["range_cm"][0], 1),
-        "ShapeRangeHi": _number(shape["range_cm"][1], 1),
+        "LongestTipCm": _number(shape["range_cm"][0], 1),
         "WidthSpreadRaw": _percent(width["spread_unscaled"]),
         "WidthSpreadScaled": _percent(width["spread_scaled"]),
         "DensitySpreadRaw": _percent(rho["spread_unscaled"]),
@@ -353,8 +349,6 @@ def true_collapse_values(validation: dict) -> dict[str, str]:
     return {
         "TrueShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
         "TrueShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
-        "TrueShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
-        "TrueShapeSpreadTip": _percent(shape["spread_with_tip"]),
         "TrueWidthSpreadScaled": _percent(true["width_w2"]["true"]["spread_scaled"]),
         "TrueDensitySpreadScaled": _percent(true["density_rho"]["true"]["spread_scaled"]),
     }
