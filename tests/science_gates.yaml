@@ -49,4 +49,20 @@ paper:
   - {path: [numerics, work_precision, full_model, default, on_pareto_front], min: 1}
 
 small:
-  - {path: [validation, tracking, rms_px_max], max: 1.0}
+  # Two drops per intruder: no drag band, no tip term and noisy collapses; what is gated is what
+  # two drops measure.
+  - {path: [validation, tracking, rms_px_max], max: 0.0095}        # 0.0077
+  - {path: [validation, tracking, abs_bias_px_max], max: 0.03}     # 0.014
+  - {path: [validation, tracking, frames_kept_fraction], min: 0.999}  # 1.0
+  - {path: [validation, contact, still_error_px_max_abs], max: 0.03}  # 0.018
+  - {path: [validation, contact, error_px_rms], max: 0.35}         # 0.24
+  - {path: [validation, stops, t_stop_mean_error_frames], min: -0.5, max: 0.5}  # -0.009
+  - {path: [validation, stops, t_stop_max_abs_error_frames], max: 5.0}  # 3.5
+  - {path: [validation, stops, z_stop_max_abs_error_cm], max: 0.03}  # 0.019
+  - {path: [validation, stops, v_i_mean_error_rel], min: -0.0005, max: 0.0005}  # -0.00005
+  - {path: [validation, stops, v_i_max_abs_error_rel], max: 0.002}  # 0.0013
+  - {path: [validation, drag, "*", decreasing_steps], max: 0}
+  - {path: [validation, drag, sand_s0_w3.8, max_rel_error], max: 0.09}    # 0.069
+  - {path: [validation, drag, sand_s1_w2.2, max_rel_error], max: 0.25}    # 0.195
+  - {path: [validation, collapse, density_rho, recovered, spread_scaled], max: 0.22}  # 0.17
+  - {path: [numerics, work_precision, full_model, default, on_pareto_front], min: 1}
