@@ -104,7 +104,16 @@ def test_command_line_kinematics_then_drag(tmp_path: Path) -> None:
         track = write_track(tmp_path / f"track{v_i}.csv", t, z)
         out, event = tmp_path / f"run{v_i}.csv", tmp_path / f"events{v_i}.csv"
         done = run_cli(
-            "kinematics", track, "--mass-kg", MASS, "--contact-cm", 0, "-o", out, "--events", event
+            "kinematics",
+            track,
+            "--mass-kg",
+            MASS,
+            "--contact-row-px",
+            0,
+            "-o",
+            out,
+            "--events",
+            event,
         )
         assert done.returncode == 0, done.stderr
         outputs.append(out)

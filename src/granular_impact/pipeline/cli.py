@@ -26,7 +26,7 @@ REFUSED, FAILED = 2, 3
 #: Numeric options and the params.yaml key whose bounds they must meet (None: finite only).
 _OPTION_BOUNDS: dict[str, tuple[type, str] | None] = {
     "lost_correlation": (TrackerConfig, "lost_correlation"),
-    "contact_cm": None,
+    "contact_row_px": None,
     "width_fraction": (SmoothingConfig, "width_fraction"),
     "g": (params.ConstantsConfig, "g_m_s2"),
     "kp_cutoff": (DragConfig, "kp_cutoff"),
@@ -68,12 +68,22 @@ def _track(args: argparse.Namespace) -> None:
     from granular_impact.io.photron import parse_header
 
     header = parse_header(args.video)
+    inputs = [header.header_path, header.mraw_path]
+    if args.contact_video:
+        still = parse_header(args.contact_video)
+        inputs += [still.header_path, still.mraw_path]
     outputs = [args.output, args.preview] if args.preview else [args.output]
-    check_outputs(outputs, [header.header_path, header.mraw_path])
+    check_outputs(outputs, inputs)
     roi = Roi.parse(args.roi) if args.roi else None
     settings = TrackerConfig(lost_correlation=args.lost_correlation)
     tracked = lock_and_track(args.video, args.cm_per_px, roi=roi, settings=settings)
     track = tracked.track
+    contact = ""
+    if args.contact_video:
+        from granular_impact.analysis.tracking import measure_still
+
+        row = measure_still(args.contact_video, tracked, settings)
+        contact = f", contact_row_px {row:.4f} (kinematics --contact-row-px)"
     write_csv(track, args.output)
     if args.preview:
         from granular_impact.analysis.preview import save_preview
@@ -83,8 +93,8 @@ def _track(args: argparse.Namespace) -> None:
     frames = ", ".join(f"{counts.get(q, 0)} {q}" for q in ("ok", "lost", "edge"))
     z = track["z_cm"]
     print(
-        f"{args.video}: {len(track)} frames ({frames}), z {z.min():.3f} to {z.max():.3f} cm "
-        f"-> {args.output}"
+        f"{args.video}: {len(track)} frames ({frames}), z {z.min():.3f} to {z.max():.3f} cm"
+        f"{contact} -> {args.output}"
     )
 
 
@@ -96,13 +106,30 @@ def _kinematics(args: argparse.Namespace) -> None:
 
     check_outputs([args.output, *([args.events] if args.events else [])], [args.track])
     config = SmoothingConfig(width_fraction=args.width_fraction)
-    frame, summary = kinematics(
-        args.track, args.mass_kg, args.slope, config, args.g, args.contact_cm
-    )
+    contact_cm = None
+    if args.contact_row_px is not None:
+        contact_cm = args.contact_row_px * _track_scale(args.track)
+    frame, summary = kinematics(args.track, args.mass_kg, args.slope, config, args.g, contact_cm)
     write_csv(frame, args.output)
     if args.events:
         write_csv(pd.DataFrame([{"run": Path(args.output).stem, **summary}]), args.events)
     print(", ".join(f"{k} = {v:.6g}" for k, v in summary.items()))
+
+
+def _track_scale(path: str | Path) -> float:
+    """cm per px of a track CSV (its z_cm over its z_px, as the tracker wrote them), to convert
+    a contact row in px, the unit the track stage's summary.csv records it in."""
+    import numpy as np
+
+    from granular_impact.io.tables import read_table
+
+    track = read_table(Path(path), ("z_px", "z_cm"), ValueError, "track")
+    z_px = track["z_px"].to_numpy(float)
+    z_cm = track["z_cm"].to_numpy(float)
+    usable = np.isfinite(z_px) & np.isfinite(z_cm) & (np.abs(z_px) > 1e-9)
+    if not usable.any():
+        raise ValueError(f"{path}: no frame with z_px and z_cm to convert --contact-row-px with")
+    return float(np.median(z_cm[usable] / z_px[usable]))
 
 
 def _drag(args: argparse.Namespace) -> None:
@@ -212,6 +239,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=TrackerConfig.lost_correlation,
         help="match below this flags the frame as lost (default: %(default)s)",
     )
+    track.add_argument(
+        "--contact-video",
+        metavar="STILL",
+        help="header of a still of the intruder resting with its tip on the bed, in the same "
+        "framing (runs.csv's contact_video): prints the marker's row in it, contact_row_px",
+    )
     track.add_argument("-o", "--output", required=True, help="output CSV")
     track.add_argument(
         "--preview",
@@ -228,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
         "prints t_impact_s, v_i_m_s, K_i_J, t_stop_s, z_stop_cm.",
         **_examples(
             "kinematics run07_track.csv --mass-kg 0.101 -o run07_kin.csv",
-            "kinematics run07_track.csv --mass-kg 0.101 --slope 2.1 --contact-cm 1.25 "
+            "kinematics run07_track.csv --mass-kg 0.101 --slope 2.1 --contact-row-px 212.37 "
             "-o run07_kin.csv --events run07_events.csv",
         ),
     )
@@ -236,11 +269,11 @@ def build_parser() -> argparse.ArgumentParser:
     kin.add_argument("--mass-kg", type=float, required=True, help="intruder mass, kg")
     kin.add_argument("--slope", type=float, default=0.0, help="cone slope s (0: flat)")
     kin.add_argument(
-        "--contact-cm",
+        "--contact-row-px",
         type=float,
-        help="the track's z_cm with the tip resting on "
-        "the bed surface (calibration); without it the impact is where the track "
-        "leaves free fall",
+        help="the marker's row (px) with the tip resting on the bed surface, as the track "
+        "stage's summary.csv records it (contact_row_px; 'track --contact-video' prints it); "
+        "without it the impact is where the track leaves free fall",
     )
     kin.add_argument(
         "--width-fraction",
