@@ -131,6 +131,7 @@ stages:
       papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
       -k granular-impact notebooks/collapse.ipynb reports/notebooks/collapse.ipynb
       -p collapse_dir ../data/collapse -p report_path ../reports/stages/collapse.json
+      -p tables_dir ../reports/tables
     deps:
       - notebooks/collapse.ipynb
       - data/raw/runs.csv
@@ -153,6 +154,10 @@ stages:
       - data/collapse
       - reports/notebooks/collapse.ipynb
       - reports/stages/collapse.json:
+          cache: false
+      - reports/tables/fits.csv:
+          cache: false
+      - reports/tables/stops.csv:
           cache: false
   validation:
     cmd: >-
@@ -190,8 +195,10 @@ stages:
       papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
       -k granular-impact notebooks/numerics.ipynb reports/notebooks/numerics.ipynb
       -p out_dir ../paper/figures/numerics -p report_path ../reports/stages/numerics.json
+      -p tables_dir ../reports/tables
     deps:
       - notebooks/numerics.ipynb
+      - benchmarks/results/timings.json
       - data/raw/runs.csv
       - data/raw/videos
       - data/tracks
@@ -246,6 +253,18 @@ stages:
       - paper/figures/numerics
       - reports/notebooks/numerics.ipynb
       - reports/stages/numerics.json:
+          cache: false
+      - reports/tables/work_precision.csv:
+          cache: false
+      - reports/tables/tracker_timings.csv:
+          cache: false
+      - reports/tables/chain_width.csv:
+          cache: false
+      - reports/tables/chain_frame_rate.csv:
+          cache: false
+      - reports/tables/chain_runs.csv:
+          cache: false
+      - reports/tables/stability.csv:
           cache: false
   virtual_settings:
     cmd: >-
@@ -609,11 +628,14 @@ stages:
       - metrics/summary.json:
           cache: false
 
-# Key curves for `dvc plots show` / `dvc plots diff` between experiments.
+# Key curves for `dvc plots show` / `dvc plots diff` between experiments. Where the y axis is a
+# depth, it points down (z grows into the bed): the templates in .dvc/plots/ are DVC's own
+# `linear` and `scatter` with the y scale reversed, the scatter coloured by target and cone
+# slope (the `target_slope` column of reports/tables/stops.csv).
 plots:
   - trajectory:
       title: "Depth of the flat intruder in sand (90 cm drop)"
-      template: linear
+      template: depth_linear
       x: t_s
       x_label: "t after impact (s)"
       y_label: "z, downward (cm)"
@@ -631,20 +653,20 @@ plots:
       title: "Integral of h dz per intruder and target"
       template: linear
       x: z_cm
-      x_label: "z (cm)"
+      x_label: "z, downward (cm)"
       y_label: "int h dz (kg)"
       y:
         data/drag/sand_s0_w3.8.csv: int_h_kg
         data/drag/sand_s2.1_w3.8.csv: int_h_kg
         data/drag/couscous_s0_w3.8.csv: int_h_kg
   - stopping_depth:
-      title: "Stopping depth against impact energy (all runs)"
-      template: scatter
+      title: "Stopping depth against impact energy, by target and cone slope"
+      template: depth_scatter_grouped
       x: K_i_J
       x_label: "K_i (J)"
-      y_label: "z_stop (cm)"
+      y_label: "z_stop, downward (cm)"
       y:
-        data/kinematics/summary.csv: z_stop_cm
+        reports/tables/stops.csv: z_stop_cm
   - shape_collapse:
       title: "Plateau drag against cone slope: raw, / (1 + s^2), with the tip term"
       template: linear

@@ -49,7 +49,7 @@ def main(argv: list[str]) -> None:
     problems = [
         work_precision.constant_problem(params),
         work_precision.spring_problem(params),
-        work_precision.experiment_problem(params, num.runs, reference),
+        work_precision.experiment_problem(params, params.numerics_runs(), reference),
     ]
     for problem in problems:
         table = work_precision.work_precision(problem, num.methods, num.rtols, num.max_evaluations)

@@ -14,6 +14,10 @@ rm -rf data/truth data/validation paper/figures/numerics
 sed -i '/^      - data\/validation\/tip.csv$/d' dvc.yaml
 rm -f reports/stages/virtual_experiment.json reports/stages/validation.json \
   reports/stages/numerics.json
+# The numerics tables (the collapse stage's fits.csv and stops.csv stay: a lab stage wrote them).
+rm -f reports/tables/work_precision.csv reports/tables/tracker_timings.csv \
+  reports/tables/chain_width.csv reports/tables/chain_frame_rate.csv \
+  reports/tables/chain_runs.csv reports/tables/stability.csv
 # The only key named `validation` at this depth is manuscript.validation.
 sed -i 's/^\(  validation:\) true/\1 false/' params.yaml
 if ! grep -q '^  validation: false' params.yaml; then

@@ -1,9 +1,12 @@
 """The numerics report's files: work-precision and analysis-chain figures, the stability table
-(LaTeX) and the numbers of its metrics; all byte-for-byte reproducible (no dates, no wall
-times)."""
+(LaTeX), the tables as CSV and the numbers of its metrics; all byte-for-byte reproducible. The
+wall times are not measured here: they come from a committed benchmark file
+(``benchmarks/results/timings.json``, written by ``benchmarks/timings.py``, machine and date
+recorded), read as data like any other input."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import matplotlib
@@ -13,8 +16,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from granular_impact.checks.work_precision import Setting, default_point  # noqa: E402
-from granular_impact.io.outputs import write_pdf  # noqa: E402
+from granular_impact.checks.work_precision import (  # noqa: E402
+    Setting,
+    default_point,
+    pareto_mask,
+)
+from granular_impact.io.outputs import write_csv, write_pdf  # noqa: E402
 
 #: PDF metadata without the dates and versions that would change the bytes from run to run.
 PDF_METADATA = {"CreationDate": None, "Producer": None, "Creator": None}
@@ -24,6 +31,166 @@ CHAIN_ERRORS = {
     "a_rms_rel_error": r"RMS rel. error of $a(t)$",
 }
 MARKERS = {"RK45": "o", "DOP853": "s", "Radau": "^", "BDF": "v", "LSODA": "D"}
+TRACKER_MARKERS = {
+    "ours": "*",
+    "OpenCV matchTemplate": "s",
+    "phase correlation": "^",
+    "phase corr. norm=None": "v",
+}
+#: Significant digits of the CSV tables: last-bit differences between machines in sums over
+#: many integrations must not change the files (as for the stage's JSON report).
+TABLE_FORMAT = "%.6g"
+
+
+def load_timings(path: Path) -> dict:
+    """The benchmark's result file: integrator and tracker timings, the machine and the date."""
+    timings = json.loads(Path(path).read_text())
+    for key in ("date_utc", "machine", "integrators", "trackers"):
+        if key not in timings:
+            raise ValueError(f"{path}: no {key!r}; rewrite it with benchmarks/timings.py --write")
+    return timings
+
+
+def with_wall_times(table: pd.DataFrame, timings: dict, key: str, campaign: str) -> pd.DataFrame:
+    """``table`` (one problem's work-precision) with the benchmark's ``wall_ms`` of each setting.
+
+    A setting gets its time only if the benchmark measured the same problem (the campaign's, for
+    the full model) with the same method, rtol and number of evaluations, i.e. the same
+    computation; otherwise it is NaN, never a time measured on something else.
+    """
+    rows = pd.DataFrame(timings["integrators"]["rows"])
+    if rows.empty:
+        return table.assign(wall_ms=np.nan)
+    rows = rows[rows["problem"] == key]
+    if key == "full_model":
+        rows = rows[rows["campaign"] == campaign]
+    merged = table.merge(
+        rows[["method", "rtol", "evaluations", "wall_ms"]],
+        on=["method", "rtol", "evaluations"],
+        how="left",
+        validate="many_to_one",
+    )
+    return merged
+
+
+def tracker_timings(timings: dict) -> pd.DataFrame:
+    """The trackers' ms per frame and RMS residual (px), as the benchmark measured them."""
+    return pd.DataFrame(timings["trackers"]["rows"])
+
+
+def plot_work_precision_time(
+    tables: dict[str, pd.DataFrame],
+    titles: dict[str, str],
+    labels: dict[str, str],
+    default: Setting,
+    trackers: pd.DataFrame,
+    timings: dict,
+    path: Path,
+) -> None:
+    """Error against measured wall time: the integrators on each problem and the trackers."""
+    with plt.rc_context({"svg.hashsalt": "numerics", "font.size": 8}):
+        fig, axes = plt.subplots(1, len(tables) + 1, figsize=(7.0, 2.6), constrained_layout=True)
+        for ax, (key, table) in zip(axes[:-1], tables.items(), strict=True):
+            timed = table[np.isfinite(table["wall_ms"])]
+            for method, rows in timed.groupby("method", sort=False):
+                ax.loglog(
+                    rows["wall_ms"],
+                    rows["error"],
+                    marker=MARKERS.get(method, "o"),
+                    ms=3,
+                    lw=0.8,
+                    label=method,
+                )
+            if not timed.empty:
+                front = timed[pareto_in(timed, "wall_ms")].sort_values("wall_ms")
+                ax.loglog(front["wall_ms"], front["error"], color="k", lw=2.5, alpha=0.2)
+                point = default_point(table, default)
+                if np.isfinite(point["wall_ms"]):
+                    ax.loglog(
+                        point["wall_ms"],
+                        point["error"],
+                        marker="*",
+                        ms=11,
+                        mfc="none",
+                        mec="k",
+                        ls="none",
+                    )
+            else:
+                ax.text(
+                    0.5,
+                    0.5,
+                    "no timing of this setting",
+                    transform=ax.transAxes,
+                    ha="center",
+                    fontsize=7,
+                )
+            ax.set_title(titles[key], fontsize=8)
+            ax.set_xlabel("wall time (ms)")
+            ax.set_ylabel(labels[key])
+        ax = axes[-1]
+        for row in trackers.itertuples():
+            if np.isfinite(row.rms_px):
+                ax.loglog(
+                    row.wall_ms_per_frame,
+                    row.rms_px,
+                    ls="none",
+                    ms=6 if row.method == "ours" else 4,
+                    marker=TRACKER_MARKERS.get(row.method, "o"),
+                    label=row.method,
+                )
+            else:
+                ax.axvline(row.wall_ms_per_frame, color="k", ls=":", lw=1, label=row.method)
+        ax.set_title("trackers, real ball video", fontsize=8)
+        ax.set_xlabel("wall time per frame (ms)")
+        ax.set_ylabel("RMS about own parabola (px)")
+        ax.legend(fontsize=5, frameon=False)
+        axes[0].legend(fontsize=6, frameon=False)
+        fig.suptitle(
+            f"measured {timings['date_utc'][:10]} on {timings['machine']['cores']} x "
+            f"{timings['machine']['cpu']} (benchmarks/timings.py)",
+            fontsize=6,
+        )
+        write_pdf(fig, path, PDF_METADATA)
+
+
+def pareto_in(table: pd.DataFrame, cost: str) -> np.ndarray:
+    """The Pareto front of ``table``'s error against the column ``cost``."""
+    return pareto_mask(table[cost].to_numpy(), table["error"].to_numpy())
+
+
+def report_tables(
+    work_precision: dict[str, pd.DataFrame],
+    trackers: pd.DataFrame,
+    widths: pd.DataFrame,
+    frame_rates: pd.DataFrame,
+    runs: pd.DataFrame,
+    stability: pd.DataFrame,
+) -> dict[str, pd.DataFrame]:
+    """The report's tables by file name, as a reviewer opens them (``write_tables``)."""
+    wp = pd.concat(
+        [table.assign(problem=key) for key, table in work_precision.items()], ignore_index=True
+    )
+    wp["pareto_wall_time"] = False
+    for key in work_precision:
+        rows = wp["problem"] == key
+        wp.loc[rows, "pareto_wall_time"] = pareto_in(wp[rows], "wall_ms")
+    wp = wp.rename(columns={"pareto": "pareto_evaluations"})
+    first = ["problem", "method", "rtol", "atol_m", "skipped", "evaluations", "wall_ms", "error"]
+    wp = wp[first + [c for c in wp.columns if c not in first]]
+    return {
+        "work_precision.csv": wp,
+        "tracker_timings.csv": trackers,
+        "chain_width.csv": widths,
+        "chain_frame_rate.csv": frame_rates,
+        "chain_runs.csv": runs,
+        "stability.csv": stability,
+    }
+
+
+def write_tables(tables: dict[str, pd.DataFrame], folder: Path) -> None:
+    """Each table as ``folder/<name>``, at TABLE_FORMAT."""
+    for name, table in tables.items():
+        write_csv(table, Path(folder) / name, float_format=TABLE_FORMAT)
 
 
 def plot_work_precision(
