@@ -195,6 +195,32 @@ def test_bad_option_on_the_command_line(
     assert_refused(done, "kinematics", message, outputs=outputs)
 
 
+def test_contact_row_on_the_command_line_is_the_track_stage_s(
+    small_campaign, tmp_path: Path
+) -> None:
+    """track --contact-video measures contact_row_px as the track stage does; kinematics takes
+    it in px, the unit of data/tracks/summary.csv, and places z = 0 there."""
+    from granular_impact.analysis.config import TrackerConfig
+    from granular_impact.analysis.tracking import lock_and_track, measure_still
+
+    raw = small_campaign["raw"]
+    run = pd.read_csv(raw / "runs.csv").set_index("run").loc[RUN]
+    video, still, scale = raw / run["video"], raw / run["contact_video"], float(run["cm_per_px"])
+    track = tmp_path / "track.csv"
+    done = run_cli("track", video, "--cm-per-px", scale, "--contact-video", still, "-o", track)
+    assert done.returncode == 0, done.stderr
+    row = float(re.search(r"contact_row_px ([0-9.]+)", done.stdout).group(1))
+    expected = measure_still(still, lock_and_track(video, scale), TrackerConfig())
+    assert row == pytest.approx(expected, abs=1e-4)
+    kin = tmp_path / "kin.csv"
+    done = run_cli("kinematics", track, "--mass-kg", run["mass_kg"], "--contact-row-px", row,
+                   "-o", kin)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    frame = pd.read_csv(kin)
+    # t and z count from impact: z = 0 at t = 0, where the fall reached the contact row
+    assert np.interp(0.0, frame["t_s"], frame["z_cm"]) == pytest.approx(0.0, abs=0.01)
+
+
 # --------------------------------------------------------------------------------------------
 # runs.csv and the videos it lists, through the track stage's notebook
 # --------------------------------------------------------------------------------------------

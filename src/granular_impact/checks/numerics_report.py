@@ -89,7 +89,7 @@ def plot_work_precision_time(
 ) -> None:
     """Error against measured wall time: the integrators on each problem and the trackers."""
     with plt.rc_context({"svg.hashsalt": "numerics", "font.size": 8}):
-        fig, axes = plt.subplots(1, len(tables) + 1, figsize=(7.0, 2.6), constrained_layout=True)
+        fig, axes = plt.subplots(1, len(tables) + 1, figsize=(7.0, 2.9), layout="constrained")
         for ax, (key, table) in zip(axes[:-1], tables.items(), strict=True):
             timed = table[np.isfinite(table["wall_ms"])]
             for method, rows in timed.groupby("method", sort=False):
@@ -140,11 +140,13 @@ def plot_work_precision_time(
                 )
             else:
                 ax.axvline(row.wall_ms_per_frame, color="k", ls=":", lw=1, label=row.method)
-        ax.set_title("trackers, real ball video", fontsize=8)
-        ax.set_xlabel("wall time per frame (ms)")
-        ax.set_ylabel("RMS about own parabola (px)")
-        ax.legend(fontsize=5, frameon=False)
-        axes[0].legend(fontsize=6, frameon=False)
+        ax.set_title("trackers (ball video)", fontsize=8)
+        ax.set_xlabel("wall time (ms per frame)")
+        ax.set_ylabel("RMS about its parabola (px)")
+        ax.legend(fontsize=5, frameon=False, loc="center right")
+        handles, names = axes[0].get_legend_handles_labels()
+        fig.legend(handles, names, loc="outside lower center", ncol=len(names), fontsize=6,
+                   frameon=False)  # fmt: skip
         fig.suptitle(
             f"measured {timings['date_utc'][:10]} on {timings['machine']['cores']} x "
             f"{timings['machine']['cpu']} (benchmarks/timings.py)",
