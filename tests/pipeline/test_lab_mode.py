@@ -91,6 +91,7 @@ def test_lab_mode_leaves_out_the_virtual_experiment(lab_repo: dict) -> None:
         assert not any(str(d).startswith("data/truth") for d in stage["deps"]), name
     assert not (repo / "data/truth").exists()
     assert sorted(p.name for p in (repo / "reports/stages").iterdir()) == ["collapse.json"]
+    assert sorted(p.name for p in (repo / "reports/tables").iterdir()) == ["fits.csv", "stops.csv"]
     assert sorted(p.name for p in (repo / "metrics").iterdir()) == ["summary.json"]
     assert "Running stage 'track'" in lab_repo["stdout"]
     assert "Running stage 'manuscript'" in lab_repo["stdout"]
