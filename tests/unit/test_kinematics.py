@@ -1,5 +1,6 @@
 """Kinematics against exact tracks: smoothing exact on a parabola, impact and stop of a
-closed-form drop, and refusals of gaps and of a filter wider than the record."""
+closed-form drop (the stop unbiased, its fit window used whole), and refusals of gaps and of a
+filter wider than the record."""
 
 from __future__ import annotations
 
@@ -9,7 +10,12 @@ import numpy as np
 import pytest
 
 from granular_impact.analysis.config import SmoothingConfig
-from granular_impact.analysis.kinematics import KinematicsError, kinematics, smooth_derivatives
+from granular_impact.analysis.kinematics import (
+    KinematicsError,
+    kinematics,
+    smooth_derivatives,
+    track_kinematics,
+)
 from tests.helpers import MASS, G, constant_drag_track, write_track
 
 
@@ -17,20 +23,53 @@ def test_events_from_an_exact_track(tmp_path: Path) -> None:
     t, z, truth = constant_drag_track(3.0, 1.3e-5)
     path = write_track(tmp_path / "track.csv", t, z)
     frame, summary = kinematics(path, MASS, 0.0, SmoothingConfig(), G, z_contact_cm=0.0)
-    assert summary["t_impact_s"] == pytest.approx(1.3e-5, abs=1e-7)
-    assert summary["v_i_m_s"] == pytest.approx(3.0, rel=1e-6)
-    assert summary["t_stop_s"] == pytest.approx(truth["t_stop"], abs=1 / 30000)
-    assert summary["z_stop_cm"] == pytest.approx(truth["z_stop"] * 100, abs=1e-4)
+    # With the contact row the impact is a root of the fitted free fall: exact to rounding
+    # (achieved 6e-20 s and 6e-16 relative).
+    assert summary["t_impact_s"] == pytest.approx(1.3e-5, abs=1e-15)
+    assert summary["v_i_m_s"] == pytest.approx(3.0, rel=1e-12)
+    # Achieved: -0.013 frames and -2.7e-7 cm.
+    assert summary["t_stop_s"] == pytest.approx(truth["t_stop"], abs=0.05 / 30000)
+    assert summary["z_stop_cm"] == pytest.approx(truth["z_stop"] * 100, abs=1.5e-6)
     without_contact = kinematics(path, MASS, 0.0, SmoothingConfig(), G)[1]
-    assert without_contact["t_impact_s"] == pytest.approx(1.3e-5, abs=1 / 30000)
+    # The change-point fit of the impact: achieved -0.0024 frames and -2.5e-7 relative.
+    assert without_contact["t_impact_s"] == pytest.approx(1.3e-5, abs=0.01 / 30000)
+    assert without_contact["v_i_m_s"] == pytest.approx(3.0, rel=1e-6)
     assert list(frame.columns) == ["t_s", "z_cm", "v_m_s", "a_m_s2", "quality"]
+
+
+@pytest.mark.parametrize("v_i", [1.0, 2.0, 4.0, 6.0])
+def test_stop_is_unbiased_on_exact_tracks(v_i: float) -> None:
+    """The stop fit's model error: achieved -0.011 (1 m/s) to -0.014 frames (6 m/s); a cubic
+    approach to rest put it 0.47-0.58 frames late."""
+    t, z, truth = constant_drag_track(v_i, 0.0)
+    exact = np.zeros(t.size, dtype=bool)
+    summary = track_kinematics(t, z, exact, MASS, 0.0, SmoothingConfig(), G, 0.0, "exact")[1]
+    assert abs(summary["t_stop_s"] - truth["t_stop"]) * 30000 < 0.05
+
+
+def test_stop_fit_uses_the_whole_approach_to_rest() -> None:
+    """With 0.05 px of white tracking noise the 10 ms approach of ``smoothing.stop_fit_s`` times
+    the stop to 0.027 frames rms over 20 tracks; half of it gives 0.088."""
+    rng = np.random.default_rng(1)
+    errors = []
+    for v_i in (2.0, 4.0):
+        t, z, truth = constant_drag_track(v_i, 0.0)
+        for _ in range(10):
+            noisy = z + rng.normal(0.0, 0.05 * 4e-6, z.size)  # 0.05 px of 0.04 mm
+            summary = track_kinematics(
+                t, noisy, np.zeros(t.size, dtype=bool), MASS, 0.0, SmoothingConfig(), G, 0.0, "n"
+            )[1]
+            errors.append((summary["t_stop_s"] - truth["t_stop"]) * 30000)
+    assert np.sqrt(np.mean(np.square(errors))) < 0.05
 
 
 def test_smoothing_is_exact_on_a_parabola() -> None:
     t = np.arange(3000) / 30000
     z = 0.5 - 2.0 * t + 4.0 * t**2
     z_s, v, a = smooth_derivatives(z, 1 / 30000, 12.0)
-    assert np.allclose(v, -2.0 + 8.0 * t, atol=1e-6) and np.allclose(a, 8.0, atol=1e-3)
+    # Achieved: 7.7e-13 m/s and 2.0e-9 m/s^2 (rounding, amplified by 1/dt and 1/dt^2).
+    assert np.allclose(v, -2.0 + 8.0 * t, rtol=0, atol=4e-12)
+    assert np.allclose(a, 8.0, rtol=0, atol=1e-8)
 
 
 def test_gaps_are_refused_unless_allowed(tmp_path: Path) -> None:
