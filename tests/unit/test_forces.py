@@ -35,7 +35,14 @@ MASS = 0.101
 NO_FLOOR = Floor(1.0e3, PHYS.floor_stiffness_n_m, PHYS.floor_damping_n_s_m)
 #: The container bottom of the experiment.
 FLOOR = Floor(0.20, 1.0e7, 200.0)
-CLOSED_FORM_RTOL = 1e-6
+#: Relative tolerances of the closed forms, about 5x the worst error the project's integrator
+#: reaches over the tests' ranges and their corners (in brackets; RK45 at rtol 1e-6 gives
+#: 9e-8 to 1e-6, so it fails every one).
+STOP_DEPTH_RTOL = 2e-8  # constant f and h: 3.8e-9; spring and drag: 3.3e-9
+STOP_TIME_RTOL = 8e-8  # constant f and h: 1.7e-8
+SPRING_V2_RTOL = 8e-8  # v^2(z) against v_i^2 with a spring and drag: 1.8e-8
+PURE_SPRING_T_RTOL = 4e-9  # pure spring t_stop: 7.4e-10
+PURE_SPRING_Z_RTOL = 1.5e-8  # pure spring z(t) and z_stop against z_max: 2.8e-9
 
 CLOSED_FORM = settings(max_examples=25, deadline=None)
 CHEAP = settings(max_examples=15, deadline=None)
@@ -91,8 +98,8 @@ def test_constant_force_and_drag_closed_form(b: float, force: float, v_i: float)
     traj = run(constant_profile(b, force), v_i)
 
     assert traj.outcome == "stopped"
-    assert traj.z_stop == pytest.approx(z_stop, rel=CLOSED_FORM_RTOL)
-    assert traj.t_stop == pytest.approx(t_stop, rel=CLOSED_FORM_RTOL)
+    assert traj.z_stop == pytest.approx(z_stop, rel=STOP_DEPTH_RTOL)
+    assert traj.t_stop == pytest.approx(t_stop, rel=STOP_TIME_RTOL)
 
 
 def spring_drag_v2(z: np.ndarray | float, h: float, k: float, v_i: float) -> np.ndarray:
@@ -122,12 +129,12 @@ def test_linear_static_constant_drag_closed_form(h: float, k: float, v_i: float)
     t = np.linspace(0.0, traj.t_stop, 400)
     z, v, _ = traj.state(t)
     residual = v**2 - spring_drag_v2(z, h, k, v_i)
-    np.testing.assert_allclose(residual, 0.0, atol=CLOSED_FORM_RTOL * v_i**2)
+    np.testing.assert_allclose(residual, 0.0, atol=SPRING_V2_RTOL * v_i**2)
 
     alpha = MASS / (2.0 * h) * (2.0 * G + k / h)
     z_hi = (abs(alpha) + abs(v_i**2 - alpha) + v_i**2) * h / k + 1e-3
     z_stop = brentq(spring_drag_v2, 0.0, z_hi, args=(h, k, v_i), xtol=1e-15, rtol=1e-14)
-    assert traj.z_stop == pytest.approx(z_stop, rel=CLOSED_FORM_RTOL)
+    assert traj.z_stop == pytest.approx(z_stop, rel=STOP_DEPTH_RTOL)
 
 
 @CHEAP
@@ -145,12 +152,12 @@ def test_pure_spring_closed_form(k: float, v_i: float) -> None:
     traj = run(spring_profile(0.0, k), v_i)
 
     assert traj.outcome == "stopped"
-    assert traj.t_stop == pytest.approx(t_stop, rel=CLOSED_FORM_RTOL)
+    assert traj.t_stop == pytest.approx(t_stop, rel=PURE_SPRING_T_RTOL)
     t = np.linspace(0.0, t_stop, 200)
     z_exact = MASS * G / k * (1.0 - np.cos(w * t)) + v_i / w * np.sin(w * t)
     z_max = MASS * G / k + np.hypot(MASS * G / k, v_i / w)
-    np.testing.assert_allclose(traj.position(t), z_exact, rtol=0, atol=CLOSED_FORM_RTOL * z_max)
-    assert traj.z_stop == pytest.approx(z_max, rel=CLOSED_FORM_RTOL)
+    np.testing.assert_allclose(traj.position(t), z_exact, rtol=0, atol=PURE_SPRING_Z_RTOL * z_max)
+    assert traj.z_stop == pytest.approx(z_max, rel=PURE_SPRING_Z_RTOL)
 
 
 # --- behaviour -------------------------------------------------------------------------------
@@ -167,8 +174,8 @@ def test_rest_after_stop() -> None:
     np.testing.assert_array_equal(a, 0.0)
     # continuous into rest: just before the stop it is already (almost) there
     z_before, v_before, _ = traj.state(np.array([traj.t_stop * (1.0 - 1e-9)]))
-    assert z_before[0] == pytest.approx(traj.z_stop, rel=1e-6)
-    assert abs(v_before[0]) < 1e-6
+    assert z_before[0] == pytest.approx(traj.z_stop, rel=1e-12)  # achieved: equal
+    assert abs(v_before[0]) < 1e-8  # achieved 2.0e-9 m/s: the deceleration for 1e-9 t_stop
 
 
 def test_too_weak_bed_ends_on_the_floor() -> None:
@@ -177,7 +184,7 @@ def test_too_weak_bed_ends_on_the_floor() -> None:
     assert traj.outcome == "floor"
     assert np.isfinite(traj.t_stop)
     assert traj.z_stop > FLOOR.depth_m
-    assert traj.z_stop == pytest.approx(FLOOR.depth_m, abs=1e-3)
+    assert traj.z_stop == pytest.approx(FLOOR.depth_m, abs=5e-4)  # achieved 1.85e-4 m
     t = np.linspace(-0.01, traj.t_stop + 0.1, 2000)
     for values in traj.state(t):
         assert np.all(np.isfinite(values))
@@ -190,15 +197,16 @@ def test_too_weak_bed_deep_container_keeps_moving() -> None:
     assert traj.outcome == "moving"
     assert traj.t_stop == np.inf
     accel = G - force / MASS
-    assert traj.z_stop == pytest.approx(v_i * t_end + 0.5 * accel * t_end**2, rel=1e-6)
+    # A Runge-Kutta step is exact on a parabola: achieved 6e-16 (rounding).
+    assert traj.z_stop == pytest.approx(v_i * t_end + 0.5 * accel * t_end**2, rel=1e-13)
     t = np.linspace(-0.01, t_end, 500)
     z, v, a = traj.state(t)
     for values in (z, v, a):
         assert np.all(np.isfinite(values))
     after = t >= 0.0
     np.testing.assert_allclose(
-        z[after], v_i * t[after] + 0.5 * accel * t[after] ** 2, rtol=1e-6, atol=1e-12
-    )
+        z[after], v_i * t[after] + 0.5 * accel * t[after] ** 2, rtol=1e-13, atol=1e-15
+    )  # achieved 1.8e-15 relative, 2.5e-16 m
     np.testing.assert_allclose(a[after], accel, rtol=1e-12)
 
 
@@ -262,18 +270,28 @@ def autocorrelation(x: np.ndarray, lag: int) -> float:
 
 
 def test_lognormal_field_statistics() -> None:
+    """Moments and correlation against the field's definition: exp of a unit Gaussian field of
+    correlation exp(-lag^2 / 2 L^2), scaled to mean one and relative std ``amplitude``.
+
+    ~ n / (sqrt(pi) L) ~ 7500 independent cells: the statistics scatter by ~0.3 % from seed to
+    seed (1 % for the correlation length); the tolerances allow 2-5x what seed 7 achieves.
+    """
     amplitude = 0.25
     x = lognormal_field(400_000, FIELD_DZ, FIELD_CORR, amplitude, np.random.default_rng(7))
     assert x.shape == (400_000,)
     assert np.all(x > 0.0)
-    # ~ n / (sqrt(pi) L) ~ 7500 independent cells: std of the mean ~ 0.003, of the std ~ 0.003
-    assert x.mean() == pytest.approx(1.0, abs=0.02)
-    assert x.std() / x.mean() == pytest.approx(amplitude, rel=0.08)
+    assert x.mean() == pytest.approx(1.0, abs=0.01)  # achieved 1.7e-3
+    assert x.std() / x.mean() == pytest.approx(amplitude, rel=0.03)  # achieved 5.7e-3
+    log_var = np.log1p(amplitude**2)
+    assert np.log(x).std() == pytest.approx(np.sqrt(log_var), rel=0.05)  # achieved 9.3e-3
     lag_l = int(round(FIELD_CORR / FIELD_DZ))
-    c1, c_l, c_far = (autocorrelation(x, lag) for lag in (1, lag_l, 5 * lag_l))
-    assert c1 > 0.99
-    assert 0.3 < c_l < 0.8 * c1  # Gaussian correlation: exp(-1/2) ~ 0.61 at lag L
-    assert abs(c_far) < 0.1
+    # The correlation length of the Gaussian field, from its correlation at lag L.
+    length = lag_l / np.sqrt(-2.0 * np.log(autocorrelation(np.log(x), lag_l)))
+    assert length == pytest.approx(lag_l, rel=0.02)  # achieved 2.9e-3
+    for lag in (1, lag_l // 2, lag_l, 2 * lag_l, 5 * lag_l):
+        gaussian = np.exp(-0.5 * (lag / lag_l) ** 2)
+        expected = np.expm1(log_var * gaussian) / np.expm1(log_var)
+        assert autocorrelation(x, lag) == pytest.approx(expected, abs=0.03)  # worst 0.012 (5 L)
 
 
 def test_lognormal_field_zero_amplitude_is_ones() -> None:
