@@ -41,17 +41,18 @@ def ctx(
     return stability.Context(params, small["raw"], work / "tracks", small["truth"], work)
 
 
-#: case, expected outcome, largest error allowed (the default integrator at rtol 1e-8).
+#: case, expected outcome, largest error allowed: about 5x what the default integrator (rtol
+#: 1e-8) and analysis achieve, in the comment (small campaign).
 INTEGRATOR_CASES = [
-    (stability.case_floor, "floor", 1e-5),
-    (stability.case_large_k, "stopped", 1e-6),
-    (stability.case_large_h, "stopped", 1e-6),
-    (stability.case_small_energy, "stopped", 1e-6),
-    (stability.case_fast, "stopped", 1e-6),
-    (stability.case_never_stops, "moving", 1e-6),
-    (stability.case_flat, "stopped / stopped", 1e-3),
-    (stability.case_needle, "stopped / stopped", 0.02),
-    (stability.case_kp_zero, "finite", 0.01),
+    (stability.case_floor, "floor", 6e-7),  # 1.19e-7
+    (stability.case_large_k, "stopped", 1e-8),  # 2.0e-9
+    (stability.case_large_h, "stopped", 4e-7),  # 8.0e-8
+    (stability.case_small_energy, "stopped", 1e-8),  # 1.7e-9
+    (stability.case_fast, "stopped", 1.5e-8),  # 3.5e-9
+    (stability.case_never_stops, "moving", 1.5e-8),  # 3.0e-9
+    (stability.case_flat, "stopped / stopped", 2.5e-4),  # 4.7e-5
+    (stability.case_needle, "stopped / stopped", 0.02),  # 6.1e-3
+    (stability.case_kp_zero, "finite", 4.5e-3),  # 8.9e-4
 ]
 
 
@@ -88,8 +89,9 @@ def test_spring_closed_form_matches_quadrature_of_the_energy_equation() -> None:
         1e-15,
         "DOP853",
     )
-    assert traj.z_stop == pytest.approx(z_stop, rel=1e-8)
-    assert traj.t_stop == pytest.approx(t_stop, rel=1e-8)
+    # DOP853 at rtol 1e-11: achieved 3.0e-13 and 4.9e-13.
+    assert traj.z_stop == pytest.approx(z_stop, rel=2e-12)
+    assert traj.t_stop == pytest.approx(t_stop, rel=2e-12)
 
 
 def test_equal_energies_refused_even_without_the_guard(ctx) -> None:
@@ -122,9 +124,10 @@ def test_marker_lost_refused_then_bridged(ctx) -> None:
     assert "150 frames without a position" in refused.message
     assert "smoothing.max_gap_frames" in refused.message
     bridged = stability.case_marker_bridged(ctx)
-    # Within 1.5 frames (1.14 achieved; the scene's fixed pattern costs about half a frame, see
-    # the injection-recovery test).
-    assert bridged.outcome == "finite" and bridged.error <= 1.5
+    # Achieved 1.86 frames on the small campaign (1.14 with the earlier cubic stop fit, which is
+    # biased on exact tracks): t_stop is timed from the impact, whose contact row misses the
+    # bed level's scatter, and the scene's fixed pattern bends the slow approach to rest.
+    assert bridged.outcome == "finite" and bridged.error <= 3.0
 
 
 def test_saturated_pixels_still_tracked(ctx) -> None:
@@ -132,7 +135,7 @@ def test_saturated_pixels_still_tracked(ctx) -> None:
     assert result.outcome == "finite"
     tracked = float(result.setup.split("clipped; ")[1].split("%")[0])
     assert tracked >= 97.0, result.setup  # the rest: grains thrown up across the band (98 % kept)
-    assert result.error < 0.05  # px
+    assert result.error < 0.03  # px; achieved 0.012 (small campaign), 0.007 (paper)
 
 
 def test_table_has_every_case_and_escapes_latex() -> None:
