@@ -56,7 +56,7 @@ def film(tmp_path: Path, run_id: str, scene: dict, camera: dict | None = None) -
     ],
     ids=["bed-and-rim", "flicker", "shake", "defects", "ejecta"],
 )
-def test_each_scene_within_one_and_a_half_cramer_rao(
+def test_each_scene_near_the_cramer_rao_bound(
     tmp_path: Path, run_id: str, scene: dict, camera: dict
 ) -> None:
     video, _, raw, truth, cfg = film(tmp_path, run_id, scene, camera)
@@ -64,10 +64,11 @@ def test_each_scene_within_one_and_a_half_cramer_rao(
     r = accuracy_report(raw, truth, cfg, run_id, tracked.track, tracked.columns)
     summary = ", ".join(f"{k} {v:.4f}" for k, v in r.items())
     print(f"{run_id} {scene} {camera}: {summary}, ratio {r['rms'] / r['crb']:.2f}")
-    assert r["rms"] <= 1.5 * r["crb"], summary
-    # Ejecta crossing the band are flagged, not mis-located (worst kept error seen: 0.06 px).
-    assert r["worst"] < 0.1, summary
-    assert r["kept"] > (0.8 if scene.get("ejecta_count") else 0.99), summary
+    # Achieved: 1.06-1.27 times the bound (1.27: the worse sensor), worst kept error 0.044 px,
+    # every frame kept (ejecta crossing the band are flagged, not mis-located).
+    assert r["rms"] <= 1.35 * r["crb"], summary
+    assert r["worst"] < 0.07, summary
+    assert r["kept"] > (0.95 if scene.get("ejecta_count") else 0.99), summary
 
 
 def test_a_grain_crossing_the_band_is_flagged_not_mislocated(
@@ -143,16 +144,43 @@ def test_two_objects_moving_side_by_side_are_refused(tmp_path: Path, small_campa
         lock_and_track(out, 0.04)
 
 
+def silhouette_centres(frames: np.ndarray, cols: slice = slice(165, 186)) -> np.ndarray:
+    """The ball's centre row per frame, independently of the tracker: the mean of its top and
+    bottom edges (half-level crossings, linearly interpolated) in the columns about its axis."""
+    centres = []
+    for image in frames.astype(float):
+        profile = image[:300, cols].mean(axis=1)
+        half = 0.5 * (profile.min() + np.median(profile[:30]))
+        dark = np.flatnonzero(profile < half)
+        top, bottom = dark[0], dark[-1]
+        top_edge = top - 1 + (profile[top - 1] - half) / (profile[top - 1] - profile[top])
+        bottom_edge = bottom + (profile[bottom] - half) / (profile[bottom] - profile[bottom + 1])
+        centres.append(0.5 * (top_edge + bottom_edge))
+    return np.asarray(centres)
+
+
+def _parabola(frames: np.ndarray, rows: np.ndarray) -> tuple[float, float]:
+    """Mid-record velocity (px/frame) and RMS residual (px) of the parabola through rows."""
+    fit = np.polyfit(frames, rows, 2)
+    residual = float(np.sqrt(np.mean((rows - np.polyval(fit, frames)) ** 2)))
+    return float(np.polyval(np.polyder(fit), frames.mean())), residual
+
+
 def test_real_ball_recording_without_a_region() -> None:
-    """FASTCAM Nova, 30 000 frames/s: a ball falls above a static surface (row 332)."""
+    """FASTCAM Nova, 30 000 frames/s, 12 bits packed: a ball falls above a static surface (row
+    332). The track follows a parabola (free fall) and the ball's own silhouette."""
     track = lock_and_track(BALL, 1.0).track
     assert (track["quality"] == "ok").all()
     frames, rows = track["frame"].to_numpy(), track["z_px"].to_numpy()
-    fit = np.polyfit(frames, rows, 2)
-    velocity = np.polyval(np.polyder(fit), frames.mean())
-    residual = float(np.sqrt(np.mean((rows - np.polyval(fit, frames)) ** 2)))
-    assert 2.60 <= velocity <= 2.67, velocity  # achieved 2.642
-    assert residual <= 0.03, residual  # achieved 0.0057
+    velocity, residual = _parabola(frames, rows)
+    reference, reference_residual = _parabola(
+        frames, silhouette_centres(photron.Video(BALL).read())
+    )
+    # Achieved: 2.6426 px/frame (the fit's own uncertainty 4e-4) and 0.0057 px; the
+    # silhouette's edges give 2.6473 px/frame with 0.0104 px of residual (their lighting).
+    assert velocity == pytest.approx(2.6426, abs=2e-3), velocity
+    assert velocity == pytest.approx(reference, abs=0.01), (velocity, reference)
+    assert residual <= 0.012 and residual < reference_residual, residual
 
 
 def test_command_line_preview(tmp_path: Path) -> None:

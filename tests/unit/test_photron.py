@@ -317,6 +317,19 @@ def test_beam_sample_cihx() -> None:
     )
 
 
+def test_ball_sample_12_bit_packed() -> None:
+    """A real FASTCAM Nova recording stored packed, 12 bits (1.5 bytes) per pixel."""
+    video = Video(SAMPLES / "ball_12bit.cihx")
+    header = video.header
+    assert (header.color_bit, header.effective_bit) == (12, 12)
+    assert (header.n_frames, header.height, header.width) == (15, 384, 384)
+    assert header.expected_size == header.mraw_path.stat().st_size == 15 * 384 * 384 * 3 // 2
+    reference, _ = load_pymraw(SAMPLES / "ball_12bit.cihx")
+    data = video.read()
+    np.testing.assert_array_equal(data, reference)
+    assert data.min() > 0 and data.max() == 4095  # the backlight saturates a few pixels
+
+
 def test_sample_60k_cih_header(tmp_path: Path) -> None:
     path = SAMPLES / "sample_60k_16bit.cih"
     header = parse_header(path)

@@ -10,11 +10,13 @@ import numpy as np
 import pandas as pd
 import pyMRAW
 import pytest
+from scipy.integrate import OdeSolution, solve_ivp
 
 from granular_impact import params
 from granular_impact.experiment import camera, synthesis
 from granular_impact.experiment.campaign import RUNS_COLUMNS, plan
 from granular_impact.experiment.config import SeriesConfig
+from granular_impact.experiment.forces import DepthProfile
 from granular_impact.experiment.synthesis import force_law, synthesize_campaign
 from granular_impact.io import photron
 
@@ -180,20 +182,168 @@ def test_accelerometer_record(small_campaign: dict[str, Path], repo_params: para
     assert recorded == pytest.approx(true, rel=0.05)
 
 
-def test_switches_make_the_mean_model(tmp_path: Path, repo_params: params.Params) -> None:
-    """Without fluctuations and scatter a run follows the mean force law exactly."""
+def reference_drop(
+    profile: DepthProfile, mass: float, g: float, v_i: float
+) -> tuple[float, float, OdeSolution]:
+    """t_stop, z_stop and z, v(t) of the penetration through a tabulated profile, integrated
+    independently of ``forces.integrate``: linear interpolation (flat beyond the table), DOP853
+    at rtol 1e-12."""
+    z_grid = profile.dz_m * np.arange(profile.drag.size)
+
+    def rhs(_t: float, y: np.ndarray) -> list[float]:
+        z = max(y[0], 0.0)
+        drag, static = (np.interp(z, z_grid, table) for table in (profile.drag, profile.static))
+        return [y[1], g - (static + drag * y[1] ** 2) / mass]
+
+    def halted(_t: float, y: np.ndarray) -> float:
+        return y[1]
+
+    halted.terminal, halted.direction = True, -1.0
+    done = solve_ivp(
+        rhs,
+        (0.0, 1.0),
+        [0.0, v_i],
+        "DOP853",
+        events=halted,
+        dense_output=True,
+        rtol=1e-12,
+        atol=[1e-15, 1e-12],
+    )
+    return float(done.t_events[0][0]), float(done.y_events[0][0][0]), done.sol
+
+
+#: Relative errors allowed against the reference, about 5x those achieved with the default RK45
+#: at rtol 1e-8 (in brackets; at rtol 1e-6 they are 30-100x larger): t_stop, z_stop, z(t) against
+#: z_stop, v(t) against v_i. The flat intruder's table is exact for its law (h constant, f
+#: linear); a cone's h ~ z^2 and f ~ z^3 are tabulated piecewise linear, and the kinks at every
+#: node (0.1 mm) cost RK45's error control two orders of magnitude.
+MEAN_LAW_TOLERANCES = {
+    "sand_s0_w3.8_h90_1": (1e-8, 5e-9, 3e-8, 4e-8),  # (1.7e-9, 1.0e-9, 6.2e-9, 7.7e-9)
+    "couscous_s1_w3.8_h40_1": (2.5e-7, 2.5e-6, 2.5e-6, 4e-6),  # (4.7e-8, 4.9e-7, 4.9e-7, 8.5e-7)
+}
+
+
+@pytest.mark.parametrize("run_id", sorted(MEAN_LAW_TOLERANCES))
+def test_switches_make_the_mean_model(repo_params: params.Params, run_id: str) -> None:
+    """Without fluctuations and scatter a drop meets the tabulated mean force law at nominal
+    packing and height, and its trajectory is that law's (``MEAN_LAW_TOLERANCES``)."""
     quiet = dataclasses.replace(
         repo_params,
-        synthesize=dataclasses.replace(repo_params.synthesize, fluctuations=False, scatter=False),
+        synthesize=dataclasses.replace(
+            repo_params.synthesize, campaign="small", fluctuations=False, scatter=False
+        ),
     )
-    run = next(r for r in plan(quiet) if r.run_id == "sand_s1_w3.8_h60_1")
-    row, _, _ = film_one(quiet, run.run_id, tmp_path / "a")
-    assert row["release_height_cm"] == 60 and row["density_factor"] == 1.0
-    assert row["surface_cm"] == 0.0
+    run = next(r for r in plan(quiet) if r.run_id == run_id)
+    real, trajectory, times = synthesis.drop(quiet, run)
+    assert (real.density_factor, real.tilt_rad, real.surface_cm) == (1.0, 0.0, 0.0)
+    assert real.release_height_cm == run.release_height_cm
+    depth = quiet.physics.container_depth_cm / 100.0 + 0.01
     law = force_law(quiet, run.intruder, run.target)
-    assert law.drag(0.2) > 0
-    again, _, _ = film_one(quiet, run.run_id, tmp_path / "b")
-    assert again == row
+    mean = DepthProfile.tabulate(law, depth, synthesis.DEPTH_STEP_M)
+    profile = synthesis.run_profile(quiet, run, real, np.random.default_rng(0))
+    np.testing.assert_array_equal(profile.drag, mean.drag)
+    np.testing.assert_array_equal(profile.static, mean.static)
+    g = quiet.constants.g_m_s2
+    t_stop, z_stop, reference = reference_drop(mean, run.intruder.mass_kg, g, trajectory.v_impact)
+    t_tol, z_tol, path_tol, v_tol = MEAN_LAW_TOLERANCES[run_id]
+    assert trajectory.t_stop == pytest.approx(t_stop, rel=t_tol)
+    assert trajectory.z_stop == pytest.approx(z_stop, rel=z_tol)
+    moving = (times > 0.0) & (times < min(t_stop, trajectory.t_stop))
+    z, v, _ = trajectory.state(times[moving])
+    z_ref, v_ref = reference(times[moving])
+    assert np.max(np.abs(z - z_ref)) < path_tol * z_stop
+    assert np.max(np.abs(v - v_ref)) < v_tol * trajectory.v_impact
+
+
+def test_scatter_draws_what_params_say(repo_params: params.Params) -> None:
+    """Packing, release height, tilt and bed level are normal about their nominal values with
+    the stds of ``scatter``; the rod's column and the impact's phase in the frame uniform."""
+    sc = repo_params.scatter
+    run = next(r for r in plan(repo_params) if r.run_id == "sand_s0_w3.8_h90_1")
+    rng = np.random.default_rng(11)
+    draws = [synthesis.realise(run, repo_params, rng) for _ in range(4000)]
+    table = pd.DataFrame([dataclasses.asdict(d) for d in draws])
+    normal = {
+        "density_factor": (1.0, sc.packing_rel),
+        "release_height_cm": (run.release_height_cm, sc.height_cm),
+        "tilt_rad": (0.0, np.radians(sc.tilt_deg)),
+        "surface_cm": (0.0, sc.surface_cm),
+    }
+    # 4000 draws: means scatter by 1.6 % of the std, stds by 1.1 %; achieved at most 2.0 % and
+    # 1.2 %, and a kurtosis within 0.11 of a normal's 3.
+    for name, (mean, std) in normal.items():
+        values = table[name].to_numpy()
+        assert values.mean() == pytest.approx(mean, abs=0.06 * std), name
+        assert values.std() == pytest.approx(std, rel=0.05), name
+        assert np.mean(((values - values.mean()) / values.std()) ** 4) == pytest.approx(3, abs=0.3)
+    for name, (low, high) in {"col_offset_px": (-0.5, 0.5), "impact_phase": (0.0, 1.0)}.items():
+        values = table[name].to_numpy()
+        assert low <= values.min() and values.max() < high, name
+        # The std of a uniform draw, (high - low) / sqrt(12): achieved 0.5 % (scatter 0.7 %).
+        assert values.std() == pytest.approx((high - low) / np.sqrt(12.0), rel=0.03), name
+
+
+def test_fluctuations_as_applied(repo_params: params.Params) -> None:
+    """A drop's drag is the mean drag times its packing times a field of relative std
+    ``physics.fluctuation_amplitude`` and correlation length ``correlation_grains`` grains; its
+    static force is the mean one times the packing alone."""
+    run = next(r for r in plan(repo_params) if r.run_id == "sand_s0_w3.8_h90_1")
+    depth = repo_params.physics.container_depth_cm / 100.0 + 0.01
+    law = force_law(repo_params, run.intruder, run.target)
+    mean = DepthProfile.tabulate(law, depth, synthesis.DEPTH_STEP_M)
+    inside = mean.drag > 0
+    fields = []
+    for seed in range(20):
+        real = synthesis.realise(run, repo_params, np.random.default_rng(seed))
+        profile = synthesis.run_profile(repo_params, run, real, np.random.default_rng(100 + seed))
+        np.testing.assert_allclose(
+            profile.static[inside], real.density_factor * mean.static[inside], rtol=1e-15
+        )
+        fields.append(profile.drag[inside] / (real.density_factor * mean.drag[inside]))
+    field = np.concatenate(fields)
+    ph = repo_params.physics
+    # 20 drops of 20 cm at 3 mm correlation: ~750 independent stretches, so the mean scatters by
+    # 0.9 % and the std by 3 %; achieved 0.23 % and 1.6 %, and 4.5 % on the correlation length.
+    assert field.mean() == pytest.approx(1.0, abs=0.02)
+    assert field.std() == pytest.approx(ph.fluctuation_amplitude, rel=0.08)
+    length_m = ph.correlation_grains * repo_params.targets[run.target].grain_diameter_mm / 1000
+    lag = int(round(length_m / synthesis.DEPTH_STEP_M))
+    logs = [np.log(f) - np.log(f).mean() for f in fields]
+    rho = sum(np.sum(x[:-lag] * x[lag:]) for x in logs) / sum(np.sum(x[lag:] ** 2) for x in logs)
+    assert lag / np.sqrt(-2.0 * np.log(rho)) == pytest.approx(lag, rel=0.1)
+    steady = dataclasses.replace(
+        repo_params, synthesize=dataclasses.replace(repo_params.synthesize, fluctuations=False)
+    )
+    profile = synthesis.run_profile(steady, run, real, np.random.default_rng(3))
+    np.testing.assert_allclose(profile.drag, real.density_factor * mean.drag, rtol=1e-15)
+
+
+def test_exposure_spans_v_times_the_shutter(
+    tmp_path: Path, repo_params: params.Params, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Each frame's band travels v x shutter during the exposure, centred on the frame time."""
+    seen: dict[str, np.ndarray] = {}
+    render = camera.render
+
+    def spy(shot, cam, scene_cfg, band_rows, times, *args, **kwargs):
+        if "start" not in seen:  # the run, not its contact still
+            seen["start"], seen["stop"] = band_rows(np.arange(times.size))
+        return render(shot, cam, scene_cfg, band_rows, times, *args, **kwargs)
+
+    monkeypatch.setattr(synthesis.camera, "render", spy)
+    cfg = plain_scene(repo_params)
+    _, _, truth = film_one(cfg, "sand_s0_w3.8_h16_1", tmp_path)
+    table = pd.read_csv(truth / "runs" / "sand_s0_w3.8_h16_1.csv")
+    cam = cfg.camera
+    travel_px = (seen["stop"] - seen["start"]) * cam.cm_per_px / 100.0
+    # Achieved 4e-9 m/s against the frame's own v (the deceleration changes v by 1e-3 m/s
+    # within an exposure at most; the shutter's travel is 2e-5 s x v).
+    np.testing.assert_allclose(travel_px / cam.shutter_s, table["v_m_s"], rtol=0, atol=2e-3)
+    # Before impact (no shake yet) the exposure's mid-travel is the band at the frame time.
+    falling = table["t_s"].to_numpy() < 0.0
+    centre = 0.5 * (seen["start"] + seen["stop"])[falling]
+    # Off by g T^2 / 8 = 1.2e-6 px (the mean of the open and close positions of a parabola).
+    np.testing.assert_allclose(centre, table["marker_row_px"][falling], rtol=0, atol=5e-6)
 
 
 def _digest(root: Path) -> dict[str, str]:

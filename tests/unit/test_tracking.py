@@ -71,8 +71,12 @@ def accuracy_report(
     }
 
 
-def test_accuracy_within_one_and_a_half_cramer_rao(small_campaign, repo_params) -> None:
-    """Every run of the small campaign: bed, wall, body, ejecta, flicker, shake, hot pixels."""
+def test_accuracy_near_the_cramer_rao_bound(small_campaign, repo_params) -> None:
+    """Every run of the small campaign: bed, wall, body, ejecta, flicker, shake, hot pixels.
+
+    Achieved: RMS 1.03-1.22 times the bound (README), offsets within 0.013 px, worst kept
+    error 0.029 px, every frame kept.
+    """
     report = []
     for run in pd.read_csv(small_campaign["raw"] / "runs.csv").itertuples():
         tracked = lock_and_track(small_campaign["raw"] / run.video, run.cm_per_px)
@@ -90,13 +94,13 @@ def test_accuracy_within_one_and_a_half_cramer_rao(small_campaign, repo_params) 
             f"{r['rms'] / r['crb']:.2f}, offset {r['bias']:+.4f}, worst {r['worst']:.3f} px, "
             f"kept {r['kept']:.3f}"
         )
-        assert r["rms"] <= 1.5 * r["crb"], report[-1]
-        # A constant offset (template centre against band centre under the uneven lighting,
-        # at most 0.074 px seen) is absorbed by the contact still, measured the same way.
-        assert abs(r["bias"]) < 0.1, report[-1]
-        # A grain crossing the band is flagged, not mis-located (worst seen: 0.05 px).
-        assert r["worst"] < 0.1, report[-1]
-        assert r["kept"] > 0.95, report[-1]
+        assert r["rms"] <= 1.3 * r["crb"], report[-1]
+        # A constant offset (template centre against band centre under the uneven lighting)
+        # is absorbed by the contact still, measured the same way.
+        assert abs(r["bias"]) < 0.05, report[-1]
+        # A grain crossing the band is flagged, not mis-located.
+        assert r["worst"] < 0.06, report[-1]
+        assert r["kept"] > 0.99, report[-1]
     print("\n".join(report))
 
 
@@ -149,16 +153,17 @@ def test_marker_leaving_the_region_is_flagged(small_campaign) -> None:
     assert (track.loc[inside, "quality"] == "ok").all()
 
 
-def test_real_camera_file_16_bit() -> None:
-    """A speckled beam and a bright spot move in different columns: ambiguous unless a region
-    is chosen; in the beam's region, every frame is tracked."""
+def test_real_beam_recording_is_ambiguous_until_a_region_is_chosen() -> None:
+    """A real 16-bit recording: a speckled beam and a bright spot move in different columns,
+    ambiguous unless a region is chosen; in the beam's region, every frame is tracked."""
     with pytest.raises(TrackingError, match=r"beam.cihx: \d+ objects move .*--roi"):
         track_video(SAMPLES / "beam.cihx", 0.01)
     track = track_video(SAMPLES / "beam.cihx", 0.01, roi=Roi(0, 80, 200, 1000))
     assert len(track) == 4
     assert np.allclose(track["t_s"], np.arange(4) / 50000)
     assert track["quality"].eq("ok").all() and track["z_px"].notna().all()
-    assert np.ptp(track["z_px"]) < 2.0  # a vibration, not a jump to another structure
+    # A vibration of 0.60 px, not a jump to another structure (the band's pitch is 10 px).
+    assert np.ptp(track["z_px"]) < 1.5
 
 
 def test_blank_video_is_refused(tmp_path: Path, small_campaign) -> None:
