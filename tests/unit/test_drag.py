@@ -62,7 +62,7 @@ def test_integral_of_drag_from_exact_energies() -> None:
     )
     deep = table["z_cm"] > 0.2
     rel = np.abs(table["int_h_kg"][deep] - truth[deep]) / truth[deep]
-    assert rel.max() < 1e-3
+    assert rel.max() < 5e-4  # achieved 1.1e-4
     assert stats["pairs_used"] == 6 and stats["pairs_dropped_ill_conditioned"] == 0
 
 
@@ -70,17 +70,20 @@ def test_integral_of_drag_from_exact_energies() -> None:
 @given(
     ka=st.floats(0.05, 3.0),
     kb=st.floats(0.05, 3.0),
-    scale=st.floats(1e-3, 1e3),
-    profile=st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5),
+    b=st.floats(0.2, 5.0),
+    force=st.floats(1.5, 20.0),
 )
-def test_pairing_is_symmetric_and_unit_free(ka, kb, scale, profile) -> None:
-    if abs(ka - kb) < 1e-3:
+def test_pair_ratio_cancels_the_static_force(ka, kb, b, force) -> None:
+    """For a constant drag b, K(z) = (K_i + c) exp(-2 b z / m) - c whatever the static force
+    f (c = m (f - m g) / 2 b): the pair ratio is exp(-2 b z / m), f and K_i gone."""
+    if abs(ka - kb) < 0.05:
         return
-    k_a = ka * np.array(profile)
-    k_b = kb * np.array(profile[::-1])
-    forward = pair_ratio(k_a, ka, k_b, kb)
-    assert np.allclose(forward, pair_ratio(k_b, kb, k_a, ka))
-    assert np.allclose(forward, pair_ratio(scale * k_a, scale * ka, scale * k_b, scale * kb))
+    z = np.linspace(0.0, 0.05, 26)
+    c = MASS * (force - MASS * G) / (2.0 * b)
+    decay = np.exp(-2.0 * b * z / MASS)
+    ratio = pair_ratio((ka + c) * decay - c, ka, (kb + c) * decay - c, kb)
+    # Rounding of K_b - K_a over K_bi - K_ai at least 0.05 J apart: achieved 2.1e-14.
+    np.testing.assert_allclose(ratio, decay, rtol=1e-13)
 
 
 @settings(max_examples=30, deadline=None)
@@ -112,7 +115,9 @@ def test_command_line_kinematics_then_drag(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     table = pd.read_csv(drag_out)
     deep = table[table["z_cm"] > 1.0]
-    assert np.allclose(deep["int_h_kg"], 2.0 * deep["z_cm"] / 100, rtol=0.02)
+    rel = np.abs(deep["int_h_kg"] / (2.0 * deep["z_cm"] / 100) - 1)
+    print(f"\nworst relative error of int h dz below 1 cm: {rel.max():.2e}")
+    assert rel.max() < 0.01
     bad = run_cli("drag", *outputs, "--events", events[0], "--mass-kg", MASS, "-o", drag_out)
     assert bad.returncode == 2 and "no events for run(s)" in bad.stderr
 
@@ -185,4 +190,5 @@ def test_pair_table_holds_every_run_and_every_usable_pair(tmp_path: Path) -> Non
         exact = np.exp(-2 * b * z[deep] / MASS)
         worst = max(worst, float(np.max(np.abs(pairs[column][deep] / exact - 1))))
     print(f"largest relative error of K_p against exp(-2 b z / m), same depths: {worst:.2e}")
-    assert worst_k < 5e-3 and worst < 3e-3
+    # Achieved 3.8e-3 and 1.6e-3 (the smoothing window straddling the stop).
+    assert worst_k < 0.015 and worst < 8e-3

@@ -169,7 +169,11 @@ def test_true_models(small_campaign: dict[str, Path], repo_params: params.Params
     assert np.allclose(flat["int_h_kg"], expected * flat["z_cm"] / 100, rtol=1e-9, atol=1e-12)
 
 
-def test_accelerometer_record(small_campaign: dict[str, Path], repo_params: params.Params) -> None:
+def test_accelerometer_record_keeps_the_impulse(
+    small_campaign: dict[str, Path], repo_params: params.Params
+) -> None:
+    """The record's format, range and total impulse; its filter, noise, ADC and clock are
+    tested against their definitions in test_instruments.py."""
     record = pd.read_csv(small_campaign["raw"] / "accel" / "couscous_s2.1_w3.8_h40_1.csv")
     assert list(record.columns) == ["t_s", "specific_force_g"]
     assert np.allclose(np.diff(record["t_s"]), 1 / 500)
@@ -179,7 +183,7 @@ def test_accelerometer_record(small_campaign: dict[str, Path], repo_params: para
     # The filter has unit gain at DC, so the recorded impulse equals the true one.
     recorded = record["specific_force_g"].sum() / 500
     true = np.trapezoid((truth["a_m_s2"] - g) / g, truth["t_s"])
-    assert recorded == pytest.approx(true, rel=0.05)
+    assert recorded == pytest.approx(true, rel=0.008)  # achieved 0.16 %
 
 
 def reference_drop(
