@@ -32,7 +32,7 @@ from granular_impact.io import memory
 from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.io.photron import Video
 from granular_impact.io.runs import read_runs
-from granular_impact.pipeline.workers import map_runs
+from granular_impact.pipeline.workers import SchedulerError, map_runs
 
 #: Rows kept beyond the outermost marker edge in the template window: covers the optical blur.
 EDGE_PAD_PX = 3
@@ -729,7 +729,8 @@ def track_campaign(
     workers
         Local worker processes (1: in this process).
     scheduler_address
-        A running Dask scheduler to use instead of local workers.
+        A running Dask scheduler to use instead of local workers; one that does not answer is
+        refused (``TrackingError`` naming ``tracking.scheduler_address``).
 
     Returns
     -------
@@ -752,9 +753,15 @@ def track_campaign(
                 )
     with staged_directory(tracks_dir, inputs=(raw_dir,)) as out:
         work = partial(_track_run, settings=settings, out_dir=out)
-        rows = map_runs(
-            work, jobs, workers=workers, desc="track", scheduler_address=scheduler_address
-        )
+        try:
+            rows = map_runs(
+                work, jobs, workers=workers, desc="track", scheduler_address=scheduler_address
+            )
+        except SchedulerError as err:
+            raise TrackingError(
+                f"tracking.scheduler_address: {err}; start the scheduler, or set the address "
+                f'to "" for local worker processes'
+            ) from None
         summary = pd.DataFrame(rows)
         write_csv(summary, out / "summary.csv")
     return summary

@@ -28,6 +28,10 @@ class _TqdmCallback(Callback):
             self._bar.update(1)
 
 
+class SchedulerError(ValueError):
+    """The Dask scheduler named for the work cannot be reached (a setting to fix, not a bug)."""
+
+
 def map_runs(
     func: Callable[[Any], Any],
     items: Sequence[Any],
@@ -42,14 +46,21 @@ def map_runs(
     start), started the platform's way (fork on Linux): Dask's own default, spawn, re-imports
     numpy, scipy and pandas in every worker (1.5-3 s, a third of what tracking the whole paper
     campaign takes on one core). Workers exit when their parent is killed. With
-    ``scheduler_address`` the work goes to that running Dask cluster.
+    ``scheduler_address`` the work goes to that running Dask cluster; one that does not answer
+    within Dask's connect timeout raises ``SchedulerError``.
     """
     tasks = [dask.delayed(func, pure=False)(item) for item in items]
     with tqdm(total=len(tasks), desc=desc, unit="run") as bar:
         if scheduler_address:
             from distributed import Client, as_completed
 
-            with Client(scheduler_address) as client:
+            try:
+                client = Client(scheduler_address)
+            except OSError as err:  # refused, timed out (distributed.comm.timeouts.connect)
+                raise SchedulerError(
+                    f"no Dask scheduler answers at {scheduler_address!r} ({err})"
+                ) from None
+            with client:
                 futures = client.compute(tasks)
                 for _ in as_completed(futures):
                     bar.update(1)
