@@ -1,10 +1,17 @@
 """Shared fixtures: the repository's params, a small campaign synthesised once per session, and a
 small copy of the repository built by ``dvc repro``. Helpers that are not fixtures live in
-``tests/helpers.py``."""
+``tests/helpers.py``.
+
+With ``GRANULAR_IMPACT_NO_SKIP=1`` (CI sets it) a skipped test fails, naming why it would have
+been skipped: in CI every prerequisite (TeX, ...) is installed, so a skip is a broken set-up
+that would otherwise pass in silence.
+"""
 
 from __future__ import annotations
 
+import os
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 import papermill
@@ -20,6 +27,28 @@ if Path(granular_impact.__file__).resolve().parents[1] != ROOT / "src":
         f"granular_impact is imported from {granular_impact.__file__}, not from {ROOT / 'src'}; "
         "run scripts/test.sh or put src on PYTHONPATH"
     )
+
+
+NO_SKIP = os.environ.get("GRANULAR_IMPACT_NO_SKIP") == "1"
+
+
+def _fail_if_skipped(report: pytest.TestReport | pytest.CollectReport) -> None:
+    if NO_SKIP and report.skipped and not hasattr(report, "wasxfail"):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else report.longrepr
+        report.outcome = "failed"
+        report.longrepr = f"skipped with GRANULAR_IMPACT_NO_SKIP=1: {reason}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Iterator[None]:
+    outcome = yield
+    _fail_if_skipped(outcome.get_result())
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector: pytest.Collector) -> Iterator[None]:
+    outcome = yield
+    _fail_if_skipped(outcome.get_result())
 
 
 @pytest.fixture(scope="session")

@@ -11,6 +11,9 @@ top-level one only the lazy public API, which no stage uses (``test_layout`` che
 from __future__ import annotations
 
 import ast
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -20,6 +23,7 @@ from tests.code.imports import closure, imported, notebook_imports
 from tests.helpers import ROOT
 
 STAGES = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+PROBE = ROOT / "tests" / "code" / "params_probe"
 
 
 def test_the_import_reader_follows_relative_and_function_imports() -> None:
@@ -45,3 +49,27 @@ def test_stage_lists_the_modules_it_runs(stage: str) -> None:
     used = closure(notebook_imports(notebook))
     assert not used - deps, f"{stage}: imported but not in deps: {sorted(map(str, used - deps))}"
     assert not deps - used, f"{stage}: in deps but not imported: {sorted(map(str, deps - used))}"
+
+
+def test_the_params_probe_records_the_keys_read(tmp_path: Path) -> None:
+    """What ``tests/pipeline/test_rebuild.py`` checks each stage's ``params:`` against: the keys
+    read after loading, once each, a mapping section whole, a copy's untouched fields too, and
+    nothing of what the loader's validation reads."""
+    code = (
+        "import dataclasses\n"
+        "from granular_impact import params\n"
+        "p = params.load('params.yaml')\n"
+        "p.smoothing.width_fraction, p.smoothing.width_fraction, p.targets['sand']\n"
+        "p.tracking.method.lost_correlation\n"
+        "dataclasses.replace(p.drag, dz_cm=0.1, kp_cutoff=0.1, min_relative_dk=0.1)\n"
+    )
+    log = tmp_path / "keys"
+    env = {**os.environ, "PYTHONPATH": str(PROBE), "GRANULAR_IMPACT_PARAMS_LOG": str(log)}
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, check=True)
+    assert log.read_text().split() == [
+        "smoothing.width_fraction",
+        "targets",
+        "tracking.method.lost_correlation",
+        "drag.h_smoothing_cm",
+        "drag.taper_cm",
+    ]

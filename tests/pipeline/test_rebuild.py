@@ -1,13 +1,21 @@
-"""Two builds of the small campaign from clean, made the two ways a reader can make them.
+"""Two builds of the small campaign from clean, made the two ways a reader can make them, and
+what each stage reads of params.yaml.
 
 Build A is `dvc repro` (the session's ``built_repo``). Build B runs every stage's notebook top to
 bottom with no injected parameters, as a reviewer would in Jupyter (`jupyter nbconvert
 --execute`), in the stages' order. Every DVC output of the two (executed notebooks aside) must be
 byte-identical: the notebooks read the params.yaml values, and nothing depends on the run.
+
+Build B runs under ``tests/code/params_probe``, which records every params.yaml key each stage's
+code reads (its kernel and the workers it forks): each stage's ``params:`` in dvc.yaml must be
+exactly those keys, as its src deps must be exactly the modules it imports
+(``tests/code/test_stage_deps.py``). A key missing from the list leaves stale outputs when it is
+edited; one listed but not read re-runs the stage for nothing.
 """
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -16,19 +24,76 @@ import pytest
 import yaml
 from nbclient import NotebookClient
 
-from tests.helpers import copy_repository, outputs_digest
+from tests.helpers import ROOT, copy_repository, outputs_digest
+
+PROBE = ROOT / "tests" / "code" / "params_probe"
+#: Sections read as a whole (mappings of named entries): the probe records the section.
+MAPPINGS = ("targets", "campaigns")
+
+pytestmark = pytest.mark.skipif(
+    shutil.which("latexmk") is None, reason="needs TeX (scripts/install-tex.sh)"
+)
 
 
-@pytest.mark.skipif(shutil.which("latexmk") is None, reason="needs TeX (scripts/install-tex.sh)")
-def test_hand_run_notebooks_rebuild_the_same_bytes(built_repo: Path, tmp_path: Path) -> None:
-    by_hand = copy_repository(tmp_path / "hand")
-    shutil.copy2(built_repo / "dvc.lock", by_hand / "dvc.lock")  # the lock a checkout carries
-    stages = yaml.safe_load((by_hand / "dvc.yaml").read_text())["stages"]
-    for name in stages:
-        notebook = by_hand / "notebooks" / f"{name}.ipynb"
+@pytest.fixture(scope="module")
+def by_hand(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    """Build B, and the params.yaml keys each stage read."""
+    repo = copy_repository(tmp_path_factory.mktemp("hand"))
+    shutil.copy2(built_repo / "dvc.lock", repo / "dvc.lock")  # the lock a checkout carries
+    logs = tmp_path_factory.mktemp("params-reads")
+    reads = {}
+    for name in yaml.safe_load((repo / "dvc.yaml").read_text())["stages"]:
+        notebook = repo / "notebooks" / f"{name}.ipynb"
         nb = nbformat.read(notebook, as_version=4)
-        NotebookClient(nb, kernel_name="python3", timeout=600).execute(cwd=str(notebook.parent))
-    built, hand = outputs_digest(built_repo), outputs_digest(by_hand)
+        log = logs / f"{name}.keys"
+        with pytest.MonkeyPatch.context() as env:
+            env.setenv(
+                "PYTHONPATH",
+                os.pathsep.join(filter(None, [str(PROBE), os.environ.get("PYTHONPATH")])),
+            )
+            env.setenv("GRANULAR_IMPACT_PARAMS_LOG", str(log))
+            NotebookClient(nb, kernel_name="python3", timeout=600).execute(cwd=str(notebook.parent))
+        reads[name] = set(log.read_text().split()) if log.exists() else set()
+    return repo, reads
+
+
+def test_hand_run_notebooks_rebuild_the_same_bytes(built_repo: Path, by_hand) -> None:
+    built, hand = outputs_digest(built_repo), outputs_digest(by_hand[0])
     assert built.keys() == hand.keys()
     differing = [path for path in built if built[path] != hand[path]]
     assert not differing, f"the notebooks run by hand differ from dvc repro in {differing}"
+
+
+def listed_keys(entries: list[str], raw: dict) -> set[str]:
+    """The dotted leaf keys of params.yaml that a stage's ``params:`` entries name (a mapping
+    section stands for itself)."""
+    keys = set()
+    for entry in entries:
+        if entry.split(".")[0] in MAPPINGS:
+            keys.add(entry)
+            continue
+        node = raw
+        for part in entry.split("."):
+            node = node[part]
+        todo = [(entry, node)]
+        while todo:
+            key, node = todo.pop()
+            if isinstance(node, dict):
+                todo.extend((f"{key}.{k}", v) for k, v in node.items())
+            else:
+                keys.add(key)
+    return keys
+
+
+def test_each_stage_lists_the_params_it_reads(by_hand) -> None:
+    repo, reads = by_hand
+    raw = yaml.safe_load((repo / "params.yaml").read_text())
+    stages = yaml.safe_load((repo / "dvc.yaml").read_text())["stages"]
+    problems = []
+    for name, stage in stages.items():
+        listed = listed_keys(stage.get("params", []), raw)
+        if reads[name] - listed:
+            problems.append(f"{name}: reads but does not list {sorted(reads[name] - listed)}")
+        if listed - reads[name]:
+            problems.append(f"{name}: lists but does not read {sorted(listed - reads[name])}")
+    assert not problems, "\n".join(problems)
