@@ -11,7 +11,11 @@ video it measures, side by side:
 
 * ``ours``: ``granular_impact.analysis.tracking.track_video``;
 * ``plain read``: every pixel of every frame read through ``Video.iter_chunks`` (12-bit
-  unpacking included) and summed per frame, the ceiling any tracker reading the file can reach;
+  unpacking included) and summed per frame (for information);
+* ``plain read, columns``: the same of only the columns our tracker's main pass reads (widened
+  to even bounds, as it unpacks 12-bit pairs whole): the ceiling of a tracker that reads those
+  bytes, and the like-for-like reference of our speed (our tracker reads a few columns, so
+  against the whole file it could beat its own ceiling);
 * ``phase correlation``: ``skimage.registration.phase_cross_correlation`` of every frame (or a
   strided subset, if all frames would take too long) against frame 0, upsample factor 100, with
   its default spectrum whitening (``normalization='phase'``), and again with
@@ -26,7 +30,8 @@ template of matchTemplate, the anchor of phase correlation): they have no detect
 own, and the static bed edges in view would otherwise decide their result.
 
 It prints a table with the wall time (best of 3, or of 1 for the slow phase correlation), the
-throughput in MB (1e6 bytes) of .mraw file per second (scaled to the frames a method processed),
+throughput in MB (1e6 bytes) of .mraw file per second (scaled to the frames a method processed,
+and for ours and the column read to the columns read),
 the mean offset and the RMS error (after removing that offset) of the band-centre row against the
 truth ``marker_row_px``, and the fraction of frames flagged or NaN. The page cache is warmed
 first so that every method reads from memory. OpenCV and BLAS run on one thread (BLAS unless
@@ -34,7 +39,9 @@ OPENBLAS_NUM_THREADS etc. are already set): the numbers are per core, and tiny m
 matrix products do not stall when other processes share the 2 cores. Then it prints a
 Cramer-Rao-style reference (estimated from the frames where the rod is at rest), the throughput
 ratios the project targets with PASS/FAIL, and, when a speed target fails, a cProfile of
-``track_video``.
+``track_video``. Against phase correlation, PASS also needs our RMS error no larger than the
+peer's on the frames both kept, and no more frames flagged than the peer's plus half a per cent:
+a tracker must not buy its accuracy by dropping the hard frames.
 
 Phase correlation measures shifts, so its positions are anchored at the frame-0 band row that
 the matchTemplate method also uses (a truth-independent constant); the RMS error never depends
@@ -87,6 +94,8 @@ PCC_VARIANTS: dict[str, str | None] = {
 }
 TARGET_VS_READ = 0.5
 TARGET_VS_PCC = 10.0
+#: Share of frames ours may flag beyond what a peer flags and still pass against it.
+FLAG_ALLOWANCE = 0.005
 
 
 @dataclass
@@ -131,10 +140,16 @@ def run_ours(header_path: Path, cm_per_px: float) -> pd.DataFrame:
     return track_video(header_path, cm_per_px)
 
 
-def run_plain_read(video: Video) -> np.ndarray:
-    """Sum of all pixels of every frame, read chunk by chunk through the memory map."""
+def marker_columns(lock: Tracked) -> slice:
+    """The columns our tracker's main pass reads: its profile columns widened to even bounds."""
+    start, stop = lock.columns
+    return slice(start - start % 2, min(stop + stop % 2, lock.frame_shape[1]))
+
+
+def run_plain_read(video: Video, cols: slice = slice(None)) -> np.ndarray:
+    """Sum of the pixels of every frame in ``cols``, read chunk by chunk through the memory map."""
     sums = np.empty(len(video), dtype=np.uint64)
-    for first, block in video.iter_chunks(CHUNK_FRAMES):
+    for first, block in video.iter_chunks(CHUNK_FRAMES, cols=cols):
         sums[first : first + len(block)] = block.sum(axis=(1, 2), dtype=np.uint64)
     return sums
 
@@ -277,6 +292,30 @@ def error_stats(z: np.ndarray, truth_px: np.ndarray, done: np.ndarray) -> tuple[
     return offset, float(np.sqrt(np.mean((err - offset) ** 2)))
 
 
+def flags_of(r: Result) -> np.ndarray:
+    """Per video frame: the method flagged it or gave no position."""
+    return r.flagged if r.flagged is not None else ~np.isfinite(r.z_px)
+
+
+def flagged_share(r: Result, frames: np.ndarray) -> float:
+    """Share of ``frames`` the method flagged."""
+    return float(flags_of(r)[frames].mean())
+
+
+def common_frames(a: Result, b: Result) -> np.ndarray:
+    """Frames both methods processed and located."""
+    both = np.intersect1d(a.frames_done, b.frames_done)
+    return both[~flags_of(a)[both] & ~flags_of(b)[both]]
+
+
+def common_rms(r: Result, frames: np.ndarray, truth_px: np.ndarray | None) -> float:
+    """RMS error (offset removed) of a method on ``frames``, against the truth or, for a real
+    recording, against the method's own parabola."""
+    z = parabola_residuals(r.z_px) if truth_px is None else r.z_px - truth_px
+    err = z[frames]
+    return float(np.sqrt(np.mean((err - err.mean()) ** 2)))
+
+
 def parabola_residuals(z: np.ndarray) -> np.ndarray:
     """Each position minus the least-squares parabola through the method's own positions: the
     reference for a real recording, where a freely falling ball follows a parabola."""
@@ -330,6 +369,14 @@ def main() -> None:
 
     wall, _ = best_time(lambda: run_plain_read(video), REPEATS)
     results.append(Result("plain read", wall, all_frames, None))
+    cols = marker_columns(lock)
+    column_share = (cols.stop - cols.start) / h.width
+    wall, _ = best_time(lambda: run_plain_read(video, cols), REPEATS)
+    results.append(
+        Result(
+            "plain read, columns", wall, all_frames, None, note=f"columns {cols.start}-{cols.stop}"
+        )
+    )
 
     probes: list[str] = []
     for method, normalization in PCC_VARIANTS.items():
@@ -363,7 +410,8 @@ def main() -> None:
     throughput: dict[str, float] = {}
     rms: dict[str, float] = {}
     for r in results:
-        mb_s = mraw_bytes * len(r.frames_done) / n / r.wall_s / 1e6
+        share = column_share if r.method in ("ours", "plain read, columns") else 1.0
+        mb_s = mraw_bytes * share * len(r.frames_done) / n / r.wall_s / 1e6
         throughput[r.method] = mb_s
         if r.z_px is None:
             cols = f"{'-':>11}{'-':>9}{'-':>9}"
@@ -380,19 +428,32 @@ def main() -> None:
     if truth_px is not None:
         print_cramer_rao(video, header_path, rms["ours"], lock)
 
-    vs_read = throughput["ours"] / throughput["plain read"]
+    vs_read = throughput["ours"] / throughput["plain read, columns"]
     speed_ok = vs_read >= TARGET_VS_READ
-    print("\ntargets (throughput ratios)")
+    print("\ntargets (throughput ratios, like for like)")
     print(
-        f"  ours / plain read             {vs_read:8.3f}  (>= {TARGET_VS_READ})   "
+        f"  ours / plain read, columns    {vs_read:8.3f}  (>= {TARGET_VS_READ})   "
         f"{'PASS' if speed_ok else 'FAIL'}"
     )
+    by_method = {r.method: r for r in results}
+    ours = by_method["ours"]
     for method in PCC_VARIANTS:
+        peer = by_method[method]
         ratio = throughput["ours"] / throughput[method]
-        ok = ratio >= TARGET_VS_PCC and rms["ours"] <= rms[method]
+        both = common_frames(ours, peer)
+        rms_ours = common_rms(ours, both, truth_px)
+        rms_peer = common_rms(peer, both, truth_px)
+        flagged_ours = flagged_share(ours, peer.frames_done)
+        flagged_peer = flagged_share(peer, peer.frames_done)
+        ok = (
+            ratio >= TARGET_VS_PCC
+            and rms_ours <= rms_peer
+            and flagged_ours <= flagged_peer + FLAG_ALLOWANCE
+        )
         print(
-            f"  ours / {method:<22}{ratio:8.1f}  (>= {TARGET_VS_PCC:g}), RMS "
-            f"{rms['ours']:.4f} <= {rms[method]:.4f} px   {'PASS' if ok else 'FAIL'}"
+            f"  ours / {method:<22}{ratio:8.1f}  (>= {TARGET_VS_PCC:g}), RMS on {both.size} "
+            f"common frames {rms_ours:.4f} <= {rms_peer:.4f} px, flagged {flagged_ours:.2%} <= "
+            f"{flagged_peer:.2%} + {FLAG_ALLOWANCE:.1%}   {'PASS' if ok else 'FAIL'}"
         )
     if not speed_ok:
         print("\ncProfile of one track_video call (top entries by own time):\n")

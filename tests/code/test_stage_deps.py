@@ -53,15 +53,19 @@ def test_stage_lists_the_modules_it_runs(stage: str) -> None:
 
 def test_the_params_probe_records_the_keys_read(tmp_path: Path) -> None:
     """What ``tests/pipeline/test_rebuild.py`` checks each stage's ``params:`` against: the keys
-    read after loading, once each, a mapping section whole, a copy's untouched fields too, and
-    nothing of what the loader's validation reads."""
+    read after loading, once each, a mapping section whole, the fields a ``replace`` copy carried
+    over (not those it changed), a pickled copy's (a worker's); nothing the loader's validation
+    reads."""
     code = (
         "import dataclasses\n"
         "from granular_impact import params\n"
         "p = params.load('params.yaml')\n"
         "p.smoothing.width_fraction, p.smoothing.width_fraction, p.targets['sand']\n"
         "p.tracking.method.lost_correlation\n"
-        "dataclasses.replace(p.drag, dz_cm=0.1, kp_cutoff=0.1, min_relative_dk=0.1)\n"
+        "d = dataclasses.replace(p.drag, dz_cm=0.1, kp_cutoff=0.1)\n"
+        "d.dz_cm, d.min_relative_dk\n"
+        "import pickle\n"
+        "pickle.loads(pickle.dumps(p.camera)).shutter_s\n"
     )
     log = tmp_path / "keys"
     env = {**os.environ, "PYTHONPATH": str(PROBE), "GRANULAR_IMPACT_PARAMS_LOG": str(log)}
@@ -70,6 +74,6 @@ def test_the_params_probe_records_the_keys_read(tmp_path: Path) -> None:
         "smoothing.width_fraction",
         "targets",
         "tracking.method.lost_correlation",
-        "drag.h_smoothing_cm",
-        "drag.taper_cm",
+        "drag.min_relative_dk",
+        "camera.shutter_s",
     ]

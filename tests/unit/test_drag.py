@@ -139,6 +139,31 @@ def test_energy_regression_band_covers_the_truth() -> None:
     assert 0.9 <= coverage <= 0.99
 
 
+def test_int_h_band_covers_the_truth() -> None:
+    """``integral_of_drag`` on nine runs of a constant drag b, each run's b off by 5 % (the
+    fluctuating bed) plus 2e-4 J of noise: the 2-sigma band of int h dz holds b z in about 95 %
+    of draws at 0.5 and 1 cm. Achieved 0.933; the plain mean of the pairs' K_p gives 0.998 with
+    their spread as its error and 0.75 with its standard error (the pairs share runs)."""
+    rng = np.random.default_rng(3)
+    b, force = 2.0, 6.0
+    z = np.arange(0, 201) * 2e-4  # 0-4 cm on the 0.02 cm grid
+    k_i = np.array([0.06, 0.1, 0.16, 0.25, 0.4, 0.6, 0.9, 1.4, 2.0])
+    inside = []
+    for _ in range(150):
+        drag = b * (1.0 + 0.05 * rng.standard_normal(k_i.size))
+        c = MASS * (force - MASS * G) / (2.0 * drag)
+        energies = (k_i + c)[:, None] * np.exp(-2.0 * drag[:, None] * z / MASS) - c[:, None]
+        energies += 2e-4 * rng.standard_normal(energies.shape)
+        energies[energies <= 0] = np.nan
+        table, _ = integral_of_drag(energies, k_i, MASS, DragConfig())
+        for depth_cm in (0.5, 1.0):
+            row = table.iloc[int(round(depth_cm / 0.02))]
+            inside.append(abs(row["int_h_kg"] - b * depth_cm / 100) <= 2 * row["int_h_std_kg"])
+    coverage = float(np.mean(inside))
+    print(f"\n2-sigma coverage of int h dz: {coverage:.3f}")
+    assert 0.88 <= coverage <= 0.985  # 300 samples: the coverage scatters by 1.4 %
+
+
 def test_energy_regression_is_exact_on_a_line_and_unit_free() -> None:
     k_i = np.array([0.3, 0.8, 1.1, 2.5])
     k = 0.37 * k_i - 0.05
