@@ -1,0 +1,243 @@
+"""What the figures and the manuscript's generated files say, on the small campaign built by
+``dvc repro`` (the session's ``built_repo``): not only that they are reproducible bytes.
+
+- Each figure is drawn again by running its stage notebook's code in this process, and every
+  series it plots against a column of the stage outputs its dvc.yaml stage names (the x values
+  are rows of a column, up to a unit factor) must plot another column of the same rows; each
+  figure but the set-up sketch must plot at least one such series. Series plotted against
+  anything else (fitted curves on their own grid, the sensor's clock) are not judged here.
+- Every number in ``values.tex`` is one of the numbers of the metrics, the stage outputs, the
+  runs table or params.yaml, at the precision printed.
+- ``provenance.tex`` quotes, for each figure, the hashes dvc.lock records for its data, which
+  are those of the outputs of the stages that wrote them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from matplotlib.axes import Axes
+from matplotlib.collections import PathCollection
+from matplotlib.figure import Figure
+
+#: Unit factors between a stage output's column and what a figure plots (cm, ms, per cent).
+SCALES = (1.0, 100.0, 0.01, 1000.0, 1e-3)
+#: Series of fewer points are guides (a cutoff line, a legend handle), not data.
+MIN_POINTS = 3
+
+
+def draw_figure(repo: Path, number: int, out: Path) -> Figure:
+    """The figure as its stage notebook draws it, on ``repo``'s data, written under ``out``."""
+    notebook = repo / "notebooks" / f"figure_{number}.ipynb"
+    cells = json.loads(notebook.read_text())["cells"]
+    code = ["".join(c["source"]) for c in cells if c["cell_type"] == "code"]
+    namespace: dict = {}
+    exec(code[0], namespace)  # the parameters cell: paths relative to notebooks/
+    for name, value in list(namespace.items()):
+        if isinstance(value, str) and value.startswith("../"):
+            namespace[name] = str((notebook.parent / value).resolve())
+    namespace["output"] = str(out / f"fig{number}.pdf")
+    for cell in code[1:]:
+        exec(cell, namespace)
+    return namespace["fig"]
+
+
+def _axes(fig: Figure) -> Iterator[Axes]:
+    todo = list(fig.axes)
+    while todo:
+        ax = todo.pop()
+        todo.extend(ax.child_axes)
+        yield ax
+
+
+def plotted_series(fig: Figure) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(x, y) of every line and scatter of the figure with enough points to be data."""
+    found = []
+    for ax in _axes(fig):
+        for line in ax.get_lines():
+            found.append((np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)))
+        for collection in ax.collections:
+            if isinstance(collection, PathCollection):
+                offsets = np.asarray(collection.get_offsets(), float)
+                found.append((offsets[:, 0], offsets[:, 1]))
+    return [(x, y) for x, y in found if x.size >= MIN_POINTS and np.ptp(x[np.isfinite(x)]) > 0]
+
+
+def stage_tables(repo: Path, deps: list[str]) -> list[pd.DataFrame]:
+    """The numeric columns of every CSV of a stage's data dependencies."""
+    tables = []
+    for dep in deps:
+        path = repo / dep
+        for file in sorted(path.rglob("*.csv")) if path.is_dir() else [path]:
+            if file.suffix == ".csv":
+                tables.append(pd.read_csv(file).select_dtypes("number"))
+    return tables
+
+
+def _rows(column: np.ndarray, x: np.ndarray) -> np.ndarray | None:
+    """Increasing rows of ``column`` equal to ``x`` in order, or None."""
+    if not (np.isclose(column, x[0], rtol=1e-12, atol=0).any()):
+        return None
+    rows, j = [], 0
+    for value in x:
+        while j < column.size and not math.isclose(column[j], value, rel_tol=1e-12):
+            j += 1
+        if j == column.size:
+            return None
+        rows.append(j)
+        j += 1
+    return np.asarray(rows)
+
+
+def trace(x: np.ndarray, y: np.ndarray, tables: list[pd.DataFrame]) -> str:
+    """'traced': x is rows of a column and y another column at those rows; 'mismatch': x is
+    rows of a column but y is none at those rows; 'other': x is no column's rows."""
+    keep = np.isfinite(x)
+    x, y = x[keep], y[keep]
+    against_data = False
+    for table in tables:
+        values = {c: table[c].to_numpy(float) for c in table.columns}
+        for cx, column in values.items():
+            for sx in SCALES:
+                rows = _rows(sx * column, x)
+                if rows is None:
+                    continue
+                against_data = True
+                for cy, other in values.items():
+                    if cy != cx and any(
+                        np.allclose(sy * other[rows], y, rtol=1e-12, atol=0, equal_nan=True)
+                        for sy in SCALES
+                    ):
+                        return "traced"
+    return "mismatch" if against_data else "other"
+
+
+@pytest.fixture(scope="module")
+def figures(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
+    out = tmp_path_factory.mktemp("figures")
+    stages = yaml.safe_load((built_repo / "dvc.yaml").read_text())["stages"]
+    drawn = {}
+    for number in range(1, 10):
+        deps = [d for d in stages[f"figure_{number}"]["deps"] if d.startswith("data/")]
+        drawn[number] = (draw_figure(built_repo, number, out), stage_tables(built_repo, deps))
+    return drawn
+
+
+@pytest.mark.parametrize("number", range(1, 10))
+def test_figure_plots_its_stage_outputs(figures: dict, number: int) -> None:
+    fig, tables = figures[number]
+    verdicts = [trace(x, y, tables) for x, y in plotted_series(fig)]
+    assert "mismatch" not in verdicts, (
+        f"figure {number}: {verdicts.count('mismatch')} series plotted against a stage output "
+        f"whose values are no output at those rows"
+    )
+    if number != 1:  # the set-up sketch draws shapes from runs.csv, not curves of data
+        assert "traced" in verdicts, f"figure {number} plots none of its stage outputs"
+
+
+def test_figure_2_is_the_mean_of_the_repeated_drops(built_repo: Path, figures: dict) -> None:
+    """Figure 2 plots means over runs: each of its curves is the mean of one kinematics column
+    over the repeatability series' runs, on their common clock."""
+    runs = pd.read_csv(built_repo / "data" / "raw" / "runs.csv")
+    repeated = runs[runs["series"].str.split("+").apply(lambda s: "repeatability" in s)]
+    tables = [pd.read_csv(built_repo / "data" / "kinematics" / f"{r}.csv") for r in repeated.run]
+    fig, _ = figures[2]
+    matched = set()
+    for x, y in plotted_series(fig):
+        for column in ("z_cm", "v_m_s", "a_m_s2"):
+            mean = np.mean([np.interp(x, t["t_s"], t[column]) for t in tables], axis=0)
+            if np.allclose(mean, y, rtol=1e-9, atol=1e-12):
+                matched.add(column)
+    assert matched == {"z_cm", "v_m_s", "a_m_s2"}
+
+
+def _numbers(value: object) -> Iterator[float]:
+    """Every number in a JSON value or a params.yaml node."""
+    if isinstance(value, bool):
+        return
+    if isinstance(value, int | float):
+        yield float(value)
+    elif isinstance(value, dict):
+        for item in value.values():
+            yield from _numbers(item)
+    elif isinstance(value, list):
+        for item in value:
+            yield from _numbers(item)
+
+
+def source_numbers(repo: Path) -> np.ndarray:
+    """What the text may quote: the metrics, every stage output table and the runs table (their
+    cells, row counts and distinct counts), and params.yaml."""
+    values = []
+    for path in sorted((repo / "metrics").glob("*.json")):
+        values.extend(_numbers(json.loads(path.read_text())))
+    values.extend(_numbers(yaml.safe_load((repo / "params.yaml").read_text())))
+    for path in sorted((repo / "data").rglob("*.csv")):
+        if "truth" in path.parts:
+            continue
+        table = pd.read_csv(path)
+        values.append(float(len(table)))
+        for column in table.columns:
+            cells = pd.to_numeric(table[column], errors="coerce").dropna().to_numpy(float)
+            values.extend(np.unique(cells))
+            values.append(float(table[column].nunique()))
+            if table[column].dtype == bool:
+                values.append(float(table[column].sum()))
+    return np.unique(np.asarray(values, float))
+
+
+def quoted_numbers(values_tex: str) -> list[tuple[str, str]]:
+    """(macro, number) of every number in the values.tex macros' texts."""
+    found = []
+    for name, text in re.findall(r"\\newcommand\{\\(\w+)\}\{(.*)\}", values_tex):
+        plain = re.sub(r"\\times\s*10\^\{(-?\d+)\}", r"e\1", text)
+        found.extend((name, n) for n in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", plain))
+    return found
+
+
+def _traced(number: str, sources: np.ndarray) -> bool:
+    """Some source value prints as ``number`` (its rounding), also as a percentage or in ms."""
+    value = float(number)
+    mantissa = number.split("e")[0]
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    exponent = int(number.split("e")[1]) if "e" in number else 0
+    half_step = 0.5 * 10.0 ** (exponent - decimals) * (1 + 1e-9)
+    return any(np.any(np.abs(scale * sources - value) <= half_step) for scale in SCALES)
+
+
+def test_every_number_in_values_tex_is_traced(built_repo: Path) -> None:
+    sources = source_numbers(built_repo)
+    quoted = quoted_numbers((built_repo / "paper" / "values.tex").read_text())
+    assert len(quoted) > 20, "values.tex quotes the campaign, the fits and the checks"
+    untraced = [(name, number) for name, number in quoted if not _traced(number, sources)]
+    assert not untraced, f"values.tex numbers found in no metric, output or param: {untraced}"
+
+
+def test_provenance_quotes_the_hashes_of_the_data_drawn(built_repo: Path) -> None:
+    """Each figure's note quotes, for every data input, the first 8 digits of the hash dvc.lock
+    records for it, and that hash is the data's: a file's md5, or for a folder the hash the
+    stage that wrote it recorded."""
+    lock = yaml.safe_load((built_repo / "dvc.lock").read_text())["stages"]
+    written = {out["path"]: out["md5"] for stage in lock.values() for out in stage.get("outs", [])}
+    text = (built_repo / "paper" / "provenance.tex").read_text().replace("\\_", "_")
+    notes = dict(re.findall(r"\\@namedef\{provenance@(\d+)\}\{(.*)\}", text))
+    assert sorted(notes, key=int) == [str(n) for n in range(1, 10)]
+    for number in range(1, 10):
+        deps = [d for d in lock[f"figure_{number}"]["deps"] if d["path"].startswith("data/")]
+        assert deps, f"figure {number} reads no data"
+        for dep in deps:
+            assert f"{dep['path']} {dep['md5'][:8]}" in notes[str(number)], (number, dep)
+            path = built_repo / dep["path"]
+            if path.is_file():
+                assert dep["md5"] == hashlib.md5(path.read_bytes()).hexdigest(), dep["path"]
+            else:
+                assert dep["md5"] == written[dep["path"]], dep["path"]
