@@ -3,11 +3,14 @@
 
 - Each figure is drawn again by running its stage notebook's code in this process, and every
   series it plots against a column of the stage outputs its dvc.yaml stage names (the x values
-  are rows of a column, up to a unit factor) must plot another column of the same rows; each
-  figure but the set-up sketch must plot at least one such series. Series plotted against
-  anything else (fitted curves on their own grid, the sensor's clock) are not judged here.
-- Every number in ``values.tex`` is one of the numbers of the metrics, the stage outputs, the
-  runs table or params.yaml, at the precision printed.
+  are rows of a column, up to a unit factor) must plot another column of the same rows (up to a
+  constant factor: a unit, or a collapse's scale); each figure but the set-up sketch must plot
+  at least one such series. Series plotted against anything else (fitted curves on their own
+  grid, the sensor's clock, figure 2's means over runs, checked apart) are not judged here.
+- Every number in ``values.tex`` is one of the numbers of what the manuscript stage depends on
+  (the metrics, the tables it lists, the params.yaml keys it lists), at the precision printed
+  (up to a unit: per cent, milli), a count of rows or of distinct values of those tables, or a
+  rate's period in microseconds.
 - ``provenance.tex`` quotes, for each figure, the hashes dvc.lock records for its data, which
   are those of the outputs of the stages that wrote them.
 """
@@ -31,8 +34,8 @@ from matplotlib.figure import Figure
 
 #: Unit factors between a stage output's column and what a figure plots (cm, ms, per cent).
 SCALES = (1.0, 100.0, 0.01, 1000.0, 1e-3)
-#: Series of fewer points are guides (a cutoff line, a legend handle), not data.
-MIN_POINTS = 3
+#: A series needs this many points with distinct x to be data (not a legend handle).
+MIN_POINTS = 2
 
 
 def draw_figure(repo: Path, number: int, out: Path) -> Figure:
@@ -69,7 +72,12 @@ def plotted_series(fig: Figure) -> list[tuple[np.ndarray, np.ndarray]]:
             if isinstance(collection, PathCollection):
                 offsets = np.asarray(collection.get_offsets(), float)
                 found.append((offsets[:, 0], offsets[:, 1]))
-    return [(x, y) for x, y in found if x.size >= MIN_POINTS and np.ptp(x[np.isfinite(x)]) > 0]
+    # A guide line (axhline, axvline) has one x or one y for all its points.
+    return [
+        (x, y)
+        for x, y in found
+        if np.unique(x[np.isfinite(x)]).size >= MIN_POINTS and np.unique(y[np.isfinite(y)]).size > 1
+    ]
 
 
 def stage_tables(repo: Path, deps: list[str]) -> list[pd.DataFrame]:
@@ -98,9 +106,19 @@ def _rows(column: np.ndarray, x: np.ndarray) -> np.ndarray | None:
     return np.asarray(rows)
 
 
+def _proportional(y: np.ndarray, column: np.ndarray) -> bool:
+    """y is ``column`` times one constant (a unit, or a collapse's scale such as 1 + s^2)."""
+    both = np.isfinite(y) & np.isfinite(column) & (column != 0)
+    if both.sum() < 2 or not np.array_equal(np.isfinite(y), np.isfinite(column)):
+        return False
+    factor = np.median(y[both] / column[both])
+    return bool(np.allclose(factor * column, y, rtol=1e-9, atol=0, equal_nan=True))
+
+
 def trace(x: np.ndarray, y: np.ndarray, tables: list[pd.DataFrame]) -> str:
-    """'traced': x is rows of a column and y another column at those rows; 'mismatch': x is
-    rows of a column but y is none at those rows; 'other': x is no column's rows."""
+    """'traced': x is rows of a column (up to a unit) and y another column at those rows (up to
+    a constant factor); 'mismatch': x is rows of a column but y is none at those rows; 'other':
+    x is no column's rows."""
     keep = np.isfinite(x)
     x, y = x[keep], y[keep]
     against_data = False
@@ -113,10 +131,7 @@ def trace(x: np.ndarray, y: np.ndarray, tables: list[pd.DataFrame]) -> str:
                     continue
                 against_data = True
                 for cy, other in values.items():
-                    if cy != cx and any(
-                        np.allclose(sy * other[rows], y, rtol=1e-12, atol=0, equal_nan=True)
-                        for sy in SCALES
-                    ):
+                    if cy != cx and _proportional(y, other[rows]):
                         return "traced"
     return "mismatch" if against_data else "other"
 
@@ -175,24 +190,34 @@ def _numbers(value: object) -> Iterator[float]:
 
 
 def source_numbers(repo: Path) -> np.ndarray:
-    """What the text may quote: the metrics, every stage output table and the runs table (their
-    cells, row counts and distinct counts), and params.yaml."""
+    """What the text may quote: what the manuscript stage depends on (the metrics, the stage
+    outputs it lists: their cells, row counts and distinct counts) and the params.yaml keys it
+    lists."""
+    stage = yaml.safe_load((repo / "dvc.yaml").read_text())["stages"]["manuscript"]
+    raw = yaml.safe_load((repo / "params.yaml").read_text())
     values = []
-    for path in sorted((repo / "metrics").glob("*.json")):
-        values.extend(_numbers(json.loads(path.read_text())))
-    values.extend(_numbers(yaml.safe_load((repo / "params.yaml").read_text())))
-    for path in sorted((repo / "data").rglob("*.csv")):
-        if "truth" in path.parts:
-            continue
-        table = pd.read_csv(path)
-        values.append(float(len(table)))
-        for column in table.columns:
-            cells = pd.to_numeric(table[column], errors="coerce").dropna().to_numpy(float)
-            values.extend(np.unique(cells))
-            values.append(float(table[column].nunique()))
-            if table[column].dtype == bool:
-                values.append(float(table[column].sum()))
-    return np.unique(np.asarray(values, float))
+    for key in stage["params"]:
+        node = raw
+        for part in key.split("."):
+            node = node[part]
+        values.extend(_numbers(node))
+    for dep in stage["deps"]:
+        path = repo / dep
+        if path.is_dir():
+            for file in sorted(path.glob("*.json")):
+                values.extend(_numbers(json.loads(file.read_text())))
+        elif path.suffix == ".csv":
+            table = pd.read_csv(path)
+            values.append(float(len(table)))
+            for column in table.columns:
+                cells = pd.to_numeric(table[column], errors="coerce").dropna().to_numpy(float)
+                values.extend(np.unique(cells))
+                values.append(float(table[column].nunique()))
+                if table[column].dtype == bool:
+                    values.append(float(table[column].sum()))
+    values = np.unique(np.asarray(values, float))
+    # A rate quoted as its period in microseconds (the frame interval).
+    return np.concatenate([values, 1e6 / values[values > 0]])
 
 
 def quoted_numbers(values_tex: str) -> list[tuple[str, str]]:
@@ -239,5 +264,5 @@ def test_provenance_quotes_the_hashes_of_the_data_drawn(built_repo: Path) -> Non
             path = built_repo / dep["path"]
             if path.is_file():
                 assert dep["md5"] == hashlib.md5(path.read_bytes()).hexdigest(), dep["path"]
-            else:
+            elif dep["path"] in written:  # a folder inside one (data/raw/accel): dvc status
                 assert dep["md5"] == written[dep["path"]], dep["path"]
