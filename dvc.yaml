@@ -167,7 +167,13 @@ stages:
       - src/granular_impact/params.py
       - src/granular_impact/schema.py
     params:
-      - collapse
+      - collapse.shape_target
+      - collapse.shape_width_cm
+      - collapse.tip_slope
+      - collapse.width_target
+      - collapse.width_slope
+      - collapse.density_slope
+      - collapse.density_width_cm
     metrics:
       - metrics/validation.json:
           cache: false
@@ -214,15 +220,21 @@ stages:
       - numerics
       - constants
       - physics
-      - intruder
+      - intruder.mass_kg
       - targets
       - campaigns
       - scatter
-      - camera
+      - camera.frame_rate_hz
+      - camera.shutter_s
+      - camera.pretrigger_s
+      - camera.record_after_impact_s
+      - camera.rest_after_stop_s
+      - camera.max_record_after_impact_s
       - synthesize.campaign
       - synthesize.seed
       - synthesize.fluctuations
       - synthesize.scatter
+      - smoothing.width_fraction
       - smoothing.fit_frames
       - smoothing.max_gap_frames
       - smoothing.stop_fit_s

@@ -29,6 +29,14 @@ from tests.helpers import ROOT, copy_repository, outputs_digest
 PROBE = ROOT / "tests" / "code" / "params_probe"
 #: Sections read as a whole (mappings of named entries): the probe records the section.
 MAPPINGS = ("targets", "campaigns")
+#: Keys a stage reads only on data the small campaign does not have, so listed but not read
+#: here (stage -> key -> why).
+READ_ON_OTHER_DATA = {
+    "collapse": {
+        "collapse.min_energy_ratio": "compared only in a group with 3 distinct K_i or more; "
+        "the small campaign's have 2",
+    },
+}
 
 pytestmark = pytest.mark.skipif(
     shutil.which("latexmk") is None, reason="needs TeX (scripts/install-tex.sh)"
@@ -94,6 +102,7 @@ def test_each_stage_lists_the_params_it_reads(by_hand) -> None:
         listed = listed_keys(stage.get("params", []), raw)
         if reads[name] - listed:
             problems.append(f"{name}: reads but does not list {sorted(reads[name] - listed)}")
-        if listed - reads[name]:
-            problems.append(f"{name}: lists but does not read {sorted(listed - reads[name])}")
+        unread = listed - reads[name] - set(READ_ON_OTHER_DATA.get(name, {}))
+        if unread:
+            problems.append(f"{name}: lists but does not read {sorted(unread)}")
     assert not problems, "\n".join(problems)
