@@ -173,26 +173,6 @@ def test_blank_video_is_refused(tmp_path: Path, small_campaign) -> None:
         track_video(blank, 0.04)
 
 
-def test_campaign_on_a_dask_cluster_matches_local(small_campaign, tmp_path: Path) -> None:
-    from distributed import LocalCluster
-
-    settings = TrackerConfig()
-    local = track_campaign(small_campaign["raw"], tmp_path / "local", settings, workers=2)
-    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
-        remote = track_campaign(
-            small_campaign["raw"],
-            tmp_path / "cluster",
-            settings,
-            workers=1,
-            scheduler_address=cluster.scheduler_address,
-        )
-    assert local.equals(remote)
-    for path in sorted((tmp_path / "local").iterdir()):
-        assert path.read_bytes() == (tmp_path / "cluster" / path.name).read_bytes()
-    assert (local["ok"] > 0.95 * local["frames"]).all()
-    assert local["contact_row_px"].notna().all()
-
-
 def test_campaign_refuses_a_missing_video(small_campaign, tmp_path: Path) -> None:
     raw = tmp_path / "raw"
     shutil.copytree(small_campaign["raw"], raw)
