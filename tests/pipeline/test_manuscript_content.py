@@ -155,7 +155,9 @@ def test_figure_plots_its_stage_outputs(figures: dict, number: int) -> None:
         f"figure {number}: {verdicts.count('mismatch')} series plotted against a stage output "
         f"whose values are no output at those rows"
     )
-    if number != 1:  # the set-up sketch draws shapes from runs.csv, not curves of data
+    # The set-up sketch draws shapes from runs.csv; figure 2 draws means over runs (checked
+    # by the next test): neither plots an output's rows.
+    if number not in (1, 2):
         assert "traced" in verdicts, f"figure {number} plots none of its stage outputs"
 
 
