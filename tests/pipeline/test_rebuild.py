@@ -1,4 +1,5 @@
-"""Two builds of the small campaign from clean, made the two ways a reader can make them.
+"""Two builds of the small campaign from clean, made the two ways a reader can make them, and
+what each stage reads of params.yaml.
 
 Build A is `dvc repro` (the session's ``built_repo``, notebooks run in papermill's process by the
 ``inprocess`` engine). Build B runs every stage's notebook top to bottom in a Jupyter kernel of
@@ -6,10 +7,17 @@ the project (``granular-impact``), as a reviewer would, in the stages' order, gi
 output paths that dvc.yaml passes (without them a hand run writes into scratch/). Every DVC
 output of the two (executed notebooks aside) must be byte-identical: the notebooks read the
 params.yaml values, and nothing depends on the engine or the run.
+
+Build B runs under ``tests/code/params_probe``, which records every params.yaml key each stage's
+code reads (its kernel and the workers it forks): each stage's ``params:`` in dvc.yaml must be
+exactly those keys, as its src deps must be exactly the modules it imports
+(``tests/code/test_stage_deps.py``). A key missing from the list leaves stale outputs when it is
+edited; one listed but not read re-runs the stage for nothing.
 """
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 from pathlib import Path
@@ -19,28 +27,94 @@ import pytest
 import yaml
 from nbclient import NotebookClient
 
-from tests.helpers import copy_repository, outputs_digest
+from tests.helpers import ROOT, copy_repository, outputs_digest
+
+PROBE = ROOT / "tests" / "code" / "params_probe"
+#: Sections read as a whole (mappings of named entries): the probe records the section.
+MAPPINGS = ("targets", "campaigns")
+#: Keys a stage reads only on data the small campaign does not have, so listed but not read
+#: here (stage -> key -> why).
+READ_ON_OTHER_DATA = {
+    "collapse": {
+        "collapse.min_energy_ratio": "compared only in a group with 3 distinct K_i or more; "
+        "the small campaign's have 2",
+    },
+}
+
+pytestmark = pytest.mark.skipif(
+    shutil.which("latexmk") is None, reason="needs TeX (scripts/install-tex.sh)"
+)
 
 
-@pytest.mark.skipif(shutil.which("latexmk") is None, reason="needs TeX (scripts/install-tex.sh)")
-def test_hand_run_notebooks_rebuild_the_same_bytes(built_repo: Path, tmp_path: Path) -> None:
-    by_hand = copy_repository(tmp_path / "hand")
-    shutil.copy2(built_repo / "dvc.lock", by_hand / "dvc.lock")  # the lock a checkout carries
-    stages = yaml.safe_load((by_hand / "dvc.yaml").read_text())["stages"]
-    for name, stage in stages.items():
-        notebook = by_hand / "notebooks" / f"{name}.ipynb"
+@pytest.fixture(scope="module")
+def by_hand(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    """Build B, and the params.yaml keys each stage read."""
+    repo = copy_repository(tmp_path_factory.mktemp("hand"))
+    shutil.copy2(built_repo / "dvc.lock", repo / "dvc.lock")  # the lock a checkout carries
+    logs = tmp_path_factory.mktemp("params-reads")
+    reads = {}
+    for name, stage in yaml.safe_load((repo / "dvc.yaml").read_text())["stages"].items():
+        notebook = repo / "notebooks" / f"{name}.ipynb"
         nb = nbformat.read(notebook, as_version=4)
         # The output paths dvc.yaml passes, in a cell after the parameters cell (papermill's way).
         passed = re.findall(r"-p (\w+) (\S+)", stage["cmd"])
         cell = nbformat.v4.new_code_cell("\n".join(f"{k} = {v!r}" for k, v in passed))
         at = next(i for i, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", []))
         nb.cells.insert(at + 1, cell)
-        NotebookClient(nb, kernel_name="granular-impact", timeout=600).execute(
-            cwd=str(notebook.parent)
-        )
+        log = logs / f"{name}.keys"
+        with pytest.MonkeyPatch.context() as env:
+            env.setenv(
+                "PYTHONPATH",
+                os.pathsep.join(filter(None, [str(PROBE), os.environ.get("PYTHONPATH")])),
+            )
+            env.setenv("GRANULAR_IMPACT_PARAMS_LOG", str(log))
+            NotebookClient(nb, kernel_name="granular-impact", timeout=600).execute(
+                cwd=str(notebook.parent)
+            )
+        reads[name] = set(log.read_text().split()) if log.exists() else set()
+    return repo, reads
+
+
+def test_hand_run_notebooks_rebuild_the_same_bytes(built_repo: Path, by_hand) -> None:
     executed = "reports/notebooks/"  # papermill and a kernel stamp them differently
     built = {k: v for k, v in outputs_digest(built_repo).items() if not k.startswith(executed)}
-    hand = {k: v for k, v in outputs_digest(by_hand).items() if not k.startswith(executed)}
+    hand = {k: v for k, v in outputs_digest(by_hand[0]).items() if not k.startswith(executed)}
     assert built.keys() == hand.keys()
     differing = [path for path in built if built[path] != hand[path]]
     assert not differing, f"the notebooks run by hand differ from dvc repro in {differing}"
+
+
+def listed_keys(entries: list[str], raw: dict) -> set[str]:
+    """The dotted leaf keys of params.yaml that a stage's ``params:`` entries name (a mapping
+    section stands for itself)."""
+    keys = set()
+    for entry in entries:
+        if entry.split(".")[0] in MAPPINGS:
+            keys.add(entry)
+            continue
+        node = raw
+        for part in entry.split("."):
+            node = node[part]
+        todo = [(entry, node)]
+        while todo:
+            key, node = todo.pop()
+            if isinstance(node, dict):
+                todo.extend((f"{key}.{k}", v) for k, v in node.items())
+            else:
+                keys.add(key)
+    return keys
+
+
+def test_each_stage_lists_the_params_it_reads(by_hand) -> None:
+    repo, reads = by_hand
+    raw = yaml.safe_load((repo / "params.yaml").read_text())
+    stages = yaml.safe_load((repo / "dvc.yaml").read_text())["stages"]
+    problems = []
+    for name, stage in stages.items():
+        listed = listed_keys(stage.get("params", []), raw)
+        if reads[name] - listed:
+            problems.append(f"{name}: reads but does not list {sorted(reads[name] - listed)}")
+        unread = listed - reads[name] - set(READ_ON_OTHER_DATA.get(name, {}))
+        if unread:
+            problems.append(f"{name}: lists but does not read {sorted(unread)}")
+    assert not problems, "\n".join(problems)

@@ -64,7 +64,7 @@ def test_integral_of_drag_from_exact_energies() -> None:
     )
     deep = table["z_cm"] > 0.2
     rel = np.abs(table["int_h_kg"][deep] - truth[deep]) / truth[deep]
-    assert rel.max() < 1e-3
+    assert rel.max() < 5e-4  # achieved 1.1e-4
     assert stats["pairs_used"] == 6 and stats["pairs_dropped_ill_conditioned"] == 0
 
 
@@ -72,17 +72,20 @@ def test_integral_of_drag_from_exact_energies() -> None:
 @given(
     ka=st.floats(0.05, 3.0),
     kb=st.floats(0.05, 3.0),
-    scale=st.floats(1e-3, 1e3),
-    profile=st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5),
+    b=st.floats(0.2, 5.0),
+    force=st.floats(1.5, 20.0),
 )
-def test_pairing_is_symmetric_and_unit_free(ka, kb, scale, profile) -> None:
-    if abs(ka - kb) < 1e-3:
+def test_pair_ratio_cancels_the_static_force(ka, kb, b, force) -> None:
+    """For a constant drag b, K(z) = (K_i + c) exp(-2 b z / m) - c whatever the static force
+    f (c = m (f - m g) / 2 b): the pair ratio is exp(-2 b z / m), f and K_i gone."""
+    if abs(ka - kb) < 0.05:
         return
-    k_a = ka * np.array(profile)
-    k_b = kb * np.array(profile[::-1])
-    forward = pair_ratio(k_a, ka, k_b, kb)
-    assert np.allclose(forward, pair_ratio(k_b, kb, k_a, ka))
-    assert np.allclose(forward, pair_ratio(scale * k_a, scale * ka, scale * k_b, scale * kb))
+    z = np.linspace(0.0, 0.05, 26)
+    c = MASS * (force - MASS * G) / (2.0 * b)
+    decay = np.exp(-2.0 * b * z / MASS)
+    ratio = pair_ratio((ka + c) * decay - c, ka, (kb + c) * decay - c, kb)
+    # Rounding of K_b - K_a over K_bi - K_ai at least 0.05 J apart: achieved 2.1e-14.
+    np.testing.assert_allclose(ratio, decay, rtol=1e-13)
 
 
 @settings(max_examples=30, deadline=None)
@@ -123,7 +126,9 @@ def test_command_line_kinematics_then_drag(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     table = pd.read_csv(drag_out)
     deep = table[table["z_cm"] > 1.0]
-    assert np.allclose(deep["int_h_kg"], 2.0 * deep["z_cm"] / 100, rtol=0.02)
+    rel = np.abs(deep["int_h_kg"] / (2.0 * deep["z_cm"] / 100) - 1)
+    print(f"\nworst relative error of int h dz below 1 cm: {rel.max():.2e}")
+    assert rel.max() < 0.01
     bad = run_cli("drag", *outputs, "--events", events[0], "--mass-kg", MASS, "-o", drag_out)
     assert bad.returncode == 2 and "no events for run(s)" in bad.stderr
 
@@ -164,6 +169,31 @@ def test_int_h_band_holds_the_truth_at_the_gaussian_two_sigma_rate() -> None:
     # where a jackknife overstates the error), the plain band below it.
     assert 0.95 <= coverage <= 0.998
     assert plain < coverage
+
+
+def test_int_h_band_covers_the_truth() -> None:
+    """``integral_of_drag`` on nine runs of a constant drag b, each run's b off by 5 % (the
+    fluctuating bed) plus 2e-4 J of noise: the 2-sigma band of int h dz holds b z in about 95 %
+    of draws at 0.5 and 1 cm. Achieved 0.933; the plain mean of the pairs' K_p gives 0.998 with
+    their spread as its error and 0.75 with its standard error (the pairs share runs)."""
+    rng = np.random.default_rng(3)
+    b, force = 2.0, 6.0
+    z = np.arange(0, 201) * 2e-4  # 0-4 cm on the 0.02 cm grid
+    k_i = np.array([0.06, 0.1, 0.16, 0.25, 0.4, 0.6, 0.9, 1.4, 2.0])
+    inside = []
+    for _ in range(150):
+        drag = b * (1.0 + 0.05 * rng.standard_normal(k_i.size))
+        c = MASS * (force - MASS * G) / (2.0 * drag)
+        energies = (k_i + c)[:, None] * np.exp(-2.0 * drag[:, None] * z / MASS) - c[:, None]
+        energies += 2e-4 * rng.standard_normal(energies.shape)
+        energies[energies <= 0] = np.nan
+        table, _ = integral_of_drag(energies, k_i, MASS, DragConfig())
+        for depth_cm in (0.5, 1.0):
+            row = table.iloc[int(round(depth_cm / 0.02))]
+            inside.append(abs(row["int_h_kg"] - b * depth_cm / 100) <= 2 * row["int_h_std_kg"])
+    coverage = float(np.mean(inside))
+    print(f"\n2-sigma coverage of int h dz: {coverage:.3f}")
+    assert 0.88 <= coverage <= 0.985  # 300 samples: the coverage scatters by 1.4 %
 
 
 def test_energy_regression_is_exact_on_a_line_and_unit_free() -> None:
@@ -270,6 +300,7 @@ def test_pair_table_holds_every_run_and_every_usable_pair(tmp_path: Path) -> Non
         exact = np.exp(-2 * b * z[deep] / MASS)
         worst = max(worst, float(np.max(np.abs(pairs[column][deep] / exact - 1))))
     print(f"largest relative error of K_p against exp(-2 b z / m), same depths: {worst:.2e}")
+    # Achieved 3.8e-3 and 1.6e-3 (the smoothing window straddling the stop).
     assert worst_k < 5e-3 and worst < 3e-3
 
 
