@@ -95,7 +95,8 @@ def test_kinematics_slope_and_gravity(tmp_path: Path) -> None:
 def test_drag_kp_cutoff(tmp_path: Path) -> None:
     """--kp-cutoff: K_p below it is not used, so int h dz stops shallower."""
     outputs, events = [], []
-    for v_i in (1.5, 3.0, 4.5):
+    # Enough runs that drag.min_runs does not end the curve before the cutoff does.
+    for v_i in (3.0, 4.0, 5.0, 6.0, 7.0):
         t, z, _ = constant_drag_track(v_i, 0.0)
         path = write_track(tmp_path / f"track{v_i}.csv", t, z)
         frame, summary = kinematics(path, MASS, 0.0, SmoothingConfig(), G, z_contact_cm=0.0)
