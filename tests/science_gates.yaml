@@ -15,9 +15,9 @@ paper:
   - {path: [validation, contact, still_error_px_max_abs], max: 0.045}  # 0.031
   - {path: [validation, contact, error_px_rms], max: 0.40}          # 0.34
   # Stops and impact velocity.
-  - {path: [validation, stops, t_stop_mean_error_frames], min: -1.0, max: 1.0}  # 0.75
-  - {path: [validation, stops, t_stop_max_abs_error_frames], max: 11.0}  # 9.4
-  - {path: [validation, stops, t_stop_within_1_frame], min: 0.40}   # 0.46
+  - {path: [validation, stops, t_stop_mean_error_frames], min: -0.6, max: 0.6}  # 0.35
+  - {path: [validation, stops, t_stop_max_abs_error_frames], max: 11.0}  # 9.43
+  - {path: [validation, stops, t_stop_within_1_frame], min: 0.43}   # 0.49
   - {path: [validation, stops, z_stop_mean_error_cm], min: -0.006, max: 0.006}  # 0.0026
   - {path: [validation, stops, z_stop_max_abs_error_cm], max: 0.055}  # 0.043
   - {path: [validation, stops, v_i_mean_error_rel], min: -0.001, max: 0.001}  # -0.00025
