@@ -632,6 +632,10 @@ stages:
       - collapse.min_energy_ratio
       - collapse.density_slope
       - collapse.density_width_cm
+      - collapse.shape_width_cm
+      - collapse.tip_slope
+      - collapse.width_slope
+      - collapse.width_target
     outs:
       - paper/values.tex
       - paper/provenance.tex

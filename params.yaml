@@ -176,9 +176,9 @@ physics:
   container_depth_cm: 30.0     # an intruder tip reaching this depth meets the floor
   floor_stiffness_n_m: 1.0e7   # very stiff floor contact
   floor_damping_n_s_m: 200.0   # energy lost in the floor contact
-  integrator: RK45             # on the full model's work-precision front (reports/stages/numerics.json)
-  rtol: 1.0e-7                 # 0.2 um from the reference trajectory, a two-thousandth of a pixel
-  atol_m: 1.0e-11
+  integrator: RK45             # see reports/stages/numerics.json for its work-precision
+  rtol: 1.0e-8
+  atol_m: 1.0e-12
 
 scatter:
   packing_rel: 0.01        # relative std of the bed density from run to run

@@ -11,7 +11,7 @@ if [ -x .venv/bin/dvc ]; then PATH="$PWD/.venv/bin:$PATH"; fi
 dvc remove synthesize virtual_settings validation numerics
 rm -rf data/truth data/validation paper/figures/numerics
 # Figure 6 draws the true tip terms beside the recovered ones only in the virtual build.
-sed -i '/^      - data\/validation\/tip.csv$/d' dvc.yaml
+sed -i '/^ *- data\/validation\/tip.csv$/d' dvc.yaml
 rm -f reports/stages/virtual_experiment.json reports/stages/validation.json \
   reports/stages/numerics.json
 # The numerics tables (the collapse stage's fits.csv and stops.csv stay: a lab stage wrote them).

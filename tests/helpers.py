@@ -69,7 +69,7 @@ def campaign_params(campaign: str) -> dict[str, dict]:
     if campaign == "small":
         overrides["numerics"] = {
             "methods": ["RK45", "DOP853"],
-            "rtols": [1.0e-6, 1.0e-7],
+            "rtols": [1.0e-6, 1.0e-8],
             "width_fractions": [0.02, 0.025],
             "subsets": 2,
         }

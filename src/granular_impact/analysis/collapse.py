@@ -322,6 +322,17 @@ def stop_scaling(events: pd.DataFrame, density: dict[str, float], plateau_energy
     }
 
 
+def repeat_stops(events: pd.DataFrame) -> dict:
+    """Mean and standard deviation of t_stop (s) over the runs of the repeatability series."""
+    repeats = events[events["series"].str.split("+").apply(lambda s: "repeatability" in s)]
+    t_stop = repeats["t_stop_s"]
+    return {
+        "runs": len(repeats),
+        "t_stop_mean_s": float(t_stop.mean()) if len(repeats) else float("nan"),
+        "t_stop_std_s": float(t_stop.std()) if len(repeats) > 1 else float("nan"),
+    }
+
+
 def _fit_columns(fits: list[dict]) -> list[str]:
     """The fits table's columns, the same with no group fitted (a campaign too small to fit)."""
     extra = sorted({key for row in fits for key in row} - set(FIT_COLUMNS))
@@ -361,7 +372,7 @@ def collapse_campaign(
     dict
         The metrics written to ``metrics_path``.
     """
-    columns = ("target", "slope", "width_cm", "mass_kg", "grain_density_g_cm3")
+    columns = ("target", "slope", "width_cm", "mass_kg", "grain_density_g_cm3", "series")
     runs = read_runs(Path(raw_dir) / "runs.csv", columns)
     events = runs.merge(pd.read_csv(Path(kin_dir) / "summary.csv"), on="run")
     events = events[events["stopped"]]
@@ -421,6 +432,7 @@ def collapse_campaign(
             density,
             config.plateau_energy_j,
         ),
+        "repeat_series": repeat_stops(events),
         "fits": {row["group"]: {k: v for k, v in row.items() if k != "group"} for row in fits},
     }
     with staged_directory(out_dir, inputs=(raw_dir, kin_dir, drag_dir)) as out:

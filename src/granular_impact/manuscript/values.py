@@ -211,15 +211,14 @@ def stopping_law_values(fits: pd.DataFrame, runs: pd.DataFrame, config) -> dict[
     }
 
 
-def repeat_values(runs: pd.DataFrame, summary: pd.DataFrame) -> dict[str, str]:
+def repeat_values(runs: pd.DataFrame, collapse: dict) -> dict[str, str]:
     """Mean and standard deviation of t_stop (ms) over the repeatability series (figure 2)."""
-    both = runs.merge(summary, on="run")
-    repeats = both[both["series"].str.split("+").apply(lambda s: "repeatability" in s)]
-    t_ms = 1000 * repeats.loc[repeats["stopped"], "t_stop_s"]
+    repeats = collapse["repeat_series"]
+    heights = runs.loc[runs["series"].str.contains("repeatability"), "release_height_cm"]
     return {
-        "TstopRepeatMs": _number(t_ms.mean(), 1),
-        "TstopRepeatStdMs": _number(t_ms.std(), 1),
-        "RepeatHeightCm": f"{repeats['release_height_cm'].iloc[0]:g}" if len(repeats) else "--",
+        "TstopRepeatMs": _number(1000 * repeats["t_stop_mean_s"], 1),
+        "TstopRepeatStdMs": _number(1000 * repeats["t_stop_std_s"], 1),
+        "RepeatHeightCm": f"{heights.iloc[0]:g}" if len(heights) else "--",
     }
 
 
@@ -459,7 +458,7 @@ def collect_values(
         | collapse_values(collapse, fits)
         | plateau_values(runs, summary, config)
         | stopping_law_values(fits, runs, config)
-        | repeat_values(runs, summary)
+        | repeat_values(runs, collapse)
         | tip_values(tips, config)
         | flat_drag_values(tips, config)
     )
