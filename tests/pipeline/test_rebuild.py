@@ -30,15 +30,20 @@ from nbclient import NotebookClient
 from tests.helpers import ROOT, copy_repository, outputs_digest
 
 PROBE = ROOT / "tests" / "code" / "params_probe"
-#: Sections read as a whole (mappings of named entries): the probe records the section.
-MAPPINGS = ("targets", "campaigns")
+#: Mappings of named entries read as a whole: the probe records the mapping itself.
+MAPPINGS = ("targets", "campaigns", "numerics.runs", "numerics.groups")
 #: Keys a stage reads only on data the small campaign does not have, so listed but not read
 #: here (stage -> key -> why).
+_BAND_ONLY = (
+    "compared only where int h dz has a band; the small campaign's two-run groups have none"
+)
 READ_ON_OTHER_DATA = {
     "collapse": {
         "collapse.min_energy_ratio": "compared only in a group with 3 distinct K_i or more; "
         "the small campaign's have 2",
     },
+    "drag": {"drag.max_band_fraction": _BAND_ONLY},
+    "numerics": {"drag.max_band_fraction": _BAND_ONLY},
 }
 
 pytestmark = pytest.mark.skipif(
@@ -98,7 +103,7 @@ def listed_keys(entries: list[str], raw: dict) -> set[str]:
         todo = [(entry, node)]
         while todo:
             key, node = todo.pop()
-            if isinstance(node, dict):
+            if isinstance(node, dict) and key not in MAPPINGS:
                 todo.extend((f"{key}.{k}", v) for k, v in node.items())
             else:
                 keys.add(key)
