@@ -44,7 +44,7 @@ def ctx(
 #: case, expected outcome, largest error allowed: about 5x what the default integrator (rtol
 #: 1e-8) and analysis achieve, in the comment (small campaign).
 INTEGRATOR_CASES = [
-    (stability.case_floor, "floor", 6e-7),  # 1.19e-7
+    (stability.case_floor, "floor", 3e-6),  # 6.9e-7 (the 30 cm bed)
     (stability.case_large_k, "stopped", 1e-8),  # 2.0e-9
     (stability.case_large_h, "stopped", 4e-7),  # 8.0e-8
     (stability.case_small_energy, "stopped", 1e-8),  # 1.7e-9

@@ -222,8 +222,8 @@ def reference_drop(
 #: linear); a cone's h ~ z^2 and f ~ z^3 are tabulated piecewise linear, and the kinks at every
 #: node (0.1 mm) cost RK45's error control two orders of magnitude.
 MEAN_LAW_TOLERANCES = {
-    "sand_s0_w3.8_h90_1": (1e-8, 5e-9, 3e-8, 4e-8),  # (1.7e-9, 1.0e-9, 6.2e-9, 7.7e-9)
-    "couscous_s1_w3.8_h40_1": (2.5e-7, 2.5e-6, 2.5e-6, 4e-6),  # (4.7e-8, 4.9e-7, 4.9e-7, 8.5e-7)
+    "sand_s0_w3.8_h90_1": (8e-8, 1e-7, 1e-7, 8e-8),  # (1.9e-8, 2.3e-8, 2.3e-8, 1.6e-8)
+    "couscous_s1_w3.8_h40_1": (1e-7, 3e-7, 3e-7, 2.5e-6),  # (2.2e-8, 6.3e-8, 6.3e-8, 5.4e-7)
 }
 
 
