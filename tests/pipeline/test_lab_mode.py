@@ -118,7 +118,8 @@ def test_lab_paper_quotes_the_analysis_and_no_simulator_number(
     assert {"DragCoefficient", "PackingPct", "AccelBandwidthHz", "BitDepth"} <= left_out
     # Numbers with decimals, and the collapse spreads with their per cent sign, as printed.
     quoted = [lab[name] for name in ("KiMin", "KiMax", "HPlateauFlatSand", "TstopPlateauSandMs")]
-    quoted += [f"{lab[name]} %" for name in ("DensitySpreadScaled", "ShapeHSpreadScaled")]
+    # (The small campaign's curves end before its sharp cone's tip: no shape spread to quote.)
+    quoted += [f"{lab[name]} %" for name in ("DensitySpreadScaled", "WidthSpreadScaled")]
     for number in quoted:
         assert "-" not in number and number in text, number
 
@@ -127,7 +128,11 @@ def test_lab_build_reproduces_the_analysis_bytes(lab_repo: dict, built_repo: Pat
     """Built without data/truth and with other simulator knobs, the analysis' outputs are the
     virtual build's, byte for byte."""
     lab, virtual = outputs_digest(lab_repo["repo"]), outputs_digest(built_repo)
-    analysis = [p for p in lab if p.startswith(("data/", "paper/figures/"))]
+    # Figure 6 draws the true tip terms beside the recovered ones in the virtual build only.
+    virtual_only = {"paper/figures/fig6.pdf"}
+    analysis = [
+        p for p in lab if p.startswith(("data/", "paper/figures/")) and p not in virtual_only
+    ]
     assert len(analysis) > 40
     assert {p: lab[p] for p in analysis} == {p: virtual[p] for p in analysis}
 
