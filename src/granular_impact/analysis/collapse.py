@@ -145,18 +145,17 @@ def plateau_slope(curve: pd.DataFrame, from_cm: float) -> tuple[float, float]:
     Each depth is weighted by its band (``int_h_std_kg``): the end of a curve, where only the
     deepest runs remain, would otherwise pull the slope. The band is correlated along depth, so
     the fit's formal error is inflated by the integrated autocorrelation time of its normalised
-    residuals (the number of depths per independent one). Without a band (a true model) the fit
-    is unweighted and the error NaN; NaN for both with fewer than five depths.
+    residuals (the number of depths per independent one). Without a band (a true model, a
+    group of two runs) the fit is unweighted and the error NaN; NaN for both with fewer than
+    five depths.
     """
     beyond = curve[curve["z_cm"] >= from_cm]
-    if "int_h_std_kg" not in beyond:
+    band = beyond.get("int_h_std_kg", pd.Series(np.nan, index=beyond.index)).to_numpy()
+    banded = beyond[np.isfinite(band) & (band > 0.0)]
+    if len(banded) < 5:
         if len(beyond) < 5:
             return float("nan"), float("nan")
         return float(np.polyfit(beyond["z_cm"] / 100.0, beyond["int_h_kg"], 1)[0]), float("nan")
-    band = beyond["int_h_std_kg"].to_numpy()
-    banded = beyond[np.isfinite(band) & (band > 0.0)]
-    if len(banded) < 5:
-        return float("nan"), float("nan")
     z_m, y = banded["z_cm"].to_numpy() / 100.0, banded["int_h_kg"].to_numpy()
     sigma = banded["int_h_std_kg"].to_numpy()
     coef, cov = np.polyfit(z_m, y, 1, w=1.0 / sigma, cov=True)
