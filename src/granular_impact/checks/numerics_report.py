@@ -78,6 +78,14 @@ def tracker_timings(timings: dict) -> pd.DataFrame:
     return pd.DataFrame(timings["trackers"]["rows"])
 
 
+def _plot_methods(ax, table: pd.DataFrame, cost: str) -> None:
+    """Error against ``cost`` (a column of ``table``), one marked line per method."""
+    for method, rows in table.groupby("method", sort=False):
+        ax.loglog(
+            rows[cost], rows["error"], marker=MARKERS.get(method, "o"), ms=3, lw=0.8, label=method
+        )
+
+
 def plot_work_precision_time(
     tables: dict[str, pd.DataFrame],
     titles: dict[str, str],
@@ -92,15 +100,7 @@ def plot_work_precision_time(
         fig, axes = plt.subplots(1, len(tables) + 1, figsize=(7.0, 2.9), layout="constrained")
         for ax, (key, table) in zip(axes[:-1], tables.items(), strict=True):
             timed = table[np.isfinite(table["wall_ms"])]
-            for method, rows in timed.groupby("method", sort=False):
-                ax.loglog(
-                    rows["wall_ms"],
-                    rows["error"],
-                    marker=MARKERS.get(method, "o"),
-                    ms=3,
-                    lw=0.8,
-                    label=method,
-                )
+            _plot_methods(ax, timed, "wall_ms")
             if not timed.empty:
                 front = timed[pareto_in(timed, "wall_ms")].sort_values("wall_ms")
                 ax.loglog(front["wall_ms"], front["error"], color="k", lw=2.5, alpha=0.2)
@@ -206,15 +206,7 @@ def plot_work_precision(
     with plt.rc_context({"svg.hashsalt": "numerics", "font.size": 8}):
         fig, axes = plt.subplots(1, len(tables), figsize=(7.0, 2.6), constrained_layout=True)
         for ax, (key, table) in zip(np.atleast_1d(axes), tables.items(), strict=True):
-            for method, rows in table.groupby("method", sort=False):
-                ax.loglog(
-                    rows["evaluations"],
-                    rows["error"],
-                    marker=MARKERS.get(method, "o"),
-                    ms=3,
-                    lw=0.8,
-                    label=method,
-                )
+            _plot_methods(ax, table, "evaluations")
             front = table[table["pareto"]].sort_values("evaluations")
             ax.loglog(
                 front["evaluations"],
