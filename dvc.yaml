@@ -207,18 +207,15 @@ stages:
       - notebooks/numerics.ipynb
       - benchmarks/results/timings.json
       - data/raw/runs.csv
-      - data/raw/videos
       - data/tracks
       - data/truth
       - src/granular_impact/analysis/collapse.py
       - src/granular_impact/analysis/config.py
       - src/granular_impact/analysis/drag.py
       - src/granular_impact/analysis/kinematics.py
-      - src/granular_impact/analysis/tracking.py
       - src/granular_impact/checks/chain_accuracy.py
       - src/granular_impact/checks/config.py
       - src/granular_impact/checks/numerics_report.py
-      - src/granular_impact/checks/stability.py
       - src/granular_impact/checks/validation.py
       - src/granular_impact/checks/work_precision.py
       - src/granular_impact/experiment/accelerometer.py
@@ -256,12 +253,10 @@ stages:
       - synthesize.seed
       - synthesize.fluctuations
       - synthesize.scatter
-      - smoothing.width_fraction
       - smoothing.fit_frames
       - smoothing.max_gap_frames
       - smoothing.stop_fit_s
       - drag
-      - tracking.method
     outs:
       - paper/figures/numerics
       - reports/notebooks/numerics.ipynb
@@ -276,6 +271,80 @@ stages:
       - reports/tables/chain_frame_rate.csv:
           cache: false
       - reports/tables/chain_runs.csv:
+          cache: false
+  stability:
+    cmd: >-
+      mkdir -p reports/notebooks &&
+      papermill --engine inprocess --log-level WARNING --no-progress-bar --cwd notebooks
+      -k granular-impact notebooks/stability.ipynb reports/notebooks/stability.ipynb
+      -p tex_path ../paper/figures/stability.tex -p report_path ../reports/stages/stability.json
+      -p table_path ../reports/tables/stability.csv
+    deps:
+      - notebooks/stability.ipynb
+      - data/raw/runs.csv
+      - data/raw/videos
+      - data/tracks
+      - data/truth
+      - src/granular_impact/analysis/collapse.py
+      - src/granular_impact/analysis/config.py
+      - src/granular_impact/analysis/drag.py
+      - src/granular_impact/analysis/kinematics.py
+      - src/granular_impact/analysis/tracking.py
+      - src/granular_impact/checks/config.py
+      - src/granular_impact/checks/stability.py
+      - src/granular_impact/checks/validation.py
+      - src/granular_impact/checks/work_precision.py
+      - src/granular_impact/experiment/accelerometer.py
+      - src/granular_impact/experiment/camera.py
+      - src/granular_impact/experiment/campaign.py
+      - src/granular_impact/experiment/config.py
+      - src/granular_impact/experiment/forces.py
+      - src/granular_impact/experiment/scene.py
+      - src/granular_impact/experiment/synthesis.py
+      - src/granular_impact/geometry.py
+      - src/granular_impact/io/memory.py
+      - src/granular_impact/io/outputs.py
+      - src/granular_impact/io/photron.py
+      - src/granular_impact/io/runs.py
+      - src/granular_impact/io/tables.py
+      - src/granular_impact/manuscript/config.py
+      - src/granular_impact/params.py
+      - src/granular_impact/pipeline/workers.py
+      - src/granular_impact/schema.py
+    params:
+      - numerics.runs
+      - constants
+      - physics.drag_coefficient
+      - physics.tip_coefficient
+      - physics.tip_min_slope
+      - physics.bearing_factor
+      - physics.static_saturation_cm
+      - physics.cone_friction
+      - physics.container_depth_cm
+      - physics.floor_stiffness_n_m
+      - physics.floor_damping_n_s_m
+      - physics.integrator
+      - physics.rtol
+      - physics.atol_m
+      - intruder.mass_kg
+      - targets
+      - camera.frame_rate_hz
+      - synthesize.campaign
+      - smoothing.width_fraction
+      - smoothing.fit_frames
+      - smoothing.max_gap_frames
+      - smoothing.stop_fit_s
+      - drag.dz_cm
+      - drag.kp_cutoff
+      - drag.min_relative_dk
+      - drag.h_smoothing_cm
+      - drag.taper_cm
+      - drag.min_runs
+      - tracking.method
+    outs:
+      - paper/figures/stability.tex
+      - reports/notebooks/stability.ipynb
+      - reports/stages/stability.json:
           cache: false
       - reports/tables/stability.csv:
           cache: false

@@ -98,7 +98,7 @@ def test_tables_and_wall_time_figure(tmp_path: Path) -> None:
                                                          "full_model", "small")}  # fmt: skip
     trackers = numerics_report.tracker_timings(timings)
     sweep = pd.DataFrame({"group": ["g"], "width_fraction": [0.025], "int_h_max_rel_error": [0.1]})
-    tables = numerics_report.report_tables(wp, trackers, sweep, sweep, sweep, sweep)
+    tables = numerics_report.report_tables(wp, trackers, sweep, sweep, sweep)
     table = tables["work_precision.csv"]
     # 200 evaluations took 4 ms, less than the 100 of 5 ms: on the front in time, not the other
     assert table["pareto_wall_time"].tolist() == [False, True, True]

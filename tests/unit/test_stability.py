@@ -16,7 +16,6 @@ import pytest
 from granular_impact.analysis.kinematics import KinematicsError
 from granular_impact.analysis.tracking import track_campaign
 from granular_impact.checks import stability, work_precision
-from granular_impact.checks.numerics_report import stability_tex
 from granular_impact.experiment.forces import integrate
 from granular_impact.experiment.synthesis import container_floor
 from granular_impact.params import ParamsError, load
@@ -145,7 +144,7 @@ def test_table_has_every_case_and_escapes_latex() -> None:
             stability.CaseResult("equal K_i", "x", "refused", float("nan"), "", "no pair & #1"),
         ]
     )
-    tex = stability_tex(rows)
+    tex = stability.table_tex(rows)
     assert tex.startswith(r"\begin{tabular}") and tex.rstrip().endswith(r"\end{tabular}")
     assert r"\toprule" in tex and r"\bottomrule" in tex
     assert r"K\_p 5\%" in tex and r"a\_b" in tex and r"no pair \& \#1" in tex

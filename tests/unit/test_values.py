@@ -32,7 +32,7 @@ def test_lab_mode_reads_none(tmp_path: Path) -> None:
 
 def test_a_missing_check_stops_the_virtual_build(tmp_path: Path) -> None:
     folder = _metrics(tmp_path / "m", ("virtual_experiment", "validation"))
-    with pytest.raises(ManuscriptError, match=r"numerics\.json is missing"):
+    with pytest.raises(ManuscriptError, match=r"numerics\.json, \S+stability\.json are missing"):
         virtual_metrics(folder, validation=True)
 
 

@@ -1,5 +1,6 @@
-"""The numerics report's files: work-precision and analysis-chain figures, the stability table
-(LaTeX), the tables as CSV and the numbers of its metrics; all byte-for-byte reproducible. The
+"""The numerics report's files: work-precision and analysis-chain figures, the tables as CSV and
+the numbers of its metrics; all byte-for-byte reproducible (the stiff and extreme cases are the
+``stability`` stage's, in ``checks.stability``). The
 wall times are not measured here: they come from a committed benchmark file
 (``benchmarks/results/timings.json``, written by ``benchmarks/timings.py``, machine and date
 recorded), read as data like any other input."""
@@ -166,7 +167,6 @@ def report_tables(
     widths: pd.DataFrame,
     frame_rates: pd.DataFrame,
     runs: pd.DataFrame,
-    stability: pd.DataFrame,
 ) -> dict[str, pd.DataFrame]:
     """The report's tables by file name, as a reviewer opens them (``write_tables``)."""
     wp = pd.concat(
@@ -185,7 +185,6 @@ def report_tables(
         "chain_width.csv": widths,
         "chain_frame_rate.csv": frame_rates,
         "chain_runs.csv": runs,
-        "stability.csv": stability,
     }
 
 
@@ -276,52 +275,6 @@ def plot_against(sweep: pd.DataFrame, x: str, xlabel: str, path: Path) -> None:
         write_pdf(fig, path, PDF_METADATA)
 
 
-def _latex(text: str) -> str:
-    """Plain text made safe for LaTeX."""
-    table = {
-        "\\": r"\textbackslash{}",
-        "_": r"\_",
-        "%": r"\%",
-        "&": r"\&",
-        "#": r"\#",
-        "$": r"\$",
-        "{": r"\{",
-        "}": r"\}",
-        "^": r"\^{}",
-        "~": r"\~{}",
-        "<": r"$<$",  # OT1 text fonts print < > | as other glyphs
-        ">": r"$>$",
-        "|": r"$|$",
-    }
-    return "".join(table.get(c, c) for c in text)
-
-
-def _number(x: float) -> str:
-    """A measured error as LaTeX, two significant digits."""
-    mantissa, exponent = f"{x:.1e}".split("e")
-    power = int(exponent)
-    return f"${mantissa}$" if power == 0 else f"${mantissa}\\times 10^{{{power}}}$"
-
-
-def stability_tex(cases: pd.DataFrame) -> str:
-    """A booktabs tabular of the stability cases (for \\input into a table float)."""
-    lines = [
-        r"\begin{tabular}{@{}p{0.16\linewidth}p{0.34\linewidth}p{0.11\linewidth}p{0.30\linewidth}@{}}",
-        r"\toprule",
-        r"Case & Set-up & Outcome & Error, or the refusal \\",
-        r"\midrule",
-    ]
-    for row in cases.itertuples():
-        if row.outcome == "refused":
-            result = r"\emph{" + _latex(row.message) + "}"
-        else:
-            result = f"{_number(row.error)} ({_latex(row.error_label)})"
-        cells = [_latex(row.case), _latex(row.setup), _latex(row.outcome), result]
-        lines.append(" & ".join(cells) + r" \\")
-    lines += [r"\bottomrule", r"\end{tabular}"]
-    return "\n".join(lines) + "\n"
-
-
 def summary_metrics(
     work_precision: dict[str, pd.DataFrame],
     default: Setting,
@@ -329,9 +282,8 @@ def summary_metrics(
     optima: dict[str, float],
     frame_rates: pd.DataFrame,
     runs: pd.DataFrame,
-    stability: pd.DataFrame,
 ) -> dict:
-    """The numbers of the report: Pareto fronts and the default, the chain's errors, the cases."""
+    """The numbers of the report: Pareto fronts and the default, and the chain's errors."""
     wp = {}
     for key, table in work_precision.items():
         point = default_point(table, default)
@@ -363,9 +315,5 @@ def summary_metrics(
                 for n, row in runs.groupby("runs")[list(CHAIN_ERRORS)].median().iterrows()
             },
             "groups": sorted(widths["group"].unique()),
-        },
-        "stability": {
-            row.case: {"outcome": row.outcome, "error": row.error, "error_label": row.error_label}
-            for row in stability.itertuples()
         },
     }

@@ -45,8 +45,12 @@ from granular_impact.experiment.synthesis import (
 )
 from granular_impact.geometry import Intruder
 from granular_impact.io import photron
+from granular_impact.io.outputs import write_csv, write_metrics, write_text
 from granular_impact.params import Params
 
+#: Significant digits of the errors in the report and table: last-bit differences between
+#: machines in long integrations must not change the files.
+REPORT_DIGITS = 6
 #: Refusals a case may end in: each names what is wrong.
 REFUSALS = (PhysicsError, KinematicsError, DragError, TrackingError)
 
@@ -381,3 +385,64 @@ CASES: tuple[Callable[[Context], CaseResult], ...] = (
 def run_cases(ctx: Context) -> pd.DataFrame:
     """Every case, one row each, in table order."""
     return pd.DataFrame([dataclasses.asdict(case(ctx)) for case in CASES])
+
+
+def _latex(text: str) -> str:
+    """Plain text made safe for LaTeX."""
+    table = {
+        "\\": r"\textbackslash{}",
+        "_": r"\_",
+        "%": r"\%",
+        "&": r"\&",
+        "#": r"\#",
+        "$": r"\$",
+        "{": r"\{",
+        "}": r"\}",
+        "^": r"\^{}",
+        "~": r"\~{}",
+        "<": r"$<$",  # OT1 text fonts print < > | as other glyphs
+        ">": r"$>$",
+        "|": r"$|$",
+    }
+    return "".join(table.get(c, c) for c in text)
+
+
+def _number(x: float) -> str:
+    """A measured error as LaTeX, two significant digits."""
+    mantissa, exponent = f"{x:.1e}".split("e")
+    power = int(exponent)
+    return f"${mantissa}$" if power == 0 else f"${mantissa}\\times 10^{{{power}}}$"
+
+
+def table_tex(cases: pd.DataFrame) -> str:
+    """A booktabs tabular of the stability cases (for \\input into a table float)."""
+    lines = [
+        r"\begin{tabular}{@{}p{0.16\linewidth}p{0.34\linewidth}p{0.11\linewidth}p{0.30\linewidth}@{}}",
+        r"\toprule",
+        r"Case & Set-up & Outcome & Error, or the refusal \\",
+        r"\midrule",
+    ]
+    for row in cases.itertuples():
+        if row.outcome == "refused":
+            result = r"\emph{" + _latex(row.message) + "}"
+        else:
+            result = f"{_number(row.error)} ({_latex(row.error_label)})"
+        cells = [_latex(row.case), _latex(row.setup), _latex(row.outcome), result]
+        lines.append(" & ".join(cells) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"
+
+
+def summary(cases: pd.DataFrame) -> dict:
+    """The stage's report: each case's outcome and error, by case name."""
+    return {
+        row.case: {"outcome": row.outcome, "error": row.error, "error_label": row.error_label}
+        for row in cases.itertuples()
+    }
+
+
+def write_report(cases: pd.DataFrame, tex_path: Path, report_path: Path, table_path: Path) -> None:
+    """The cases as a LaTeX tabular, as the stage's JSON report and as a CSV table."""
+    write_text(table_tex(cases), tex_path)
+    write_metrics(summary(cases), report_path, significant_digits=REPORT_DIGITS)
+    write_csv(cases, table_path, float_format=f"%.{REPORT_DIGITS}g")

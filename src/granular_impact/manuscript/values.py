@@ -4,9 +4,9 @@ stage outputs and the stages' reports, so no number is typed by hand; and
 
 The analysis' numbers come from runs.csv, the stage outputs and ``reports/stages/collapse.json``
 in both modes. The virtual experiment's settings and checks (``reports/stages/``
-``virtual_experiment.json``, ``validation.json``, ``numerics.json``) are added when
-``manuscript.validation`` is true, and values.tex then sets ``\\virtualtrue``, which puts in
-the text the sentences that quote them and the validation appendix.
+``virtual_experiment.json``, ``validation.json``, ``numerics.json``, ``stability.json``) are
+added when ``manuscript.validation`` is true, and values.tex then sets ``\\virtualtrue``, which
+puts in the text the sentences that quote them and the validation appendix.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from granular_impact.manuscript.build import ManuscriptError
 
 #: The virtual experiment's reports (reports/stages/<name>.json): all present in virtual mode,
 #: none in lab mode.
-VIRTUAL_METRICS = ("virtual_experiment", "validation", "numerics")
+VIRTUAL_METRICS = ("virtual_experiment", "validation", "numerics", "stability")
 
 #: metrics/summary.json, the headline numbers the conclusions quote (unit in the key): report,
 #: dotted path in it, factor to the key's unit. The virtual experiment's are left out in lab mode.
@@ -359,8 +359,9 @@ def _scientific(value: float) -> str:
     return f"{mantissa}\\times 10^{{{int(exponent)}}}"
 
 
-def numerics_values(numerics: dict) -> dict[str, str]:
-    """Work-precision of the default integrator and the analysis chain's error budget."""
+def numerics_values(numerics: dict, stability: dict) -> dict[str, str]:
+    """Work-precision of the default integrator, the analysis chain's error budget and the count
+    of stiff and extreme cases."""
     full = numerics["work_precision"]["full_model"]["default"]
     smooth = numerics["work_precision"]["constant_f_h"]["default"]
     chain = numerics["chain"]
@@ -369,7 +370,6 @@ def numerics_values(numerics: dict) -> dict[str, str]:
     rates = chain["frame_rate_hz"]
     runs = chain["runs_per_group_median"]
     fewest, most = min(runs, key=int), max(runs, key=int)
-    stability = numerics["stability"]
     return {
         "DefaultMethod": full["method"],
         "DefaultRtol": _scientific(full["rtol"]),
@@ -424,14 +424,15 @@ def virtual_metrics(reports_dir: str | Path, validation: bool) -> dict[str, dict
     missing = [str(path) for path in paths.values() if not path.exists()]
     if validation and missing:
         raise ManuscriptError(
-            f"manuscript.validation is true but {', '.join(missing)} is missing: build the "
-            "virtual experiment's stages, or set manuscript.validation: false (lab mode)"
+            f"manuscript.validation is true but {', '.join(missing)} "
+            f"{'is' if len(missing) == 1 else 'are'} missing: build the virtual experiment's "
+            "stages, or set manuscript.validation: false (lab mode)"
         )
     if not validation and present:
         raise ManuscriptError(
-            f"manuscript.validation is false (lab mode) but {', '.join(present)} is there: the "
-            "virtual experiment's numbers must not reach a lab's paper; delete it "
-            "(scripts/lab-mode.sh does)"
+            f"manuscript.validation is false (lab mode) but {', '.join(present)} "
+            f"{'is' if len(present) == 1 else 'are'} there: the virtual experiment's numbers "
+            "must not reach a lab's paper; delete them (scripts/lab-mode.sh does)"
         )
     return {name: json.loads(path.read_text()) for name, path in paths.items() if validation}
 
@@ -470,7 +471,7 @@ def collect_values(
             | validation_values(virtual["validation"])
             | true_collapse_values(virtual["validation"])
             | true_tip_values(virtual["validation"])
-            | numerics_values(virtual["numerics"])
+            | numerics_values(virtual["numerics"], virtual["stability"])
         )
     return out
 
