@@ -12,6 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.ndimage import gaussian_filter1d
+from scipy.stats import norm
+from scipy.stats import t as student_t
 
 from granular_impact.analysis.config import DragConfig, SmoothingConfig
 from granular_impact.analysis.drag import (
@@ -23,6 +25,7 @@ from granular_impact.analysis.drag import (
     pair_ratio,
     pair_table,
     usable_pairs,
+    whole_curve_factor,
 )
 from granular_impact.analysis.kinematics import kinematics
 from tests.helpers import MASS, G, constant_drag_track, run_cli, write_track
@@ -147,9 +150,10 @@ def _fluctuating_group(
 
 
 def test_int_h_band_holds_the_truth_at_the_gaussian_two_sigma_rate() -> None:
-    """Nine runs as in the paper campaign: the jackknife band with Student's t on the effective
-    degrees of freedom holds the true int h dz at least as often as +-2 sigma would (95.45 %);
-    the plain +-2 jackknife errors, on about 5.7 degrees of freedom, less often."""
+    """Nine runs as in the paper campaign: Student's t on the effective degrees of freedom
+    (the band's pointwise part) holds the true int h dz at least as often as +-2 sigma would
+    (95.45 %); the plain +-2 jackknife errors, on about 5.7 degrees of freedom, less often. The
+    band, for the whole curve, is no narrower than its pointwise part."""
     rng = np.random.default_rng(7)
     k_i = np.array([0.06, 0.1, 0.16, 0.25, 0.4, 0.6, 0.9, 1.4, 2.0])
     z = np.arange(60) * 2e-4
@@ -160,9 +164,12 @@ def test_int_h_band_holds_the_truth_at_the_gaussian_two_sigma_rate() -> None:
         table, _ = integral_of_drag(
             _fluctuating_group(rng, k_i, z, kp_true, 0.02), k_i, MASS, config
         )
-        error = abs(table["int_h_kg"].iloc[-1] - 2.0 * z[table.index[-1]])
-        inside.append(error <= table["int_h_band_kg"].iloc[-1])
-        inside_plain.append(error <= 2.0 * table["int_h_std_kg"].iloc[-1])
+        last = table.iloc[-1]
+        pointwise = student_t.ppf(norm.cdf(2.0), last["dof"]) * last["int_h_std_kg"]
+        assert last["int_h_band_kg"] >= pointwise * (1.0 - 1e-12)
+        error = abs(last["int_h_kg"] - 2.0 * z[table.index[-1]])
+        inside.append(error <= pointwise)
+        inside_plain.append(error <= 2.0 * last["int_h_std_kg"])
     coverage, plain = float(np.mean(inside)), float(np.mean(inside_plain))
     print(f"\n2-sigma coverage: {coverage:.3f} (plain 2 x jackknife error: {plain:.3f})")
     # The nominal 95.45 % at least (conservative here: the runs' scatter in y is homoscedastic,
@@ -354,10 +361,11 @@ def test_a_cone_tip_group_recovers_the_drag_its_runs_met_without_bias() -> None:
     int h dz is, within 3 % of itself, the regression's own weighted mean of the drag the nine
     runs met (the intercept weights favour the fast runs: about 4.7 effective runs of nine), so
     a group can sit 15-25 % off the mean law; over a hundred groups the error has no mean
-    beyond its standard error (no Jensen bias from ln), the band holds the truth at a depth as
-    often as +-2 sigma would, and yet some groups keep it on fewer than 90 % of their depths:
-    one group's errors are correlated over the length of its drag fields' accumulated deficit,
-    so its depths are not independent trials.
+    beyond its standard error (no Jensen bias from ln), and the band holds the truth at a depth
+    at least as often as +-2 sigma would. One group's errors are correlated over the length of
+    its drag fields' accumulated deficit, so its depths are not independent trials: a pointwise
+    band kept the truth on fewer than 90 % of the depths of 6-9 % of such groups, the
+    whole-curve band (``whole_curve_factor``) of about 1 %.
     """
     rng = np.random.default_rng(3)
     truth = _cumulative(_TIP_H)[::2]
@@ -368,7 +376,7 @@ def test_a_cone_tip_group_recovers_the_drag_its_runs_met_without_bias() -> None:
     packed = integral_of_drag(_tip_group(rng, 0.0, 0.01)[0], _TIP_K_I, MASS, config)[0]
     assert np.abs(packed["int_h_kg"][tip] / truth[tip] - 1.0).max() < 0.03
 
-    errors, inside, coverage, worst = [], [], [], 0.0
+    errors, inside, coverage, whole, worst = [], [], [], [], 0.0
     for _ in range(100):
         energies, decays = _tip_group(rng, 0.25, 0.01)
         table, _ = integral_of_drag(energies, _TIP_K_I, MASS, config)
@@ -388,9 +396,32 @@ def test_a_cone_tip_group_recovers_the_drag_its_runs_met_without_bias() -> None:
         inside.append(np.abs(error[tip]) <= band[tip])
         deep = table["z_cm"].to_numpy() >= 1.0  # as validation.drag_errors scores it
         coverage.append(np.mean(np.abs(error[deep]) <= band[deep]))
+        whole.append(np.all(np.abs(error[1:]) <= band[1:]))
         worst = min(worst, float(np.min(errors[-1])))
     errors, coverage = np.array(errors), np.array(coverage)
     standard_error = errors.std(axis=0) / np.sqrt(len(errors))
     assert np.all(np.abs(errors.mean(axis=0)) < 3.0 * standard_error + 0.005)
-    assert np.mean(inside) >= 0.94
-    assert worst < -0.15 and 0.0 < np.mean(coverage < 0.9) < 0.25
+    assert np.mean(inside) >= 0.94 and worst < -0.15
+    print(
+        f"\ngroups below 90 % of depths: {np.mean(coverage < 0.9):.3f}, whole curve held in "
+        f"{np.mean(whole):.3f}"
+    )
+    # Achieved: 1.1 % of the groups below 90 %, the whole curve held in 96.6 % (nominal 95.45 %);
+    # the pointwise band: 7.0 % and 81 %.
+    assert np.mean(coverage < 0.9) <= 0.03 and np.mean(whole) >= 0.88
+
+
+def test_whole_curve_factor_between_one_depth_and_independent_depths() -> None:
+    """The sup-t factor: 1 for one depth or for depths whose errors are one (the pointwise band),
+    Sidak's for k independent depths ((2 Phi(c) - 1)^k = 95.45 %, c / 2 = 1.26 for k = 4)."""
+    dof = np.full(4, 5.7)
+    one = np.zeros((9, 4))
+    one[0] = 1.0
+    assert whole_curve_factor(one[:, :1], dof[:1]) == 1.0
+    assert whole_curve_factor(one * np.array([1.0, 2.0, 3.0, 4.0]), dof) == 1.0
+    independent = np.zeros((9, 4))
+    independent[[0, 2, 4, 6], [0, 1, 2, 3]] = 0.3  # orthogonal: uncorrelated depths
+    sidak = norm.ppf(0.5 + 0.5 * (2.0 * norm.cdf(2.0) - 1.0) ** 0.25) / 2.0
+    assert whole_curve_factor(independent, dof) == pytest.approx(sidak, rel=0.02)
+    # Depths without a band (no degrees of freedom, no error) are not counted.
+    assert whole_curve_factor(independent, np.array([5.7, np.nan, np.nan, np.nan])) == 1.0

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 from scipy.ndimage import gaussian_filter1d
 from scipy.optimize import isotonic_regression
-from scipy.stats import norm
+from scipy.stats import norm, qmc
 from scipy.stats import t as student_t
 
 from granular_impact.analysis.config import DragConfig
@@ -32,6 +32,11 @@ KINEMATICS_COLUMNS = ("t_s", "z_cm", "v_m_s")
 #: A stop may lie this far (cm) beyond the deepest smoothed position of its run (the stop fit
 #: reads the raw track; the two agree to a small fraction of a pixel).
 STOP_REACH_CM = 1.0
+#: What the bands hold: the coverage of +-2 sigma of a Gaussian.
+TWO_SIGMA = 2.0 * norm.cdf(2.0) - 1.0
+#: The whole-curve critical value is integrated over 2^12 - 1 points of a Sobol' net (not
+#: random: no seed), which fixes it to about 1 %.
+BAND_POINTS_LOG2 = 12
 
 
 class DragError(ValueError):
@@ -171,15 +176,53 @@ def fade_out(energies: np.ndarray, taper_cells: float) -> np.ndarray:
     return np.clip((last[:, None] - cells[None, :]) / taper_cells, 0.0, 1.0) ** 2
 
 
-def jackknife_std(replicates: np.ndarray, present: np.ndarray) -> np.ndarray:
-    """Delete-one-run jackknife standard error at each depth: ``replicates`` (runs, grid) holds
-    the estimate without each run, ``present`` which runs the estimate used there."""
+def jackknife_deviations(replicates: np.ndarray, present: np.ndarray) -> np.ndarray:
+    """Each run's delete-one deviation at each depth (runs, grid), scaled so that their squares
+    sum to the jackknife variance; 0 where a run is absent, NaN where fewer than two runs are
+    present. ``replicates`` (runs, grid) holds the estimate without each run, ``present``
+    which runs the estimate used there."""
     use = present & np.isfinite(replicates)
     n = use.sum(axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(use, replicates, 0.0).sum(axis=0) / n
-        spread = np.where(use, (replicates - mean) ** 2, 0.0).sum(axis=0)
-        return np.where(n >= 2, np.sqrt((n - 1) / n * spread), np.nan)
+        deviation = np.where(use, replicates - mean, 0.0) * np.sqrt((n - 1) / n)
+    return np.where(n >= 2, deviation, np.nan)
+
+
+def jackknife_std(replicates: np.ndarray, present: np.ndarray) -> np.ndarray:
+    """Delete-one-run jackknife standard error at each depth (see ``jackknife_deviations``)."""
+    return np.sqrt((jackknife_deviations(replicates, present) ** 2).sum(axis=0))
+
+
+def whole_curve_factor(deviations: np.ndarray, dof: np.ndarray) -> float:
+    """How much wider than a pointwise band a band must be to hold a whole curve (sup-t).
+
+    ``deviations`` (runs, grid) are the curve's jackknife deviations (``jackknife_deviations``),
+    ``dof`` its degrees of freedom: the depths with a band are those with both. One group's
+    errors are correlated in depth, and a pointwise band misses somewhere on a curve far more
+    often than at one depth. The curve's error is drawn as the Gaussian process
+    sum_r xi_r deviation_r(z) / se(z) (xi ~ N(0, 1) per run: each depth N(0, 1), the depths
+    correlated as the jackknife says), and the TWO_SIGMA quantile c of its largest |value| over
+    the depths is the whole curve's critical value; the factor is c / 2. Scaling Student's t
+    band by it keeps the small-sample factor of each depth, and gives back the pointwise band
+    on one depth. On simulated nine-run cone groups (tests/unit/test_drag.py) the factor is
+    about 1.4; the band holds the whole curve in 92-97 % of them (nominal 95.45 %: t's heavier
+    tails beyond 2 sigma are left out; taking t at c's level instead gives 98 %, with a band
+    1.8 times the pointwise one) and at least 90 % of the depths in 99 %, against 74-81 % and
+    91-94 % for the pointwise band.
+    """
+    se = np.sqrt((deviations**2).sum(axis=0))
+    over = np.isfinite(se) & (se > 0.0) & np.isfinite(dof)
+    if not over.any():
+        return 1.0
+    unit = deviations[:, over] / se[over]
+    # A deterministic quadrature over the runs' multipliers; the net's first point (0) is dropped.
+    net = qmc.Sobol(unit.shape[0], scramble=False).random_base2(BAND_POINTS_LOG2)[1:]
+    largest = np.abs(norm.ppf(net) @ unit).max(axis=1)
+    pointwise = float(norm.ppf(0.5 + 0.5 * TWO_SIGMA))
+    # The largest |value| is at least any one depth's: the floor removes the quadrature's error
+    # where the curve has one depth.
+    return max(float(np.quantile(largest, TWO_SIGMA)) / pointwise, 1.0)
 
 
 def drag_from_integral(int_h: np.ndarray, config: DragConfig) -> np.ndarray:
@@ -237,21 +280,21 @@ def integral_of_drag(
     energies. K_p comes from :func:`energy_regression` over the runs at each depth. int h dz is
     the non-decreasing least-squares fit (isotonic regression) to -(m/2) ln K_p, since h >= 0;
     h(z) its smoothed derivative. Their standard errors are jackknifed over runs (each run left
-    out in turn, the whole curve redone); the 2-sigma bands are the intervals that hold the
-    truth as often as +-2 sigma of a Gaussian (95.45 %), from Student's t on the effective
-    degrees of freedom, which nine runs need (t = 2.55 at 5.7). int h dz's band does not
-    narrow with depth: its error accumulates what the shallower depths left. The curve ends as
-    :func:`curve_end` says.
+    out in turn, the whole curve redone). The 2-sigma bands hold the whole curve, not a depth
+    at a time: Student's t on the effective degrees of freedom (the pointwise interval that
+    holds the truth as often as +-2 sigma of a Gaussian, t = 2.55 at 5.7 for nine runs),
+    widened by :func:`whole_curve_factor`. int h dz's band does not narrow with depth: its
+    error accumulates what the shallower depths left. The curve ends as :func:`curve_end` says.
 
-    What the band is: a pointwise interval for the mean law. Each run meets its own drag (the
-    bed's collisions), and K_p is the regression's weighted mean of exp(-(2/m) int h_run dz)
-    over the group's runs, the fast runs weighted most (nine runs from 6 cm to 2 m count as
-    about 4.7). A group therefore recovers the drag its own runs met, which near a cone's tip
-    (few correlation lengths integrated) can lie 15-25 % off the mean law over a centimetre.
-    That is not a bias (exact trajectories of a cone, 200 groups of nine: mean error below 1 %
-    at 0.5-4 cm, the band holding the truth at 95-98 % of the groups at each depth), but one
-    group's errors are correlated in depth, so about 8 % of such groups keep the truth in
-    the band on fewer than 90 % of their depths.
+    What the band is: an interval for the mean law. Each run meets its own drag (the bed's
+    collisions), and K_p is the regression's weighted mean of exp(-(2/m) int h_run dz) over the
+    group's runs, the fast runs weighted most (nine runs from 6 cm to 2 m count as about 4.7).
+    A group therefore recovers the drag its own runs met, which near a cone's tip (few
+    correlation lengths integrated) can lie 15-25 % off the mean law over a centimetre. That
+    is not a bias (exact trajectories of a cone, 200 groups of nine: mean error below 1 % at
+    0.5-4 cm), but one group's errors are correlated in depth: a pointwise band left about 6 %
+    of such groups with the truth inside on fewer than 90 % of their depths, hence a band for
+    the whole curve.
     """
     _, pairs, dropped = pair_curves(energies, k_i, config)
     if not pairs.size:
@@ -275,18 +318,25 @@ def integral_of_drag(
     with np.errstate(invalid="ignore", divide="ignore"):
         raw = -0.5 * mass_kg * np.log(kp)
         raw_left_out = -0.5 * mass_kg * np.log(left_out)
-    std = jackknife_std(raw_left_out, present)
-    coverage = 2.0 * norm.cdf(2.0) - 1.0
-    t_factor = student_t.ppf(0.5 + 0.5 * coverage, dof)
-    band = np.fmax.accumulate(t_factor * std)
+    deviations = jackknife_deviations(raw_left_out, present)
+    std = np.sqrt((deviations**2).sum(axis=0))
     n_runs = present.sum(axis=0)
+    # The band holds every depth the curve can reach whatever its band (K_p above the cutoff,
+    # enough runs): the depths a band-fraction end then cuts off are held too.
+    reach, _ = curve_end(kp, raw, np.full(kp.size, np.nan), n_runs, config)
+    t_factor = student_t.ppf(0.5 + 0.5 * TWO_SIGMA, dof)
+    widen = whole_curve_factor(deviations[:, :reach], dof[:reach])
+    band = np.fmax.accumulate(widen * t_factor * std)
     end, why = curve_end(kp, raw, band, n_runs, config)
     if end < 2:
         raise DragError(f"int h dz ends at the surface ({why}): no curve among {k_i.size} runs")
     int_h = isotonic_regression(raw[:end]).x
     h = drag_from_integral(int_h, config)
     h_left_out = np.array([drag_from_integral(curve[:end], config) for curve in raw_left_out])
-    h_band = t_factor[:end] * jackknife_std(h_left_out, present[:, :end])
+    # h's errors decorrelate over its smoothing length, faster than int h dz's: its own factor.
+    h_deviations = jackknife_deviations(h_left_out, present[:, :end])
+    h_widen = whole_curve_factor(h_deviations, dof[:end])
+    h_band = h_widen * t_factor[:end] * np.sqrt((h_deviations**2).sum(axis=0))
     live = pairs[:, :end]
     table = pd.DataFrame(
         {
