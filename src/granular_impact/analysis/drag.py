@@ -189,11 +189,6 @@ def jackknife_deviations(replicates: np.ndarray, present: np.ndarray) -> np.ndar
     return np.where(n >= 2, deviation, np.nan)
 
 
-def jackknife_std(replicates: np.ndarray, present: np.ndarray) -> np.ndarray:
-    """Delete-one-run jackknife standard error at each depth (see ``jackknife_deviations``)."""
-    return np.sqrt((jackknife_deviations(replicates, present) ** 2).sum(axis=0))
-
-
 def whole_curve_factor(deviations: np.ndarray, dof: np.ndarray) -> float:
     """How much wider than a pointwise band a band must be to hold a whole curve (sup-t).
 
