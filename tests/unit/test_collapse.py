@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from scipy.stats import norm
+from scipy.stats import t as student_t
 
 from granular_impact.analysis.collapse import (
     autocorrelation_time,
@@ -72,23 +74,56 @@ def test_shape_collapse_finds_the_tip_term() -> None:
     assert metrics["h_spread_1_plus_s2"] < metrics["h_spread_unscaled"]
 
 
-def test_plateau_slope_weights_the_band_and_counts_correlated_depths() -> None:
-    """A wild end with a wide band does not pull the slope; the error grows with the residuals'
-    correlation (here a slow wiggle), and white residuals leave it at the formal error."""
-    rng = np.random.default_rng(3)
-    z = np.linspace(0, 10, 501)
-    band = np.where(z < 8, 1e-4, 1e-1)
-    wild = np.where(z < 8, 0.0, 0.05)  # the end of the curve, 500 bands off
-    white = rng.normal(0.0, 1e-4, z.size)
-    straight = pd.DataFrame(
-        {"z_cm": z, "int_h_kg": 0.5 * z / 100 + wild + white, "int_h_std_kg": band}
+def _drag_table(z: np.ndarray, h: np.ndarray, h_std: np.ndarray, dof: float) -> pd.DataFrame:
+    """A drag-stage table of h(z) with its pointwise error: int h dz and its accumulated std."""
+    dz = np.diff(z, prepend=z[0]) / 100.0
+    factor = student_t.ppf(0.5 + 0.5 * (2 * norm.cdf(2.0) - 1), dof)
+    return pd.DataFrame(
+        {
+            "z_cm": z,
+            "int_h_kg": np.cumsum(h * dz),
+            "int_h_std_kg": np.sqrt(np.cumsum((h_std * dz) ** 2)) + 1e-12,
+            "h_kg_m": h,
+            "h_band_kg_m": factor * h_std,
+            "dof": np.full(z.size, dof),
+        }
     )
-    slope, err_white = plateau_slope(straight, 0.0)
-    assert slope == pytest.approx(0.5, rel=1e-3)  # achieved 2e-4
-    wiggle = 3e-4 * np.sin(z)
-    _, err_wiggle = plateau_slope(straight.assign(int_h_kg=0.5 * z / 100 + wild + wiggle), 0.0)
-    assert err_wiggle > 5 * err_white
-    assert np.isnan(plateau_slope(straight.drop(columns="int_h_std_kg"), 0.0)[1])
+
+
+def test_plateau_slope_is_not_pulled_by_a_wild_end_with_a_wide_band() -> None:
+    z = np.linspace(0, 10, 501)
+    table = _drag_table(z, np.full(z.size, 0.5), np.full(z.size, 0.01), 6.0)
+    wild = np.where(z < 8, 0.0, 0.05)  # the end of the curve, far off, with a wide band
+    table = table.assign(
+        int_h_kg=table["int_h_kg"] + wild,
+        int_h_std_kg=np.where(z < 8, table["int_h_std_kg"], 1e-1),
+    )
+    slope, err = plateau_slope(table, 0.0)
+    assert slope == pytest.approx(0.5, rel=1e-3)
+    assert np.isfinite(err)
+    assert np.isnan(plateau_slope(table.drop(columns="int_h_std_kg"), 0.0)[1])
+    assert np.isnan(plateau_slope(table.drop(columns="h_band_kg_m"), 1.0)[1])
+
+
+def test_plateau_slope_error_holds_the_scatter_of_independent_curves() -> None:
+    """h fluctuates about 0.5 kg/m with a correlation of 15 depths and the error its band says;
+    int h dz accumulates those errors, so it wanders about its line with small residuals. Over
+    independent curves the slope's error must match its scatter (the residuals of the fit
+    alone gave an error 5-7 times too small: pulls of std 5-7 on the virtual campaigns)."""
+    rng = np.random.default_rng(7)
+    z = np.linspace(0, 4, 201)
+    kernel = np.exp(-0.5 * (np.arange(-45, 46) / 15.0) ** 2)
+    kernel /= np.sqrt(np.sum(kernel**2))
+    h_std = np.linspace(0.05, 0.15, z.size)  # fewer runs, wider band, at depth
+    pulls = []
+    for _ in range(300):
+        noise = np.convolve(rng.standard_normal(z.size + 90), kernel, mode="valid")
+        slope, err = plateau_slope(_drag_table(z, 0.5 + h_std * noise, h_std, 6.0), 1.0)
+        pulls.append((slope - 0.5) / err)
+    # Achieved 1.26 (1.18-1.23 on the virtual campaigns): tau from ~10 independent stretches is
+    # a little short. Before, the error came from the fit's residuals: about 6.
+    assert 0.8 < np.std(pulls) < 1.4
+    assert abs(np.mean(pulls)) < 0.3  # achieved -0.17
 
 
 def test_autocorrelation_time() -> None:

@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from scipy.optimize import curve_fit
+from scipy.stats import norm
+from scipy.stats import t as student_t
 
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.io.outputs import staged_directory, write_csv, write_metrics
@@ -143,11 +145,17 @@ def plateau_slope(curve: pd.DataFrame, from_cm: float) -> tuple[float, float]:
     """d(int h dz)/dz beyond ``from_cm`` (kg/m) by a straight-line fit, and its error.
 
     Each depth is weighted by its band (``int_h_std_kg``): the end of a curve, where only the
-    deepest runs remain, would otherwise pull the slope. The band is correlated along depth, so
-    the fit's formal error is inflated by the integrated autocorrelation time of its normalised
-    residuals (the number of depths per independent one). Without a band (a true model, a
-    group of two runs) the fit is unweighted and the error NaN; NaN for both with fewer than
-    five depths.
+    deepest runs remain, would otherwise pull the slope. The error comes from h(z)'s own
+    pointwise standard error (``h_band_kg_m`` over Student's t on ``dof``, the drag stage's
+    2-sigma band), carried through the fit as a weighted sum of the depth increments, and
+    inflated by the integrated autocorrelation time of h's normalised residuals (depths per
+    independent one). The fit's own residuals cannot give it: the errors of int h dz accumulate
+    along depth, so the curve wanders about its line with small residuals while its slope is
+    off by much more (on 400 independent virtual campaigns the fit's formal error, even
+    inflated, was 5-7 times too small). Without a band (a true model, a group of two runs) the
+    fit is unweighted and the error NaN; NaN for both with fewer than five depths. On those
+    campaigns the new error is still about 20 % short of the scatter (the autocorrelation time
+    of a few independent stretches comes out low).
     """
     beyond = curve[curve["z_cm"] >= from_cm]
     band = beyond.get("int_h_std_kg", pd.Series(np.nan, index=beyond.index)).to_numpy()
@@ -157,10 +165,34 @@ def plateau_slope(curve: pd.DataFrame, from_cm: float) -> tuple[float, float]:
             return float("nan"), float("nan")
         return float(np.polyfit(beyond["z_cm"] / 100.0, beyond["int_h_kg"], 1)[0]), float("nan")
     z_m, y = banded["z_cm"].to_numpy() / 100.0, banded["int_h_kg"].to_numpy()
-    sigma = banded["int_h_std_kg"].to_numpy()
-    coef, cov = np.polyfit(z_m, y, 1, w=1.0 / sigma, cov=True)
-    residual = (y - np.polyval(coef, z_m)) / sigma
-    return float(coef[0]), float(np.sqrt(cov[0, 0] * autocorrelation_time(residual)))
+    weight = banded["int_h_std_kg"].to_numpy() ** -2.0
+    centred = z_m - np.sum(weight * z_m) / np.sum(weight)
+    # slope = sum_i c_i y_i with sum c_i = 0, i.e. sum_j A_j (y_j - y_j-1): A_j = sum_{i>=j} c_i.
+    c = weight * centred / np.sum(weight * centred**2)
+    slope = float(c @ y)
+    on_increment = np.cumsum(c[::-1])[::-1][1:]
+    h_std = _h_standard_error(banded)
+    # h of the increment between two depths: the mean of its ends'.
+    step_h = 0.5 * (banded["h_kg_m"].to_numpy()[1:] + banded["h_kg_m"].to_numpy()[:-1])
+    step_std = 0.5 * (h_std[1:] + h_std[:-1])
+    if not np.all(np.isfinite(step_std) & (step_std > 0.0)):
+        return slope, float("nan")
+    tau = autocorrelation_time((step_h - slope) / step_std)
+    variance = tau * np.sum((on_increment * step_std * np.diff(z_m)) ** 2)
+    return slope, float(np.sqrt(variance))
+
+
+#: Coverage of the drag stage's 2-sigma bands: Student's t at this level on their ``dof``.
+BAND_COVERAGE = 2.0 * norm.cdf(2.0) - 1.0
+
+
+def _h_standard_error(curve: pd.DataFrame) -> np.ndarray:
+    """h(z)'s pointwise standard error from its 2-sigma band; NaN without a band or a dof."""
+    if "h_band_kg_m" not in curve or "dof" not in curve:
+        return np.full(len(curve), np.nan)
+    with np.errstate(invalid="ignore"):
+        factor = student_t.ppf(0.5 + 0.5 * BAND_COVERAGE, curve["dof"].to_numpy(dtype=float))
+    return curve["h_band_kg_m"].to_numpy(dtype=float) / factor
 
 
 def autocorrelation_time(series: np.ndarray) -> float:
