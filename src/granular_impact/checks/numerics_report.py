@@ -141,9 +141,12 @@ def plot_work_precision_time(
             else:
                 ax.axvline(row.wall_ms_per_frame, color="k", ls=":", lw=1, label=row.method)
         ax.set_title("trackers (ball video)", fontsize=8)
-        ax.set_xlabel("wall time (ms per frame)")
+        # Two lines: on one, the label overran the right edge of the figure.
+        ax.set_xlabel("wall time\n(ms per frame)")
         ax.set_ylabel("RMS about its parabola (px)")
-        ax.legend(fontsize=5, frameon=False, loc="center right")
+        # Between the points (fast and accurate below, a failed tracker top right) and right of
+        # the plain read's line, which the legend crossed at centre right.
+        ax.legend(fontsize=5, frameon=False, loc="center")
         handles, names = axes[0].get_legend_handles_labels()
         fig.legend(handles, names, loc="outside lower center", ncol=len(names), fontsize=6,
                    frameon=False)  # fmt: skip
@@ -230,7 +233,10 @@ def plot_work_precision(
             ax.set_title(titles[key], fontsize=8)
             ax.set_xlabel("force-law evaluations")
             ax.set_ylabel(labels[key])
-        np.atleast_1d(axes)[0].legend(fontsize=6, frameon=False)
+        # One legend below the panels: inside the first it covered the Radau and BDF curves.
+        handles, names = np.atleast_1d(axes)[0].get_legend_handles_labels()
+        fig.legend(handles, names, loc="outside lower center", ncol=len(names), fontsize=6,
+                   frameon=False)  # fmt: skip
         write_pdf(fig, path, PDF_METADATA)
 
 

@@ -127,7 +127,8 @@ def draw_collision(ax: Axes, slope: float = 1.0) -> None:
     ax.plot([contact[0], contact[0]], [contact[1], contact[1] - 0.6], color="black", lw=0.6, ls=":")
     # Left of the vertical, where neither the chain nor the face is drawn.
     ax.text(contact[0] - 0.1, contact[1] - 0.45, r"$\theta$", ha="right")
-    ax.set(xlim=(-1.2, 1.9), ylim=(-0.8, tip + 0.8), aspect="equal")
+    # Room left of the body for the panel label, which would otherwise sit on the cone.
+    ax.set(xlim=(-1.6, 1.9), ylim=(-0.8, tip + 0.8), aspect="equal")
     ax.axis("off")
 
 

@@ -139,7 +139,15 @@ def draw_tip_inset(ax: Axes, tips: pd.DataFrame) -> Axes | None:
     inset.set_xlabel("$s$", fontsize=6, labelpad=1)
     inset.set_ylabel("$h_{tip}$ (kg/m)", fontsize=6, labelpad=2)
     inset.tick_params(labelsize=5, pad=1.5)
-    inset.legend(frameon=False, fontsize=5, loc="best", handletextpad=0.2, borderaxespad=0.2)
+    # Beside the inset, not in it: the error bars span most of its height.
+    inset.legend(
+        frameon=False,
+        fontsize=5,
+        loc="center left",
+        bbox_to_anchor=(1.0, 0.5),
+        handletextpad=0.2,
+        borderaxespad=0.2,
+    )
     return inset
 
 

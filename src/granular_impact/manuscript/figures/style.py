@@ -84,8 +84,8 @@ def band(ax: Axes, x, mean, half_width, **line) -> None:
 CORNERS = {
     "upper right": lambda w, h: (0.97 - w, 0.95 - h),
     "lower right": lambda w, h: (0.97 - w, 0.13),
-    "upper left": lambda w, h: (0.14, 0.95 - h),
-    "lower left": lambda w, h: (0.14, 0.13),
+    "upper left": lambda w, h: (0.20, 0.95 - h),
+    "lower left": lambda w, h: (0.20, 0.13),
 }
 
 
@@ -124,8 +124,10 @@ def clear_inset(ax: Axes, width: float, height: float, corners: Iterable[str]) -
 
 
 #: What an inset takes beyond its own box, in axes fractions: its tick and axis labels on the
-#: left and below, a small gap elsewhere.
-INSET_MARGINS = {"left": 0.13, "bottom": 0.12, "right": 0.02, "top": 0.02}
+#: left and below, a small gap elsewhere. On the left, five-character tick labels ("0.050") and
+#: the y label of a column figure take about 0.17 (measured on figure 7): a left corner starts
+#: beyond that, so the labels stay off the main panel's spine and ticks.
+INSET_MARGINS = {"left": 0.19, "bottom": 0.12, "right": 0.02, "top": 0.02}
 
 
 def inset_footprint(x0: float, y0: float, width: float, height: float) -> tuple[float, ...]:
