@@ -258,6 +258,17 @@ def validate(
         "tip": {
             "sharp_cones": len(tips),
             "max_abs_rel_error": float(tips["rel_error"].abs().max()) if len(tips) else np.nan,
+            # In units of each term's own error: whether the largest miss is one the error
+            # bars allow (the tip term is a small difference of two slopes).
+            "max_abs_error_in_sigma": (
+                float(
+                    ((tips["h_tip_kg_m"] - tips["h_tip_true_kg_m"]) / tips["h_tip_err_kg_m"])
+                    .abs()
+                    .max()
+                )
+                if len(tips)
+                else np.nan
+            ),
         },
     }
     with staged_directory(

@@ -337,8 +337,13 @@ def validation_values(validation: dict) -> dict[str, str]:
 
 
 def true_tip_values(validation: dict) -> dict[str, str]:
-    """The largest relative error of the recovered tip terms against the true model's."""
-    return {"TipErrorMaxPct": _percent(validation["tip"]["max_abs_rel_error"])}
+    """The largest relative error of the recovered tip terms against the true model's, and
+    the largest error in units of each term's standard error."""
+    tip = validation["tip"]
+    return {
+        "TipErrorMaxPct": _percent(tip["max_abs_rel_error"]),
+        "TipErrorMaxSigma": _number(tip.get("max_abs_error_in_sigma"), 1),
+    }
 
 
 def true_collapse_values(validation: dict) -> dict[str, str]:
