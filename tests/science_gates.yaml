@@ -35,11 +35,13 @@ paper:
   - {path: [validation, drag, sand_s1.7_w3.8, max_rel_error], max: 0.80}    # 0.65 (tip entry)
   - {path: [validation, drag, sand_s2.1_w3.8, max_rel_error], max: 0.43}    # 0.35 (tip entry)
   - {path: [validation, drag, "*", median_rel_error], min: -0.12, max: 0.10}  # -0.088 to 0.066
-  # The 2-sigma band: pooled, and per group (two groups fall below 90 %, see the note).
-  - {path: [validation, drag_coverage_2_sigma_all_groups], min: 0.95}  # 0.981
-  - {path: [validation, drag, "*", coverage_2_sigma], min: 0.80}     # 0.858 to 1.0
-  # Tip terms of the sharp cones against the true model.
+  # The 2-sigma band (whole-curve): pooled, and per group.
+  - {path: [validation, drag_coverage_2_sigma_all_groups], min: 0.97}  # 0.995
+  - {path: [validation, drag, "*", coverage_2_sigma], min: 0.90}     # 0.937 to 1.0
+  # Tip terms of the sharp cones against the true model: relative, and in their own errors
+  # (with nine drops a cone the error is 40-75 % of the term; the largest miss is chance).
   - {path: [validation, tip, max_abs_rel_error], max: 0.35}          # 0.29
+  - {path: [validation, tip, max_abs_error_in_sigma], max: 2.0}      # 0.73
   # Collapse spreads, recovered (true model beside, in the comment).
   - {path: [validation, collapse, shape_1_plus_s2, recovered, h_spread_1_plus_s2], max: 0.16}  # 0.128 (true 0.107)
   - {path: [validation, collapse, shape_1_plus_s2, recovered, h_spread_with_tip], max: 0.04}  # 0.022 (true 0)

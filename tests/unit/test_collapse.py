@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.stats import norm
-from scipy.stats import t as student_t
 
 from granular_impact.analysis.collapse import (
     autocorrelation_time,
@@ -74,25 +72,23 @@ def test_shape_collapse_finds_the_tip_term() -> None:
     assert metrics["h_spread_1_plus_s2"] < metrics["h_spread_unscaled"]
 
 
-def _drag_table(z: np.ndarray, h: np.ndarray, h_std: np.ndarray, dof: float) -> pd.DataFrame:
+def _drag_table(z: np.ndarray, h: np.ndarray, h_std: np.ndarray) -> pd.DataFrame:
     """A drag-stage table of h(z) with its pointwise error: int h dz and its accumulated std."""
     dz = np.diff(z, prepend=z[0]) / 100.0
-    factor = student_t.ppf(0.5 + 0.5 * (2 * norm.cdf(2.0) - 1), dof)
     return pd.DataFrame(
         {
             "z_cm": z,
             "int_h_kg": np.cumsum(h * dz),
             "int_h_std_kg": np.sqrt(np.cumsum((h_std * dz) ** 2)) + 1e-12,
             "h_kg_m": h,
-            "h_band_kg_m": factor * h_std,
-            "dof": np.full(z.size, dof),
+            "h_std_kg_m": h_std,
         }
     )
 
 
 def test_plateau_slope_is_not_pulled_by_a_wild_end_with_a_wide_band() -> None:
     z = np.linspace(0, 10, 501)
-    table = _drag_table(z, np.full(z.size, 0.5), np.full(z.size, 0.01), 6.0)
+    table = _drag_table(z, np.full(z.size, 0.5), np.full(z.size, 0.01))
     wild = np.where(z < 8, 0.0, 0.05)  # the end of the curve, far off, with a wide band
     table = table.assign(
         int_h_kg=table["int_h_kg"] + wild,
@@ -102,7 +98,7 @@ def test_plateau_slope_is_not_pulled_by_a_wild_end_with_a_wide_band() -> None:
     assert slope == pytest.approx(0.5, rel=1e-3)
     assert np.isfinite(err)
     assert np.isnan(plateau_slope(table.drop(columns="int_h_std_kg"), 0.0)[1])
-    assert np.isnan(plateau_slope(table.drop(columns="h_band_kg_m"), 1.0)[1])
+    assert np.isnan(plateau_slope(table.drop(columns="h_std_kg_m"), 1.0)[1])
 
 
 def test_plateau_slope_error_holds_the_scatter_of_independent_curves() -> None:
@@ -118,7 +114,7 @@ def test_plateau_slope_error_holds_the_scatter_of_independent_curves() -> None:
     pulls = []
     for _ in range(300):
         noise = np.convolve(rng.standard_normal(z.size + 90), kernel, mode="valid")
-        slope, err = plateau_slope(_drag_table(z, 0.5 + h_std * noise, h_std, 6.0), 1.0)
+        slope, err = plateau_slope(_drag_table(z, 0.5 + h_std * noise, h_std), 1.0)
         pulls.append((slope - 0.5) / err)
     # Achieved 1.26 (1.18-1.23 on the virtual campaigns): tau from ~10 independent stretches is
     # a little short. Before, the error came from the fit's residuals: about 6.

@@ -18,8 +18,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from scipy.optimize import curve_fit
-from scipy.stats import norm
-from scipy.stats import t as student_t
 
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.io.outputs import staged_directory, write_csv, write_metrics
@@ -146,8 +144,8 @@ def plateau_slope(curve: pd.DataFrame, from_cm: float) -> tuple[float, float]:
 
     Each depth is weighted by its band (``int_h_std_kg``): the end of a curve, where only the
     deepest runs remain, would otherwise pull the slope. The error comes from h(z)'s own
-    pointwise standard error (``h_band_kg_m`` over Student's t on ``dof``, the drag stage's
-    2-sigma band), carried through the fit as a weighted sum of the depth increments, and
+    pointwise standard error (``h_std_kg_m``, the drag stage's jackknife), carried through the
+    fit as a weighted sum of the depth increments, and
     inflated by the integrated autocorrelation time of h's normalised residuals (depths per
     independent one). The fit's own residuals cannot give it: the errors of int h dz accumulate
     along depth, so the curve wanders about its line with small residuals while its slope is
@@ -171,7 +169,7 @@ def plateau_slope(curve: pd.DataFrame, from_cm: float) -> tuple[float, float]:
     c = weight * centred / np.sum(weight * centred**2)
     slope = float(c @ y)
     on_increment = np.cumsum(c[::-1])[::-1][1:]
-    h_std = _h_standard_error(banded)
+    h_std = banded.get("h_std_kg_m", pd.Series(np.nan, index=banded.index)).to_numpy()
     # h of the increment between two depths: the mean of its ends'.
     step_h = 0.5 * (banded["h_kg_m"].to_numpy()[1:] + banded["h_kg_m"].to_numpy()[:-1])
     step_std = 0.5 * (h_std[1:] + h_std[:-1])
@@ -180,19 +178,6 @@ def plateau_slope(curve: pd.DataFrame, from_cm: float) -> tuple[float, float]:
     tau = autocorrelation_time((step_h - slope) / step_std)
     variance = tau * np.sum((on_increment * step_std * np.diff(z_m)) ** 2)
     return slope, float(np.sqrt(variance))
-
-
-#: Coverage of the drag stage's 2-sigma bands: Student's t at this level on their ``dof``.
-BAND_COVERAGE = 2.0 * norm.cdf(2.0) - 1.0
-
-
-def _h_standard_error(curve: pd.DataFrame) -> np.ndarray:
-    """h(z)'s pointwise standard error from its 2-sigma band; NaN without a band or a dof."""
-    if "h_band_kg_m" not in curve or "dof" not in curve:
-        return np.full(len(curve), np.nan)
-    with np.errstate(invalid="ignore"):
-        factor = student_t.ppf(0.5 + 0.5 * BAND_COVERAGE, curve["dof"].to_numpy(dtype=float))
-    return curve["h_band_kg_m"].to_numpy(dtype=float) / factor
 
 
 def autocorrelation_time(series: np.ndarray) -> float:

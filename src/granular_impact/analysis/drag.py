@@ -330,8 +330,8 @@ def integral_of_drag(
     h_left_out = np.array([drag_from_integral(curve[:end], config) for curve in raw_left_out])
     # h's errors decorrelate over its smoothing length, faster than int h dz's: its own factor.
     h_deviations = jackknife_deviations(h_left_out, present[:, :end])
-    h_widen = whole_curve_factor(h_deviations, dof[:end])
-    h_band = h_widen * t_factor[:end] * np.sqrt((h_deviations**2).sum(axis=0))
+    h_std = np.sqrt((h_deviations**2).sum(axis=0))
+    h_band = whole_curve_factor(h_deviations, dof[:end]) * t_factor[:end] * h_std
     live = pairs[:, :end]
     table = pd.DataFrame(
         {
@@ -342,6 +342,7 @@ def integral_of_drag(
             "n_runs": n_runs[:end],
             "dof": dof[:end],
             "h_kg_m": h,
+            "h_std_kg_m": h_std,
             "h_band_kg_m": h_band,
             "kp": kp[:end],
             "kp_pairs_mean": _column_stat(live, np.nanmean),
@@ -355,6 +356,7 @@ def integral_of_drag(
         "pairs_used": len(pairs),
         "pairs_dropped_ill_conditioned": dropped,
         "ends_at": why,
+        "band_widening": widen,
     }
     return table, stats
 

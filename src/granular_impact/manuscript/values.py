@@ -116,9 +116,13 @@ def target_values(runs: pd.DataFrame) -> dict[str, str]:
 
 
 def drag_values(drag_summary: pd.DataFrame) -> dict[str, str]:
-    """How many groups had pairs, and how many pairs were used and dropped."""
+    """How many groups had pairs, how many pairs were used and dropped, and the range of the
+    factor that widened the groups' pointwise bands to whole-curve ones (groups with a band)."""
     used = drag_summary[drag_summary["pairs_used"] > 0]
+    widened = used["band_widening"][used["band_widening"] > 1.0]
     return {
+        "BandWideningMin": _number(widened.min() if len(widened) else None, 2),
+        "BandWideningMax": _number(widened.max() if len(widened) else None, 2),
         "NDragGroups": str(len(used)),
         "PairsUsed": str(int(used["pairs_used"].sum())),
         "PairsDropped": str(int(used["pairs_dropped_ill_conditioned"].sum())),

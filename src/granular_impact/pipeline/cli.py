@@ -296,8 +296,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="integral of h dz from pairs of runs of one intruder in one target",
         description="Pair the kinematics CSVs of runs of one intruder in one target (file stem = "
         "run id in the summary CSV with K_i_J, t_stop_s, z_stop_cm) into int h dz = "
-        "-(m/2) ln K_p. Writes z_cm, int_h_kg, int_h_std_kg, n_runs, h_kg_m, kp, the pairs' "
-        "kp_pairs_mean, kp_pairs_std and n_pairs.",
+        "-(m/2) ln K_p. Writes z_cm, int_h_kg with its standard error int_h_std_kg and "
+        "whole-curve 2-sigma band int_h_band_kg, n_runs, dof, h_kg_m with h_std_kg_m and "
+        "h_band_kg_m, kp, the pairs' kp_pairs_mean, kp_pairs_std and n_pairs.",
         **_examples(
             "drag run07_kin.csv run08_kin.csv --events run07_events.csv run08_events.csv "
             "--mass-kg 0.101 -o drag.csv",

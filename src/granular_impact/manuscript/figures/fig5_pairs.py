@@ -2,7 +2,8 @@
 
 Bands: (a) the pairs' K_p, mean +- one standard deviation over the pairs (the reference's way of
 showing them); (b, c) int h dz and h(z) with their 2-sigma bands from the drag stage (a
-delete-one-run jackknife, Student's t on the effective degrees of freedom, 95.45 %).
+delete-one-run jackknife, Student's t on the effective degrees of freedom, 95.45 %, widened to
+hold the whole curve).
 """
 
 from __future__ import annotations

@@ -2,8 +2,9 @@
 inset of (c) sets the recovered tip term h_tip(s) beside the virtual bed's.
 
 Bands: 2-sigma of int h dz from the drag stage (a delete-one-run jackknife, Student's t on the
-effective degrees of freedom, 95.45 %), scaled as the curve. Inset error bars: the collapse
-stage's standard error of h_tip (``h_tip_err_kg_m``), where it gives one.
+effective degrees of freedom, 95.45 %, widened to hold the whole curve), scaled as the curve.
+Inset error bars: the collapse stage's standard error of h_tip (``h_tip_err_kg_m``), where it
+gives one.
 """
 
 from __future__ import annotations

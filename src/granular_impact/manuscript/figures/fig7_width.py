@@ -1,7 +1,7 @@
 """Figure 7: int h dz of one cone at three widths (inset) and scaled by w^2 (main panel).
 
 Bands: 2-sigma of int h dz from the drag stage (a delete-one-run jackknife, Student's t on the
-effective degrees of freedom, 95.45 %), scaled as the curve.
+effective degrees of freedom, 95.45 %, widened to hold the whole curve), scaled as the curve.
 """
 
 from __future__ import annotations

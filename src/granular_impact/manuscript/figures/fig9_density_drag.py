@@ -1,7 +1,7 @@
 """Figure 9: int h dz of the flat intruder in both targets (inset) and divided by rho_g.
 
 Bands: 2-sigma of int h dz from the drag stage (a delete-one-run jackknife, Student's t on the
-effective degrees of freedom, 95.45 %), scaled as the curve.
+effective degrees of freedom, 95.45 %, widened to hold the whole curve), scaled as the curve.
 """
 
 from __future__ import annotations
