@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import curve_fit
 
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.io.outputs import staged_directory, write_csv, write_metrics
@@ -76,6 +75,10 @@ def fit_law(law, k_i: np.ndarray, y: np.ndarray, m: float, g: float) -> dict:
     CollapseError
         Fewer than three runs, or the fit does not converge.
     """
+    # Imported here: the figures read this module's laws, and scipy.optimize is a third of
+    # their stages' import time.
+    from scipy.optimize import curve_fit
+
     if k_i.size < 3:
         raise CollapseError(f"{k_i.size} runs: at least 3 are needed to fit b and f")
     start = (1.0, 3.0 * m * g)

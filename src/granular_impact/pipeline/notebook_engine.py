@@ -129,6 +129,9 @@ class _Shell(InteractiveShell):
 def _shell(outputs: _Outputs) -> _Shell:
     config = Config()
     config.HistoryManager.enabled = False  # no history database under ~/.ipython
+    # A figure shown in the executed copy is drawn as it stands, without a second draw to crop
+    # it (the house figures have constrained layouts; their PDFs are cropped when saved).
+    config.InlineBackend.print_figure_kwargs = {"bbox_inches": None}
     shell = _Shell.instance(config=config, colors="nocolor")
     shell.outputs = outputs
     return shell
