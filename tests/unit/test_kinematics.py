@@ -87,3 +87,20 @@ def test_gaps_are_refused_unless_allowed(tmp_path: Path) -> None:
 def test_filter_wider_than_the_record_is_refused() -> None:
     with pytest.raises(KinematicsError, match="not shorter than the record"):
         smooth_derivatives(np.zeros(100), 1 / 30000, 100 / 5)
+
+
+def test_velocity_after_impact_is_not_smoothed_into_the_free_fall() -> None:
+    """v in the first millimetres of the penetration, on an exact track of constant f and b.
+    A window across the impact mixed the free fall in: v came out 1.3 % low in the first 0.5 ms
+    (achieved now: 0.13 %), and h(z) of the flat intruder nearly twice its value at z = 0."""
+    t, z, _ = constant_drag_track(3.0, 0.0)
+    exact = np.zeros(t.size, dtype=bool)
+    frame = track_kinematics(t, z, exact, MASS, 0.0, SmoothingConfig(), G, 0.0, "exact")[0]
+    c = (6.0 - MASS * G) / 2.0  # f and b of constant_drag_track
+    w = 2.0 * np.sqrt(c) / MASS
+    t_stop = np.arctan(3.0 / np.sqrt(c)) / w
+    early = (frame["t_s"] > 0.0) & (frame["t_s"] < 0.002)
+    tau = frame.loc[early, "t_s"].to_numpy()
+    v_true = MASS / 2.0 * w * np.tan(w * (t_stop - tau))
+    error = frame.loc[early, "v_m_s"].to_numpy() / v_true - 1.0
+    assert np.max(np.abs(error)) < 2e-3

@@ -79,8 +79,27 @@ def smooth_derivatives(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarr
             f"the smoothing window ({6 * sigma:.0f} frames) is not shorter than the record "
             f"({z.size} frames): lower smoothing.width_fraction"
         )
+    return _smooth(z, dt, sigma)
+
+
+def smooth_apart(z: np.ndarray, dt: float, sigma: float, split: int) -> tuple[np.ndarray, ...]:
+    """``smooth_derivatives`` of the frames before ``split`` and of those from it on, each part
+    extended at the cut as the record is at its ends.
+
+    The impact is a kink of v(t): a jumps from free fall to the bed's deceleration. A window
+    across it mixes the free fall into the first millimetres of the penetration, where v then
+    comes out low and K(z) falls too fast (h of the flat intruder at z = 0 twice its value in
+    the virtual experiment). Either part may be shorter than the window: its ends are continued
+    by the parabola of its own frames (free fall is one).
+    """
+    parts = [_smooth(part, dt, sigma) for part in (z[:split], z[split:]) if part.size]
+    return tuple(np.concatenate(columns) for columns in zip(*parts, strict=True))
+
+
+def _smooth(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarray, ...]:
+    """z, v, a of ``z`` (at least 3 frames) by the Gaussian kernels, its ends extended."""
     pad = int(np.ceil(4.0 * sigma)) + 1
-    n = max(int(np.ceil(3.0 * sigma)), 3)
+    n = min(max(int(np.ceil(3.0 * sigma)), 3), z.size)
     ahead = np.arange(-pad, 0)
     behind = np.arange(z.size, z.size + pad)
     head = np.polyval(np.polyfit(np.arange(n), z[:n], 2), ahead)
@@ -423,6 +442,9 @@ def track_kinematics(
                 f"the marker moves upward at impact (v_i = {events.v_impact:.3g} m/s): z_cm must "
                 "grow downward"
             )
+        # The events are found on the whole record's smoothing; what is reported is smoothed
+        # on each side of the impact apart.
+        z_s, v, a = smooth_apart(z, dt, sigma, int(np.searchsorted(t, events.t_impact, "right")))
         finite = [
             events.t_impact,
             events.z_impact,
