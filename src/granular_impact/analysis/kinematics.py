@@ -9,6 +9,9 @@ fits of the raw track around the smoothed estimates:
   continuous z and v at t_impact; the impact velocity is that common v;
 - stop: before t_stop, z approaches z_stop as a decelerating quartic with v = 0 at t_stop;
   after it, z stays at z_stop.
+
+The reported z, v and a are then smoothed on each side of the impact apart (``smooth_apart``),
+so that the jump of the acceleration there is not blurred into the free fall.
 """
 
 from __future__ import annotations
