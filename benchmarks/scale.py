@@ -37,9 +37,9 @@ import yaml
 from memory import PeakMemory
 
 from granular_impact import params
-from granular_impact.analysis.tracking import track_campaign
+from granular_impact.stages.track import track_campaign
 from granular_impact.experiment.synthesis import synthesize_campaign
-from granular_impact.pipeline.workers import map_runs
+from granular_impact.workers import map_runs
 
 
 @dataclasses.dataclass(frozen=True)

@@ -25,7 +25,7 @@ import pandas as pd
 from memory import PeakMemory
 
 from granular_impact import params
-from granular_impact.analysis.tracking import track_campaign
+from granular_impact.stages.track import track_campaign
 
 TIME_GROWTH, MEMORY_GROWTH, MEMORY_SLACK = 1.2, 1.2, 50 * 2**20
 

@@ -37,11 +37,11 @@ _API = {
     "t_stop_law": "granular_impact.analysis.collapse",
     "shape_collapse": "granular_impact.analysis.collapse",
     "scaled_spread": "granular_impact.analysis.collapse",
-    # analysis: a whole raw folder, as the stages run it
-    "track_campaign": "granular_impact.analysis.tracking",
-    "kinematics_campaign": "granular_impact.analysis.kinematics",
-    "drag_campaign": "granular_impact.analysis.drag",
-    "collapse_campaign": "granular_impact.analysis.collapse",
+    # stages: a whole raw folder, as the DVC stages run it
+    "track_campaign": "granular_impact.stages.track",
+    "kinematics_campaign": "granular_impact.stages.kinematics",
+    "drag_campaign": "granular_impact.stages.drag",
+    "collapse_campaign": "granular_impact.stages.collapse",
     # their settings (sections of params.yaml)
     "TrackerConfig": "granular_impact.analysis.config",
     "SmoothingConfig": "granular_impact.analysis.config",

@@ -1,16 +1,19 @@
-"""Load and validate ``params.yaml``: the one loader every stage and command uses.
+"""Read and check params files: the one loader every room uses for its own sections.
 
-Every section is a frozen ``...Config`` dataclass whose field names are the YAML keys, so the
-schema, the defaults (only where a key is optional) and the bounds live in one place: beside the
-code that reads the section (``analysis/config.py``, ``experiment/config.py``,
-``checks/config.py``, ``manuscript/config.py``; ``constants`` here, as every room reads it).
-Validation happens before any work and stops at the first problem with a message naming the
-dotted key.
+A section is a frozen ``...Config`` dataclass whose field names are the YAML keys, so the
+schema, the defaults (only where a key is optional) and the bounds live beside the code that
+reads it (``analysis/config.py``, ``manuscript/config.py``, and for the virtual experiment
+``experiment/config.py`` and ``checks/config.py``). This module knows none of them: a stage asks
+for the sections it reads (``section``, or ``load`` for a dataclass of sections), so loading
+``smoothing`` builds no camera schema. ``constants`` is defined here, as every room reads it.
+Checking happens before any work and stops at the first problem with a message naming the file
+and the dotted key.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 import reprlib
 import typing
@@ -20,28 +23,8 @@ from typing import Any
 
 import yaml
 
-from granular_impact.analysis.config import (
-    CollapseConfig,
-    DragConfig,
-    SmoothingConfig,
-    TrackingConfig,
-)
-from granular_impact.checks.config import NumericsConfig
-from granular_impact.experiment.config import (
-    AccelerometerConfig,
-    CameraConfig,
-    IntruderConfig,
-    PhysicsConfig,
-    ScatterConfig,
-    SceneConfig,
-    SeriesConfig,
-    SynthesizeConfig,
-    TargetConfig,
-)
-from granular_impact.manuscript.config import FiguresConfig, ManuscriptConfig
-from granular_impact.schema import MAX_FRAMES, bounded, group_label, run_label
+from granular_impact.schema import bounded
 
-DEFAULT_PATH = Path("params.yaml")
 #: params.yaml is a page of knobs (8.5 KB, 5 levels, 430 nodes). These limits are far above
 #: it and far below what hurts: an 8.7 KB alias bomb expands to billions of nodes, and a nest
 #: 100 000 deep exhausts the recursion of any tree walk.
@@ -74,50 +57,60 @@ class ConstantsConfig:
     g_m_s2: float = bounded(9.81, ge=0.0, le=1000.0)
 
 
-@dataclass(frozen=True)
-class Params:
-    constants: ConstantsConfig
-    synthesize: SynthesizeConfig
-    campaigns: dict[str, dict[str, SeriesConfig]]
-    intruder: IntruderConfig
-    targets: dict[str, TargetConfig]
-    physics: PhysicsConfig
-    scatter: ScatterConfig
-    camera: CameraConfig
-    scene: SceneConfig
-    accelerometer: AccelerometerConfig
-    tracking: TrackingConfig
-    smoothing: SmoothingConfig
-    drag: DragConfig
-    collapse: CollapseConfig
-    figures: FiguresConfig
-    manuscript: ManuscriptConfig
-    numerics: NumericsConfig
-
-    def campaign(self) -> dict[str, SeriesConfig]:
-        """The series of the campaign selected by ``synthesize.campaign``."""
-        return self.campaigns[self.synthesize.campaign]
-
-    def numerics_runs(self) -> list[str]:
-        """``numerics.runs`` of the selected campaign."""
-        return self.numerics.runs[self.synthesize.campaign]
-
-    def numerics_groups(self) -> list[str]:
-        """``numerics.groups`` of the selected campaign."""
-        return self.numerics.groups[self.synthesize.campaign]
+T = typing.TypeVar("T")
 
 
-def load(path: str | Path = DEFAULT_PATH) -> Params:
-    """Read and validate a params file; raise ParamsError naming the key on any problem."""
+def section(path: str | Path, name: str, tp: Any) -> Any:
+    """Section ``name`` of the params file at ``path``, built as ``tp`` (a ``...Config``
+    dataclass, or a mapping of them) and checked; raise ParamsError naming the file and key."""
     path = Path(path)
-    raw = _read_yaml(path)
+    raw = _sections(path)
+    if name not in raw:
+        present = ", ".join(sorted(map(str, raw))) or "none"
+        raise ParamsError(f"{path}: missing section {name!r} (sections present: {present})")
     try:
-        params = _build(Params, raw, "")
-        _check_references(params)
-        _check_record(params)
+        return _build(tp, raw[name], name)
     except ParamsError as err:
         raise ParamsError(f"{path}: {err}") from None
-    return params
+
+
+def load(cls: type[T], *paths: str | Path) -> T:
+    """The dataclass ``cls`` whose fields are sections, each read from the first of ``paths``
+    that has it (a room reads its own sections and may read another file's, e.g. constants).
+
+    Sections of the files that ``cls`` does not name are left alone: they belong to other
+    rooms, which check them when they load them (``granular-impact check-params`` checks every
+    section present). A ``__post_init__`` of ``cls`` may check references between its
+    sections; its ParamsError is given the name of the first file.
+    """
+    files = [Path(p) for p in paths]
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for f in dataclasses.fields(cls):
+        where = next((p for p in files if f.name in _sections(p)), files[0])
+        kwargs[f.name] = section(where, f.name, hints[f.name])
+    try:
+        return cls(**kwargs)
+    except ParamsError as err:
+        raise ParamsError(f"{files[0]}: {err}") from None
+
+
+def _sections(path: Path) -> dict:
+    """The top-level mapping of the params file at ``path`` (parsed once while it is unchanged:
+    a room reads several sections of one file)."""
+    try:
+        stat = path.stat()
+    except OSError:
+        raise ParamsError(f"{path}: no such params file") from None
+    raw = _parsed(path, path.resolve(), stat.st_mtime_ns, stat.st_size)
+    if not isinstance(raw, dict):
+        raise ParamsError(f"{path}: top level must be a mapping of sections, got {_shown(raw)}")
+    return raw
+
+
+@functools.lru_cache(maxsize=8)
+def _parsed(path: Path, _resolved: Path, _mtime_ns: int, _size: int) -> Any:
+    return _read_yaml(path)
 
 
 def _read_yaml(path: Path) -> Any:
@@ -180,115 +173,6 @@ def check_number(value: float, key: str, section: type | None = None, name: str 
         meta = next(f.metadata for f in dataclasses.fields(section) if f.name == name)
         _check_bounds(meta, number, key)
     return number
-
-
-def _check_record(params: Params) -> None:
-    """A synthesised record must fit the frame bound a real camera's memory sets."""
-    cam = params.camera
-    frames = cam.frame_rate_hz * (cam.pretrigger_s + cam.max_record_after_impact_s)
-    if frames > MAX_FRAMES:
-        raise ParamsError(
-            f"camera.frame_rate_hz x (camera.pretrigger_s + camera.max_record_after_impact_s) = "
-            f"{frames:.3g} frames per record, more than the {MAX_FRAMES} a camera holds"
-        )
-
-
-def _check_references(params: Params) -> None:
-    if params.synthesize.campaign not in params.campaigns:
-        raise ParamsError(
-            f"synthesize.campaign = {params.synthesize.campaign!r} is not one of the campaigns "
-            f"({', '.join(sorted(params.campaigns))})"
-        )
-    for name, series in params.campaigns.items():
-        if not series:
-            raise ParamsError(f"campaigns.{name} has no series")
-        for sname, cfg in series.items():
-            for target in cfg.targets:
-                if target not in params.targets:
-                    raise ParamsError(
-                        f"campaigns.{name}.{sname}.targets: {target!r} is not defined under "
-                        f"targets ({', '.join(sorted(params.targets))})"
-                    )
-    for name, campaign in params.campaigns.items():  # so that switching campaigns cannot fail
-        _check_numerics(params, name, _drops(campaign))
-    if params.manuscript.validation:  # in lab mode the runs come from a lab's runs.csv
-        _check_selections(params, _drops(params.campaign()))
-
-
-#: A planned drop: target, slope, width (cm), release height (cm), repeat.
-_Drop = tuple[str, float, float, float, int]
-
-
-def _drops(campaign: dict[str, SeriesConfig]) -> list[_Drop]:
-    """Every drop the series of ``campaign`` plan (a drop asked by two series twice)."""
-    return [
-        (target, slope, width, height, repeat)
-        for s in campaign.values()
-        for target in s.targets
-        for width in s.widths_cm
-        for slope in s.slopes
-        for height in s.heights_cm
-        for repeat in range(1, s.repeats + 1)
-    ]
-
-
-def _check_numerics(params: Params, campaign: str, drops: list[_Drop]) -> None:
-    """``numerics.runs`` and ``numerics.groups`` of ``campaign`` name its drops and groups."""
-    planned = {
-        "runs": {run_label(*drop) for drop in drops},
-        "groups": {group_label(*drop[:3]) for drop in drops},
-    }
-    for key, names in planned.items():
-        per_campaign: dict[str, list[str]] = getattr(params.numerics, key)
-        for name in per_campaign:
-            if name not in params.campaigns:
-                raise ParamsError(
-                    f"numerics.{key}.{name}: no such campaign ({', '.join(params.campaigns)})"
-                )
-        if campaign not in per_campaign:
-            raise ParamsError(f"numerics.{key} has no entry for campaign {campaign!r}")
-        missing = [name for name in per_campaign[campaign] if name not in names]
-        if missing:
-            raise ParamsError(
-                f"numerics.{key}.{campaign}: {', '.join(missing)} not in campaign {campaign!r} "
-                f"(its {len(names)} {key} include {', '.join(sorted(names)[:3])}, ...)"
-            )
-
-
-def _check_selections(params: Params, drops: list[_Drop]) -> None:
-    """The families of ``collapse`` and the drops of ``figures`` exist in the chosen campaign."""
-    col, fig = params.collapse, params.figures
-    target, slope, width, height = range(4)  # positions in a _Drop
-    wanted = {
-        "collapse.shape_target, collapse.shape_width_cm": {
-            target: col.shape_target,
-            width: col.shape_width_cm,
-        },
-        "collapse.width_target, collapse.width_slope": {
-            target: col.width_target,
-            slope: col.width_slope,
-        },
-        "collapse.density_slope, collapse.density_width_cm": {
-            slope: col.density_slope,
-            width: col.density_width_cm,
-        },
-        "figures.trajectory_height_cm (in the shape family of collapse)": {
-            target: col.shape_target,
-            width: col.shape_width_cm,
-            height: fig.trajectory_height_cm,
-        },
-        "figures.pairs_target, figures.pairs_slope, figures.pairs_width_cm": {
-            target: fig.pairs_target,
-            slope: fig.pairs_slope,
-            width: fig.pairs_width_cm,
-        },
-    }
-    for keys, values in wanted.items():
-        if not any(all(drop[i] == v for i, v in values.items()) for drop in drops):
-            raise ParamsError(
-                f"{keys}: no drop of campaign {params.synthesize.campaign!r} (synthesize.campaign) "
-                "has these values"
-            )
 
 
 def _build(tp: Any, value: Any, key: str) -> Any:

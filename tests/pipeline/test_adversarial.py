@@ -24,7 +24,8 @@ import pytest
 
 from granular_impact.analysis.config import SmoothingConfig
 from granular_impact.analysis.kinematics import KinematicsError, kinematics, read_track
-from granular_impact.analysis.tracking import track_campaign, track_video
+from granular_impact.analysis.tracking import track_video
+from granular_impact.stages.track import track_campaign
 from granular_impact.io import photron
 from granular_impact.io.outputs import OutputError, staged_directory, write_csv
 from granular_impact.io.runs import RunsError, read_runs
@@ -538,7 +539,7 @@ def test_drag_inputs_that_would_drop_a_run(files, tmp_path, table, column, value
 @pytest.fixture(scope="module")
 def stage_outputs(small_campaign, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """The small campaign's tracks and kinematics, as their stages write them."""
-    from granular_impact.analysis.kinematics import kinematics_campaign
+    from granular_impact.stages.kinematics import kinematics_campaign
 
     folder = tmp_path_factory.mktemp("stages")
     track_campaign(small_campaign["raw"], folder / "tracks", cli.TrackerConfig(), workers=1)
@@ -549,7 +550,7 @@ def stage_outputs(small_campaign, tmp_path_factory: pytest.TempPathFactory) -> d
 
 
 def test_a_run_alone_in_its_group_is_named(stage_outputs, tmp_path: Path) -> None:
-    from granular_impact.analysis.drag import drag_campaign
+    from granular_impact.stages.drag import drag_campaign
 
     with pytest.warns(
         UserWarning, match=r"1 run\(s\) alone in their group.*couscous_s2.1_w3.8_h40_1"

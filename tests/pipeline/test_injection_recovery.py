@@ -18,9 +18,9 @@ import pandas as pd
 import pytest
 
 from granular_impact import params
-from granular_impact.analysis.drag import drag_campaign
-from granular_impact.analysis.kinematics import kinematics_campaign
-from granular_impact.analysis.tracking import track_campaign
+from granular_impact.stages.drag import drag_campaign
+from granular_impact.stages.kinematics import kinematics_campaign
+from granular_impact.stages.track import track_campaign
 from granular_impact.checks.validation import drag_errors, stop_errors
 from granular_impact.experiment.synthesis import synthesize_campaign
 

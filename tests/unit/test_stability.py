@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from granular_impact.analysis.kinematics import KinematicsError
-from granular_impact.analysis.tracking import track_campaign
+from granular_impact.stages.track import track_campaign
 from granular_impact.checks import stability, work_precision
 from granular_impact.experiment.forces import integrate
 from granular_impact.experiment.synthesis import container_floor

@@ -16,13 +16,13 @@ from granular_impact.analysis.tracking import (
     Roi,
     TrackingError,
     lock_and_track,
-    track_campaign,
     track_video,
 )
 from granular_impact.checks import cramer_rao
 from granular_impact.experiment import camera
 from granular_impact.io import photron
 from granular_impact.io.runs import RunsError
+from granular_impact.stages.track import track_campaign
 from tests.helpers import ROOT, run_cli
 
 SAMPLES = ROOT / "tests" / "data" / "photron-samples"

@@ -19,7 +19,6 @@ in ``quality`` and their position is left empty, never filled in.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -29,10 +28,7 @@ from scipy import ndimage
 
 from granular_impact.analysis.config import TrackerConfig
 from granular_impact.io import memory
-from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.io.photron import Video
-from granular_impact.io.runs import read_runs
-from granular_impact.pipeline.workers import SchedulerError, map_runs
 
 #: Rows kept beyond the outermost marker edge in the template window: covers the optical blur.
 EDGE_PAD_PX = 3
@@ -597,17 +593,9 @@ def lock_and_track(
         )
     z_px = np.where(quality == "ok", roi.row_start + template.centre + d, np.nan)
     frames = np.arange(len(d))
-    track = pd.DataFrame(
-        {
-            "frame": frames,
-            "t_s": (frames - header.trigger_frame) / header.frame_rate,
-            "z_px": z_px,
-            "z_cm": z_px * cm_per_px,
-            "quality": quality,
-            "match": match,
-            "residual": rms,
-        }
-    )
+    t_s = (frames - header.trigger_frame) / header.frame_rate
+    columns = (frames, t_s, z_px, z_px * cm_per_px, quality, match, rms)
+    track = pd.DataFrame(dict(zip(TRACK_COLUMNS, columns, strict=True)))
     return Tracked(track, (header.height, header.width), roi, marker, template)
 
 
@@ -683,85 +671,3 @@ def measure_still(path: str | Path, tracked: Tracked, settings: TrackerConfig) -
     if clipped[0]:
         raise TrackingError(f"{where}: the marker is at the edge of the still's region")
     return float(roi.row_start + tracked.template.centre + d[0])
-
-
-def _track_run(
-    job: tuple[str, Path, float, Path | None], settings: TrackerConfig, out_dir: Path
-) -> dict:
-    """Track one run's video into ``out_dir/<run>.csv``; return its quality counts and the
-    marker's row in the run's contact still (empty without one)."""
-    run_id, video, cm_per_px, still = job
-    tracked = lock_and_track(video, cm_per_px, settings=settings)
-    track = tracked.track
-    write_csv(track, out_dir / f"{run_id}.csv")
-    counts = track["quality"].value_counts()
-    return {
-        "run": run_id,
-        "frames": len(track),
-        **{q: int(counts.get(q, 0)) for q in ("ok", "lost", "edge")},
-        "window_top_px": tracked.window[0],
-        "window_bottom_px": tracked.window[1],
-        "col_start_px": tracked.columns[0],
-        "col_stop_px": tracked.columns[1],
-        "contact_row_px": measure_still(still, tracked, settings) if still else np.nan,
-    }
-
-
-def track_campaign(
-    raw_dir: str | Path,
-    tracks_dir: str | Path,
-    settings: TrackerConfig,
-    workers: int,
-    scheduler_address: str | None = None,
-) -> pd.DataFrame:
-    """``track_video`` for every run of a raw folder, spread over workers.
-
-    Parameters
-    ----------
-    raw_dir
-        Folder with ``runs.csv`` (columns ``run, video, cm_per_px``) and the videos it lists.
-    tracks_dir
-        Output folder: ``<run>.csv`` per run and ``summary.csv`` (with the contact row measured
-        from each run's ``contact_video``, where runs.csv names one); it appears complete or not
-        at all.
-    settings
-        The tracker's knobs.
-    workers
-        Local worker processes (1: in this process).
-    scheduler_address
-        A running Dask scheduler to use instead of local workers; one that does not answer is
-        refused (``TrackingError`` naming ``tracking.scheduler_address``).
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per run: frames, the counts of ``ok``, ``lost`` and ``edge`` frames, and
-        ``contact_row_px``.
-    """
-    raw_dir = Path(raw_dir)
-    runs = read_runs(raw_dir / "runs.csv", ("video", "cm_per_px"))
-    stills = runs["contact_video"] if "contact_video" in runs.columns else [None] * len(runs)
-    jobs = [
-        (r.run, raw_dir / r.video, float(r.cm_per_px), raw_dir / s if isinstance(s, str) else None)
-        for r, s in zip(runs.itertuples(), stills, strict=True)
-    ]
-    for run_id, video, _, still in jobs:
-        for path in (video, still):
-            if path is not None and not path.exists():
-                raise TrackingError(
-                    f"{raw_dir / 'runs.csv'}: run {run_id!r} lists {path}, which does not exist"
-                )
-    with staged_directory(tracks_dir, inputs=(raw_dir,)) as out:
-        work = partial(_track_run, settings=settings, out_dir=out)
-        try:
-            rows = map_runs(
-                work, jobs, workers=workers, desc="track", scheduler_address=scheduler_address
-            )
-        except SchedulerError as err:
-            raise TrackingError(
-                f"tracking.scheduler_address: {err}; start the scheduler, or set the address "
-                f'to "" for local worker processes'
-            ) from None
-        summary = pd.DataFrame(rows)
-        write_csv(summary, out / "summary.csv")
-    return summary

@@ -17,8 +17,9 @@ import pandas as pd
 
 from granular_impact.analysis.config import DragConfig, SmoothingConfig
 from granular_impact.analysis.drag import DragError, group_drag
-from granular_impact.analysis.kinematics import read_contacts, read_track, track_kinematics
+from granular_impact.analysis.kinematics import read_track, track_kinematics
 from granular_impact.checks.validation import FROM_CM, drag_errors, stop_errors
+from granular_impact.stages.kinematics import read_contacts
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from granular_impact.analysis.config import DragConfig
 from granular_impact.analysis.drag import DragError, group_drag, integral_of_drag
 from granular_impact.analysis.kinematics import KinematicsError, kinematics
 from granular_impact.analysis.tracking import TrackingError, track_video
+from granular_impact.checks.config import CheckParams
 from granular_impact.checks.validation import drag_errors
 from granular_impact.checks.work_precision import (
     NO_FLOOR,
@@ -46,7 +47,6 @@ from granular_impact.experiment.synthesis import (
 from granular_impact.geometry import Intruder
 from granular_impact.io import photron
 from granular_impact.io.outputs import write_csv, write_metrics, write_text
-from granular_impact.params import Params
 
 #: Significant digits of the errors in the report and table: last-bit differences between
 #: machines in long integrations must not change the files.
@@ -71,7 +71,7 @@ class CaseResult:
 class Context:
     """What the cases read: params and the stage inputs, a scratch folder for edited copies."""
 
-    params: Params
+    params: CheckParams
     raw_dir: Path
     tracks_dir: Path
     truth_dir: Path

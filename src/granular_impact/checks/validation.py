@@ -18,7 +18,7 @@ import pandas as pd
 
 from granular_impact.analysis.collapse import scaled_spread, shape_collapse
 from granular_impact.analysis.config import CollapseConfig
-from granular_impact.io.outputs import staged_directory, write_csv, write_metrics
+from granular_impact.io.outputs import write_csv, write_metrics
 from granular_impact.io.runs import group_label, read_runs
 
 #: Depth (cm) from which int h dz is compared with the truth: above it the curve is a few grams
@@ -201,13 +201,13 @@ def validate(
     truth_dir: str | Path,
     kin_dir: str | Path,
     drag_dir: str | Path,
-    out_dir: str | Path,
+    tip_path: str | Path,
     metrics_path: str | Path,
     config: CollapseConfig,
     from_cm: float = FROM_CM,
 ) -> dict:
-    """Write the validation metrics (JSON) and ``tip.csv`` (``tip_side_by_side``) to
-    ``out_dir``, and return the metrics."""
+    """Write the validation metrics (JSON) to ``metrics_path`` and the tip terms recovered beside
+    the true ones (``tip_side_by_side``) to ``tip_path``; return the metrics."""
     raw_dir, truth_dir, drag_dir = Path(raw_dir), Path(truth_dir), Path(drag_dir)
     columns = ("target", "slope", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
     runs = read_runs(raw_dir / "runs.csv", columns)
@@ -271,9 +271,6 @@ def validate(
             ),
         },
     }
-    with staged_directory(
-        out_dir, inputs=(raw_dir, tracks_dir, truth_dir, kin_dir, drag_dir)
-    ) as out:
-        write_csv(tips, out / "tip.csv")
+    write_csv(tips, tip_path)
     write_metrics(metrics, metrics_path)
     return metrics

@@ -24,6 +24,7 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from granular_impact.analysis.collapse import t_stop_law, z_stop_law
+from granular_impact.checks.config import CheckParams
 from granular_impact.experiment.campaign import plan
 from granular_impact.experiment.forces import DepthProfile, Floor, Trajectory, integrate
 from granular_impact.experiment.synthesis import (
@@ -34,7 +35,6 @@ from granular_impact.experiment.synthesis import (
     simulate,
 )
 from granular_impact.geometry import Intruder
-from granular_impact.params import Params
 
 #: atol (m) of a grid setting per unit of its rtol: 1e-12 m at the default rtol 1e-8.
 ATOL_PER_RTOL_M = 1.0e-4
@@ -72,7 +72,7 @@ class Problem:
     error: Callable[[list[Trajectory]], float]
 
 
-def closed_form_inputs(params: Params) -> tuple[float, float, float, float, float]:
+def closed_form_inputs(params: CheckParams) -> tuple[float, float, float, float, float]:
     """(m, g, h, k, v_i) of the flat intruder in sand: h = rho w^2 C, f = k z."""
     mass = params.intruder.mass_kg
     law = force_law(params, Intruder(*CLOSED_FORM_INTRUDER, mass), CLOSED_FORM_TARGET)
@@ -126,7 +126,7 @@ def stop_error(traj: Trajectory, z_stop: float, t_stop: float) -> float:
 
 
 def closed_form_problem(
-    name: str, profile: DepthProfile, params: Params, z_exact: float, t_exact: float
+    name: str, profile: DepthProfile, params: CheckParams, z_exact: float, t_exact: float
 ) -> Problem:
     """One drop of the closed-form intruder on ``profile``, scored against its exact stop."""
     m, g, _, _, v_i = closed_form_inputs(params)
@@ -142,7 +142,7 @@ def closed_form_problem(
     )
 
 
-def constant_problem(params: Params) -> Problem:
+def constant_problem(params: CheckParams) -> Problem:
     """Constant f = F and h = b against eq. 3 and 4."""
     m, g, b, _, v_i = closed_form_inputs(params)
     k_i = 0.5 * m * v_i**2
@@ -152,7 +152,7 @@ def constant_problem(params: Params) -> Problem:
     return closed_form_problem(name, constant_profile(b, CONSTANT_F_N), params, z_exact, t_exact)
 
 
-def spring_problem(params: Params) -> Problem:
+def spring_problem(params: CheckParams) -> Problem:
     """f = k z with constant h against its closed form."""
     m, g, h, k, v_i = closed_form_inputs(params)
     z_exact, t_exact = spring_stop(m, g, h, k, v_i)
@@ -160,7 +160,7 @@ def spring_problem(params: Params) -> Problem:
     return closed_form_problem(name, spring_profile(h, k), params, z_exact, t_exact)
 
 
-def experiment_problem(params: Params, run_ids: list[str], reference: Setting) -> Problem:
+def experiment_problem(params: CheckParams, run_ids: list[str], reference: Setting) -> Problem:
     """Drops of the virtual experiment, each exactly as the synthesis performs it."""
     runs = {run.run_id: run for run in plan(params)}
     missing = [r for r in run_ids if r not in runs]

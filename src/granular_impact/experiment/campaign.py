@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import pandas as pd
 
+from granular_impact.experiment.config import Experiment
 from granular_impact.geometry import Intruder
-from granular_impact.params import Params
 from granular_impact.schema import run_label
 
 #: Columns of ``data/raw/runs.csv``: what a lab records for each of its drops.
@@ -73,7 +73,7 @@ def run_id(target: str, intruder: Intruder, height_cm: float, repeat: int) -> st
     return run_label(target, intruder.slope, intruder.width_cm, height_cm, repeat)
 
 
-def plan(params: Params) -> list[Run]:
+def plan(params: Experiment) -> list[Run]:
     """All runs of the selected campaign, sorted by id so every listing is deterministic."""
     merged: dict[str, dict] = {}
     for series_name, series in params.campaign().items():
@@ -111,7 +111,7 @@ def plan(params: Params) -> list[Run]:
     ]
 
 
-def runs_table(runs: list[Run], params: Params) -> pd.DataFrame:
+def runs_table(runs: list[Run], params: Experiment) -> pd.DataFrame:
     """The ``runs.csv`` table: one row per run, units in the column names.
 
     ``contact_video`` names the still of the intruder resting with its tip on the bed surface,

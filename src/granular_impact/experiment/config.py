@@ -1,5 +1,6 @@
-"""The sections of params.yaml that only the virtual experiment reads: the campaign plan, the
-intruder and the beds, the force law, the run-to-run scatter, the camera and the accelerometer.
+"""The virtual experiment's params (``virtual/params.yaml``): the campaign plan, the intruder
+and the beds, the force law, the run-to-run scatter, the camera, the scene and the accelerometer;
+and ``load``, which reads them with the lab's ``constants``.
 
 A lab with its own recordings has none of these: its runs table says what was dropped and how
 it was filmed.
@@ -8,8 +9,16 @@ it was filmed.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
-from granular_impact.schema import bounded, choice
+from granular_impact import params
+from granular_impact.params import ConstantsConfig, ParamsError
+from granular_impact.schema import MAX_FRAMES, bounded, choice, group_label, run_label
+
+#: Where the virtual experiment's params live, and the lab's (for ``constants``), from the
+#: repository's root.
+VIRTUAL_PARAMS = Path("virtual/params.yaml")
+LAB_PARAMS = Path("params.yaml")
 
 
 @dataclass(frozen=True)
@@ -124,3 +133,88 @@ class AccelerometerConfig:
     sample_rate_hz: float = bounded(gt=0.0)
     noise_density_g_rthz: float = bounded(ge=0.0)
     adc_bits: int = bounded(ge=4, le=24)
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """Every section the virtual experiment reads, checked against each other on load."""
+
+    constants: ConstantsConfig
+    synthesize: SynthesizeConfig
+    campaigns: dict[str, dict[str, SeriesConfig]]
+    intruder: IntruderConfig
+    targets: dict[str, TargetConfig]
+    physics: PhysicsConfig
+    scatter: ScatterConfig
+    camera: CameraConfig
+    scene: SceneConfig
+    accelerometer: AccelerometerConfig
+
+    def __post_init__(self) -> None:
+        _check_campaigns(self)
+        _check_record(self.camera)
+
+    def campaign(self) -> dict[str, SeriesConfig]:
+        """The series of the campaign selected by ``synthesize.campaign``."""
+        return self.campaigns[self.synthesize.campaign]
+
+
+def load(
+    virtual_path: str | Path = VIRTUAL_PARAMS, lab_path: str | Path = LAB_PARAMS
+) -> Experiment:
+    """The virtual experiment's sections from ``virtual_path``, ``constants`` from ``lab_path``."""
+    return params.load(Experiment, virtual_path, lab_path)
+
+
+def _check_campaigns(experiment: Experiment) -> None:
+    if experiment.synthesize.campaign not in experiment.campaigns:
+        raise ParamsError(
+            f"synthesize.campaign = {experiment.synthesize.campaign!r} is not one of the "
+            f"campaigns ({', '.join(sorted(experiment.campaigns))})"
+        )
+    for name, series in experiment.campaigns.items():
+        if not series:
+            raise ParamsError(f"campaigns.{name} has no series")
+        for sname, cfg in series.items():
+            for target in cfg.targets:
+                if target not in experiment.targets:
+                    raise ParamsError(
+                        f"campaigns.{name}.{sname}.targets: {target!r} is not defined under "
+                        f"targets ({', '.join(sorted(experiment.targets))})"
+                    )
+
+
+def _check_record(cam: CameraConfig) -> None:
+    """A synthesised record must fit the frame bound a real camera's memory sets."""
+    frames = cam.frame_rate_hz * (cam.pretrigger_s + cam.max_record_after_impact_s)
+    if frames > MAX_FRAMES:
+        raise ParamsError(
+            f"camera.frame_rate_hz x (camera.pretrigger_s + camera.max_record_after_impact_s) = "
+            f"{frames:.3g} frames per record, more than the {MAX_FRAMES} a camera holds"
+        )
+
+
+#: A planned drop: target, slope, width (cm), release height (cm), repeat.
+Drop = tuple[str, float, float, float, int]
+
+
+def drops(campaign: dict[str, SeriesConfig]) -> list[Drop]:
+    """Every drop the series of ``campaign`` plan (a drop asked by two series twice)."""
+    return [
+        (target, slope, width, height, repeat)
+        for s in campaign.values()
+        for target in s.targets
+        for width in s.widths_cm
+        for slope in s.slopes
+        for height in s.heights_cm
+        for repeat in range(1, s.repeats + 1)
+    ]
+
+
+def planned_names(campaign: dict[str, SeriesConfig]) -> dict[str, set[str]]:
+    """The run ids and the group labels that ``campaign`` plans."""
+    planned = drops(campaign)
+    return {
+        "runs": {run_label(*drop) for drop in planned},
+        "groups": {group_label(*drop[:3]) for drop in planned},
+    }

@@ -1,14 +1,15 @@
 """The virtual experiment's settings that the manuscript quotes, written by the
-``virtual_settings`` stage to ``metrics/virtual_experiment.json``.
+``virtual_settings`` stage to ``reports/stages/virtual_experiment.json``.
 
-The manuscript stage lists no simulator key of params.yaml, so that a lab's build (which has no
-such keys to read) and the virtual build share one stage; the virtual build hands the text its
-settings through this file instead, beside the checks' metrics.
+The manuscript stage reads no key of virtual/params.yaml, so that a lab's build (which has no
+such file) and the virtual build share one stage; the virtual build hands the text its
+settings through this report instead, beside the checks' reports.
 """
 
 from __future__ import annotations
 
-from granular_impact.params import Params
+from granular_impact.analysis.config import CollapseConfig
+from granular_impact.experiment.config import Experiment
 
 _PHYSICS = (
     "drag_coefficient",
@@ -35,13 +36,13 @@ _SCENE = ("ejecta_count", "shake_px", "shake_hz")
 _ACCELEROMETER = ("full_scale_g", "bandwidth_hz", "sample_rate_hz")
 
 
-def quoted_settings(config: Params) -> dict:
+def quoted_settings(config: Experiment, collapse: CollapseConfig) -> dict:
     """The force law's constants, the scatter, the camera and the scene it films, the
     accelerometer's range and rates, and the mean h (kg/m) the model gives the flat intruder of
-    the shape family."""
-    target = config.collapse.shape_target
+    the shape family (``collapse``)."""
+    target = collapse.shape_target
     rho_kg_m3 = 1000.0 * config.targets[target].grain_density_g_cm3
-    width_m = config.collapse.shape_width_cm / 100.0
+    width_m = collapse.shape_width_cm / 100.0
     return {
         "physics": {key: getattr(config.physics, key) for key in _PHYSICS},
         "scatter": {key: getattr(config.scatter, key) for key in _SCATTER},

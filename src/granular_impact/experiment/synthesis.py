@@ -23,7 +23,7 @@ from scipy.integrate import cumulative_trapezoid
 from granular_impact.experiment import accelerometer, camera
 from granular_impact.experiment import scene as lab
 from granular_impact.experiment.campaign import Run, plan, runs_table
-from granular_impact.experiment.config import CameraConfig
+from granular_impact.experiment.config import CameraConfig, Experiment
 from granular_impact.experiment.forces import (
     DepthProfile,
     Floor,
@@ -35,9 +35,8 @@ from granular_impact.experiment.forces import (
 from granular_impact.geometry import Intruder
 from granular_impact.io import memory, photron
 from granular_impact.io.outputs import staged_directory, write_csv
-from granular_impact.params import Params
-from granular_impact.pipeline.workers import map_runs
 from granular_impact.schema import MAX_FRAME_PIXELS
+from granular_impact.workers import map_runs
 
 #: Depth step of the tabulated force law; well below the smallest correlation length (3 mm).
 DEPTH_STEP_M = 1.0e-4
@@ -57,7 +56,7 @@ class Realisation:
     surface_cm: float  # the bed's level against the nominal one (down is positive)
 
 
-def force_law(params: Params, intruder: Intruder, target: str) -> ForceLaw:
+def force_law(params: Experiment, intruder: Intruder, target: str) -> ForceLaw:
     """The mean force law of an intruder in a target, from ``physics`` and ``targets``."""
     ph = params.physics
     rho = params.targets[target].grain_density_g_cm3 * 1000.0
@@ -74,7 +73,7 @@ def force_law(params: Params, intruder: Intruder, target: str) -> ForceLaw:
     )
 
 
-def container_floor(params: Params) -> Floor:
+def container_floor(params: Experiment) -> Floor:
     ph = params.physics
     return Floor(ph.container_depth_cm / 100.0, ph.floor_stiffness_n_m, ph.floor_damping_n_s_m)
 
@@ -88,7 +87,7 @@ def run_streams(seed: int, run_id: str) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in sequence.spawn(4)]
 
 
-def realise(run: Run, params: Params, rng: np.random.Generator) -> Realisation:
+def realise(run: Run, params: Experiment, rng: np.random.Generator) -> Realisation:
     phase = float(rng.uniform())
     if not params.synthesize.scatter:
         return Realisation(1.0, run.release_height_cm, 0.0, 0.0, phase, 0.0)
@@ -106,7 +105,7 @@ def realise(run: Run, params: Params, rng: np.random.Generator) -> Realisation:
 
 
 def run_profile(
-    params: Params, run: Run, real: Realisation, rng: np.random.Generator
+    params: Experiment, run: Run, real: Realisation, rng: np.random.Generator
 ) -> DepthProfile:
     """The force law this drop meets: the mean law at its packing, with collision fluctuations."""
     depth = params.physics.container_depth_cm / 100.0 + 0.01
@@ -125,7 +124,7 @@ def run_profile(
 
 
 def simulate(
-    params: Params, run: Run, real: Realisation, profile: DepthProfile
+    params: Experiment, run: Run, real: Realisation, profile: DepthProfile
 ) -> tuple[Trajectory, np.ndarray]:
     """Integrate the drop; return it with the true mid-exposure time of every recorded frame."""
     cam = params.camera
@@ -157,7 +156,7 @@ class Extent:
     deepest_cm: float  # deepest tip position
 
 
-def drop(params: Params, run: Run) -> tuple[Realisation, Trajectory, np.ndarray]:
+def drop(params: Experiment, run: Run) -> tuple[Realisation, Trajectory, np.ndarray]:
     """The run's scatter, its integrated drop and its frame times; the same at every call."""
     rng_scatter, rng_field, _, _ = run_streams(params.synthesize.seed, run.run_id)
     real = realise(run, params, rng_scatter)
@@ -165,7 +164,7 @@ def drop(params: Params, run: Run) -> tuple[Realisation, Trajectory, np.ndarray]
     return real, trajectory, times
 
 
-def extent(run: Run, params: Params) -> Extent:
+def extent(run: Run, params: Experiment) -> Extent:
     """The band's travel in one drop, from its simulation."""
     _, trajectory, times = drop(params, run)
     cam = params.camera
@@ -174,7 +173,9 @@ def extent(run: Run, params: Params) -> Extent:
     return Extent(run.run_id, -z_open * 100.0 / cam.cm_per_px, deepest * 100.0)
 
 
-def plan_framings(params: Params, extents: list[Extent], runs: list[Run]) -> dict[str, lab.Framing]:
+def plan_framings(
+    params: Experiment, extents: list[Extent], runs: list[Run]
+) -> dict[str, lab.Framing]:
     """One framing per intruder and target; the band is painted on the rod above the intruder's
     body, high enough to stay above the bed at its deepest stop in any target, as a lab would
     mount it."""
@@ -220,7 +221,7 @@ def _check_framing(cam: CameraConfig, name: str, framing: lab.Framing) -> None:
 
 
 def _shot(
-    params: Params, run: Run, framing: lab.Framing, real: Realisation, rng: np.random.Generator
+    params: Experiment, run: Run, framing: lab.Framing, real: Realisation, rng: np.random.Generator
 ) -> camera.Shot:
     """Everything fixed in one recording: where the rod, the bed and the grains are."""
     cam, rod, set_cfg = params.camera, params.intruder, params.scene
@@ -260,7 +261,7 @@ def _shot(
     )
 
 
-def _write(params: Params, path: Path, frames, trigger_frame: int, comment: str) -> None:
+def _write(params: Experiment, path: Path, frames, trigger_frame: int, comment: str) -> None:
     cam = params.camera
     path.parent.mkdir(parents=True, exist_ok=True)
     photron.write_video(
@@ -275,7 +276,7 @@ def _write(params: Params, path: Path, frames, trigger_frame: int, comment: str)
 
 
 def synthesize_run(
-    run: Run, params: Params, framings: dict[str, lab.Framing], raw_dir: Path, truth_dir: Path
+    run: Run, params: Experiment, framings: dict[str, lab.Framing], raw_dir: Path, truth_dir: Path
 ) -> dict:
     """Perform one drop, write its video (and accelerometer record) and its truth."""
     _, _, rng_camera, rng_accel = run_streams(params.synthesize.seed, run.run_id)
@@ -350,7 +351,7 @@ def synthesize_run(
     }
 
 
-def synthesize_still(run: Run, params: Params, framing: lab.Framing, raw_dir: Path) -> dict:
+def synthesize_still(run: Run, params: Experiment, framing: lab.Framing, raw_dir: Path) -> dict:
     """The contact still of a framing: the intruder resting with its tip on a freshly levelled
     bed (its own level scatter), nothing moving, nothing thrown up."""
     name = f"contact {run.framing}"
@@ -382,7 +383,9 @@ def model_table(law: ForceLaw, depth_cm: float) -> pd.DataFrame:
     )
 
 
-def synthesize_campaign(params: Params, raw_dir: str | Path, truth_dir: str | Path) -> pd.DataFrame:
+def synthesize_campaign(
+    params: Experiment, raw_dir: str | Path, truth_dir: str | Path
+) -> pd.DataFrame:
     """Perform the selected campaign; both directories appear complete or not at all.
 
     The drops are simulated twice: once to frame the camera for each intruder and target (the

@@ -1,5 +1,6 @@
-"""The sections of params.yaml that only the figures and the manuscript read: which drops the
-single-intruder figures show, and whether the text carries the virtual experiment's validation."""
+"""The section of params.yaml that only the figures read: which drops the single-intruder
+figures show. (Whether the text carries the virtual experiment's validation is not a key: the
+manuscript quotes the checks' reports where they exist.)"""
 
 from __future__ import annotations
 
@@ -16,13 +17,3 @@ class FiguresConfig:
     pairs_target: str = "sand"  # figure 5: the intruder whose pair analysis is shown
     pairs_slope: float = bounded(0.0, ge=0.0)
     pairs_width_cm: float = bounded(3.8, gt=0.0)
-
-
-@dataclass(frozen=True)
-class ManuscriptConfig:
-    """The ``manuscript`` section."""
-
-    # True: the virtual experiment's settings and checks (its metrics in metrics/, the numerics
-    # report in paper/figures/numerics/) are in the text and must exist; false (lab mode): they
-    # are left out and must not exist, so that a stale copy cannot slip into a lab's paper.
-    validation: bool = True

@@ -5,20 +5,22 @@ stage outputs and the stages' reports, so no number is typed by hand; and
 The analysis' numbers come from runs.csv, the stage outputs and ``reports/stages/collapse.json``
 in both modes. The virtual experiment's settings and checks (``reports/stages/``
 ``virtual_experiment.json``, ``validation.json``, ``numerics.json``, ``stability.json``) are
-added when ``manuscript.validation`` is true, and values.tex then sets ``\\virtualtrue``, which
-puts in the text the sentences that quote them and the validation appendix.
+added where the virtual experiment's stages wrote them (a lab's build has none), and values.tex
+then sets ``\\virtualtrue``, which puts in the text the sentences that quote them and the
+validation appendix.
 """
 
 from __future__ import annotations
 
 import json
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from granular_impact import params
+from granular_impact.analysis.config import CollapseConfig, DragConfig, SmoothingConfig
 from granular_impact.io.outputs import atomic_path
 from granular_impact.io.runs import group_label
 from granular_impact.manuscript.build import ManuscriptError
@@ -26,6 +28,17 @@ from granular_impact.manuscript.build import ManuscriptError
 #: The virtual experiment's reports (reports/stages/<name>.json): all present in virtual mode,
 #: none in lab mode.
 VIRTUAL_METRICS = ("virtual_experiment", "validation", "numerics", "stability")
+
+
+
+@dataclass(frozen=True)
+class QuotedParams:
+    """The sections of the lab's params.yaml whose values the text quotes."""
+
+    smoothing: SmoothingConfig
+    drag: DragConfig
+    collapse: CollapseConfig
+
 
 #: metrics/summary.json, the headline numbers the conclusions quote (unit in the key): report,
 #: dotted path in it, factor to the key's unit. The virtual experiment's are left out in lab mode.
@@ -425,29 +438,29 @@ def write_values(values: dict[str, str], path: str | Path, virtual: bool) -> Non
         tmp.write_text("\n".join(lines) + "\n")
 
 
-def virtual_metrics(reports_dir: str | Path, validation: bool) -> dict[str, dict]:
-    """The virtual experiment's reports by name if ``validation``, else none; either way checked
-    against what ``reports_dir`` holds, so that a missing check or a stale one stops the build."""
+def is_virtual(reports_dir: str | Path) -> bool:
+    """Whether the virtual experiment's stages wrote their reports into ``reports_dir``."""
+    return any((Path(reports_dir) / f"{name}.json").exists() for name in VIRTUAL_METRICS)
+
+
+def virtual_metrics(reports_dir: str | Path) -> dict[str, dict]:
+    """The virtual experiment's reports by name: all of them, or none (a lab's build). Some but
+    not all stop the build, so that a half-built set cannot reach the text."""
     paths = {name: Path(reports_dir) / f"{name}.json" for name in VIRTUAL_METRICS}
-    present = [str(path) for path in paths.values() if path.exists()]
     missing = [str(path) for path in paths.values() if not path.exists()]
-    if validation and missing:
+    if not is_virtual(reports_dir):
+        return {}
+    if missing:
         raise ManuscriptError(
-            f"manuscript.validation is true but {', '.join(missing)} "
-            f"{'is' if len(missing) == 1 else 'are'} missing: build the virtual experiment's "
-            "stages, or set manuscript.validation: false (lab mode)"
+            f"{', '.join(missing)} {'is' if len(missing) == 1 else 'are'} missing while the "
+            "virtual experiment's other reports are there: run its stages (dvc repro), or "
+            "remove them all for a lab's paper"
         )
-    if not validation and present:
-        raise ManuscriptError(
-            f"manuscript.validation is false (lab mode) but {', '.join(present)} "
-            f"{'is' if len(present) == 1 else 'are'} there: the virtual experiment's numbers "
-            "must not reach a lab's paper; delete them (scripts/lab-mode.sh does)"
-        )
-    return {name: json.loads(path.read_text()) for name, path in paths.items() if validation}
+    return {name: json.loads(path.read_text()) for name, path in paths.items()}
 
 
 def collect_values(
-    config: params.Params,
+    config: QuotedParams,
     raw_dir: str | Path,
     kin_dir: str | Path,
     drag_dir: str | Path,
@@ -455,7 +468,7 @@ def collect_values(
     reports_dir: str | Path,
 ) -> dict[str, str]:
     """Every macro of values.tex from the stage outputs; the virtual experiment's settings and
-    checks only when ``manuscript.validation`` is true."""
+    checks where its reports exist."""
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     summary = pd.read_csv(Path(kin_dir) / "summary.csv")
     collapse = json.loads((Path(reports_dir) / "collapse.json").read_text())
@@ -472,7 +485,7 @@ def collect_values(
         | tip_values(tips, config)
         | flat_drag_values(tips, config)
     )
-    virtual = virtual_metrics(reports_dir, config.manuscript.validation)
+    virtual = virtual_metrics(reports_dir)
     if virtual:
         out |= (
             settings_values(virtual["virtual_experiment"])
@@ -485,11 +498,11 @@ def collect_values(
     return out
 
 
-def summary_metrics(reports_dir: str | Path, validation: bool) -> dict[str, float]:
+def summary_metrics(reports_dir: str | Path) -> dict[str, float]:
     """The headline numbers (``HEADLINES``) from the stages' reports, flat and finite only: a
     number that could not be measured (null in its report) is left out, not written as null."""
     reports = {"collapse": json.loads((Path(reports_dir) / "collapse.json").read_text())}
-    reports |= virtual_metrics(reports_dir, validation)
+    reports |= virtual_metrics(reports_dir)
     summary = {}
     for key, (report, path, factor) in HEADLINES.items():
         if report not in reports:

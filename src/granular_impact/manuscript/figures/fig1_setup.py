@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Ellipse, FancyArrowPatch, Polygon, Rectangle
 
 from granular_impact import params
+from granular_impact.analysis.config import CollapseConfig
 from granular_impact.geometry import Intruder
 from granular_impact.manuscript.figures.provenance import save
 from granular_impact.manuscript.figures.selection import group_runs
@@ -39,7 +40,7 @@ class Inputs:
 
 def load(params_path: str, raw_dir: str) -> Inputs:
     """The shape family named in ``collapse`` (its slopes as run in runs.csv)."""
-    config = params.load(params_path).collapse
+    config = params.section(params_path, "collapse", CollapseConfig)
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     family = group_runs(runs, config.shape_target, None, config.shape_width_cm)
     return Inputs(

@@ -46,7 +46,7 @@ def load(params_path: str, raw_dir: str, kin_dir: str) -> Inputs:
         run,
         pd.read_csv(Path(kin_dir) / f"{run['run']}.csv"),
         pd.read_csv(Path(raw_dir) / run["accelerometer"]),
-        params.load(params_path).constants.g_m_s2,
+        params.section(params_path, "constants", params.ConstantsConfig).g_m_s2,
         [Path(raw_dir) / "runs.csv", Path(raw_dir) / run["accelerometer"], Path(kin_dir)],
     )
 

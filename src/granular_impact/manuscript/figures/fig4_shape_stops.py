@@ -18,7 +18,9 @@ from matplotlib.figure import Figure
 
 from granular_impact import params
 from granular_impact.analysis.collapse import t_stop_law, z_stop_law
+from granular_impact.analysis.config import CollapseConfig
 from granular_impact.io.runs import group_label
+from granular_impact.manuscript.config import FiguresConfig
 from granular_impact.manuscript.figures.provenance import save
 from granular_impact.manuscript.figures.selection import events, group_runs, repeat_scatter
 from granular_impact.manuscript.figures.style import (
@@ -51,10 +53,12 @@ class Inputs:
 def load(params_path: str, raw_dir: str, kin_dir: str, collapse_dir: str) -> Inputs:
     """The shape family named in ``collapse``, one drop per slope near
     ``figures.trajectory_height_cm``, the fits and the repeats' scatter."""
-    config = params.load(params_path)
+    config = params.section(params_path, "collapse", CollapseConfig)
+    chosen = params.section(params_path, "figures", FiguresConfig)
+    g = params.section(params_path, "constants", params.ConstantsConfig).g_m_s2
     table = events(raw_dir, kin_dir)
-    family = group_runs(table, config.collapse.shape_target, None, config.collapse.shape_width_cm)
-    height = config.figures.trajectory_height_cm
+    family = group_runs(table, config.shape_target, None, config.shape_width_cm)
+    height = chosen.trajectory_height_cm
     drops = [
         rows.iloc[int(np.argmin(np.abs(rows["release_height_cm"] - height)))]["run"]
         for _, rows in family.groupby("slope")
@@ -65,7 +69,7 @@ def load(params_path: str, raw_dir: str, kin_dir: str, collapse_dir: str) -> Inp
         pd.read_csv(Path(collapse_dir) / "fits.csv"),
         repeat_scatter(table, ["z_stop_cm", "t_stop_s"]),
         height,
-        config.constants.g_m_s2,
+        g,
         [Path(raw_dir) / "runs.csv", Path(kin_dir), Path(collapse_dir) / "fits.csv"],
     )
 

@@ -18,6 +18,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact import params
+from granular_impact.analysis.config import DragConfig
+from granular_impact.manuscript.config import FiguresConfig
 from granular_impact.manuscript.figures.provenance import save
 from granular_impact.manuscript.figures.selection import drag_curve, events, group_runs
 from granular_impact.manuscript.figures.style import (
@@ -44,15 +46,15 @@ class Inputs:
 
 def load(params_path: str, raw_dir: str, kin_dir: str, drag_dir: str) -> Inputs:
     """The runs of the intruder named in ``figures`` and the drag stage's tables of it."""
-    config = params.load(params_path)
-    chosen = config.figures
+    chosen = params.section(params_path, "figures", FiguresConfig)
+    kp_cutoff = params.section(params_path, "drag", DragConfig).kp_cutoff
     intruder = (chosen.pairs_target, chosen.pairs_slope, chosen.pairs_width_cm)
     group = group_runs(events(raw_dir, kin_dir), *intruder)
     curve_path = drag_curve(drag_dir, *intruder)
     pairs_path = drag_curve(drag_dir, *intruder, pairs=True)
     paths = [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv", curve_path, pairs_path]
     return Inputs(
-        group, pd.read_csv(pairs_path), pd.read_csv(curve_path), config.drag.kp_cutoff, paths
+        group, pd.read_csv(pairs_path), pd.read_csv(curve_path), kp_cutoff, paths
     )
 
 

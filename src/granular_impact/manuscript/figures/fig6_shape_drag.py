@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 
 from granular_impact import params
 from granular_impact.analysis.collapse import tip_factor
+from granular_impact.analysis.config import CollapseConfig
 from granular_impact.manuscript.figures.provenance import save
 from granular_impact.manuscript.figures.selection import drag_curve, group_runs
 from granular_impact.manuscript.figures.style import (
@@ -31,6 +32,8 @@ from granular_impact.manuscript.figures.style import (
     slope_norm,
 )
 
+#: The validation stage's table of the true tip terms, in the reports folder (virtual build only).
+TRUE_TIPS = "validation_tip.csv"
 
 @dataclass(frozen=True)
 class Inputs:
@@ -44,12 +47,12 @@ class Inputs:
 
 
 def load(
-    params_path: str, raw_dir: str, drag_dir: str, collapse_dir: str, validation_dir: str
+    params_path: str, raw_dir: str, drag_dir: str, collapse_dir: str, reports_dir: str
 ) -> Inputs:
-    """The shape family named in ``collapse``: every slope at its width in its target, and, in
-    the virtual build (``manuscript.validation``), the true tip terms beside the recovered ones."""
-    config = params.load(params_path)
-    shape = config.collapse
+    """The shape family named in ``collapse``: every slope at its width in its target, and,
+    where the virtual experiment's validation wrote them (``validation_tip.csv`` in
+    ``reports_dir``), the true tip terms beside the recovered ones."""
+    shape = params.section(params_path, "collapse", CollapseConfig)
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     family = group_runs(runs, shape.shape_target, None, shape.shape_width_cm)
     paths = {
@@ -59,8 +62,8 @@ def load(
     tip_path = Path(collapse_dir) / "tip.csv"
     tips = pd.read_csv(tip_path)
     read = [Path(raw_dir) / "runs.csv", *paths.values(), tip_path]
-    if config.manuscript.validation:
-        truth_path = Path(validation_dir) / "tip.csv"
+    truth_path = Path(reports_dir) / TRUE_TIPS
+    if truth_path.exists():
         truth = pd.read_csv(truth_path)[["slope", "h_tip_true_kg_m"]]
         tips = tips.merge(truth, on="slope", how="left")
         read.append(truth_path)
@@ -184,12 +187,12 @@ def make(
     raw_dir: str,
     drag_dir: str,
     collapse_dir: str,
-    validation_dir: str,
+    reports_dir: str,
     output: str,
     notebook: str,
 ) -> Figure:
     """Figure 6 for the shape family named in ``collapse``."""
-    inputs = load(params_path, raw_dir, drag_dir, collapse_dir, validation_dir)
+    inputs = load(params_path, raw_dir, drag_dir, collapse_dir, reports_dir)
     fig = draw(inputs)
     save(fig, output, notebook, inputs.paths)
     return fig

@@ -16,6 +16,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact import params
+from granular_impact.analysis.config import CollapseConfig
 from granular_impact.manuscript.figures.provenance import save
 from granular_impact.manuscript.figures.selection import events, group_runs, repeat_scatter
 from granular_impact.manuscript.figures.style import (
@@ -52,7 +53,7 @@ class Inputs:
 
 def load(params_path: str, raw_dir: str, kin_dir: str) -> Inputs:
     """The density family named in ``collapse`` and the repeats' scatter."""
-    config = params.load(params_path).collapse
+    config = params.section(params_path, "collapse", CollapseConfig)
     table = events(raw_dir, kin_dir)
     return Inputs(
         group_runs(table, None, config.density_slope, config.density_width_cm),

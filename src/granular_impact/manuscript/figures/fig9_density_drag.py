@@ -14,6 +14,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact import params
+from granular_impact.analysis.config import CollapseConfig
 from granular_impact.manuscript.figures.provenance import save
 from granular_impact.manuscript.figures.selection import drag_curve, group_runs
 from granular_impact.manuscript.figures.style import (
@@ -41,7 +42,7 @@ class Inputs:
 
 def load(params_path: str, raw_dir: str, drag_dir: str) -> Inputs:
     """The density family named in ``collapse``: one intruder in every target."""
-    config = params.load(params_path).collapse
+    config = params.section(params_path, "collapse", CollapseConfig)
     runs = pd.read_csv(Path(raw_dir) / "runs.csv")
     family = group_runs(runs, None, config.density_slope, config.density_width_cm)
     density = dict(zip(family["target"], family["grain_density_g_cm3"], strict=False))

@@ -1,0 +1,108 @@
+"""Which library modules each stage runs, read from the source: one manifest per notebook.
+
+``python -m granular_impact.pipeline.code_deps NOTEBOOKS OUT`` writes ``OUT/<notebook>.txt``
+for every notebook in the folder NOTEBOOKS: the sha256 and path of every module of the package
+that the notebook's code cells import, transitively (imports inside functions included), and of
+the notebook engine that runs it. A stage lists its manifest as a dependency, so an edit to a
+module re-runs exactly the stages whose notebooks reach it, and nothing is listed by hand. The
+imports are read with ``ast``: nothing is imported, and code paths a run may not take count.
+Package ``__init__`` files are left out: the subpackages' hold only a docstring, and the
+top-level one only the lazy public API, which no notebook uses (``tests/code/test_layout.py``).
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+PACKAGE = "granular_impact"
+#: The package's source folder (``src``).
+SRC = Path(__file__).resolve().parents[2]
+#: Runs every stage's notebook, so every stage depends on it (see dvc.yaml's command).
+ENGINE = f"{PACKAGE}.pipeline.notebook_engine"
+
+
+def module_file(name: str, src: Path = SRC) -> Path | None:
+    """The source file of module ``name`` of the package under ``src``, if it is one."""
+    base = src.joinpath(*name.split("."))
+    if base.with_suffix(".py").is_file():
+        return base.with_suffix(".py")
+    if (base / "__init__.py").is_file():
+        return base / "__init__.py"
+    return None
+
+
+def imported(tree: ast.AST, package: str, src: Path = SRC) -> set[str]:
+    """Package modules named by the imports of ``tree``, relative ones resolved in ``package``."""
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            parts = package.split(".")
+            base = ".".join(parts[: len(parts) - node.level + 1]) if node.level else ""
+            origin = ".".join(filter(None, [base, node.module or ""]))
+            names.add(origin)
+            # ``from pkg import module`` names a module too.
+            names.update(f"{origin}.{alias.name}" for alias in node.names)
+    return {n for n in names if n.split(".")[0] == PACKAGE and module_file(n, src) is not None}
+
+
+def closure(roots: set[str], src: Path = SRC) -> set[Path]:
+    """The files of ``roots`` and of every package module they import, transitively, relative
+    to the parent of ``src``, ``__init__`` files left out."""
+    seen: set[str] = set()
+    todo = list(roots)
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        path = module_file(name, src)
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        todo.extend(imported(ast.parse(path.read_text()), package, src))
+    files = {module_file(n, src) for n in seen}
+    return {f.relative_to(src.parent) for f in files if f.name != "__init__.py"}
+
+
+def notebook_imports(notebook: Path, src: Path = SRC) -> set[str]:
+    """Package modules the code cells of ``notebook`` import."""
+    cells = json.loads(notebook.read_text())["cells"]
+    code = "\n".join("".join(c["source"]) for c in cells if c["cell_type"] == "code")
+    return imported(ast.parse(code), "", src)
+
+
+def manifest(notebook: Path, src: Path = SRC) -> str:
+    """``<sha256>  <path>`` of every module the notebook runs, one a line, sorted by path."""
+    files = sorted(closure(notebook_imports(notebook, src) | {ENGINE}, src))
+    root = src.parent
+    return "".join(f"{hashlib.sha256((root / f).read_bytes()).hexdigest()}  {f}\n" for f in files)
+
+
+def write_manifests(notebooks: Path, out: Path, src: Path = SRC) -> list[Path]:
+    """A manifest per notebook of ``notebooks`` in ``out`` (its other files removed)."""
+    out.mkdir(parents=True, exist_ok=True)
+    wanted = {out / f"{nb.stem}.txt": nb for nb in sorted(notebooks.glob("*.ipynb"))}
+    for stale in set(out.glob("*.txt")) - set(wanted):
+        stale.unlink()
+    for path, notebook in wanted.items():
+        text = manifest(notebook, src)
+        if not path.exists() or path.read_text() != text:
+            path.write_text(text)
+    return list(wanted)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 2:
+        print("usage: python -m granular_impact.pipeline.code_deps NOTEBOOKS OUT", file=sys.stderr)
+        return 2
+    write_manifests(Path(args[0]), Path(args[1]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,105 @@
+"""The ``track`` stage's body: every video of a raw folder tracked into a tracks folder.
+
+The science of one video is ``granular_impact.analysis.tracking``; this module reads the runs
+table, spreads the videos over workers and writes the folder whole or not at all.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from granular_impact.analysis.config import TrackerConfig
+from granular_impact.analysis.tracking import (
+    TrackingError,
+    lock_and_track,
+    measure_still,
+)
+from granular_impact.io.outputs import staged_directory, write_csv
+from granular_impact.io.runs import read_runs
+from granular_impact.workers import SchedulerError, map_runs
+
+
+def _track_run(
+    job: tuple[str, Path, float, Path | None], settings: TrackerConfig, out_dir: Path
+) -> dict:
+    """Track one run's video into ``out_dir/<run>.csv``; return its quality counts and the
+    marker's row in the run's contact still (empty without one)."""
+    run_id, video, cm_per_px, still = job
+    tracked = lock_and_track(video, cm_per_px, settings=settings)
+    track = tracked.track
+    write_csv(track, out_dir / f"{run_id}.csv")
+    counts = track["quality"].value_counts()
+    return {
+        "run": run_id,
+        "frames": len(track),
+        **{q: int(counts.get(q, 0)) for q in ("ok", "lost", "edge")},
+        "window_top_px": tracked.window[0],
+        "window_bottom_px": tracked.window[1],
+        "col_start_px": tracked.columns[0],
+        "col_stop_px": tracked.columns[1],
+        "contact_row_px": measure_still(still, tracked, settings) if still else np.nan,
+    }
+
+
+def track_campaign(
+    raw_dir: str | Path,
+    tracks_dir: str | Path,
+    settings: TrackerConfig,
+    workers: int,
+    scheduler_address: str | None = None,
+) -> pd.DataFrame:
+    """``track_video`` for every run of a raw folder, spread over workers.
+
+    Parameters
+    ----------
+    raw_dir
+        Folder with ``runs.csv`` (columns ``run, video, cm_per_px``) and the videos it lists.
+    tracks_dir
+        Output folder: ``<run>.csv`` per run and ``summary.csv`` (with the contact row measured
+        from each run's ``contact_video``, where runs.csv names one); it appears complete or not
+        at all.
+    settings
+        The tracker's knobs.
+    workers
+        Local worker processes (1: in this process).
+    scheduler_address
+        A running Dask scheduler to use instead of local workers; one that does not answer is
+        refused (``TrackingError`` naming ``tracking.scheduler_address``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run: frames, the counts of ``ok``, ``lost`` and ``edge`` frames, and
+        ``contact_row_px``.
+    """
+    raw_dir = Path(raw_dir)
+    runs = read_runs(raw_dir / "runs.csv", ("video", "cm_per_px"))
+    stills = runs["contact_video"] if "contact_video" in runs.columns else [None] * len(runs)
+    jobs = [
+        (r.run, raw_dir / r.video, float(r.cm_per_px), raw_dir / s if isinstance(s, str) else None)
+        for r, s in zip(runs.itertuples(), stills, strict=True)
+    ]
+    for run_id, video, _, still in jobs:
+        for path in (video, still):
+            if path is not None and not path.exists():
+                raise TrackingError(
+                    f"{raw_dir / 'runs.csv'}: run {run_id!r} lists {path}, which does not exist"
+                )
+    with staged_directory(tracks_dir, inputs=(raw_dir,)) as out:
+        work = partial(_track_run, settings=settings, out_dir=out)
+        try:
+            rows = map_runs(
+                work, jobs, workers=workers, desc="track", scheduler_address=scheduler_address
+            )
+        except SchedulerError as err:
+            raise TrackingError(
+                f"tracking.scheduler_address: {err}; start the scheduler, or set the address "
+                f'to "" for local worker processes'
+            ) from None
+        summary = pd.DataFrame(rows)
+        write_csv(summary, out / "summary.csv")
+    return summary
