@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Create or refresh the project's virtual environment (.venv) from the exact pins in
-# requirements.lock, with JupyterLab and the notebooks' kernel (granular-impact), then put it
-# first on PATH. Sourced by scripts/rebuild.sh and scripts/test.sh.
+# requirements.lock, with JupyterLab (the package's notebooks extra) and the notebooks' kernel
+# (granular-impact), then put it first on PATH. Sourced by scripts/rebuild.sh and scripts/test.sh.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
@@ -18,7 +18,9 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$wanted" ]
   echo "bootstrap: installing the pinned environment into $venv" >&2
   "$python_bin" -m venv "$venv"
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.lock"
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps -e "$root"
+  # --no-deps: requirements.lock pins every dependency, the notebooks extra's too.
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps \
+    -e "$root[notebooks]"
   # The project's kernel, inside the venv (--sys-prefix): Jupyter started from .venv/bin, and
   # the notebooks' kernelspec, run this Python and no other.
   "$venv/bin/python" -m ipykernel install --sys-prefix --name granular-impact \

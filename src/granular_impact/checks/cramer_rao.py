@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.special import ndtr
 
 from granular_impact.experiment.camera import Scene, expected_signal, noise_variance
 from granular_impact.experiment.config import CameraConfig
@@ -49,21 +48,3 @@ def band_bound_px(
     variance = noise_variance(signal, cam) + (cam.prnu_rel * full * signal) ** 2
     fisher = (slope[:, :, cols] ** 2 / variance).sum(axis=(1, 2))
     return 1.0 / np.sqrt(fisher)
-
-
-def band_edge_formula_px(scene: Scene, cam: CameraConfig, speed_px_s: np.ndarray) -> np.ndarray:
-    """The closed form for the band's two edges, per frame.
-
-    Blur: the optics' sigma with the exposure's sweep (a box of v * shutter, variance / 12);
-    step: marker minus rod level; noise at the mean of the two levels; columns: the rod's
-    effective width sum R(x)^2 of its blurred horizontal occupancy. Two edges halve the variance.
-    """
-    full = float(2**cam.bit_depth - 1)
-    blur = np.sqrt(cam.psf_sigma_px**2 + (speed_px_s * cam.shutter_s) ** 2 / 12.0)
-    mean_level = 0.5 * (cam.marker_level + cam.rod_level)
-    noise = float(np.sqrt(noise_variance(np.array(mean_level), cam)))
-    step = (cam.marker_level - cam.rod_level) * full
-    x = np.arange(scene.width_px) - scene.rod_col
-    half = scene.rod_width_px / 2.0
-    occupancy = ndtr((x + half) / cam.psf_sigma_px) - ndtr((x - half) / cam.psf_sigma_px)
-    return edge_bound_px(noise, step, blur, float(np.sum(occupancy**2))) / np.sqrt(2.0)

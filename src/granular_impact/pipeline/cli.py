@@ -172,16 +172,8 @@ def _examples(*lines: str) -> dict[str, typing.Any]:
     return {"epilog": f"examples:\n{text}", "formatter_class": _Help}
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="granular-impact",
-        description=__doc__,
-        **_examples("check-params", "track run07.cihx --cm-per-px 0.04 -o run07_track.csv"),
-    )
-    version = importlib.metadata.version("granular-impact")
-    parser.add_argument("--version", action="version", version=f"%(prog)s {version}")
-    commands = parser.add_subparsers(dest="command", required=True)
-
+def _add_check_params(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the check-params subcommand and its options."""
     check = commands.add_parser(
         "check-params",
         help="validate a params file and exit",
@@ -192,6 +184,9 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("params", nargs="?", default="params.yaml", help="(default: %(default)s)")
     check.set_defaults(func=_check_params)
 
+
+def _add_synthesize(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the synthesize subcommand and its options."""
     synth = commands.add_parser(
         "synthesize",
         help="perform the virtual experiment: raw videos, accelerometer records and the truth",
@@ -212,6 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     synth.set_defaults(func=_synthesize)
 
+
+def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the track subcommand and its options."""
     track = commands.add_parser(
         "track",
         help="sub-pixel vertical position of a marker in every frame of a Photron video",
@@ -253,6 +251,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     track.set_defaults(func=_track)
 
+
+def _add_kinematics(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the kinematics subcommand and its options."""
     kin = commands.add_parser(
         "kinematics",
         help="velocity, acceleration, impact and stop from a track",
@@ -291,6 +292,9 @@ def build_parser() -> argparse.ArgumentParser:
     kin.add_argument("--events", help="also write the events as a one-row CSV (run = output stem)")
     kin.set_defaults(func=_kinematics)
 
+
+def _add_drag(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the drag subcommand and its options."""
     drag = commands.add_parser(
         "drag",
         help="integral of h dz from pairs of runs of one intruder in one target",
@@ -320,6 +324,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     drag.add_argument("-o", "--output", required=True, help="output CSV of int h dz against z")
     drag.set_defaults(func=_drag)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="granular-impact",
+        description=__doc__,
+        **_examples("check-params", "track run07.cihx --cm-per-px 0.04 -o run07_track.csv"),
+    )
+    version = importlib.metadata.version("granular-impact")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version}")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    _add_check_params(commands)
+    _add_synthesize(commands)
+    _add_track(commands)
+    _add_kinematics(commands)
+    _add_drag(commands)
     return parser
 
 
