@@ -1,8 +1,8 @@
 """Error against wall time of the solve_ivp methods on the penetration equation.
 
-    PYTHONPATH=src python benchmarks/integrators.py [params.yaml]
+    PYTHONPATH=src python benchmarks/integrators.py [virtual/params.yaml params.yaml]
 
-The problems, the grid (``numerics`` in params.yaml) and the scoring are those of the
+The problems, the grid (``numerics`` in virtual/params.yaml) and the scoring are those of the
 ``numerics`` stage (``granular_impact.checks.work_precision``), which plots error against force-law
 evaluations because those are reproducible; this script adds what the stage cannot record, the
 median wall time of 3 repeats on this machine, and marks the Pareto front in both costs.
@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from granular_impact.checks import work_precision
-from granular_impact.params import load
+from granular_impact.checks.config import load
 
 REPEATS = 3
 
@@ -41,7 +41,7 @@ def wall_times(problem: work_precision.Problem, table: pd.DataFrame) -> np.ndarr
 
 
 def main(argv: list[str]) -> None:
-    params = load(argv[1] if len(argv) > 1 else "params.yaml")
+    params = load(*(argv[1:3] or ["virtual/params.yaml", "params.yaml"]))
     num, ph = params.numerics, params.physics
     default = work_precision.Setting(ph.integrator, ph.rtol, ph.atol_m)
     reference = work_precision.Setting.on_grid(num.reference_method, num.reference_rtol)

@@ -4,7 +4,7 @@ Usage: python benchmarks/rebuild.py [workdir] [--repo PATH] [--set KEY=VALUE ...
 
 Copies the files git tracks in ``--repo`` (default: this repository; what a clean clone has)
 into ``workdir`` (default: a temporary folder, removed at the end), sets
-``synthesize.campaign: small`` and each ``--set`` (a dotted params.yaml key, a YAML value), then
+``synthesize.campaign: small`` and each ``--set`` (a dotted params key, a YAML value), then
 measures, one after the other:
 
 1. a full `dvc repro` from clean (targets: at most 3 min on the 2-core machine),
@@ -54,19 +54,24 @@ def checkout(repo: Path, destination: Path) -> None:
 
 
 def set_params(workdir: Path, settings: list[str]) -> None:
-    """Apply ``KEY=VALUE`` settings (dotted key, YAML value) to the copy's params.yaml."""
-    path = workdir / "params.yaml"
-    raw = yaml.safe_load(path.read_text())
+    """Apply ``KEY=VALUE`` settings (dotted key, YAML value) to the copy's params file that has
+    the key's section: virtual/params.yaml, or params.yaml (also a copy of the layout before the
+    virtual experiment had its own file)."""
+    candidates = (workdir / "virtual" / "params.yaml", workdir / "params.yaml")
+    files = [path for path in candidates if path.exists()]
+    raws = {path: yaml.safe_load(path.read_text()) for path in files}
     for setting in settings:
         key, sep, value = setting.partition("=")
         *parents, leaf = key.split(".")
-        section = raw
+        path = next((p for p in files if parents and parents[0] in raws[p]), files[-1])
+        section = raws[path]
         for name in parents:
             section = section.get(name) if isinstance(section, dict) else None
         if not sep or not isinstance(section, dict) or leaf not in section:
             sys.exit(f"{path}: --set {setting!r}: no such key")
         section[leaf] = yaml.safe_load(value)
-    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    for path, raw in raws.items():
+        path.write_text(yaml.safe_dump(raw, sort_keys=False))
 
 
 def environment(workdir: Path) -> dict[str, str]:
@@ -113,9 +118,9 @@ def repro(workdir: Path) -> tuple[float, float, dict[str, float]]:
 
 def stage_floor(workdir: Path, repeats: int = 3) -> float:
     """Fastest of ``repeats`` papermill runs of a notebook that only imports the figure code,
-    with the engine and kernel of the stages' command (figure_1's)."""
-    cmd = yaml.safe_load((workdir / "dvc.yaml").read_text())["stages"]["figure_1"]["cmd"]
-    options = re.findall(r"(--engine|-k) (\S+)", cmd)
+    with the engine and kernel of the stages' command (dvc.yaml's first)."""
+    found = re.findall(r"(--engine|-k) (\S+)", (workdir / "dvc.yaml").read_text())
+    options = list(dict(found).items())
     source = workdir / "floor.ipynb"
     cell = {"cell_type": "code", "metadata": {}, "outputs": [], "execution_count": None}
     cell["source"] = "import granular_impact.manuscript.figures.style"

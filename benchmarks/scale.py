@@ -1,6 +1,6 @@
 """Synthesis and tracking of a campaign 4 times the paper's, against the paper campaign.
 
-Usage: python benchmarks/scale.py [params.yaml] [--factor 4] [--rounds 2]
+Usage: python benchmarks/scale.py [virtual/params.yaml] [--factor 4] [--rounds 2]
 
 The large campaign repeats every run of the paper campaign ``factor`` times (each series'
 ``repeats`` multiplied), written as its own params file in a temporary folder; the repository's
@@ -36,9 +36,10 @@ from typing import Any
 import yaml
 from memory import PeakMemory
 
-from granular_impact import params
-from granular_impact.stages.track import track_campaign
+from granular_impact.checks import config as checks
+from granular_impact.checks.config import CheckParams
 from granular_impact.experiment.synthesis import synthesize_campaign
+from granular_impact.stages.track import track_campaign
 from granular_impact.workers import map_runs
 
 
@@ -63,7 +64,7 @@ def burn(_: object) -> int:
     return sum(range(4_000_000))
 
 
-def scaled_params(source: Path, factor: int, folder: Path) -> params.Params:
+def scaled_params(source: Path, factor: int, folder: Path) -> CheckParams:
     """The paper campaign with every series' repeats multiplied by ``factor``, as a params file."""
     raw = yaml.safe_load(source.read_text())
     name = f"paper_x{factor}"
@@ -74,10 +75,10 @@ def scaled_params(source: Path, factor: int, folder: Path) -> params.Params:
     raw["synthesize"]["campaign"] = name
     path = folder / "params.yaml"
     path.write_text(yaml.safe_dump(raw, sort_keys=False))
-    return params.load(path)
+    return checks.load(path)
 
 
-def synthesize_to_disk(config: params.Params, folder: Path) -> int:
+def synthesize_to_disk(config: CheckParams, folder: Path) -> int:
     """Synthesise a campaign under ``folder`` and wait until its files are on disk; its runs."""
     summary = synthesize_campaign(config, folder / "raw", folder / "truth")
     os.sync()
@@ -126,11 +127,11 @@ def speedup_line(name: str, times: dict[tuple[str, int], list[Measure]]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("params", nargs="?", default="params.yaml", type=Path)
+    parser.add_argument("params", nargs="?", default="virtual/params.yaml", type=Path)
     parser.add_argument("--factor", type=int, default=4)
     parser.add_argument("--rounds", type=int, default=2, help="tracking rounds")
     args = parser.parse_args()
-    paper = params.load(args.params)
+    paper = checks.load(args.params)
     paper = dataclasses.replace(
         paper, synthesize=dataclasses.replace(paper.synthesize, campaign="paper")
     )

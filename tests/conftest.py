@@ -18,8 +18,8 @@ import papermill
 import pytest
 
 import granular_impact
-from granular_impact import params
-from tests.helpers import ROOT, copy_repository, dvc, write_params
+from granular_impact.checks.config import CheckParams
+from tests.helpers import ROOT, copy_repository, dvc, load_params, write_params
 
 if Path(granular_impact.__file__).resolve().parents[1] != ROOT / "src":
     # An editable install of another checkout would test that checkout's code instead.
@@ -52,8 +52,9 @@ def pytest_make_collect_report(collector: pytest.Collector) -> Iterator[None]:
 
 
 @pytest.fixture(scope="session")
-def repo_params() -> params.Params:
-    return params.load(ROOT / "params.yaml")
+def repo_params() -> CheckParams:
+    """The repository's params: the virtual experiment's sections and the analysis'."""
+    return load_params()
 
 
 @pytest.fixture(scope="session")
@@ -63,13 +64,14 @@ def small_campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     params_path = write_params(base / "params.yaml", synthesize={"campaign": "small"})
     out = base / "executed.ipynb"
     papermill.execute_notebook(
-        str(ROOT / "notebooks" / "synthesize.ipynb"),
+        str(ROOT / "virtual" / "notebooks" / "synthesize.ipynb"),
         str(out),
         kernel_name="granular-impact",
-        cwd=str(ROOT / "notebooks"),
+        cwd=str(ROOT / "virtual" / "notebooks"),
         progress_bar=False,
         parameters={
             "params_path": str(params_path),
+            "virtual_params_path": str(params_path),
             "raw_dir": str(base / "raw"),
             "truth_dir": str(base / "truth"),
         },

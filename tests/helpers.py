@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import resource
 import shutil
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -18,19 +20,34 @@ import papermill
 import pytest
 import yaml
 
+from granular_impact.checks import config as checks_config
+from granular_impact.checks.config import CheckParams
+
 ROOT = Path(__file__).resolve().parents[1]
 DVC = str(Path(sys.executable).with_name("dvc"))
 #: What scripts/rebuild.sh sets for reproducible PDFs.
 REBUILD_ENV = {**os.environ, "SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1"}
 
 
+#: The repository's two params files: the lab's, and the virtual experiment's.
+LAB_PARAMS = ROOT / "params.yaml"
+VIRTUAL_PARAMS = ROOT / "virtual" / "params.yaml"
+
+
 def write_params(path: Path, **overrides: dict) -> Path:
-    """A copy of the repository's params.yaml with some sections' keys replaced."""
-    raw = yaml.safe_load((ROOT / "params.yaml").read_text())
+    """One params file holding every section of the repository's two (each loader finds its
+    sections in it), with some sections' keys replaced."""
+    raw = yaml.safe_load(LAB_PARAMS.read_text()) | yaml.safe_load(VIRTUAL_PARAMS.read_text())
     for section, values in overrides.items():
         raw[section].update(values)
     path.write_text(yaml.safe_dump(raw, sort_keys=False))
     return path
+
+
+def load_params(path: Path | None = None) -> CheckParams:
+    """Every section the checks read (the virtual experiment's and the analysis'), from the
+    repository's two params files or from one file that holds both (``write_params``)."""
+    return checks_config.load(path or VIRTUAL_PARAMS, path or LAB_PARAMS)
 
 
 #: Address space (bytes) for memory probes: a valid run of the small campaign needs under 600 MiB;
@@ -63,8 +80,8 @@ def run_cli(
 
 
 def campaign_params(campaign: str) -> dict[str, dict]:
-    """params.yaml overrides that run ``campaign``; on the small one the numerics report uses a
-    coarse grid (the tests check reproducibility there, not its numbers)."""
+    """virtual/params.yaml overrides that run ``campaign``; on the small one the numerics report
+    uses a coarse grid (the tests check reproducibility there, not its numbers)."""
     overrides: dict[str, dict] = {"synthesize": {"campaign": campaign}}
     if campaign == "small":
         overrides["numerics"] = {
@@ -76,9 +93,19 @@ def campaign_params(campaign: str) -> dict[str, dict]:
     return overrides
 
 
-def copy_repository(dest: Path, campaign: str = "small") -> Path:
+def edit_yaml(path: Path, **overrides: dict) -> Path:
+    """The params file at ``path`` with some sections' keys replaced (comments are lost)."""
+    raw = yaml.safe_load(path.read_text())
+    for section, values in overrides.items():
+        raw[section].update(values)
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    return path
+
+
+def copy_repository(dest: Path, campaign: str = "small", virtual: bool = True) -> Path:
     """The repository's own files (no data, no DVC cache) in a fresh git repository at ``dest``,
-    with ``synthesize.campaign`` set to ``campaign``."""
+    with ``synthesize.campaign`` set to ``campaign``; without the virtual/ folder (a lab's
+    tree) if not ``virtual``."""
     listed = subprocess.run(
         ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
         cwd=ROOT,
@@ -86,10 +113,13 @@ def copy_repository(dest: Path, campaign: str = "small") -> Path:
         check=True,
     ).stdout.decode()
     for name in filter(None, listed.split("\0")):
+        if not virtual and name.startswith("virtual/"):
+            continue
         if (ROOT / name).is_file():  # a file deleted but not yet staged is still listed
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(ROOT / name, dest / name)
-    write_params(dest / "params.yaml", **campaign_params(campaign))
+    if virtual:
+        edit_yaml(dest / "virtual" / "params.yaml", **campaign_params(campaign))
     for command in (["init", "-q"], ["add", "-A"]):
         subprocess.run(["git", *command], cwd=dest, check=True)
     return dest
@@ -111,18 +141,60 @@ def dvc(repo: Path, *args: str, check: bool = True) -> subprocess.CompletedProce
 
 
 def outputs_digest(repo: Path) -> dict[str, str]:
-    """sha256 of every file of every output recorded in ``repo/dvc.lock``, by path."""
-    lock = yaml.safe_load((repo / "dvc.lock").read_text())
+    """sha256 of every file of every output recorded in ``repo``'s dvc.lock files, by path."""
     digests = {}
-    for stage in lock["stages"].values():
-        for out in stage.get("outs", []):
-            path = repo / out["path"]
-            for file in sorted(path.rglob("*")) if path.is_dir() else [path]:
-                if file.is_file():
-                    digests[str(file.relative_to(repo))] = hashlib.sha256(
-                        file.read_bytes()
-                    ).hexdigest()
+    outs = [
+        out
+        for lock in (repo / "dvc.lock", repo / "virtual" / "dvc.lock")
+        if lock.exists()
+        for stage in yaml.safe_load(lock.read_text())["stages"].values()
+        for out in stage.get("outs", [])
+    ]
+    for out in outs:
+        path = repo / out["path"]
+        for file in sorted(path.rglob("*")) if path.is_dir() else [path]:
+            if file.is_file():
+                digest = hashlib.sha256(file.read_bytes()).hexdigest()
+                digests[str(file.relative_to(repo))] = digest
     return digests
+
+
+@dataclass(frozen=True)
+class NotebookStage:
+    """A stage of the repository's dvc.yaml files that runs a notebook, as DVC resolves it."""
+
+    name: str  # the stage's name in its dvc.yaml
+    cmd: str
+    notebook: str  # relative to the repository
+    deps: list[str]  # paths relative to the repository
+    params: dict[str, list[str]]  # params file (relative to the repository) -> keys listed
+
+
+def notebook_stages(repo: Path = ROOT) -> list[NotebookStage]:
+    """Every notebook stage of ``repo`` (its dvc.yaml and virtual/dvc.yaml), in an order DVC
+    could run them."""
+    import networkx as nx
+    from dvc.dependency.param import ParamsDependency
+    from dvc.repo import Repo
+
+    stages = []
+    with Repo(str(repo)) as dvc_repo:
+        for stage in reversed(list(nx.topological_sort(dvc_repo.index.graph))):
+            found = re.search(r"(\S+\.ipynb) ", stage.cmd)
+            if found is None:
+                continue
+            params = {
+                str(Path(d.def_path)): list(d.params)
+                for d in stage.deps
+                if isinstance(d, ParamsDependency)
+            }
+            deps = [
+                str(Path(d.fs_path).relative_to(repo))
+                for d in stage.deps
+                if not isinstance(d, ParamsDependency)
+            ]
+            stages.append(NotebookStage(stage.name, stage.cmd, found.group(1), deps, params))
+    return stages
 
 
 #: The intruders' mass (kg) and gravity (m/s^2) of the exact tracks below.

@@ -95,6 +95,11 @@ def load(cls: type[T], *paths: str | Path) -> T:
         raise ParamsError(f"{files[0]}: {err}") from None
 
 
+def names(path: str | Path) -> list[str]:
+    """The names of the sections of the params file at ``path``, in file order."""
+    return [str(name) for name in _sections(Path(path))]
+
+
 def _sections(path: Path) -> dict:
     """The top-level mapping of the params file at ``path`` (parsed once while it is unchanged:
     a room reads several sections of one file)."""

@@ -1,17 +1,19 @@
-"""Every stage lists as dependencies exactly the library modules its notebook runs.
+"""Every stage depends on the code it runs, derived from the imports, and the params probe works.
 
-A module missing from a stage's deps means an edit to it leaves stale outputs that `dvc repro`
-calls up to date; a module listed but not used re-runs the stage for nothing. The imports are
-read from the source (the notebooks' code cells, then each module's imports, those inside
-functions included), so the check costs no import and covers code paths a run may not take.
-The package ``__init__`` files are not listed: the subpackages' hold only a docstring, and the
-top-level one only the lazy public API, which no stage uses (``test_layout`` checks both).
+A stage lists its notebook and its manifest, ``data/code/<lab|virtual>/<notebook>.txt``, which
+the stage ``code`` (``virtual-code`` for virtual/) writes from the notebook's imports
+(``granular_impact.pipeline.code_deps``): a module missing from it would leave stale outputs
+that `dvc repro` calls up to date; one in it but not used would re-run the stage for nothing.
+The imports are read from the source (the notebooks' code cells, then each module's imports,
+those inside functions included), so the check costs no import and covers code paths a run may
+not take.
 """
 
 from __future__ import annotations
 
 import ast
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -19,11 +21,16 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tests.code.imports import closure, imported, notebook_imports
-from tests.helpers import ROOT
+from granular_impact.pipeline.code_deps import closure, imported, manifest, write_manifests
+from tests.helpers import ROOT, notebook_stages
 
-STAGES = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+STAGES = notebook_stages()
 PROBE = ROOT / "tests" / "code" / "params_probe"
+#: The notebooks' folder -> the folder of their manifests, and the stage that writes them.
+ROOMS = {
+    "notebooks": ("data/code/lab", ROOT / "dvc.yaml", "code"),
+    "virtual/notebooks": ("data/code/virtual", ROOT / "virtual" / "dvc.yaml", "virtual-code"),
+}
 
 
 def test_the_import_reader_follows_relative_and_function_imports() -> None:
@@ -41,39 +48,71 @@ def test_the_import_reader_follows_relative_and_function_imports() -> None:
     assert not any(f.name == "__init__.py" for f in files)
 
 
-@pytest.mark.parametrize("stage", sorted(STAGES))
-def test_stage_lists_the_modules_it_runs(stage: str) -> None:
-    notebook = ROOT / "notebooks" / f"{stage}.ipynb"
-    assert f"notebooks/{stage}.ipynb" in STAGES[stage]["cmd"], f"{stage} does not run {notebook}"
-    deps = {Path(d) for d in STAGES[stage]["deps"] if d.startswith("src/")}
-    used = closure(notebook_imports(notebook))
-    assert not used - deps, f"{stage}: imported but not in deps: {sorted(map(str, used - deps))}"
-    assert not deps - used, f"{stage}: in deps but not imported: {sorted(map(str, deps - used))}"
+@pytest.mark.parametrize("stage", STAGES, ids=lambda s: s.name)
+def test_stage_depends_on_its_notebook_and_its_manifest(stage) -> None:
+    folder, notebook = stage.notebook.rsplit("/", 1)
+    manifests = ROOMS[folder][0]
+    assert stage.notebook in stage.deps
+    assert f"{manifests}/{Path(notebook).stem}.txt" in stage.deps
+    assert not [d for d in stage.deps if d.startswith("src/")], "modules go through the manifest"
+
+
+@pytest.mark.parametrize("folder", ROOMS)
+def test_the_code_stage_writes_every_manifest_from_the_source(folder: str) -> None:
+    manifests, dvc_yaml, name = ROOMS[folder]
+    stage = yaml.safe_load(dvc_yaml.read_text())["stages"][name]
+    assert stage["deps"] == ["src/granular_impact", folder]
+    assert stage["outs"] == [manifests]
+    assert f"code_deps {folder} {manifests}" in stage["cmd"]
+
+
+def test_a_manifest_lists_exactly_what_the_notebook_runs(tmp_path: Path) -> None:
+    """The drag notebook's manifest holds the drag modules and the engine, not the tracker's;
+    an edit to the tracker changes the track manifest only."""
+    src = tmp_path / "src"
+    shutil.copytree(ROOT / "src" / "granular_impact", src / "granular_impact")
+    before = write_manifests(ROOT / "notebooks", tmp_path / "before", src)
+    drag = (tmp_path / "before" / "drag.txt").read_text()
+    assert "src/granular_impact/analysis/drag.py" in drag
+    assert "src/granular_impact/stages/drag.py" in drag
+    assert "src/granular_impact/pipeline/notebook_engine.py" in drag
+    assert "analysis/tracking.py" not in drag and "experiment/" not in drag
+    with (src / "granular_impact" / "analysis" / "tracking.py").open("a") as module:
+        module.write("\n# an edit\n")
+    after = write_manifests(ROOT / "notebooks", tmp_path / "after", src)
+    changed = [a.stem for a, b in zip(before, after, strict=True) if a.read_text() != b.read_text()]
+    assert changed == ["track"]
+    assert manifest(ROOT / "notebooks" / "drag.ipynb", src) == drag
 
 
 def test_the_params_probe_records_the_keys_read(tmp_path: Path) -> None:
     """What ``tests/pipeline/test_rebuild.py`` checks each stage's ``params:`` against: the keys
-    read after loading, once each, a mapping section whole, the fields a ``replace`` copy carried
-    over (not those it changed), a pickled copy's (a worker's); nothing the loader's validation
-    reads."""
+    read after loading, once each, with their file; a mapping section whole, the fields a
+    ``replace`` copy carried over (not those it changed), a pickled copy's (a worker's); nothing
+    the loader's checks read."""
     code = (
         "import dataclasses\n"
         "from granular_impact import params\n"
-        "p = params.load('params.yaml')\n"
+        "from granular_impact.analysis.config import DragConfig, SmoothingConfig\n"
+        "from granular_impact.checks import config\n"
+        "p = config.load('virtual/params.yaml', 'params.yaml')\n"
         "p.smoothing.width_fraction, p.smoothing.width_fraction, p.targets['sand']\n"
         "p.tracking.method.lost_correlation\n"
         "d = dataclasses.replace(p.drag, dz_cm=0.1, kp_cutoff=0.1)\n"
         "d.dz_cm, d.min_relative_dk\n"
         "import pickle\n"
         "pickle.loads(pickle.dumps(p.camera)).shutter_s\n"
+        "params.section('params.yaml', 'drag', DragConfig).taper_cm\n"
     )
     log = tmp_path / "keys"
     env = {**os.environ, "PYTHONPATH": str(PROBE), "GRANULAR_IMPACT_PARAMS_LOG": str(log)}
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, check=True)
-    assert log.read_text().split() == [
-        "smoothing.width_fraction",
-        "targets",
-        "tracking.method.lost_correlation",
-        "drag.min_relative_dk",
-        "camera.shutter_s",
+    lab, virtual = str(ROOT / "params.yaml"), str(ROOT / "virtual" / "params.yaml")
+    assert [tuple(line.split("\t")) for line in log.read_text().splitlines()] == [
+        (lab, "smoothing.width_fraction"),
+        (virtual, "targets"),
+        (lab, "tracking.method.lost_correlation"),
+        (lab, "drag.min_relative_dk"),
+        (virtual, "camera.shutter_s"),
+        (lab, "drag.taper_cm"),
     ]

@@ -25,11 +25,11 @@ import pytest
 from granular_impact.analysis.config import SmoothingConfig
 from granular_impact.analysis.kinematics import KinematicsError, kinematics, read_track
 from granular_impact.analysis.tracking import track_video
-from granular_impact.stages.track import track_campaign
 from granular_impact.io import photron
 from granular_impact.io.outputs import OutputError, staged_directory, write_csv
 from granular_impact.io.runs import RunsError, read_runs
 from granular_impact.pipeline import cli
+from granular_impact.stages.track import track_campaign
 from tests.helpers import MEMORY_LIMIT, run_cli, run_stage_refused, write_params
 
 RUNS = ("sand_s0_w3.8_h16_1", "sand_s0_w3.8_h90_1")

@@ -15,15 +15,16 @@ from pathlib import Path
 
 import yaml
 
-from tests.helpers import dvc
+from tests.helpers import dvc, notebook_stages
 
 
 def test_repro_after_a_full_build_does_nothing(built_repo: Path) -> None:
-    lock = (built_repo / "dvc.lock").read_bytes()
+    locks = [built_repo / "dvc.lock", built_repo / "virtual" / "dvc.lock"]
+    before = [lock.read_bytes() for lock in locks]
     done = dvc(built_repo, "repro")
     assert "Running stage" not in done.stdout, done.stdout
     assert json.loads(dvc(built_repo, "status", "--json").stdout) == {}
-    assert (built_repo / "dvc.lock").read_bytes() == lock
+    assert [lock.read_bytes() for lock in locks] == before
 
 
 def test_repro_prints_a_few_lines_per_stage_and_no_warning(built_repo: Path) -> None:
@@ -32,10 +33,11 @@ def test_repro_prints_a_few_lines_per_stage_and_no_warning(built_repo: Path) -> 
     output = [line for line in log if not line.startswith("> ")]  # not DVC's echo of a command
     noisy = [line for line in output if re.search(r"WARNING|Warning|Executing Cell", line)]
     assert not noisy, noisy
-    stages = yaml.safe_load((built_repo / "dvc.yaml").read_text())["stages"]
+    stages = [stage.name for stage in notebook_stages(built_repo)]
     # DVC's "Running stage", the command, "Updating lock file", a blank line; the stage's time,
-    # a progress bar; and DVC's closing advice.
-    assert len([line for line in log if line.strip()]) <= 6 * len(stages) + 6, "\n".join(log)
+    # a progress bar; and DVC's closing advice. The two `code` stages print DVC's lines only.
+    limit = 6 * len(stages) + 4 * 2 + 6
+    assert len([line for line in log if line.strip()]) <= limit, "\n".join(log)
     for name in stages:
         assert any(re.fullmatch(rf"{name}: \d+ cells in [0-9.]+ s", line) for line in log), name
 

@@ -331,4 +331,5 @@ def test_bad_params_in_dvc_repro(built_repo: Path, tmp_path: Path) -> None:
     assert message in done.stdout + done.stderr
     assert not (repo / "data" / "kinematics").exists(), "the failed stage left its output"
     assert "Running stage 'drag'" not in done.stdout, "a stage ran after the refusal"
-    assert (repo / "dvc.lock").read_bytes() == (built_repo / "dvc.lock").read_bytes()
+    for lock in ("dvc.lock", "virtual/dvc.lock"):
+        assert (repo / lock).read_bytes() == (built_repo / lock).read_bytes(), lock

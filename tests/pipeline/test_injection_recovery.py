@@ -17,16 +17,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from granular_impact import params
+from granular_impact.checks.config import CheckParams
+from granular_impact.checks.validation import drag_errors, stop_errors
+from granular_impact.experiment.synthesis import synthesize_campaign
 from granular_impact.stages.drag import drag_campaign
 from granular_impact.stages.kinematics import kinematics_campaign
 from granular_impact.stages.track import track_campaign
-from granular_impact.checks.validation import drag_errors, stop_errors
-from granular_impact.experiment.synthesis import synthesize_campaign
 
 
 @pytest.fixture(scope="module")
-def quiet_chain(tmp_path_factory: pytest.TempPathFactory, repo_params: params.Params) -> Path:
+def quiet_chain(tmp_path_factory: pytest.TempPathFactory, repo_params: CheckParams) -> Path:
     base = tmp_path_factory.mktemp("quiet")
     series = dataclasses.replace(repo_params.campaigns["paper"]["shape"], slopes=[0.0, 1.0, 2.1])
     quiet = dataclasses.replace(
@@ -91,7 +91,7 @@ def test_integral_of_drag_recovered(quiet_chain: Path, group: str, from_cm: floa
 
 
 def test_kinematics_do_not_depend_on_the_worker_count(
-    quiet_chain: Path, repo_params: params.Params, tmp_path: Path
+    quiet_chain: Path, repo_params: CheckParams, tmp_path: Path
 ) -> None:
     assert repo_params.smoothing.workers > 1  # the chain above ran on several processes
     one = dataclasses.replace(repo_params.smoothing, workers=1)

@@ -76,5 +76,6 @@ def test_interrupted_stage_then_repro(built_repo: Path, tmp_path: Path, sig) -> 
     assert "Running stage 'track'" in done.stdout
     assert json.loads(dvc(repo, "status", "--json").stdout) == {}
     assert outputs_digest(repo) == outputs_digest(built_repo)
-    assert (repo / "dvc.lock").read_bytes() == (built_repo / "dvc.lock").read_bytes()
+    for lock in ("dvc.lock", "virtual/dvc.lock"):
+        assert (repo / lock).read_bytes() == (built_repo / lock).read_bytes(), lock
     assert not list((repo / "data").glob(".*.partial")), "staging left after the re-run"

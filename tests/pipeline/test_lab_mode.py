@@ -1,9 +1,9 @@
-"""Lab mode: the paper built from data/raw alone, as a lab builds it (scripts/lab-mode.sh, `dvc add
+"""A lab's build: the repository without its virtual/ folder, the recordings in data/raw (`dvc add
 data/raw`, `dvc repro`), and a real-data paper shared through a DVC remote.
 
-On a copy of the session's small build: the lab's recordings are its synthetic videos, and before
-the lab build every simulator knob a lab does not have is set to a value found nowhere else, so
-that a stage or a sentence that still read one would show it.
+The lab's recordings are the session's small virtual build's videos and runs.csv (hard links).
+Nothing else of the virtual build is there: no virtual/ folder (its params, stages and
+notebooks), no truth, no checks' reports; no script and no edit turns the tree into a lab's.
 """
 
 from __future__ import annotations
@@ -11,31 +11,17 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-import yaml
 
-from tests.helpers import dvc, outputs_digest
+from tests.helpers import copy_repository, dvc, outputs_digest
 
 pytestmark = pytest.mark.skipif(
     shutil.which("latexmk") is None or shutil.which("pdftotext") is None,
     reason="needs TeX (scripts/install-tex.sh) and pdftotext (poppler-utils)",
 )
 
-#: Simulator knobs (params.yaml key: value) and the number that would print if the text quoted it.
-SENTINELS = {
-    ("physics", "drag_coefficient"): (0.7317, "0.7317"),
-    ("physics", "bearing_factor"): (8.913, "8.913"),
-    ("physics", "correlation_grains"): (13.73, "13.73"),
-    ("physics", "container_depth_cm"): (23.73, "23.73"),
-    ("scatter", "packing_rel"): (0.01373, "1.373"),
-    ("scatter", "tilt_deg"): (1.373, "1.373"),
-    ("accelerometer", "full_scale_g"): (213.7, "213.7"),
-    ("accelerometer", "bandwidth_hz"): (187.3, "187.3"),
-    ("accelerometer", "sample_rate_hz"): (537.3, "537.3"),
-}
 #: Headings and phrases of the virtual experiment and its validation appendix.
 VIRTUAL_TEXT = (
     "virtual",
@@ -51,16 +37,13 @@ VIRTUAL_TEXT = (
 )
 
 
-def _run_with_venv(command: list[str], cwd: Path) -> subprocess.CompletedProcess:
-    env = os.environ | {"PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-    return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, check=True)
-
-
-def _set_sentinels(params_path: Path) -> None:
-    raw = yaml.safe_load(params_path.read_text())
-    for (section, key), (value, _) in SENTINELS.items():
-        raw[section][key] = value
-    params_path.write_text(yaml.safe_dump(raw, sort_keys=False))
+def _link_tree(source: Path, dest: Path) -> None:
+    """``source``'s files hard-linked under ``dest`` (no copy of the videos)."""
+    for file in source.rglob("*"):
+        if file.is_file():
+            target = dest / file.relative_to(source)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.link(file, target)
 
 
 def _git(repo: Path, *args: str) -> None:
@@ -70,28 +53,27 @@ def _git(repo: Path, *args: str) -> None:
 
 @pytest.fixture(scope="module")
 def lab_repo(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
-    """The small build turned into a lab's, then every stage run again from data/raw (forced:
-    DVC would otherwise check the unchanged stages' outputs out of its cache)."""
-    repo = tmp_path_factory.mktemp("lab") / "repo"
-    shutil.copytree(built_repo, repo, symlinks=True)
-    _run_with_venv(["bash", "scripts/lab-mode.sh"], repo)
-    _set_sentinels(repo / "params.yaml")
+    """The lab's tree, its recordings added to DVC, every stage built from data/raw."""
+    repo = copy_repository(tmp_path_factory.mktemp("lab") / "repo", virtual=False)
+    _link_tree(built_repo / "data" / "raw", repo / "data" / "raw")
     dvc(repo, "add", "data/raw")
-    built = dvc(repo, "repro", "--force")
+    built = dvc(repo, "repro")
     return {"repo": repo, "stdout": built.stdout}
 
 
-def test_lab_mode_leaves_out_the_virtual_experiment(lab_repo: dict) -> None:
+def test_the_lab_tree_has_no_virtual_experiment(lab_repo: dict) -> None:
     repo = lab_repo["repo"]
-    stages = yaml.safe_load((repo / "dvc.yaml").read_text())["stages"]
-    simulator = ("synthesize", "campaigns", "intruder", "targets", "physics", "scatter")
-    simulator += ("camera", "accelerometer", "numerics")
-    for name, stage in stages.items():
-        assert not any(str(p).split(".")[0] in simulator for p in stage.get("params", [])), name
-        assert not any(str(d).startswith("data/truth") for d in stage["deps"]), name
-    assert not (repo / "data/truth").exists()
-    assert sorted(p.name for p in (repo / "reports/stages").iterdir()) == ["collapse.json"]
-    assert sorted(p.name for p in (repo / "reports/tables").iterdir()) == ["fits.csv", "stops.csv"]
+    assert not (repo / "virtual").exists() and not (repo / "data/truth").exists()
+    assert not (repo / "scripts/lab-mode.sh").exists()
+    lock = (repo / "dvc.lock").read_text()
+    for simulator in ("synthesize", "virtual/params.yaml", "data/truth", "camera", "physics"):
+        assert simulator not in lock, simulator
+    assert sorted(p.name for p in (repo / "reports/stages").iterdir()) == [
+        ".gitignore",
+        "collapse.json",
+    ]
+    tables = sorted(p.name for p in (repo / "reports/tables").iterdir())
+    assert tables == [".gitignore", "fits.csv", "stops.csv"]
     assert sorted(p.name for p in (repo / "metrics").iterdir()) == ["summary.json"]
     assert "Running stage 'track'" in lab_repo["stdout"]
     assert "Running stage 'manuscript'" in lab_repo["stdout"]
@@ -109,8 +91,6 @@ def test_lab_paper_quotes_the_analysis_and_no_simulator_number(
     ).stdout
     for phrase in VIRTUAL_TEXT:
         assert phrase.lower() not in text.lower(), phrase
-    for (section, key), (_, printed) in SENTINELS.items():
-        assert printed not in text, f"{section}.{key}"
     lab = _macros(repo / "paper/values.tex")
     virtual = _macros(built_repo / "paper/values.tex")
     assert lab.items() <= virtual.items()  # the analysis' numbers, as in the virtual build
@@ -125,8 +105,8 @@ def test_lab_paper_quotes_the_analysis_and_no_simulator_number(
 
 
 def test_lab_build_reproduces_the_analysis_bytes(lab_repo: dict, built_repo: Path) -> None:
-    """Built without data/truth and with other simulator knobs, the analysis' outputs are the
-    virtual build's, byte for byte."""
+    """Built without the virtual experiment, the analysis' outputs are the virtual build's,
+    byte for byte."""
     lab, virtual = outputs_digest(lab_repo["repo"]), outputs_digest(built_repo)
     # Figure 6 draws the true tip terms beside the recovered ones in the virtual build only.
     virtual_only = {"paper/figures/fig6.pdf"}

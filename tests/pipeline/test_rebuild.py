@@ -27,7 +27,8 @@ import pytest
 import yaml
 from nbclient import NotebookClient
 
-from tests.helpers import ROOT, copy_repository, outputs_digest
+from granular_impact.pipeline.code_deps import write_manifests
+from tests.helpers import ROOT, copy_repository, notebook_stages, outputs_digest
 
 PROBE = ROOT / "tests" / "code" / "params_probe"
 #: Mappings of named entries read as a whole: the probe records the mapping itself.
@@ -53,20 +54,25 @@ pytestmark = pytest.mark.skipif(
 
 @pytest.fixture(scope="module")
 def by_hand(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
-    """Build B, and the params.yaml keys each stage read."""
+    """Build B, and the params keys each stage read, as (params file, dotted key)."""
     repo = copy_repository(tmp_path_factory.mktemp("hand"))
-    shutil.copy2(built_repo / "dvc.lock", repo / "dvc.lock")  # the lock a checkout carries
+    for lock in ("dvc.lock", "virtual/dvc.lock"):  # the locks a checkout carries
+        shutil.copy2(built_repo / lock, repo / lock)
+    # What the `code` stages write (no notebook): the manifests the stages depend on.
+    for folder in ("notebooks", "virtual/notebooks"):
+        out = repo / "data" / "code" / ("lab" if folder == "notebooks" else "virtual")
+        write_manifests(repo / folder, out, repo / "src")
     logs = tmp_path_factory.mktemp("params-reads")
     reads = {}
-    for name, stage in yaml.safe_load((repo / "dvc.yaml").read_text())["stages"].items():
-        notebook = repo / "notebooks" / f"{name}.ipynb"
+    for stage in notebook_stages(repo):
+        notebook = repo / stage.notebook
         nb = nbformat.read(notebook, as_version=4)
         # The output paths dvc.yaml passes, in a cell after the parameters cell (papermill's way).
-        passed = re.findall(r"-p (\w+) (\S+)", stage["cmd"])
+        passed = re.findall(r"-p (\w+) (\S+)", stage.cmd)
         cell = nbformat.v4.new_code_cell("\n".join(f"{k} = {v!r}" for k, v in passed))
         at = next(i for i, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", []))
         nb.cells.insert(at + 1, cell)
-        log = logs / f"{name}.keys"
+        log = logs / f"{stage.name}.keys"
         with pytest.MonkeyPatch.context() as env:
             env.setenv(
                 "PYTHONPATH",
@@ -76,7 +82,11 @@ def by_hand(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple
             NotebookClient(nb, kernel_name="granular-impact", timeout=600).execute(
                 cwd=str(notebook.parent)
             )
-        reads[name] = set(log.read_text().split()) if log.exists() else set()
+        lines = log.read_text().splitlines() if log.exists() else []
+        reads[stage.name] = {
+            (str(Path(file).relative_to(repo)), key)
+            for file, key in (line.split("\t") for line in lines)
+        }
     return repo, reads
 
 
@@ -90,7 +100,7 @@ def test_hand_run_notebooks_rebuild_the_same_bytes(built_repo: Path, by_hand) ->
 
 
 def listed_keys(entries: list[str], raw: dict) -> set[str]:
-    """The dotted leaf keys of params.yaml that a stage's ``params:`` entries name (a mapping
+    """The dotted leaf keys of a params file that a stage's ``params:`` entries name (a mapping
     section stands for itself)."""
     keys = set()
     for entry in entries:
@@ -112,14 +122,18 @@ def listed_keys(entries: list[str], raw: dict) -> set[str]:
 
 def test_each_stage_lists_the_params_it_reads(by_hand) -> None:
     repo, reads = by_hand
-    raw = yaml.safe_load((repo / "params.yaml").read_text())
-    stages = yaml.safe_load((repo / "dvc.yaml").read_text())["stages"]
     problems = []
-    for name, stage in stages.items():
-        listed = listed_keys(stage.get("params", []), raw)
-        if reads[name] - listed:
-            problems.append(f"{name}: reads but does not list {sorted(reads[name] - listed)}")
-        unread = listed - reads[name] - set(READ_ON_OTHER_DATA.get(name, {}))
-        if unread:
-            problems.append(f"{name}: lists but does not read {sorted(unread)}")
+    for stage in notebook_stages(repo):
+        listed = {
+            (file, key)
+            for file, entries in stage.params.items()
+            for key in listed_keys(entries, yaml.safe_load((repo / file).read_text()))
+        }
+        read = reads[stage.name]
+        other_data = {("params.yaml", key) for key in READ_ON_OTHER_DATA.get(stage.name, {})}
+        if read - listed:
+            problems.append(f"{stage.name}: reads but does not list {sorted(read - listed)}")
+        if listed - read - other_data:
+            unread = sorted(listed - read - other_data)
+            problems.append(f"{stage.name}: lists but does not read {unread}")
     assert not problems, "\n".join(problems)

@@ -23,10 +23,9 @@ from granular_impact.experiment.forces import (
     lognormal_field,
 )
 from granular_impact.geometry import Intruder
-from granular_impact.params import load
-from tests.helpers import ROOT
+from tests.helpers import load_params
 
-PARAMS = load(ROOT / "params.yaml")
+PARAMS = load_params()
 PHYS = PARAMS.physics
 METHOD, RTOL, ATOL_M = PHYS.integrator, PHYS.rtol, PHYS.atol_m
 G = PARAMS.constants.g_m_s2

@@ -11,10 +11,9 @@ import pytest
 
 from granular_impact.experiment import accelerometer, camera
 from granular_impact.experiment.config import AccelerometerConfig
-from granular_impact.params import load
-from tests.helpers import ROOT
+from tests.helpers import load_params
 
-PARAMS = load(ROOT / "params.yaml")
+PARAMS = load_params()
 ACCEL = PARAMS.accelerometer
 G = PARAMS.constants.g_m_s2
 #: A fine ADC and no noise, so that a reading is the filtered specific force to 2.4e-5 g.

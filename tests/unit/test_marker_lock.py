@@ -12,13 +12,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from granular_impact import params
 from granular_impact.analysis.config import TrackerConfig
 from granular_impact.analysis.tracking import Roi, TrackingError, lock_and_track, measure_still
+from granular_impact.checks.config import CheckParams
 from granular_impact.experiment import synthesis
 from granular_impact.experiment.campaign import plan
 from granular_impact.io import photron
-from tests.helpers import ROOT, run_cli, write_params
+from tests.helpers import ROOT, load_params, run_cli, write_params
 from tests.unit.test_tracking import accuracy_report
 
 BALL = ROOT / "tests" / "data" / "photron-samples" / "ball_12bit.cihx"
@@ -34,7 +34,7 @@ def film(tmp_path: Path, run_id: str, scene: dict, camera: dict | None = None) -
         scene=scene,
         camera=camera or {},
     )
-    cfg = params.load(path)
+    cfg: CheckParams = load_params(path)
     run = next(r for r in plan(cfg) if r.run_id == run_id)
     framings = synthesis.plan_framings(cfg, [synthesis.extent(run, cfg)], [run])
     raw, truth = tmp_path / "raw", tmp_path / "truth"

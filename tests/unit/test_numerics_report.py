@@ -10,8 +10,7 @@ import pytest
 
 from granular_impact.checks import numerics_report
 from granular_impact.checks.work_precision import Setting
-from granular_impact.params import load
-from tests.helpers import ROOT
+from tests.helpers import ROOT, load_params
 
 TIMINGS = ROOT / "benchmarks" / "results" / "timings.json"
 
@@ -69,7 +68,7 @@ def test_the_committed_timings_cover_the_grid_of_both_campaigns() -> None:
     timings = numerics_report.load_timings(TIMINGS)
     assert timings["date_utc"] and timings["machine"]["cpu"] and timings["machine"]["cores"]
     rows = pd.DataFrame(timings["integrators"]["rows"])
-    num = load(ROOT / "params.yaml").numerics
+    num = load_params().numerics
     for key in ("constant_f_h", "linear_f_constant_h", "full_model"):
         measured = rows[rows["problem"] == key]
         assert set(measured["method"]) == set(num.methods), key

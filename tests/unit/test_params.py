@@ -1,4 +1,5 @@
-"""params.yaml is validated on load: one message naming the key, before any work."""
+"""The params files are validated on load: one message naming the file and the key, before any
+work; each room loads only its own sections, and check-params checks every section present."""
 
 from __future__ import annotations
 
@@ -8,18 +9,22 @@ import pytest
 import yaml
 
 from granular_impact import params
-from tests.helpers import ROOT, run_cli
+from granular_impact.analysis.config import SmoothingConfig
+from granular_impact.checks.config import CheckParams
+from granular_impact.pipeline import cli
+from tests.helpers import LAB_PARAMS, ROOT, VIRTUAL_PARAMS, run_cli, write_params
 
 
 def _edited(tmp_path: Path, edit) -> Path:
-    raw = yaml.safe_load((ROOT / "params.yaml").read_text())
+    """One file with every section of the repository's two, edited."""
+    path = write_params(tmp_path / "params.yaml")
+    raw = yaml.safe_load(path.read_text())
     edit(raw)
-    path = tmp_path / "params.yaml"
     path.write_text(yaml.safe_dump(raw))
     return path
 
 
-def test_repository_params_load(repo_params: params.Params) -> None:
+def test_repository_params_load(repo_params: CheckParams) -> None:
     assert repo_params.camera.frame_rate_hz == 30000
     assert set(repo_params.campaign()) == {
         "shape",
@@ -34,7 +39,7 @@ def test_repository_params_load(repo_params: params.Params) -> None:
     ("edit", "message"),
     [
         (lambda r: r["camera"].update(frame_rte_hz=1), "unknown key 'camera.frame_rte_hz'"),
-        (lambda r: r.update(smoothng={}), "unknown key 'smoothng'"),
+        (lambda r: r.update(smoothng={}), "unknown section 'smoothng'"),
         (lambda r: r["smoothing"].update(width_fraction=1.5), "smoothing.width_fraction = 1.5"),
         (lambda r: r["smoothing"].update(width_fraction=-0.1), "smoothing.width_fraction = -0.1"),
         (lambda r: r["camera"].update(cm_per_px="0.04"), "camera.cm_per_px must be a number"),
@@ -62,20 +67,48 @@ def test_repository_params_load(repo_params: params.Params) -> None:
         ),
         (
             lambda r: r["figures"].update(trajectory_height_cm=33),
-            "figures.trajectory_height_cm (in the shape family of collapse): no drop of campaign",
+            "figures.trajectory_height_cm (in the shape family of collapse): no drop of the "
+            "virtual campaign",
         ),
         (
             lambda r: r["collapse"].update(width_slope=0.7),
-            "collapse.width_target, collapse.width_slope: no drop of campaign 'paper'",
+            "collapse.width_target, collapse.width_slope: no drop of the virtual campaign 'paper'",
         ),
     ],
 )
-def test_bad_params_name_the_key(tmp_path: Path, edit, message: str) -> None:
+def test_bad_params_name_the_key(
+    tmp_path: Path, edit, message: str, capsys: pytest.CaptureFixture
+) -> None:
     path = _edited(tmp_path, edit)
-    with pytest.raises(params.ParamsError) as err:
-        params.load(path)
-    assert str(path) in str(err.value)
-    assert message in str(err.value)
+    assert cli.main(["check-params", str(path)]) == 2
+    error = capsys.readouterr().err
+    assert str(path) in error
+    assert message in error
+
+
+def test_a_room_loads_its_own_sections_only(tmp_path: Path) -> None:
+    """smoothing loads from a file whose camera section is broken and whose simulator sections
+    are missing: a lab's params.yaml has none, and no stage of the lab reads them."""
+    path = _edited(tmp_path, lambda r: r["camera"].update(bit_depth=10))
+    assert params.section(path, "smoothing", SmoothingConfig).width_fraction == 0.025
+    lab = tmp_path / "lab.yaml"
+    lab.write_text(LAB_PARAMS.read_text())
+    assert params.section(lab, "smoothing", SmoothingConfig).width_fraction == 0.025
+    with pytest.raises(params.ParamsError, match=f"{lab}: missing section 'synthesize'"):
+        params.load(CheckParams, lab)
+    done = run_cli("check-params", lab)
+    assert done.returncode == 0, done.stderr
+    assert "the lab's sections" in done.stdout and "virtual" not in done.stdout
+
+
+def test_the_loader_imports_no_room() -> None:
+    """Loading a section builds only its own schema: params.py knows no room's config."""
+    import ast
+
+    tree = ast.parse((ROOT / "src/granular_impact/params.py").read_text())
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    assert {m for m in imported if m.startswith("granular_impact")} == {"granular_impact.schema"}
 
 
 def test_check_params_refuses_numerics_runs_the_campaign_lacks(tmp_path: Path) -> None:
@@ -102,26 +135,30 @@ def test_dvc_set_param_rewrites_nothing_else(tmp_path: Path) -> None:
     style, comments after a list are lost): the file is written as it writes it."""
     from dvc.utils.hydra import apply_overrides
 
-    copy = tmp_path / "params.yaml"
-    original = (ROOT / "params.yaml").read_text()
-    copy.write_text(original)
-    apply_overrides(copy, ["smoothing.width_fraction=0.025", "numerics.subsets=12"])
-    assert copy.read_text() == original
+    for source, override in (
+        (LAB_PARAMS, "smoothing.width_fraction=0.025"),
+        (VIRTUAL_PARAMS, "numerics.subsets=12"),
+    ):
+        copy = tmp_path / source.name
+        original = source.read_text()
+        copy.write_text(original)
+        apply_overrides(copy, [override])
+        assert copy.read_text() == original, source
 
 
 def test_scientific_notation_without_sign_reads_as_number(tmp_path: Path) -> None:
     path = _edited(tmp_path, lambda r: r["camera"].update(shutter_s="PLACEHOLDER"))
     path.write_text(path.read_text().replace("PLACEHOLDER", "1e-5"))
-    assert params.load(path).camera.shutter_s == pytest.approx(1e-5)
+    assert params.load(CheckParams, path).camera.shutter_s == pytest.approx(1e-5)
 
 
 def test_missing_file_and_bad_yaml(tmp_path: Path) -> None:
     with pytest.raises(params.ParamsError, match="no such params file"):
-        params.load(tmp_path / "absent.yaml")
+        params.section(tmp_path / "absent.yaml", "smoothing", SmoothingConfig)
     broken = tmp_path / "broken.yaml"
     broken.write_text("camera: [1, 2\n")
     with pytest.raises(params.ParamsError, match="not valid YAML"):
-        params.load(broken)
+        params.load(CheckParams, broken)
 
 
 def test_command_line_refuses_bad_params_with_one_line(tmp_path: Path) -> None:
@@ -132,5 +169,6 @@ def test_command_line_refuses_bad_params_with_one_line(tmp_path: Path) -> None:
         f"granular-impact check-params: error: {path}: physics.rtol = 2.0 is out of range; "
         "it must be < 1.0"
     ]
-    ok = run_cli("check-params", ROOT / "params.yaml")
+    ok = run_cli("check-params", cwd=ROOT)  # the repository's two files
     assert ok.returncode == 0, ok.stderr
+    assert "params.yaml, virtual/params.yaml: valid" in ok.stdout

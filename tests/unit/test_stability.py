@@ -14,12 +14,12 @@ import pandas as pd
 import pytest
 
 from granular_impact.analysis.kinematics import KinematicsError
-from granular_impact.stages.track import track_campaign
 from granular_impact.checks import stability, work_precision
 from granular_impact.experiment.forces import integrate
 from granular_impact.experiment.synthesis import container_floor
-from granular_impact.params import ParamsError, load
-from tests.helpers import ROOT, campaign_params, write_params
+from granular_impact.params import ParamsError
+from granular_impact.stages.track import track_campaign
+from tests.helpers import ROOT, campaign_params, load_params, write_params
 
 DATA = ROOT / "data"
 
@@ -30,12 +30,12 @@ def ctx(
 ) -> stability.Context:
     """The paper campaign's data when checked out; otherwise (a clean clone, CI) the small
     campaign, synthesised and tracked here, so the video and track cases always run."""
-    paper = load(ROOT / "params.yaml")
+    paper = load_params()
     work = tmp_path_factory.mktemp("stab")
     if (DATA / "tracks" / f"{paper.numerics_runs()[0]}.csv").exists():
         return stability.Context(paper, DATA / "raw", DATA / "tracks", DATA / "truth", work)
     small = request.getfixturevalue("small_campaign")
-    params = load(write_params(work / "params.yaml", **campaign_params("small")))
+    params = load_params(write_params(work / "params.yaml", **campaign_params("small")))
     track_campaign(small["raw"], work / "tracks", params.tracking.method, workers=2)
     return stability.Context(params, small["raw"], work / "tracks", small["truth"], work)
 
@@ -107,7 +107,7 @@ def test_filter_wider_than_the_record_refused(ctx, tmp_path: Path) -> None:
     # params.yaml never lets it that far
     bad = write_params(tmp_path / "params.yaml", smoothing={"width_fraction": 1.5})
     with pytest.raises(ParamsError, match="smoothing.width_fraction"):
-        load(bad)
+        load_params(bad)
 
 
 def test_filter_hiding_the_stop_is_refused_not_reported_moving(ctx) -> None:

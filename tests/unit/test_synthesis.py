@@ -12,7 +12,7 @@ import pyMRAW
 import pytest
 from scipy.integrate import OdeSolution, solve_ivp
 
-from granular_impact import params
+from granular_impact.checks.config import CheckParams
 from granular_impact.experiment import camera, synthesis
 from granular_impact.experiment.campaign import RUNS_COLUMNS, plan
 from granular_impact.experiment.config import SeriesConfig
@@ -29,7 +29,7 @@ def _truth(small_campaign: dict[str, Path], run: str) -> pd.DataFrame:
     return pd.read_csv(small_campaign["truth"] / "runs" / f"{run}.csv")
 
 
-def film_one(cfg: params.Params, run_id: str, out: Path) -> tuple[dict, Path, Path]:
+def film_one(cfg: CheckParams, run_id: str, out: Path) -> tuple[dict, Path, Path]:
     """One run performed and filmed alone (its framing planned from it): the truth row, the
     raw and the truth folders."""
     run = next(r for r in plan(cfg) if r.run_id == run_id)
@@ -38,7 +38,7 @@ def film_one(cfg: params.Params, run_id: str, out: Path) -> tuple[dict, Path, Pa
     return row, out / "raw", out / "truth"
 
 
-def plain_scene(cfg: params.Params, **camera_keys) -> params.Params:
+def plain_scene(cfg: CheckParams, **camera_keys) -> CheckParams:
     """The rod and band over the backlight and the bed, every other effect switched off, but
     the camera's ring after impact (the truth must follow it)."""
     scene = dataclasses.replace(cfg.scene, ejecta_count=0, wall_width_px=0, shake_px=1.0)
@@ -70,7 +70,7 @@ def marker_rows(frames: np.ndarray, band_px: float, near: np.ndarray) -> np.ndar
     return centres
 
 
-def test_runs_table(small_campaign: dict[str, Path], repo_params: params.Params) -> None:
+def test_runs_table(small_campaign: dict[str, Path], repo_params: CheckParams) -> None:
     runs = _runs(small_campaign)
     assert list(runs.columns) == RUNS_COLUMNS
     assert len(runs) == 13
@@ -92,7 +92,7 @@ def test_only_the_accelerometer_run_has_a_record(small_campaign: dict[str, Path]
 
 
 def test_videos_load_with_pymraw(
-    small_campaign: dict[str, Path], repo_params: params.Params
+    small_campaign: dict[str, Path], repo_params: CheckParams
 ) -> None:
     cam = repo_params.camera
     before = round(cam.pretrigger_s * cam.frame_rate_hz)
@@ -118,7 +118,7 @@ def test_videos_load_with_pymraw(
     assert len(set().union(*heights.values())) > 1, "each framing fits its intruder's travel"
 
 
-def test_band_rendered_where_the_truth_says(tmp_path: Path, repo_params: params.Params) -> None:
+def test_band_rendered_where_the_truth_says(tmp_path: Path, repo_params: CheckParams) -> None:
     cfg = plain_scene(repo_params)
     _, raw, truth = film_one(cfg, "sand_s1_w3.8_h90_1", tmp_path)
     images, _ = pyMRAW.load_video(str(raw / "videos" / "sand_s1_w3.8_h90_1.cih"))
@@ -128,7 +128,7 @@ def test_band_rendered_where_the_truth_says(tmp_path: Path, repo_params: params.
     assert np.sqrt(np.mean(error**2)) < 0.1  # achieved 0.03 px, shake of 1 px included
 
 
-def test_truth_is_consistent(small_campaign: dict[str, Path], repo_params: params.Params) -> None:
+def test_truth_is_consistent(small_campaign: dict[str, Path], repo_params: CheckParams) -> None:
     summary = pd.read_csv(small_campaign["truth"] / "runs.csv")
     for row in summary.itertuples():
         truth = _truth(small_campaign, row.run)
@@ -156,7 +156,7 @@ def test_calibration(small_campaign: dict[str, Path]) -> None:
     assert couscous.z_stop_cm > flat.z_stop_cm and couscous.t_stop_s > flat.t_stop_s
 
 
-def test_true_models(small_campaign: dict[str, Path], repo_params: params.Params) -> None:
+def test_true_models(small_campaign: dict[str, Path], repo_params: CheckParams) -> None:
     models = sorted(p.stem for p in (small_campaign["truth"] / "models").iterdir())
     runs = _runs(small_campaign)
     groups = {f"{r.target}_s{r.slope:g}_w{r.width_cm:g}" for r in runs.itertuples()}
@@ -170,7 +170,7 @@ def test_true_models(small_campaign: dict[str, Path], repo_params: params.Params
 
 
 def test_accelerometer_record_keeps_the_impulse(
-    small_campaign: dict[str, Path], repo_params: params.Params
+    small_campaign: dict[str, Path], repo_params: CheckParams
 ) -> None:
     """The record's format, range and total impulse; its filter, noise, ADC and clock are
     tested against their definitions in test_instruments.py."""
@@ -228,7 +228,7 @@ MEAN_LAW_TOLERANCES = {
 
 
 @pytest.mark.parametrize("run_id", sorted(MEAN_LAW_TOLERANCES))
-def test_switches_make_the_mean_model(repo_params: params.Params, run_id: str) -> None:
+def test_switches_make_the_mean_model(repo_params: CheckParams, run_id: str) -> None:
     """Without fluctuations and scatter a drop meets the tabulated mean force law at nominal
     packing and height, and its trajectory is that law's (``MEAN_LAW_TOLERANCES``)."""
     quiet = dataclasses.replace(
@@ -259,7 +259,7 @@ def test_switches_make_the_mean_model(repo_params: params.Params, run_id: str) -
     assert np.max(np.abs(v - v_ref)) < v_tol * trajectory.v_impact
 
 
-def test_scatter_draws_what_params_say(repo_params: params.Params) -> None:
+def test_scatter_draws_what_params_say(repo_params: CheckParams) -> None:
     """Packing, release height, tilt and bed level are normal about their nominal values with
     the stds of ``scatter``; the rod's column and the impact's phase in the frame uniform."""
     sc = repo_params.scatter
@@ -287,7 +287,7 @@ def test_scatter_draws_what_params_say(repo_params: params.Params) -> None:
         assert values.std() == pytest.approx((high - low) / np.sqrt(12.0), rel=0.03), name
 
 
-def test_fluctuations_as_applied(repo_params: params.Params) -> None:
+def test_fluctuations_as_applied(repo_params: CheckParams) -> None:
     """A drop's drag is the mean drag times its packing times a field of relative std
     ``physics.fluctuation_amplitude`` and correlation length ``correlation_grains`` grains; its
     static force is the mean one times the packing alone."""
@@ -323,7 +323,7 @@ def test_fluctuations_as_applied(repo_params: params.Params) -> None:
 
 
 def test_exposure_spans_v_times_the_shutter(
-    tmp_path: Path, repo_params: params.Params, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, repo_params: CheckParams, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Each frame's band travels v x shutter during the exposure, centred on the frame time."""
     seen: dict[str, np.ndarray] = {}
@@ -358,7 +358,7 @@ def _digest(root: Path) -> dict[str, str]:
     }
 
 
-def test_byte_identical_reruns(tmp_path: Path, repo_params: params.Params) -> None:
+def test_byte_identical_reruns(tmp_path: Path, repo_params: CheckParams) -> None:
     campaign = {"one": SeriesConfig(["sand"], [3.8], [0.5], [25.0], accelerometer=True)}
     tiny = dataclasses.replace(
         repo_params,
@@ -372,7 +372,7 @@ def test_byte_identical_reruns(tmp_path: Path, repo_params: params.Params) -> No
     assert not list(tmp_path.rglob("*.partial")), "no staging leftovers"
 
 
-def test_eight_bit_camera(tmp_path: Path, repo_params: params.Params) -> None:
+def test_eight_bit_camera(tmp_path: Path, repo_params: CheckParams) -> None:
     cam8 = plain_scene(repo_params, bit_depth=8)
     _, raw, truth_dir = film_one(cam8, "sand_s0_w3.8_h16_1", tmp_path)
     images, cih = pyMRAW.load_video(str(raw / "videos" / "sand_s0_w3.8_h16_1.cih"))

@@ -9,7 +9,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from granular_impact import params
 from granular_impact.analysis.config import TrackerConfig
 from granular_impact.analysis.tracking import (
     TRACK_COLUMNS,
@@ -19,6 +18,7 @@ from granular_impact.analysis.tracking import (
     track_video,
 )
 from granular_impact.checks import cramer_rao
+from granular_impact.checks.config import CheckParams
 from granular_impact.experiment import camera
 from granular_impact.io import photron
 from granular_impact.io.runs import RunsError
@@ -28,7 +28,7 @@ from tests.helpers import ROOT, run_cli
 SAMPLES = ROOT / "tests" / "data" / "photron-samples"
 
 
-def _scene(truth_runs: Path, cfg: params.Params, run: str) -> camera.Scene:
+def _scene(truth_runs: Path, cfg: CheckParams, run: str) -> camera.Scene:
     """The run's rod and band, rebuilt from the truth the synthesis kept."""
     row = pd.read_csv(truth_runs).set_index("run").loc[run]
     cam = cfg.camera
@@ -49,7 +49,7 @@ def _error(track: pd.DataFrame, truth: pd.DataFrame) -> np.ndarray:
 
 
 def accuracy_report(
-    raw: Path, truth_dir: Path, cfg: params.Params, run: str, track: pd.DataFrame, columns
+    raw: Path, truth_dir: Path, cfg: CheckParams, run: str, track: pd.DataFrame, columns
 ) -> dict[str, float]:
     """RMS error (bias removed), bias, worst error of the kept frames and the Cramer-Rao bound
     of the pixels the tracker read (px)."""

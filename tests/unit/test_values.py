@@ -1,6 +1,5 @@
-"""The manuscript's mode is ``manuscript.validation``, checked against the virtual experiment's
-reports that ``reports/stages/`` holds: a missing check, or a stale one in a lab's build, stops
-it."""
+"""The manuscript's mode is whether the virtual experiment's reports are in ``reports/stages/``:
+all of them (the virtual build), none (a lab's); a partial set stops it."""
 
 from __future__ import annotations
 
@@ -10,7 +9,12 @@ from pathlib import Path
 import pytest
 
 from granular_impact.manuscript.build import ManuscriptError
-from granular_impact.manuscript.values import VIRTUAL_METRICS, virtual_metrics, write_values
+from granular_impact.manuscript.values import (
+    VIRTUAL_METRICS,
+    is_virtual,
+    virtual_metrics,
+    write_values,
+)
 
 
 def _metrics(folder: Path, names: tuple[str, ...]) -> Path:
@@ -22,24 +26,28 @@ def _metrics(folder: Path, names: tuple[str, ...]) -> Path:
 
 
 def test_virtual_mode_reads_every_check(tmp_path: Path) -> None:
-    metrics = virtual_metrics(_metrics(tmp_path / "m", VIRTUAL_METRICS), validation=True)
-    assert metrics == {name: {"from": name} for name in VIRTUAL_METRICS}
+    folder = _metrics(tmp_path / "m", VIRTUAL_METRICS)
+    assert is_virtual(folder)
+    assert virtual_metrics(folder) == {name: {"from": name} for name in VIRTUAL_METRICS}
 
 
 def test_lab_mode_reads_none(tmp_path: Path) -> None:
-    assert virtual_metrics(_metrics(tmp_path / "m", ()), validation=False) == {}
+    folder = _metrics(tmp_path / "m", ())
+    assert not is_virtual(folder)
+    assert virtual_metrics(folder) == {}
 
 
-def test_a_missing_check_stops_the_virtual_build(tmp_path: Path) -> None:
-    folder = _metrics(tmp_path / "m", ("virtual_experiment", "validation"))
-    with pytest.raises(ManuscriptError, match=r"numerics\.json, \S+stability\.json are missing"):
-        virtual_metrics(folder, validation=True)
-
-
-def test_a_stale_check_stops_the_lab_build(tmp_path: Path) -> None:
-    folder = _metrics(tmp_path / "m", ("validation",))
-    with pytest.raises(ManuscriptError, match=r"lab mode.*validation\.json is there"):
-        virtual_metrics(folder, validation=False)
+@pytest.mark.parametrize(
+    ("present", "missing"),
+    [
+        (("virtual_experiment", "validation"), r"numerics\.json, \S+stability\.json are missing"),
+        (("validation",), r"virtual_experiment\.json, .*stability\.json are missing"),
+    ],
+)
+def test_a_partial_set_stops_the_build(tmp_path: Path, present, missing) -> None:
+    folder = _metrics(tmp_path / "m", present)
+    with pytest.raises(ManuscriptError, match=missing):
+        virtual_metrics(folder)
 
 
 @pytest.mark.parametrize(

@@ -8,17 +8,29 @@ failure (a bug) ends in one line naming a log file that holds the traceback, and
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.metadata
 import sys
 import tempfile
 import traceback
 import typing
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from granular_impact import params
-from granular_impact.analysis.config import DragConfig, SmoothingConfig, TrackerConfig
+from granular_impact.analysis.config import (
+    CollapseConfig,
+    DragConfig,
+    SmoothingConfig,
+    TrackerConfig,
+    TrackingConfig,
+)
 from granular_impact.io.runs import check_value
+from granular_impact.manuscript.config import FiguresConfig
+
+if typing.TYPE_CHECKING:
+    from granular_impact.experiment.config import Experiment
 
 #: Exit status of a refused input, and of an unexpected failure.
 REFUSED, FAILED = 2, 3
@@ -49,15 +61,90 @@ def _check_options(args: argparse.Namespace) -> None:
             params.check_number(value, option, *(_OPTION_BOUNDS[dest] or ()))
 
 
+@dataclass(frozen=True)
+class _LabParams:
+    """Every section of the lab's params.yaml (each stage loads only the ones it reads)."""
+
+    constants: params.ConstantsConfig
+    tracking: TrackingConfig
+    smoothing: SmoothingConfig
+    drag: DragConfig
+    collapse: CollapseConfig
+    figures: FiguresConfig
+
+
 def _check_params(args: argparse.Namespace) -> None:
-    config = params.load(args.params)
-    print(f"{args.params}: valid; campaign {config.synthesize.campaign!r}")
+    from granular_impact.checks import config as checks
+    from granular_impact.experiment.config import VIRTUAL_PARAMS
+
+    paths = args.params or [Path("params.yaml")] + [VIRTUAL_PARAMS] * VIRTUAL_PARAMS.exists()
+    lab_sections = {f.name for f in dataclasses.fields(_LabParams)}
+    virtual_sections = {f.name for f in dataclasses.fields(checks.CheckParams)} - lab_sections
+    found: set[str] = set()
+    for path in paths:
+        for name in params.names(path):
+            if name not in lab_sections | virtual_sections:
+                allowed = ", ".join(sorted(lab_sections | virtual_sections))
+                raise params.ParamsError(f"{path}: unknown section {name!r}; allowed: {allowed}")
+            found.add(name)
+    said = []
+    if found & lab_sections:
+        lab = params.load(_LabParams, *paths)
+        said.append("the lab's sections")
+    if found & virtual_sections:
+        virtual = params.load(checks.CheckParams, *paths)
+        said.append(f"the virtual experiment's (campaign {virtual.synthesize.campaign!r})")
+        if found & lab_sections:
+            _check_selections(virtual, lab.collapse, lab.figures, paths[0])
+    print(f"{', '.join(map(str, paths))}: valid; {' and '.join(said) or 'no sections'}")
+
+
+def _check_selections(
+    experiment: Experiment, col: CollapseConfig, fig: FiguresConfig, where: Path
+) -> None:
+    """The families of ``collapse`` and the drops of ``figures`` exist in the virtual campaign,
+    so that switching campaigns cannot leave a figure or a collapse without its runs."""
+    from granular_impact.experiment.config import drops
+
+    planned = drops(experiment.campaign())
+    target, slope, width, height = range(4)  # positions in a planned drop
+    wanted = {
+        "collapse.shape_target, collapse.shape_width_cm": {
+            target: col.shape_target,
+            width: col.shape_width_cm,
+        },
+        "collapse.width_target, collapse.width_slope": {
+            target: col.width_target,
+            slope: col.width_slope,
+        },
+        "collapse.density_slope, collapse.density_width_cm": {
+            slope: col.density_slope,
+            width: col.density_width_cm,
+        },
+        "figures.trajectory_height_cm (in the shape family of collapse)": {
+            target: col.shape_target,
+            width: col.shape_width_cm,
+            height: fig.trajectory_height_cm,
+        },
+        "figures.pairs_target, figures.pairs_slope, figures.pairs_width_cm": {
+            target: fig.pairs_target,
+            slope: fig.pairs_slope,
+            width: fig.pairs_width_cm,
+        },
+    }
+    for keys, values in wanted.items():
+        if not any(all(drop[i] == v for i, v in values.items()) for drop in planned):
+            raise params.ParamsError(
+                f"{where}: {keys}: no drop of the virtual campaign "
+                f"{experiment.synthesize.campaign!r} (synthesize.campaign) has these values"
+            )
 
 
 def _synthesize(args: argparse.Namespace) -> None:
+    from granular_impact.experiment import config as experiment
     from granular_impact.experiment.synthesis import synthesize_campaign
 
-    config = params.load(args.params)
+    config = experiment.load(args.params, args.lab_params)
     summary = synthesize_campaign(config, args.raw, args.truth)
     print(f"wrote {len(summary)} runs to {args.raw} (truth in {args.truth})")
 
@@ -176,12 +263,14 @@ def _add_check_params(commands: argparse._SubParsersAction[argparse.ArgumentPars
     """Add the check-params subcommand and its options."""
     check = commands.add_parser(
         "check-params",
-        help="validate a params file and exit",
-        description="Validate a params file: every key, bound and cross-reference (the chosen "
-        "campaign has the runs and groups numerics.*, figures.* and collapse.* name).",
-        **_examples("check-params", "check-params my-params.yaml"),
+        help="validate params files and exit",
+        description="Validate params files: every section present, every key, bound and "
+        "cross-reference (the virtual campaign has the runs and groups that numerics.*, "
+        "figures.* and collapse.* name). Without FILE: params.yaml and, where it exists, "
+        "virtual/params.yaml.",
+        **_examples("check-params", "check-params my-params.yaml virtual/params.yaml"),
     )
-    check.add_argument("params", nargs="?", default="params.yaml", help="(default: %(default)s)")
+    check.add_argument("params", nargs="*", type=Path, metavar="FILE", help="params files")
     check.set_defaults(func=_check_params)
 
 
@@ -191,10 +280,20 @@ def _add_synthesize(commands: argparse._SubParsersAction[argparse.ArgumentParser
         "synthesize",
         help="perform the virtual experiment: raw videos, accelerometer records and the truth",
         **_examples(
-            "synthesize", "synthesize --params params.yaml --raw /tmp/raw --truth /tmp/truth"
+            "synthesize",
+            "synthesize --params virtual/params.yaml --raw /tmp/raw --truth /tmp/truth",
         ),
     )
-    synth.add_argument("--params", default="params.yaml", help="params file (default: %(default)s)")
+    synth.add_argument(
+        "--params",
+        default="virtual/params.yaml",
+        help="the virtual experiment's params file (default: %(default)s)",
+    )
+    synth.add_argument(
+        "--lab-params",
+        default="params.yaml",
+        help="the params file with the constants (default: %(default)s)",
+    )
     synth.add_argument(
         "--raw",
         default="data/raw",

@@ -1,77 +1,99 @@
-"""Records which params.yaml keys a stage reads: put this folder on PYTHONPATH and name a log
-file in GRANULAR_IMPACT_PARAMS_LOG, and every interpreter started so (a stage's kernel, the
-worker processes it forks) appends each dotted key the code reads, once per process.
+"""Records which params keys a stage reads: put this folder on PYTHONPATH and name a log file in
+GRANULAR_IMPACT_PARAMS_LOG, and every interpreter started so (a stage's kernel, the worker
+processes it forks) appends ``<params file>\\t<dotted key>`` for each key the code reads, once
+per process (the file as an absolute path).
 
-A key is read when its field is read from a config object that ``params.load`` returned (its
+A key is read when its field is read from a config object that ``params.section`` returned (its
 mark travels with it to worker processes), or from a ``dataclasses.replace`` copy of one that
-carried the field over unchanged; the mapping sections (``targets``, ``campaigns``) count whole.
-What ``params.load`` reads while it validates the file, and what ``dataclasses.replace`` reads
-to copy, do not count.
+carried the field over unchanged; a mapping section (``targets``, ``campaigns``) counts whole
+when it is read from the dataclass of sections that ``params.load`` built. What the loader reads
+while it checks the files, and what ``dataclasses.replace`` reads to copy, do not count.
 """
 
 from __future__ import annotations
 
 import os
 
-#: Attribute holding, on a marked config object, the fields whose reads are recorded.
-MARK = "_params_probe_fields"
+#: Attribute holding, on a marked config object, (file, key prefix, fields recorded).
+MARK = "_params_probe_mark"
 
 
 def _install(log_path: str) -> None:
     import dataclasses
-    import typing
+    from pathlib import Path
 
     from granular_impact import params
 
-    seen: set[str] = set()
+    seen: set[tuple[str, str]] = set()
     quiet = [0]
+    watched: set[type] = set()
 
-    def record(key: str) -> None:
-        if quiet[0] or key in seen:
+    def record(file: str, key: str) -> None:
+        if quiet[0] or (file, key) in seen:
             return
-        seen.add(key)
+        seen.add((file, key))
         with open(log_path, "a") as log:
-            log.write(key + "\n")
+            log.write(f"{file}\t{key}\n")
 
-    def watch(cls: type, prefix: str) -> None:
-        """Record reads of the leaf fields of ``cls`` (and of its nested config classes)."""
-        hints = typing.get_type_hints(cls)
-        nested = {
-            f.name for f in dataclasses.fields(cls) if dataclasses.is_dataclass(hints[f.name])
-        }
-        for name in nested:
-            watch(hints[name], f"{prefix}{name}.")
+    def watch(cls: type) -> None:
+        """Record reads of the marked fields of instances of ``cls``."""
+        if cls in watched:
+            return
+        watched.add(cls)
         get = cls.__getattribute__
 
-        def getattribute(self, name: str, _get=get, _nested=nested, _prefix=prefix):
-            if name not in _nested and name in _get(self, "__dict__").get(MARK, ()):
-                record(_prefix + name)
+        def getattribute(self, name: str, _get=get):
+            mark = _get(self, "__dict__").get(MARK)
+            if mark is not None and name in mark[2]:
+                record(mark[0], mark[1] + name)
             return _get(self, name)
 
         cls.__getattribute__ = getattribute
 
-    def mark(obj: object, fields) -> None:
-        object.__setattr__(obj, MARK, frozenset(fields))
+    def mark(obj: object, file: str, prefix: str, fields) -> None:
+        watch(type(obj))
+        object.__setattr__(obj, MARK, (file, prefix, frozenset(fields)))
 
-    def mark_tree(obj: object) -> None:
-        names = [f.name for f in dataclasses.fields(obj)]
-        mark(obj, names)
-        for name in names:
-            value = object.__getattribute__(obj, name)
+    def mark_tree(obj: object, file: str, prefix: str) -> None:
+        """Leaf fields count; a nested config's reads count under its own prefix."""
+        leaves = []
+        for f in dataclasses.fields(obj):
+            value = object.__getattribute__(obj, f.name)
             if dataclasses.is_dataclass(value):
-                mark_tree(value)
+                mark_tree(value, file, f"{prefix}{f.name}.")
+            else:
+                leaves.append(f.name)
+        mark(obj, file, prefix, leaves)
 
-    watch(params.Params, "")
-    load, replace = params.load, dataclasses.replace
+    section, load, replace = params.section, params.load, dataclasses.replace
+    origin: dict[int, str] = {}  # id of a mapping section -> its file
 
-    def recorded_load(*args, **kwargs):
+    def recorded_section(path, name, tp):
         quiet[0] += 1
         try:
-            loaded = load(*args, **kwargs)
+            built = section(path, name, tp)
         finally:
             quiet[0] -= 1
-        mark_tree(loaded)
-        return loaded
+        file = str(Path(path).resolve())
+        if dataclasses.is_dataclass(built):
+            mark_tree(built, file, f"{name}.")
+        else:
+            origin[id(built)] = file
+        return built
+
+    def recorded_load(cls, *paths):
+        quiet[0] += 1
+        try:
+            built = load(cls, *paths)
+        finally:
+            quiet[0] -= 1
+        # The mapping sections count when read from the dataclass of sections.
+        for f in dataclasses.fields(built):
+            value = object.__getattribute__(built, f.name)
+            if not dataclasses.is_dataclass(value):
+                marks = built.__dict__.setdefault("_params_probe_maps", {})
+                marks[f.name] = origin.get(id(value), "?")
+        return built
 
     def recorded_replace(obj, /, **changes):
         quiet[0] += 1
@@ -81,11 +103,33 @@ def _install(log_path: str) -> None:
             quiet[0] -= 1
         carried = object.__getattribute__(obj, "__dict__").get(MARK)
         if carried is not None:
-            mark(copy, carried - set(changes))
+            mark(copy, carried[0], carried[1], carried[2] - set(changes))
         return copy
 
+    def maps_getattribute(cls: type) -> None:
+        get = cls.__getattribute__
+
+        def getattribute(self, name: str, _get=get):
+            maps = object.__getattribute__(self, "__dict__").get("_params_probe_maps", {})
+            if name in maps:
+                record(maps[name], name)
+            return _get(self, name)
+
+        cls.__getattribute__ = getattribute
+
+    params.section = recorded_section
     params.load = recorded_load
     dataclasses.replace = recorded_replace
+    for cls in _aggregates():
+        maps_getattribute(cls)
+
+
+def _aggregates() -> list[type]:
+    """The dataclasses of sections that hold mapping sections."""
+    from granular_impact.checks.config import CheckParams
+    from granular_impact.experiment.config import Experiment
+
+    return [Experiment, CheckParams]
 
 
 if os.environ.get("GRANULAR_IMPACT_PARAMS_LOG"):
