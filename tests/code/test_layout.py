@@ -155,3 +155,17 @@ def test_the_public_api_is_the_analysis_and_loads_lazily() -> None:
     code = f"import sys, granular_impact; print(sorted({heavy} & set(sys.modules)))"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
+
+
+def test_the_type_stub_lists_the_public_api() -> None:
+    """``__init__.pyi`` (what editors and type checkers read) names what ``_API`` loads."""
+    import granular_impact
+
+    stub = ast.parse((SRC / PACKAGE / "__init__.pyi").read_text())
+    listed = {
+        (node.module, alias.name)
+        for node in stub.body
+        if isinstance(node, ast.ImportFrom)
+        for alias in node.names
+    }
+    assert listed == {(module, name) for name, module in granular_impact._API.items()}
