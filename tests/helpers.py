@@ -236,13 +236,17 @@ def constant_drag_track(v_i: float, t_i: float) -> tuple[np.ndarray, np.ndarray,
 def run_stage_refused(
     stage: str, tmp_path: Path, **parameters: str
 ) -> papermill.PapermillExecutionError:
-    """Execute the stage's notebook as dvc does; it must fail, and its error is returned."""
+    """Execute the stage's notebook (the lab's, or the virtual experiment's) as dvc does; it
+    must fail, and its error is returned."""
+    folder = ROOT / "notebooks"
+    if not (folder / f"{stage}.ipynb").exists():
+        folder = ROOT / "virtual" / "notebooks"
     with pytest.raises(papermill.PapermillExecutionError) as info:
         papermill.execute_notebook(
-            str(ROOT / "notebooks" / f"{stage}.ipynb"),
+            str(folder / f"{stage}.ipynb"),
             str(tmp_path / f"{stage}.ipynb"),
             kernel_name="granular-impact",
-            cwd=str(ROOT / "notebooks"),
+            cwd=str(folder),
             progress_bar=False,
             parameters=parameters,
         )

@@ -252,9 +252,9 @@ numerics:
   reference_method: LSODA      # reference of the full model (ODEPACK: apart from the RK family)
   reference_rtol: 1.0e-12
   max_evaluations: 5000        # a method's tighter rtols are skipped once one costs more
-  # Per campaign (the one synthesize.campaign names is used; params.yaml checks that its runs
-  # and groups are in it). Full-model drops, the second meets the floor; the first's video and
-  # track also feed the stability cases, so dvc.yaml's numerics stage lists the videos.
+  # Per campaign (the one synthesize.campaign names is used; loading checks that its runs and
+  # groups are in it). Full-model drops, the second meets the floor; the first's video and
+  # track also feed the stability cases, so the stability stage lists the videos.
   runs:
     paper:
     - sand_s0_w3.8_h200_1

@@ -25,7 +25,7 @@ import yaml
 
 from granular_impact.schema import bounded
 
-#: params.yaml is a page of knobs (8.5 KB, 5 levels, 430 nodes). These limits are far above
+#: A params file is a page of knobs (both together: 8.5 KB, 5 levels, 430 nodes). These limits are far above
 #: it and far below what hurts: an 8.7 KB alias bomb expands to billions of nodes, and a nest
 #: 100 000 deep exhausts the recursion of any tree walk.
 MAX_BYTES = 2**20
@@ -80,8 +80,9 @@ def load(cls: type[T], *paths: str | Path) -> T:
 
     Sections of the files that ``cls`` does not name are left alone: they belong to other
     rooms, which check them when they load them (``granular-impact check-params`` checks every
-    section present). A ``__post_init__`` of ``cls`` may check references between its
-    sections; its ParamsError is given the name of the first file.
+    section present). A ``check`` method of ``cls`` may check references between its sections
+    (run on load, not on a ``dataclasses.replace`` copy); its ParamsError is given the name of
+    the first file.
     """
     files = [Path(p) for p in paths]
     hints = typing.get_type_hints(cls)
@@ -89,10 +90,13 @@ def load(cls: type[T], *paths: str | Path) -> T:
     for f in dataclasses.fields(cls):
         where = next((p for p in files if f.name in _sections(p)), files[0])
         kwargs[f.name] = section(where, f.name, hints[f.name])
+    built = cls(**kwargs)
     try:
-        return cls(**kwargs)
+        if hasattr(built, "check"):
+            built.check()
     except ParamsError as err:
         raise ParamsError(f"{files[0]}: {err}") from None
+    return built
 
 
 def names(path: str | Path) -> list[str]:

@@ -1,4 +1,4 @@
-"""Field helpers for the ``...Config`` dataclasses that mirror the sections of params.yaml.
+"""Field helpers for the ``...Config`` dataclasses that mirror the sections of the params files.
 
 A field's metadata carries its bounds or its allowed choices; ``params.load`` checks every value
 against them, and the command line checks its options against the same fields. The bounds

@@ -184,6 +184,7 @@ def test_synthesize_stage_refuses_a_foreign_folder(small_campaign, tmp_path: Pat
         "synthesize",
         tmp_path,
         params_path=str(small_campaign["params"]),
+        virtual_params_path=str(small_campaign["params"]),
         raw_dir=str(foreign),
         truth_dir=str(tmp_path / "truth"),
     )

@@ -114,17 +114,17 @@ def test_bad_video_on_the_command_line(small_campaign, tmp_path: Path, outputs, 
 # --------------------------------------------------------------------------------------------
 
 PARAMS_FAULTS = {
-    "unknown key": ({"widht_fraction": 0.025}, "unknown key 'smoothing.widht_fraction'"),
-    "wrong type": ({"width_fraction": "2.5%"}, "smoothing.width_fraction must be a number"),
-    "negative": ({"width_fraction": -0.025}, "smoothing.width_fraction = -0.025 is out of range"),
-    "too wide": ({"width_fraction": 1.5}, "smoothing.width_fraction = 1.5 is out of range"),
+    "unknown key": ({"frame_rte_hz": 30000}, "unknown key 'camera.frame_rte_hz'"),
+    "wrong type": ({"shutter_s": "20us"}, "camera.shutter_s must be a number"),
+    "negative": ({"shutter_s": -2.0e-5}, "camera.shutter_s = -2e-05 is out of range"),
+    "too narrow": ({"roi_width_px": 16}, "camera.roi_width_px = 16 is out of range"),
 }
 
 
 @pytest.mark.parametrize("fault", list(PARAMS_FAULTS))
 def test_bad_params_on_the_command_line(tmp_path: Path, outputs, fault) -> None:
-    smoothing, message = PARAMS_FAULTS[fault]
-    path = write_params(tmp_path / "params.yaml", smoothing=smoothing)
+    camera, message = PARAMS_FAULTS[fault]
+    path = write_params(tmp_path / "params.yaml", camera=camera)
     done = run_cli("synthesize", "--params", path, "--raw", outputs / "raw", "--truth", outputs)
     assert_refused(done, "synthesize", path, message, outputs=outputs)
 

@@ -42,8 +42,10 @@ class CheckParams(Experiment):
     smoothing: SmoothingConfig
     drag: DragConfig
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
+    def check(self) -> None:
+        """The virtual experiment's checks, and the numerics runs and groups of every campaign
+        in it."""
+        super().check()
         for name, campaign in self.campaigns.items():  # so that switching campaigns cannot fail
             _check_numerics(self.numerics, name, planned_names(campaign), list(self.campaigns))
 

@@ -22,12 +22,6 @@ from granular_impact.experiment.config import CameraConfig
 _STEP_PX = 1e-3
 
 
-def edge_bound_px(noise: float, step: float, blur_px: float, columns: float) -> float:
-    """Closed form for one erf edge of Gaussian blur ``blur_px``, height ``step``, per-pixel noise
-    ``noise``, seen in ``columns`` independent columns: (noise/step) sqrt(2 sqrt(pi) w / N)."""
-    return noise / step * np.sqrt(2.0 * np.sqrt(np.pi) * blur_px / columns)
-
-
 def band_bound_px(
     scene: Scene, cam: CameraConfig, start: np.ndarray, stop: np.ndarray, cols: slice = slice(None)
 ) -> np.ndarray:

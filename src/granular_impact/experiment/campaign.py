@@ -1,4 +1,4 @@
-"""The runs of a campaign, expanded from the series in ``params.yaml``.
+"""The runs of a campaign, expanded from the series in ``virtual/params.yaml``.
 
 A run is one drop: an intruder, a target, a release height and a repetition index. Series
 overlap (the flat intruder in sand belongs to the shape and the target series); such a run is

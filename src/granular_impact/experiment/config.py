@@ -150,7 +150,8 @@ class Experiment:
     scene: SceneConfig
     accelerometer: AccelerometerConfig
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
+        """The campaign chosen and the series' targets exist; a record fits a camera."""
         _check_campaigns(self)
         _check_record(self.camera)
 

@@ -1,2 +1,2 @@
-"""How the work is run: the ``granular-impact`` command, the worker pool that spreads runs over
-processes or a Dask cluster, and the notebook engine of the DVC stages."""
+"""How the work is run: the ``granular-impact`` command, the notebook engine of the DVC stages,
+and the code manifests that tie each stage to the modules it runs (``code_deps``)."""

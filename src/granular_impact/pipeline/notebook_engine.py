@@ -8,11 +8,10 @@ streams, rich displays (tables, figures through matplotlib's inline backend), re
 errors, in the executed copy. The terminal gets one line per stage with its wall time; the
 executed copy carries no times, so that it is as deterministic as the stage's other outputs.
 
-A reviewer runs the same notebooks in Jupyter with the project's kernel (``granular-impact``);
-the engine changes no data, figure or report, so no stage lists it as a dependency. It does
-shape the executed copies, which are stage outputs: after an edit that changes what they hold
-(how a figure is shown, say), re-run every stage (``dvc repro -f``), or a fresh build's
-``dvc.lock`` will differ from the committed one.
+A reviewer runs the same notebooks in Jupyter with the project's kernel (``granular-impact``),
+and gets the same data, figures and reports. The engine does shape the executed copies, which
+are stage outputs, so every stage's code manifest (``code_deps``) holds this module: an edit to
+it re-runs every stage.
 """
 
 from __future__ import annotations
