@@ -25,9 +25,9 @@ import yaml
 
 from granular_impact.schema import bounded
 
-#: A params file is a page of knobs (both together: 8.5 KB, 5 levels, 430 nodes). These limits are far above
-#: it and far below what hurts: an 8.7 KB alias bomb expands to billions of nodes, and a nest
-#: 100 000 deep exhausts the recursion of any tree walk.
+#: A params file is a page of knobs (the two together: 8.5 KB, 5 levels, 430 nodes). These
+#: limits are far above it and far below what hurts: an 8.7 KB alias bomb expands to billions of
+#: nodes, and a nest 100 000 deep exhausts the recursion of any tree walk.
 MAX_BYTES = 2**20
 MAX_DEPTH = 64
 MAX_NODES = 100_000
