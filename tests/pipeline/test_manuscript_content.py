@@ -28,6 +28,8 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+
+from granular_impact.manuscript.build import CODE_DEPS
 from matplotlib.axes import Axes
 from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
@@ -142,7 +144,11 @@ def figures(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
     stages = yaml.safe_load((built_repo / "dvc.yaml").read_text())["stages"]
     drawn = {}
     for number in range(1, 10):
-        deps = [d for d in stages[f"figure_{number}"]["deps"] if d.startswith("data/")]
+        deps = [
+            d
+            for d in stages[f"figure_{number}"]["deps"]
+            if d.startswith("data/") and not d.startswith(CODE_DEPS)
+        ]
         drawn[number] = (draw_figure(built_repo, number, out), stage_tables(built_repo, deps))
     return drawn
 
@@ -259,7 +265,11 @@ def test_provenance_quotes_the_hashes_of_the_data_drawn(built_repo: Path) -> Non
     notes = dict(re.findall(r"\\@namedef\{provenance@(\d+)\}\{(.*)\}", text))
     assert sorted(notes, key=int) == [str(n) for n in range(1, 10)]
     for number in range(1, 10):
-        deps = [d for d in lock[f"figure_{number}"]["deps"] if d["path"].startswith("data/")]
+        deps = [
+            d
+            for d in lock[f"figure_{number}"]["deps"]
+            if d["path"].startswith("data/") and not d["path"].startswith(CODE_DEPS)
+        ]
         assert deps, f"figure {number} reads no data"
         for dep in deps:
             assert f"{dep['path']} {dep['md5'][:8]}" in notes[str(number)], (number, dep)

@@ -14,13 +14,19 @@ import yaml
 from granular_impact.io.outputs import atomic_path
 
 
+#: Dependencies of a figure stage that are its code, not its data: the notebook and the code
+#: manifest (the hashes of the modules it runs).
+CODE_DEPS = ("notebooks/", "data/code/")
+
+
 class ManuscriptError(RuntimeError):
     """The manuscript could not be built; the message names the file and the first error."""
 
 
 def figure_provenance(lock_path: str | Path, figures: list[int]) -> dict[int, str]:
     """Per figure: its notebook and the first 8 hex digits of each data input's hash in
-    dvc.lock (code inputs are left out; they are in the same file for whoever wants them)."""
+    dvc.lock (code inputs, ``CODE_DEPS``, are left out; they are in the same file for whoever
+    wants them)."""
     lock = yaml.safe_load(Path(lock_path).read_text())
     notes = {}
     for number in figures:
@@ -30,7 +36,7 @@ def figure_provenance(lock_path: str | Path, figures: list[int]) -> dict[int, st
         data = [
             f"{d['path']} {d['md5'][:8]}"
             for d in stage["deps"]
-            if not d["path"].startswith(("src/", "notebooks/"))
+            if not d["path"].startswith(CODE_DEPS)
         ]
         notes[number] = f"notebooks/figure_{number}.ipynb; " + ", ".join(data)
     return notes
