@@ -28,11 +28,11 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-
-from granular_impact.manuscript.build import CODE_DEPS
 from matplotlib.axes import Axes
 from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
+
+from granular_impact.manuscript.build import CODE_DEPS
 
 #: Unit factors between a stage output's column and what a figure plots (cm, ms, per cent).
 SCALES = (1.0, 100.0, 0.01, 1000.0, 1e-3)

@@ -3,6 +3,8 @@ work; each room loads only its own sections, and check-params checks every secti
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -172,3 +174,17 @@ def test_command_line_refuses_bad_params_with_one_line(tmp_path: Path) -> None:
     ok = run_cli("check-params", cwd=ROOT)  # the repository's two files
     assert ok.returncode == 0, ok.stderr
     assert "params.yaml, virtual/params.yaml: valid" in ok.stdout
+
+
+def test_check_params_imports_no_numerical_library() -> None:
+    """Checking both files needs their schemas only: no numerical library is imported."""
+    code = (
+        "import sys\n"
+        "from granular_impact.pipeline import cli\n"
+        "assert cli.main(['check-params']) == 0\n"
+        "print(sorted({'numpy', 'pandas', 'scipy', 'matplotlib', 'dask'} & set(sys.modules)))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    assert done.stdout.strip().splitlines()[-1] == "[]"

@@ -13,7 +13,6 @@ import yaml
 
 from granular_impact.io.outputs import atomic_path
 
-
 #: Dependencies of a figure stage that are its code, not its data: the notebook and the code
 #: manifest (the hashes of the modules it runs).
 CODE_DEPS = ("notebooks/", "data/code/")

@@ -26,7 +26,6 @@ from granular_impact.analysis.config import (
     TrackerConfig,
     TrackingConfig,
 )
-from granular_impact.io.runs import check_value
 from granular_impact.manuscript.config import FiguresConfig
 
 if typing.TYPE_CHECKING:
@@ -56,6 +55,9 @@ def _check_options(args: argparse.Namespace) -> None:
             continue
         option = "--" + dest.replace("_", "-")
         if dest in _OPTION_COLUMNS:
+            # Imported here: the runs table needs numpy, and check-params must stay light.
+            from granular_impact.io.runs import check_value
+
             check_value(dest, value, option)
         else:
             params.check_number(value, option, *(_OPTION_BOUNDS[dest] or ()))
