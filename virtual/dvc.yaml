@@ -128,16 +128,22 @@ plots:
       title: "Depth of the flat intruder in sand (90 cm drop)"
       template: depth_linear
       x: t_s
+      x_label: "t after impact (s)"
+      y_label: "z, downward (cm)"
       y:
         ../data/kinematics/sand_s0_w3.8_h90_1.csv: z_cm
   - velocity:
       title: "Velocity of the flat intruder in sand (90 cm drop)"
       x: t_s
+      x_label: "t after impact (s)"
+      y_label: "v, downward (m/s)"
       y:
         ../data/kinematics/sand_s0_w3.8_h90_1.csv: v_m_s
   - integral_of_drag:
       title: "Integral of h dz per intruder and target"
       x: z_cm
+      x_label: "z, downward (cm)"
+      y_label: "int h dz (kg)"
       y:
         ../data/drag/sand_s0_w3.8.csv: int_h_kg
         ../data/drag/sand_s2.1_w3.8.csv: int_h_kg
