@@ -76,10 +76,12 @@ class _LabParams:
 
 
 def _check_params(args: argparse.Namespace) -> None:
+    """Every section of the given files (by default the lab's params.yaml and, where it exists,
+    virtual/params.yaml), each against its room's schema, and the references between them."""
     from granular_impact.checks import config as checks
-    from granular_impact.experiment.config import VIRTUAL_PARAMS
+    from granular_impact.experiment.config import LAB_PARAMS, VIRTUAL_PARAMS
 
-    paths = args.params or [Path("params.yaml")] + [VIRTUAL_PARAMS] * VIRTUAL_PARAMS.exists()
+    paths = args.params or [LAB_PARAMS, *([VIRTUAL_PARAMS] if VIRTUAL_PARAMS.exists() else [])]
     lab_sections = {f.name for f in dataclasses.fields(_LabParams)}
     virtual_sections = {f.name for f in dataclasses.fields(checks.CheckParams)} - lab_sections
     found: set[str] = set()
