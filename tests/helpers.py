@@ -37,11 +37,8 @@ VIRTUAL_PARAMS = ROOT / "virtual" / "params.yaml"
 def write_params(path: Path, **overrides: dict) -> Path:
     """One params file holding every section of the repository's two (each loader finds its
     sections in it), with some sections' keys replaced."""
-    raw = yaml.safe_load(LAB_PARAMS.read_text()) | yaml.safe_load(VIRTUAL_PARAMS.read_text())
-    for section, values in overrides.items():
-        raw[section].update(values)
-    path.write_text(yaml.safe_dump(raw, sort_keys=False))
-    return path
+    path.write_text(LAB_PARAMS.read_text() + VIRTUAL_PARAMS.read_text())
+    return edit_yaml(path, **overrides)
 
 
 def load_params(path: Path | None = None) -> CheckParams:

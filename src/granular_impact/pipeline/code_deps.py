@@ -83,16 +83,13 @@ def manifest(notebook: Path, src: Path = SRC) -> str:
 
 
 def write_manifests(notebooks: Path, out: Path, src: Path = SRC) -> list[Path]:
-    """A manifest per notebook of ``notebooks`` in ``out`` (its other files removed)."""
+    """A manifest per notebook of ``notebooks``, written into ``out``; their paths."""
     out.mkdir(parents=True, exist_ok=True)
-    wanted = {out / f"{nb.stem}.txt": nb for nb in sorted(notebooks.glob("*.ipynb"))}
-    for stale in set(out.glob("*.txt")) - set(wanted):
-        stale.unlink()
-    for path, notebook in wanted.items():
-        text = manifest(notebook, src)
-        if not path.exists() or path.read_text() != text:
-            path.write_text(text)
-    return list(wanted)
+    paths = []
+    for notebook in sorted(notebooks.glob("*.ipynb")):
+        paths.append(out / f"{notebook.stem}.txt")
+        paths[-1].write_text(manifest(notebook, src))
+    return paths
 
 
 def main(argv: list[str] | None = None) -> int:

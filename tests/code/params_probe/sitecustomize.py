@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import os
 
-#: Attribute holding, on a marked config object, (file, key prefix, fields recorded).
+#: Attribute holding, on a marked config object, (file, key prefix, fields recorded); and, on a
+#: dataclass of sections, its mapping sections' files by name.
 MARK = "_params_probe_mark"
+MAPS = "_params_probe_maps"
 
 
 def _install(log_path: str) -> None:
@@ -27,6 +29,7 @@ def _install(log_path: str) -> None:
     seen: set[tuple[str, str]] = set()
     quiet = [0]
     watched: set[type] = set()
+    maps_watched: set[type] = set()
 
     def record(file: str, key: str) -> None:
         if quiet[0] or (file, key) in seen:
@@ -88,11 +91,14 @@ def _install(log_path: str) -> None:
         finally:
             quiet[0] -= 1
         # The mapping sections count when read from the dataclass of sections.
-        for f in dataclasses.fields(built):
-            value = object.__getattribute__(built, f.name)
-            if not dataclasses.is_dataclass(value):
-                marks = built.__dict__.setdefault("_params_probe_maps", {})
-                marks[f.name] = origin.get(id(value), "?")
+        maps = {
+            f.name: origin.get(id(object.__getattribute__(built, f.name)), "?")
+            for f in dataclasses.fields(built)
+            if not dataclasses.is_dataclass(object.__getattribute__(built, f.name))
+        }
+        if maps:
+            watch_maps(type(built))
+            built.__dict__[MAPS] = maps
         return built
 
     def recorded_replace(obj, /, **changes):
@@ -106,11 +112,15 @@ def _install(log_path: str) -> None:
             mark(copy, carried[0], carried[1], carried[2] - set(changes))
         return copy
 
-    def maps_getattribute(cls: type) -> None:
+    def watch_maps(cls: type) -> None:
+        """Record reads of the mapping sections of instances of ``cls``."""
+        if cls in maps_watched:
+            return
+        maps_watched.add(cls)
         get = cls.__getattribute__
 
         def getattribute(self, name: str, _get=get):
-            maps = object.__getattribute__(self, "__dict__").get("_params_probe_maps", {})
+            maps = object.__getattribute__(self, "__dict__").get(MAPS, {})
             if name in maps:
                 record(maps[name], name)
             return _get(self, name)
@@ -120,16 +130,6 @@ def _install(log_path: str) -> None:
     params.section = recorded_section
     params.load = recorded_load
     dataclasses.replace = recorded_replace
-    for cls in _aggregates():
-        maps_getattribute(cls)
-
-
-def _aggregates() -> list[type]:
-    """The dataclasses of sections that hold mapping sections."""
-    from granular_impact.checks.config import CheckParams
-    from granular_impact.experiment.config import Experiment
-
-    return [Experiment, CheckParams]
 
 
 if os.environ.get("GRANULAR_IMPACT_PARAMS_LOG"):
