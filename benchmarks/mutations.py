@@ -64,12 +64,10 @@ MUTATIONS = (
         ),
     ),
     Mutation(
-        "drag: the plain mean of the pairs' K_p (and their spread) for the regression",
+        "drag: the plain mean of the pairs' K_p instead of the regression over the runs",
         "src/granular_impact/analysis/drag.py",
-        "        kp[j], kp_error[j] = energy_regression(\n"
-        "            energies[present, j], k_i[present], weights[present, j]\n        )\n",
-        "        live_pairs = pairs[:, j][np.isfinite(pairs[:, j])]\n"
-        "        kp[j], kp_error[j] = live_pairs.mean(), live_pairs.std()\n",
+        "    kp, dof = energy_regression(energies, k_i, weights)\n",
+        "    kp, dof = np.nanmean(pairs, axis=0), energy_regression(energies, k_i, weights)[1]\n",
         ("tests/unit/test_drag.py",),
     ),
     Mutation(

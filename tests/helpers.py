@@ -29,6 +29,9 @@ DVC = str(Path(sys.executable).with_name("dvc"))
 REBUILD_ENV = {**os.environ, "SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1"}
 
 
+#: Put on PYTHONPATH, records the params keys a process reads (its docstring says how).
+PARAMS_PROBE = ROOT / "tests" / "code" / "params_probe"
+
 #: The repository's two params files: the lab's, and the virtual experiment's.
 LAB_PARAMS = ROOT / "params.yaml"
 VIRTUAL_PARAMS = ROOT / "virtual" / "params.yaml"
@@ -99,10 +102,13 @@ def edit_yaml(path: Path, **overrides: dict) -> Path:
     return path
 
 
-def copy_repository(dest: Path, campaign: str = "small", virtual: bool = True) -> Path:
-    """The repository's own files (no data, no DVC cache) in a fresh git repository at ``dest``,
-    with ``synthesize.campaign`` set to ``campaign``; without the virtual/ folder (a lab's
-    tree) if not ``virtual``."""
+def copy_repository(
+    dest: Path, campaign: str = "small", virtual: bool = True, cache: Path | None = None
+) -> Path:
+    """The repository's own files (no data) in a fresh git repository at ``dest``, with
+    ``synthesize.campaign`` set to ``campaign``; without the virtual/ folder (a lab's tree) if
+    not ``virtual``. Its DVC cache is ``cache`` if given (copies share the session's), and its
+    outputs are hard links into the cache, not second copies."""
     listed = subprocess.run(
         ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
         cwd=ROOT,
@@ -119,15 +125,56 @@ def copy_repository(dest: Path, campaign: str = "small", virtual: bool = True) -
         edit_yaml(dest / "virtual" / "params.yaml", **campaign_params(campaign))
     for command in (["init", "-q"], ["add", "-A"]):
         subprocess.run(["git", *command], cwd=dest, check=True)
+    local = "[cache]\n    type = hardlink\n"
+    if cache is not None:
+        local += f"    dir = {cache}\n"
+    (dest / ".dvc" / "config.local").write_text(local)
     return dest
 
 
-def dvc(repo: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-    """``dvc ARGS`` in ``repo`` with the environment scripts/rebuild.sh sets."""
+#: Files at least this large are hard-linked by ``linked_copy`` (videos, stills); smaller ones
+#: (runs.csv, headers, tracks), which tests edit with ordinary writes, are copied.
+LINK_FROM_BYTES = 2**20
+
+
+def linked_copy(
+    source: Path, dest: Path, edited: tuple[str, ...] = (), under: tuple[str, ...] = ("",)
+) -> Path:
+    """``source``'s tree at ``dest``, its large files under one of the folders ``under``
+    (relative to ``source``, with a trailing slash) hard-linked, every other file copied.
+
+    A hard link is the file itself: writing into it in place (``os.truncate``, ``r+``) would
+    change the session's shared data for every later test, so a large file the test edits is
+    named in ``edited`` (relative paths) and copied. Replacing or deleting a file is safe.
+    """
+
+    def place(src: str, dst: str) -> None:
+        name = Path(src).relative_to(source).as_posix()
+        linked = name not in edited and any(name.startswith(folder) for folder in under)
+        if linked and os.path.getsize(src) >= LINK_FROM_BYTES:
+            os.link(src, dst)
+        else:
+            shutil.copyfile(src, dst)  # writable, whatever the mode of the source
+
+    shutil.copytree(source, dest, symlinks=True, copy_function=place)
+    return dest
+
+
+def linked_repository(source: Path, dest: Path) -> Path:
+    """A copy of a built repository whose data and DVC cache are hard links (``linked_copy``):
+    DVC replaces what it rewrites there, while its own databases, the locks and the paper's
+    build files, written in place, are copies."""
+    return linked_copy(source, dest, under=("data/", ".dvc/cache/"))
+
+
+def dvc(
+    repo: Path, *args: str, check: bool = True, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess:
+    """``dvc ARGS`` in ``repo`` with the environment scripts/rebuild.sh sets (and ``env``)."""
     done = subprocess.run(
         [DVC, *args],
         cwd=repo,
-        env=REBUILD_ENV,
+        env={**REBUILD_ENV, **(env or {})},
         capture_output=True,
         text=True,
         check=False,
@@ -135,6 +182,13 @@ def dvc(repo: Path, *args: str, check: bool = True) -> subprocess.CompletedProce
     if check and done.returncode != 0:
         raise AssertionError(f"dvc {' '.join(args)} failed:\n{done.stdout}\n{done.stderr}")
     return done
+
+
+def probe_env(log: Path) -> dict[str, str]:
+    """The environment under which every Python process appends the params keys it reads to
+    ``log`` (``PARAMS_PROBE``)."""
+    path = os.pathsep.join(filter(None, [str(PARAMS_PROBE), os.environ.get("PYTHONPATH")]))
+    return {"PYTHONPATH": path, "GRANULAR_IMPACT_PARAMS_LOG": str(log)}
 
 
 def outputs_digest(repo: Path) -> dict[str, str]:

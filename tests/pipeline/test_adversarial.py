@@ -24,13 +24,14 @@ import pytest
 
 from granular_impact.analysis.config import SmoothingConfig
 from granular_impact.analysis.kinematics import KinematicsError, kinematics, read_track
-from granular_impact.analysis.tracking import track_video
 from granular_impact.io import photron
 from granular_impact.io.outputs import OutputError, staged_directory, write_csv
 from granular_impact.io.runs import RunsError, read_runs
 from granular_impact.pipeline import cli
 from granular_impact.stages.track import track_campaign
-from tests.helpers import MEMORY_LIMIT, run_cli, run_stage_refused, write_params
+from tests.helpers import MEMORY_LIMIT, linked_copy, run_cli, run_stage_refused, write_params
+
+pytestmark = pytest.mark.full  # the full tier: scripts/test.sh --full
 
 RUNS = ("sand_s0_w3.8_h16_1", "sand_s0_w3.8_h90_1")
 RUN = RUNS[0]
@@ -80,12 +81,12 @@ def video(small_campaign, tmp_path: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def files(small_campaign, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """Track, kinematics and events CSVs of two runs of one intruder, as the commands write them."""
+    """Track, kinematics and events CSVs of two runs of one intruder, as the commands write them
+    (the tracks the session's track stage wrote)."""
     folder = tmp_path_factory.mktemp("runs")
     rows = []
     for run in RUNS:
-        track = track_video(small_campaign["raw"] / "videos" / f"{run}.cih", 0.04)
-        write_csv(track, folder / f"{run}_track.csv")
+        shutil.copyfile(small_campaign["tracks"] / f"{run}.csv", folder / f"{run}_track.csv")
         frame, events = kinematics(folder / f"{run}_track.csv", 0.101, 0.0, SmoothingConfig(), 9.81)
         write_csv(frame, folder / f"{run}.csv")
         rows.append({"run": run, **events})
@@ -194,7 +195,7 @@ def test_synthesize_stage_refuses_a_foreign_folder(small_campaign, tmp_path: Pat
 
 def test_track_stage_refuses_to_write_over_its_input(small_campaign, tmp_path: Path) -> None:
     raw = tmp_path / "raw"
-    shutil.copytree(small_campaign["raw"], raw)
+    linked_copy(small_campaign["raw"], raw)
     before = digest(raw)
     error = stage_refused("track", tmp_path, raw_dir=str(raw), tracks_dir=str(raw))
     assert "OutputError" in error and "overlaps the input" in error
@@ -539,13 +540,12 @@ def test_drag_inputs_that_would_drop_a_run(files, tmp_path, table, column, value
 
 @pytest.fixture(scope="module")
 def stage_outputs(small_campaign, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """The small campaign's tracks and kinematics, as their stages write them."""
+    """The small campaign's kinematics, as their stage writes them from the session's tracks."""
     from granular_impact.stages.kinematics import kinematics_campaign
 
     folder = tmp_path_factory.mktemp("stages")
-    track_campaign(small_campaign["raw"], folder / "tracks", cli.TrackerConfig(), workers=1)
     kinematics_campaign(
-        small_campaign["raw"], folder / "tracks", folder / "kin", SmoothingConfig(), 9.81
+        small_campaign["raw"], small_campaign["tracks"], folder / "kin", SmoothingConfig(), 9.81
     )
     return {"raw": small_campaign["raw"], "kin": folder / "kin"}
 
@@ -664,9 +664,9 @@ def test_numeric_run_ids_are_refused_clearly(small_campaign, tmp_path: Path) -> 
 
 def test_a_video_outside_the_raw_folder_in_the_track_stage(small_campaign, tmp_path) -> None:
     raw = tmp_path / "raw"
-    shutil.copytree(small_campaign["raw"], raw)
+    linked_copy(small_campaign["raw"], raw)
     runs = pd.read_csv(raw / "runs.csv")
-    shutil.copytree(raw / "videos", tmp_path / "outside")
+    linked_copy(raw / "videos", tmp_path / "outside")
     runs.loc[0, "video"] = f"../outside/{Path(runs.loc[0, 'video']).name}"
     runs.to_csv(raw / "runs.csv", index=False)
     error = stage_refused("track", tmp_path, raw_dir=str(raw), tracks_dir=str(tmp_path / "tr"))

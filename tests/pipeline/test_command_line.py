@@ -148,14 +148,21 @@ def _track_stage(raw: Path, tracks: Path, params_path: Path, out: Path) -> None:
     )
 
 
+@pytest.mark.full  # two more trackings of the campaign, 20 s
 def test_track_stage_on_a_dask_cluster(small_campaign, tmp_path: Path) -> None:
     """tracking.scheduler_address sends the stage's videos to that cluster; the tracks are the
-    local processes' byte for byte."""
+    local processes' byte for byte, and those the session's `dvc repro` wrote (the notebook in a
+    kernel, as a reviewer runs it, against papermill's in-process engine)."""
     from distributed import LocalCluster
 
     local = tmp_path / "local"
     _track_stage(small_campaign["raw"], local, small_campaign["params"], tmp_path / "local.ipynb")
-    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+    with LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        dashboard_address=None,
+        local_directory=tmp_path / "dask",  # not /tmp/dask-scratch-space
+    ) as cluster:
         params_path = write_params(
             tmp_path / "params.yaml",
             synthesize={"campaign": "small"},
@@ -167,6 +174,11 @@ def test_track_stage_on_a_dask_cluster(small_campaign, tmp_path: Path) -> None:
     assert sorted(p.name for p in local.iterdir()) == sorted(p.name for p in remote.iterdir())
     for path in sorted(local.iterdir()):
         assert path.read_bytes() == (remote / path.name).read_bytes(), path.name
+    assert sorted(p.name for p in local.iterdir()) == sorted(
+        p.name for p in small_campaign["tracks"].iterdir()
+    )
+    for path in sorted(local.iterdir()):
+        assert path.read_bytes() == (small_campaign["tracks"] / path.name).read_bytes(), path.name
 
 
 def test_unreachable_scheduler_is_refused(

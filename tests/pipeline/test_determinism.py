@@ -29,14 +29,17 @@ def test_repro_after_a_full_build_does_nothing(built_repo: Path) -> None:
 
 def test_repro_prints_a_few_lines_per_stage_and_no_warning(built_repo: Path) -> None:
     """Warnings, tables and figures go to the executed notebooks, not the terminal."""
-    log = (built_repo.parent / "repro.log").read_text().splitlines()
+    # The session builds in steps (synthesis and tracking first), each logged apart.
+    logs = sorted(built_repo.parent.glob("repro-*.log"))
+    log = [line for path in logs for line in path.read_text().splitlines()]
     output = [line for line in log if not line.startswith("> ")]  # not DVC's echo of a command
     noisy = [line for line in output if re.search(r"WARNING|Warning|Executing Cell", line)]
     assert not noisy, noisy
     stages = [stage.name for stage in notebook_stages(built_repo)]
     # DVC's "Running stage", the command, "Updating lock file", a blank line; the stage's time,
-    # a progress bar; and DVC's closing advice. The two `code` stages print DVC's lines only.
-    limit = 6 * len(stages) + 4 * 2 + 6
+    # a progress bar; and DVC's closing advice, once per step. The two `code` stages print
+    # DVC's lines only.
+    limit = 6 * len(stages) + 4 * 2 + 6 * len(logs)
     assert len([line for line in log if line.strip()]) <= limit, "\n".join(log)
     for name in stages:
         assert any(re.fullmatch(rf"{name}: \d+ cells in [0-9.]+ s", line) for line in log), name

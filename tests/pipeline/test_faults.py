@@ -21,11 +21,19 @@ import pandas as pd
 import pytest
 import yaml
 
-from granular_impact.analysis.tracking import track_video
 from granular_impact.io import photron
 from granular_impact.io.outputs import write_csv
 from granular_impact.io.runs import RunsError, read_runs
-from tests.helpers import dvc, run_cli, run_stage_refused, write_params
+from tests.helpers import (
+    dvc,
+    linked_copy,
+    linked_repository,
+    run_cli,
+    run_stage_refused,
+    write_params,
+)
+
+pytestmark = pytest.mark.full  # the full tier: scripts/test.sh --full
 
 RUN = "sand_s0_w3.8_h16_1"
 
@@ -136,7 +144,8 @@ def test_bad_params_on_the_command_line(tmp_path: Path, outputs, fault) -> None:
 
 @pytest.fixture(scope="module")
 def good_track(small_campaign, tmp_path_factory: pytest.TempPathFactory) -> pd.DataFrame:
-    return track_video(small_campaign["raw"] / "videos" / f"{RUN}.cih", 0.04)
+    """One run's track, as the session's track stage wrote it."""
+    return pd.read_csv(small_campaign["tracks"] / f"{RUN}.csv")
 
 
 def _nan_positions(track: pd.DataFrame) -> pd.DataFrame:
@@ -267,7 +276,7 @@ STAGE_FAULTS = {
 @pytest.mark.parametrize("fault", list(STAGE_FAULTS))
 def test_bad_raw_folder_in_the_track_stage(small_campaign, tmp_path: Path, fault) -> None:
     raw = tmp_path / "raw"
-    shutil.copytree(small_campaign["raw"], raw)
+    linked_copy(small_campaign["raw"], raw, edited=(f"videos/{RUN}.mraw",))  # _truncated
     ename, *names = STAGE_FAULTS[fault](raw)
     tracks = tmp_path / "tracks"
     error = run_stage_refused("track", tmp_path, raw_dir=str(raw), tracks_dir=str(tracks))
@@ -321,7 +330,7 @@ def test_track_with_lost_frames_in_the_kinematics_stage(
 
 def test_bad_params_in_dvc_repro(built_repo: Path, tmp_path: Path) -> None:
     repo = tmp_path / "repo"
-    shutil.copytree(built_repo, repo, symlinks=True)
+    linked_repository(built_repo, repo)
     raw = yaml.safe_load((repo / "params.yaml").read_text())
     raw["smoothing"]["width_fraction"] = 1.5
     (repo / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))

@@ -26,6 +26,8 @@ from granular_impact.io import photron
 from granular_impact.pipeline import cli
 from tests.helpers import ROOT
 
+pytestmark = pytest.mark.full  # the full tier: scripts/test.sh --full
+
 SAMPLES = Path("/work/shared/photron-samples")
 TOKENS = [
     b"",
@@ -147,10 +149,7 @@ def test_random_mraw_data(small_video: Path, data) -> None:
 
 @pytest.fixture(scope="module")
 def track_csv(small_campaign, tmp_path_factory: pytest.TempPathFactory) -> bytes:
-    from granular_impact.analysis.tracking import track_video
-
-    video = small_campaign["raw"] / "videos" / "sand_s0_w3.8_h16_1.cih"
-    return track_video(video, 0.04).to_csv(index=False).encode()
+    return (small_campaign["tracks"] / "sand_s0_w3.8_h16_1.csv").read_bytes()
 
 
 @FUZZ

@@ -11,6 +11,8 @@ method, sets the limit (see the drag test).
 from __future__ import annotations
 
 import dataclasses
+import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -24,9 +26,15 @@ from granular_impact.stages.drag import drag_campaign
 from granular_impact.stages.kinematics import kinematics_campaign
 from granular_impact.stages.track import track_campaign
 
+pytestmark = pytest.mark.full  # the full tier: scripts/test.sh --full
+
 
 @pytest.fixture(scope="module")
-def quiet_chain(tmp_path_factory: pytest.TempPathFactory, repo_params: CheckParams) -> Path:
+def quiet_chain(
+    tmp_path_factory: pytest.TempPathFactory, repo_params: CheckParams
+) -> Iterator[Path]:
+    """A campaign without fluctuations or scatter, through every analysis stage (removed after
+    the module: its videos are 27 recordings)."""
     base = tmp_path_factory.mktemp("quiet")
     series = dataclasses.replace(repo_params.campaigns["paper"]["shape"], slopes=[0.0, 1.0, 2.1])
     quiet = dataclasses.replace(
@@ -42,7 +50,8 @@ def quiet_chain(tmp_path_factory: pytest.TempPathFactory, repo_params: CheckPara
         base / "raw", base / "tracks", base / "kinematics", quiet.smoothing, quiet.constants.g_m_s2
     )
     drag_campaign(base / "raw", base / "kinematics", base / "drag", quiet.drag)
-    return base
+    yield base
+    shutil.rmtree(base)
 
 
 def test_stops_recovered(quiet_chain: Path) -> None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import shutil
 import signal
 import subprocess
 import time
@@ -19,7 +18,9 @@ from pathlib import Path
 import psutil
 import pytest
 
-from tests.helpers import DVC, REBUILD_ENV, dvc, outputs_digest
+from tests.helpers import DVC, REBUILD_ENV, dvc, linked_repository, outputs_digest
+
+pytestmark = pytest.mark.full  # the full tier: scripts/test.sh --full
 
 
 def _digest(folder: Path) -> dict[str, str]:
@@ -59,7 +60,7 @@ def _interrupt_tracking(repo: Path, sig: signal.Signals) -> None:
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_interrupted_stage_then_repro(built_repo: Path, tmp_path: Path, sig) -> None:
     repo = tmp_path / "repo"
-    shutil.copytree(built_repo, repo, symlinks=True)
+    linked_repository(built_repo, repo)
     _interrupt_tracking(repo, sig)
     tracks = repo / "data" / "tracks"
     if tracks.exists():

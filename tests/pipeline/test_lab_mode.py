@@ -1,26 +1,30 @@
 """A lab's build: the repository without its virtual/ folder, the recordings in data/raw (`dvc add
 data/raw`, `dvc repro`), and a real-data paper shared through a DVC remote.
 
-The lab's recordings are the session's small virtual build's videos and runs.csv (hard links).
+The lab's recordings are the session's small virtual build's videos and runs.csv (the videos
+hard-linked).
 Nothing else of the virtual build is there: no virtual/ folder (its params, stages and
 notebooks), no truth, no checks' reports; no script and no edit turns the tree into a lab's.
 """
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-from tests.helpers import copy_repository, dvc, outputs_digest
+from tests.helpers import copy_repository, dvc, linked_copy, outputs_digest
 
-pytestmark = pytest.mark.skipif(
-    shutil.which("latexmk") is None or shutil.which("pdftotext") is None,
-    reason="needs TeX (scripts/install-tex.sh) and pdftotext (poppler-utils)",
-)
+pytestmark = [
+    pytest.mark.full,
+    pytest.mark.skipif(
+        shutil.which("latexmk") is None or shutil.which("pdftotext") is None,
+        reason="needs TeX (scripts/install-tex.sh) and pdftotext (poppler-utils)",
+    ),
+]
 
 #: Headings and phrases of the virtual experiment and its validation appendix.
 VIRTUAL_TEXT = (
@@ -37,28 +41,24 @@ VIRTUAL_TEXT = (
 )
 
 
-def _link_tree(source: Path, dest: Path) -> None:
-    """``source``'s files hard-linked under ``dest`` (no copy of the videos)."""
-    for file in source.rglob("*"):
-        if file.is_file():
-            target = dest / file.relative_to(source)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            os.link(file, target)
-
-
 def _git(repo: Path, *args: str) -> None:
     identity = ["-c", "user.name=lab", "-c", "user.email=lab@example.org"]
     subprocess.run(["git", *identity, *args], cwd=repo, check=True, capture_output=True)
 
 
 @pytest.fixture(scope="module")
-def lab_repo(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
-    """The lab's tree, its recordings added to DVC, every stage built from data/raw."""
-    repo = copy_repository(tmp_path_factory.mktemp("lab") / "repo", virtual=False)
-    _link_tree(built_repo / "data" / "raw", repo / "data" / "raw")
+def lab_repo(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict]:
+    """The lab's tree, its recordings added to DVC, every stage built from data/raw.
+
+    It shares the session's DVC cache, where the virtual build left its run cache: every stage
+    is made to run (``--no-run-cache``), as in a lab that has never run them."""
+    base = tmp_path_factory.mktemp("lab")
+    repo = copy_repository(base / "repo", virtual=False, cache=built_repo / ".dvc" / "cache")
+    linked_copy(built_repo / "data" / "raw", repo / "data" / "raw")
     dvc(repo, "add", "data/raw")
-    built = dvc(repo, "repro")
-    return {"repo": repo, "stdout": built.stdout}
+    built = dvc(repo, "repro", "--no-run-cache")
+    yield {"repo": repo, "stdout": built.stdout}
+    shutil.rmtree(base)
 
 
 def test_the_lab_tree_has_no_virtual_experiment(lab_repo: dict) -> None:

@@ -1,25 +1,28 @@
-"""Two builds of the small campaign from clean, made the two ways a reader can make them, and
-what each stage reads of params.yaml.
+"""Two builds of the small campaign, made the two ways a reader can make them, and what each
+stage reads of params.yaml.
 
 Build A is `dvc repro` (the session's ``built_repo``, notebooks run in papermill's process by the
-``inprocess`` engine). Build B runs every stage's notebook top to bottom in a Jupyter kernel of
-the project (``granular-impact``), as a reviewer would, in the stages' order, given only the
-output paths that dvc.yaml passes (without them a hand run writes into scratch/). Every DVC
-output of the two (executed notebooks aside) must be byte-identical: the notebooks read the
-params.yaml values, and nothing depends on the engine or the run.
+``inprocess`` engine). Build B runs every stage's notebook after tracking top to bottom in a
+Jupyter kernel of the project (``granular-impact``), as a reviewer would, in the stages' order,
+given only the output paths that dvc.yaml passes (without them a hand run writes into
+scratch/). It starts from build A's recordings and tracks: the session synthesises and tracks
+once, and the track notebook run in a kernel is compared with build A's tracks byte for byte in
+``test_command_line.py``. Every DVC output of the two (executed notebooks aside) must be
+byte-identical: the notebooks read the params.yaml values, and nothing depends on the engine or
+the run.
 
 Build B runs under ``tests/code/params_probe``, which records every params.yaml key each stage's
-code reads (its kernel and the workers it forks): each stage's ``params:`` in dvc.yaml must be
-exactly those keys, as its src deps must be exactly the modules it imports
-(``tests/code/test_stage_deps.py``). A key missing from the list leaves stale outputs when it is
-edited; one listed but not read re-runs the stage for nothing.
+code reads (its kernel and the workers it forks), as build A's synthesis and tracking did: each
+stage's ``params:`` in dvc.yaml must be exactly those keys, as its src deps must be exactly the
+modules it imports (``tests/code/test_stage_deps.py``). A key missing from the list leaves stale
+outputs when it is edited; one listed but not read re-runs the stage for nothing.
 """
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 import nbformat
@@ -28,9 +31,14 @@ import yaml
 from nbclient import NotebookClient
 
 from granular_impact.pipeline.code_deps import write_manifests
-from tests.helpers import ROOT, copy_repository, notebook_stages, outputs_digest
+from tests.helpers import (
+    copy_repository,
+    linked_copy,
+    notebook_stages,
+    outputs_digest,
+    probe_env,
+)
 
-PROBE = ROOT / "tests" / "code" / "params_probe"
 #: Mappings of named entries read as a whole: the probe records the mapping itself.
 MAPPINGS = ("targets", "campaigns", "numerics.runs", "numerics.groups")
 #: Keys a stage reads only on data the small campaign does not have, so listed but not read
@@ -47,24 +55,53 @@ READ_ON_OTHER_DATA = {
     "numerics": {"drag.max_band_fraction": _BAND_ONLY},
 }
 
-pytestmark = pytest.mark.skipif(
-    shutil.which("latexmk") is None, reason="needs TeX (scripts/install-tex.sh)"
-)
+pytestmark = [
+    pytest.mark.full,
+    pytest.mark.skipif(
+        shutil.which("latexmk") is None, reason="needs TeX (scripts/install-tex.sh)"
+    ),
+]
+
+
+#: Stages whose outputs build B takes from build A (hard links): the session synthesises and
+#: tracks the small campaign once, under the params probe (``small_campaign``).
+TAKEN_FROM_A = {"synthesize": ("data/raw", "data/truth"), "track": ("data/tracks",)}
+
+
+def _read_keys(log: Path, repo: Path) -> set[tuple[str, str]]:
+    """(params file relative to ``repo``, dotted key) for each line of a probe's log."""
+    lines = log.read_text().splitlines() if log.exists() else []
+    return {
+        (str(Path(file).relative_to(repo)), key)
+        for file, key in (line.split("\t") for line in lines)
+    }
 
 
 @pytest.fixture(scope="module")
-def by_hand(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+def by_hand(
+    built_repo: Path, small_campaign: dict, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[tuple[Path, dict]]:
     """Build B, and the params keys each stage read, as (params file, dotted key)."""
-    repo = copy_repository(tmp_path_factory.mktemp("hand"))
+    base = tmp_path_factory.mktemp("hand")
+    repo = copy_repository(base / "repo", cache=built_repo / ".dvc" / "cache")
     for lock in ("dvc.lock", "virtual/dvc.lock"):  # the locks a checkout carries
         shutil.copy2(built_repo / lock, repo / lock)
+    for outputs in TAKEN_FROM_A.values():
+        for out in outputs:
+            linked_copy(built_repo / out, repo / out)
     # What the `code` stages write (no notebook): the manifests the stages depend on.
     for folder in ("notebooks", "virtual/notebooks"):
         out = repo / "data" / "code" / ("lab" if folder == "notebooks" else "virtual")
         write_manifests(repo / folder, out, repo / "src")
-    logs = tmp_path_factory.mktemp("params-reads")
-    reads = {}
+    logs = base / "params-reads"
+    logs.mkdir()
+    reads = {
+        stage: _read_keys(small_campaign["reads"] / f"{stage}.keys", built_repo)
+        for stage in TAKEN_FROM_A
+    }
     for stage in notebook_stages(repo):
+        if stage.name in TAKEN_FROM_A:
+            continue
         notebook = repo / stage.notebook
         nb = nbformat.read(notebook, as_version=4)
         # The output paths dvc.yaml passes, in a cell after the parameters cell (papermill's way).
@@ -74,20 +111,14 @@ def by_hand(built_repo: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple
         nb.cells.insert(at + 1, cell)
         log = logs / f"{stage.name}.keys"
         with pytest.MonkeyPatch.context() as env:
-            env.setenv(
-                "PYTHONPATH",
-                os.pathsep.join(filter(None, [str(PROBE), os.environ.get("PYTHONPATH")])),
-            )
-            env.setenv("GRANULAR_IMPACT_PARAMS_LOG", str(log))
+            for name, value in probe_env(log).items():
+                env.setenv(name, value)
             NotebookClient(nb, kernel_name="granular-impact", timeout=600).execute(
                 cwd=str(notebook.parent)
             )
-        lines = log.read_text().splitlines() if log.exists() else []
-        reads[stage.name] = {
-            (str(Path(file).relative_to(repo)), key)
-            for file, key in (line.split("\t") for line in lines)
-        }
-    return repo, reads
+        reads[stage.name] = _read_keys(log, repo)
+    yield repo, reads
+    shutil.rmtree(base)
 
 
 def test_hand_run_notebooks_rebuild_the_same_bytes(built_repo: Path, by_hand) -> None:

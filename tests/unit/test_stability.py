@@ -18,7 +18,6 @@ from granular_impact.checks import stability, work_precision
 from granular_impact.experiment.forces import integrate
 from granular_impact.experiment.synthesis import container_floor
 from granular_impact.params import ParamsError
-from granular_impact.stages.track import track_campaign
 from tests.helpers import ROOT, campaign_params, load_params, write_params
 
 DATA = ROOT / "data"
@@ -29,15 +28,14 @@ def ctx(
     tmp_path_factory: pytest.TempPathFactory, request: pytest.FixtureRequest
 ) -> stability.Context:
     """The paper campaign's data when checked out; otherwise (a clean clone, CI) the small
-    campaign, synthesised and tracked here, so the video and track cases always run."""
+    campaign (the session's recordings and tracks), so the video and track cases always run."""
     paper = load_params()
     work = tmp_path_factory.mktemp("stab")
     if (DATA / "tracks" / f"{paper.numerics_runs()[0]}.csv").exists():
         return stability.Context(paper, DATA / "raw", DATA / "tracks", DATA / "truth", work)
     small = request.getfixturevalue("small_campaign")
     params = load_params(write_params(work / "params.yaml", **campaign_params("small")))
-    track_campaign(small["raw"], work / "tracks", params.tracking.method, workers=2)
-    return stability.Context(params, small["raw"], work / "tracks", small["truth"], work)
+    return stability.Context(params, small["raw"], small["tracks"], small["truth"], work)
 
 
 #: case, expected outcome, largest error allowed: about 5x what the default integrator (rtol

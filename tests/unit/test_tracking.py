@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +22,7 @@ from granular_impact.experiment import camera
 from granular_impact.io import photron
 from granular_impact.io.runs import RunsError
 from granular_impact.stages.track import track_campaign
-from tests.helpers import ROOT, run_cli
+from tests.helpers import ROOT, linked_copy, run_cli
 
 SAMPLES = ROOT / "tests" / "data" / "photron-samples"
 
@@ -175,7 +174,7 @@ def test_blank_video_is_refused(tmp_path: Path, small_campaign) -> None:
 
 def test_campaign_refuses_a_missing_video(small_campaign, tmp_path: Path) -> None:
     raw = tmp_path / "raw"
-    shutil.copytree(small_campaign["raw"], raw)
+    linked_copy(small_campaign["raw"], raw)
     (raw / "videos" / "sand_s0_w3.8_h16_1.mraw").unlink()
     with pytest.raises(photron.PhotronError, match="sand_s0_w3.8_h16_1"):
         track_campaign(raw, tmp_path / "tracks", TrackerConfig(), workers=1)
