@@ -25,8 +25,15 @@ from granular_impact.checks.config import CheckParams
 
 ROOT = Path(__file__).resolve().parents[1]
 DVC = str(Path(sys.executable).with_name("dvc"))
-#: What scripts/rebuild.sh sets for reproducible PDFs.
-REBUILD_ENV = {**os.environ, "SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1"}
+#: What scripts/rebuild.sh sets for reproducible PDFs, and this interpreter's folder first on
+#: PATH, where the stages' commands (python, papermill) are found as scripts/bootstrap.sh puts
+#: them (a pytest started without the environment activated).
+REBUILD_ENV = {
+    **os.environ,
+    "SOURCE_DATE_EPOCH": "0",
+    "FORCE_SOURCE_DATE": "1",
+    "PATH": os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")]),
+}
 
 
 #: Put on PYTHONPATH, records the params keys a process reads (its docstring says how).

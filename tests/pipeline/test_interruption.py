@@ -18,6 +18,7 @@ from pathlib import Path
 import psutil
 import pytest
 
+from granular_impact.io.outputs import MARKER
 from tests.helpers import DVC, REBUILD_ENV, dvc, linked_repository, outputs_digest
 
 pytestmark = pytest.mark.full  # the full tier: scripts/test.sh --full
@@ -31,7 +32,9 @@ def _interrupt_tracking(repo: Path, sig: signal.Signals) -> None:
     """Start the track stage and send ``sig`` once it has begun writing its output.
 
     The staging folder appears before the first video is tracked: waiting for a written track
-    instead lets the stage finish first on an idle machine (six videos take half a second).
+    instead lets the stage finish first on an idle machine (six videos take half a second). The
+    wait is for its marker: a writer killed between creating the folder and marking it leaves
+    an empty folder that no later writer may take for its own.
     """
     process = subprocess.Popen(
         [DVC, "repro", "--force", "--single-item", "track"],
@@ -45,7 +48,8 @@ def _interrupt_tracking(repo: Path, sig: signal.Signals) -> None:
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 120
-    while not list((repo / "data").glob(".tracks.*.partial")) and time.monotonic() < deadline:
+    marked = f".tracks.*.partial/{MARKER}"
+    while not list((repo / "data").glob(marked)) and time.monotonic() < deadline:
         time.sleep(0.005)
     assert process.poll() is None, "the stage ended before it could be interrupted"
     started = psutil.Process(process.pid).children(recursive=True)  # the kernel and its workers

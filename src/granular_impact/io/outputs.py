@@ -210,7 +210,9 @@ def _publish(stage: Path, path: Path) -> None:
         os.replace(stage, path)
         return
     old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
-    os.replace(path, old / path.name)
+    # Marked before the old output moves in: a writer killed at any point leaves either an
+    # empty folder or one the next writer recognises and removes.
     (old / MARKER).write_text(_MARKER_TEXT)
+    os.replace(path, old / path.name)
     os.replace(stage, path)
     shutil.rmtree(old)
