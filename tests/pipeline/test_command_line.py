@@ -4,6 +4,8 @@ default's), and a Dask scheduler named in params.yaml is used, or refused when i
 
 from __future__ import annotations
 
+import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +67,37 @@ def test_track_lost_correlation(small_campaign, tmp_path: Path) -> None:
     assert (default["quality"] == "ok").all()
     assert 0.1 < (track["quality"] == "lost").mean() < 0.6
     assert track.loc[track["quality"] == "ok", "match"].min() >= 0.99
+
+
+def test_a_moved_trigger_gives_the_same_analysis(small_campaign, tmp_path: Path) -> None:
+    """The trigger frame (a light gate's, a hand's on the button) only sets the clock's origin:
+    with the trigger 40 frames later, the track's t_s and the impact time shift by 40 frames,
+    and the impact speed and energy, the stop's depth and its time from impact do not move."""
+    source = small_campaign["raw"] / "videos" / f"{VIDEO}.cih"
+    header = source.read_text()
+    trigger = int(re.search(r"^Correct Trigger Frame : (\d+)$", header, re.MULTILINE).group(1))
+    moved = tmp_path / "moved" / f"{VIDEO}.cih"
+    moved.parent.mkdir()
+    moved.write_text(
+        header.replace(f"Start Frame : {-trigger}\n", f"Start Frame : {-trigger - 40}\n").replace(
+            f"Correct Trigger Frame : {trigger}\n", f"Correct Trigger Frame : {trigger + 40}\n"
+        )
+    )
+    os.link(source.with_suffix(".mraw"), moved.with_suffix(".mraw"))
+    found = {}
+    for name, video in (("recorded", source), ("moved", moved)):
+        track, events = tmp_path / f"{name}_track.csv", tmp_path / f"{name}_events.csv"
+        assert run_cli("track", video, "--cm-per-px", 0.04, "-o", track).returncode == 0
+        args = ("kinematics", track, "--mass-kg", MASS, "-o", tmp_path / f"{name}.csv")
+        assert run_cli(*args, "--events", events).returncode == 0
+        found[name] = (pd.read_csv(track), _events(events), pd.read_csv(tmp_path / f"{name}.csv"))
+    (track, events, kin), (moved_track, moved_events, moved_kin) = found.values()
+    frame = 1 / 30000
+    np.testing.assert_allclose(moved_track["t_s"], track["t_s"] - 40 * frame, atol=1e-12)
+    assert moved_events.pop("t_impact_s") == pytest.approx(events.pop("t_impact_s") - 40 * frame)
+    assert moved_events == pytest.approx(events, rel=1e-8)
+    # The fits see t shifted: their rounding moves z by nanometres (a pixel is 0.4 mm).
+    pd.testing.assert_frame_equal(moved_kin, kin, check_exact=False, rtol=1e-6, atol=1e-6)
 
 
 def test_kinematics_slope_and_gravity(tmp_path: Path) -> None:

@@ -27,13 +27,28 @@ def test_fit_recovers_b_and_f(law) -> None:
     fit = fit_law(law, k_i, law(k_i, 2.4, 6.0, M, G), M, G)
     assert fit["b_kg_m"] == pytest.approx(2.4, rel=1e-6)
     assert fit["f_N"] == pytest.approx(6.0, rel=1e-6)
-    assert fit["rms_rel"] < 1e-8 and not fit["at_bound"]
+    assert fit["rms_rel"] < 1e-8 and not fit["at_bound"] and not fit["unconstrained"]
 
 
 def test_fit_flags_a_law_that_cannot_follow_the_data() -> None:
     k_i = np.geomspace(0.05, 2.0, 9)
     falling = 0.045 - 0.004 * np.log(k_i / 0.05)  # t_stop that decreases with K_i
-    assert fit_law(t_stop_law, k_i, falling, M, G)["at_bound"]
+    fit = fit_law(t_stop_law, k_i, falling, M, G)
+    assert fit["at_bound"] and fit["unconstrained"]
+
+
+def test_eq4_on_a_flat_t_stop_is_unconstrained_and_on_its_rising_branch_determined() -> None:
+    """A t_stop already levelled off over the whole energy range fixes only b (f - m g): every
+    noise draw gives a b whose 2-sigma interval reaches zero (or a b at its bound), however
+    small the residual. Energies reaching down to the rising branch determine both."""
+    k_i = np.geomspace(0.06, 2.0, 9)
+    for seed in range(6):
+        noise = 1 + 0.03 * np.random.default_rng(seed).standard_normal(9)
+        fit = fit_law(t_stop_law, k_i, 0.039 * noise, M, G)
+        assert fit["unconstrained"] and fit["rms_rel"] < 0.05, (seed, fit)
+        wide = np.geomspace(0.01, 2.0, 9)
+        fit = fit_law(t_stop_law, wide, t_stop_law(wide, 2.4, 6.0, M, G) * noise, M, G)
+        assert not fit["unconstrained"] and fit["b_err"] < 0.2 * fit["b_kg_m"], (seed, fit)
 
 
 def test_spread_is_zero_for_identical_curves_and_scale_free() -> None:

@@ -82,26 +82,29 @@ def test_inset_widens_the_axis_when_no_corner_is_clear() -> None:
     assert ax.get_ylim()[1] > 1.05
 
 
-def _fits(at_bound: bool) -> pd.DataFrame:
+def _fits(unconstrained: bool) -> pd.DataFrame:
     return pd.DataFrame(
         {
             "group": ["sand_s0_w3.8"],
             "eq4_b_kg_m": [3.0],
             "eq4_f_N": [2.0],
-            "eq4_at_bound": [at_bound],
+            "eq4_at_bound": [False],
+            "eq4_unconstrained": [unconstrained],
         }
     )
 
 
-def test_pinned_fit_is_dashed_gray_and_says_so() -> None:
+def test_unconstrained_fit_is_dashed_gray_and_says_so() -> None:
     k = np.geomspace(0.05, 2.0, 20)
-    for at_bound, style, flagged in ((True, "--", True), (False, "-", False)):
+    for unconstrained, style in ((True, "--"), (False, "-")):
         fig, axes = figure(COLUMN_IN, 2.0)
-        y, pinned = fig4_shape_stops.fit_curve(_fits(at_bound), "sand_s0_w3.8", "eq4", k, 0.1, 9.81)
-        fig4_shape_stops.draw_fit(axes[0, 0], k, y, pinned, "eq. (4)", "tab:blue")
+        y, loose = fig4_shape_stops.fit_curve(
+            _fits(unconstrained), "sand_s0_w3.8", "eq4", k, 0.1, 9.81
+        )
+        fig4_shape_stops.draw_fit(axes[0, 0], k, y, loose, "eq. (4)", "tab:blue")
         line = axes[0, 0].get_lines()[0]
-        assert pinned is at_bound and line.get_linestyle() == style
-        assert ("at bound" in line.get_label()) is flagged
+        assert loose is unconstrained and line.get_linestyle() == style
+        assert ("unconstrained" in line.get_label()) is unconstrained
         assert np.isfinite(line.get_ydata()).all()
 
 

@@ -1,20 +1,27 @@
-"""The manuscript's mode is whether the virtual experiment's reports are in ``reports/stages/``:
-all of them (the virtual build), none (a lab's); a partial set stops it."""
+"""The manuscript's switches: its mode is whether the virtual experiment's reports are in
+``reports/stages/`` (all of them: the virtual build; none: a lab's; a partial set stops it), and
+whether a fit determines its constants chooses what the text may claim of it."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
+from granular_impact import params
+from granular_impact.io.runs import group_label
 from granular_impact.manuscript.build import ManuscriptError
 from granular_impact.manuscript.values import (
     VIRTUAL_METRICS,
+    QuotedParams,
     is_virtual,
+    text_switches,
     virtual_metrics,
     write_values,
 )
+from tests.helpers import LAB_PARAMS, ROOT
 
 
 def _metrics(folder: Path, names: tuple[str, ...]) -> Path:
@@ -53,11 +60,43 @@ def test_a_partial_set_stops_the_build(tmp_path: Path, present, missing) -> None
 @pytest.mark.parametrize(
     ("virtual", "switch"), [(True, "\\virtualtrue"), (False, "\\virtualfalse")]
 )
-def test_values_tex_sets_the_mode_before_the_macros(tmp_path: Path, virtual, switch) -> None:
+def test_values_tex_sets_the_switches_before_the_macros(tmp_path: Path, virtual, switch) -> None:
     path = tmp_path / "values.tex"
-    write_values({"NRuns": "13", "KiMax": "4.1"}, path, virtual)
+    switches = {"virtual": virtual, "EqFourFlatSandDetermined": False}
+    write_values({"NRuns": "13", "KiMax": "4.1"}, path, switches)
     assert path.read_text().splitlines()[1:] == [
+        "\\EqFourFlatSandDeterminedfalse",
         switch,
         "\\newcommand{\\KiMax}{4.1}",
         "\\newcommand{\\NRuns}{13}",
     ]
+
+
+def test_every_switch_is_declared_in_main_tex(tmp_path: Path) -> None:
+    """A switch values.tex sets but main.tex never declares would stop LaTeX."""
+    main = (ROOT / "paper" / "main.tex").read_text()
+    runs, fits = tmp_path / "raw", tmp_path / "collapse"
+    runs.mkdir()
+    fits.mkdir()
+    config = params.load(QuotedParams, LAB_PARAMS)
+    c = config.collapse
+    pd.DataFrame(
+        {"target": ["sand", "couscous"], "slope": [c.density_slope] * 2, "width_cm": [3.8] * 2}
+    ).to_csv(runs / "runs.csv", index=False)
+    groups = [group_label(t, c.density_slope, c.density_width_cm) for t in ("sand", "couscous")]
+    pd.DataFrame(
+        {"group": groups, "eq4_b_kg_m": [67.0, 6.7], "eq4_unconstrained": [True, False]}
+    ).to_csv(fits / "fits.csv", index=False)
+    switches = text_switches(config, runs, fits, tmp_path)
+    assert switches == {
+        "virtual": False,
+        "EqFourFlatCouscousDetermined": True,
+        "EqFourFlatSandDetermined": False,
+    }
+    for name in switches:
+        assert f"\\newif\\if{name}\n" in main, name
+
+
+def test_a_switch_name_that_is_not_letters_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ManuscriptError, match="macro name 'eq_4' must be letters only"):
+        write_values({}, tmp_path / "values.tex", {"eq_4": True})

@@ -28,10 +28,15 @@ FIT_COLUMNS = (
     + [
         f"{law}_{key}"
         for law in ("eq3", "eq4")
-        for key in ("b_kg_m", "b_err", "f_N", "f_err", "rms_rel", "at_bound")
+        for key in ("b_kg_m", "b_err", "f_N", "f_err", "rms_rel", "at_bound", "unconstrained")
     ]
     + ["t_stop_plateau_s", "t_stop_trend_s_per_decade", "t_stop_trend_err"]
 )
+
+
+#: A fitted parameter whose standard error is above this fraction of its value is not
+#: determined by the data: its 2-sigma interval reaches zero.
+MAX_RELATIVE_ERROR = 0.5
 
 
 def z_stop_law(k_i: np.ndarray, b: float, f: float, m: float, g: float) -> np.ndarray:
@@ -61,8 +66,10 @@ def fit_law(law, k_i: np.ndarray, y: np.ndarray, m: float, g: float) -> dict:
     Returns
     -------
     dict
-        ``b_kg_m, b_err, f_N, f_err, rms_rel`` and ``at_bound`` (the fit is pinned at a bound:
-        the law cannot follow the data).
+        ``b_kg_m, b_err, f_N, f_err, rms_rel``; ``at_bound`` (the fit is pinned at a bound:
+        the law cannot follow the data) and ``unconstrained`` (pinned, or a parameter whose
+        standard error exceeds half its value, ``MAX_RELATIVE_ERROR``: the data do not determine
+        it, however small the residual; such a fit is no measurement of b and f).
 
     Raises
     ------
@@ -92,6 +99,7 @@ def fit_law(law, k_i: np.ndarray, y: np.ndarray, m: float, g: float) -> dict:
     # A fit pinned at a bound means the law cannot follow the data (e.g. eq. 4 against a t_stop
     # that falls with K_i): it is reported and flagged, not hidden.
     pinned = bool(b > 0.99e3 or b < 1e-5 or f < m * g * (1 + 1e-4))
+    loose = not (err_b <= MAX_RELATIVE_ERROR * b and err_f <= MAX_RELATIVE_ERROR * f)
     return {
         "b_kg_m": b,
         "b_err": err_b,
@@ -99,6 +107,7 @@ def fit_law(law, k_i: np.ndarray, y: np.ndarray, m: float, g: float) -> dict:
         "f_err": err_f,
         "rms_rel": float(np.sqrt(np.mean((residual / y) ** 2))),
         "at_bound": pinned,
+        "unconstrained": pinned or loose,
     }
 
 

@@ -2,8 +2,9 @@
 z_stop(K_i) with eq. 3 fits and t_stop(K_i) with the eq. 4 fit.
 
 Error bars: one standard deviation of z_stop and t_stop over the repeatability series (the same
-drop repeated, figure 2), as a fraction of each value. A fit pinned at a bound of its parameters
-(fits.csv ``eqN_at_bound``) is drawn dashed in gray and labelled "at bound".
+drop repeated, figure 2), as a fraction of each value. A fit that does not determine its
+parameters (fits.csv ``eqN_unconstrained``: pinned at a bound, or a 2-sigma interval reaching
+zero) is drawn dashed in gray and labelled "unconstrained": it is no measurement of b and f.
 """
 
 from __future__ import annotations
@@ -32,8 +33,8 @@ from granular_impact.manuscript.figures.style import (
     slope_norm,
 )
 
-#: The line of a fit pinned at a bound (a converged fit is solid, in its slope's colour).
-PINNED_STYLE = {"color": "0.5", "linestyle": "--"}
+#: The line of an unconstrained fit (a determined one is solid, in its slope's colour).
+UNCONSTRAINED_STYLE = {"color": "0.5", "linestyle": "--"}
 
 
 @dataclass(frozen=True)
@@ -78,19 +79,20 @@ def fit_curve(
     fits: pd.DataFrame, group: str, law: str, k: np.ndarray, m: float, g: float
 ) -> tuple[np.ndarray, bool]:
     """The fitted law (``eq3``: z_stop in m, ``eq4``: t_stop in s) of ``group`` on energies
-    ``k``, and whether the fit is pinned at a bound (NaN, False if it was not fitted)."""
+    ``k``, and whether the fit is unconstrained (NaN, False if it was not fitted)."""
     rows = fits.set_index("group") if "group" in fits.columns else pd.DataFrame()
     if group not in rows.index or not np.isfinite(rows.loc[group, f"{law}_b_kg_m"]):
         return np.full_like(k, np.nan), False
     row = rows.loc[group]
     func = z_stop_law if law == "eq3" else t_stop_law
-    return func(k, row[f"{law}_b_kg_m"], row[f"{law}_f_N"], m, g), bool(row[f"{law}_at_bound"])
+    curve = func(k, row[f"{law}_b_kg_m"], row[f"{law}_f_N"], m, g)
+    return curve, bool(row[f"{law}_unconstrained"])
 
 
-def draw_fit(ax: Axes, k: np.ndarray, y: np.ndarray, pinned: bool, label: str, color) -> None:
-    """A fitted law: solid in ``color``, or dashed gray and labelled "at bound" when pinned."""
-    style = PINNED_STYLE if pinned else {"color": color, "linestyle": "-"}
-    ax.plot(k, y, **style, label=label + (" (at bound)" if pinned else ""))
+def draw_fit(ax: Axes, k: np.ndarray, y: np.ndarray, loose: bool, label: str, color) -> None:
+    """A fitted law: solid in ``color``, or dashed gray and labelled "unconstrained"."""
+    style = UNCONSTRAINED_STYLE if loose else {"color": color, "linestyle": "-"}
+    ax.plot(k, y, **style, label=label + (" (unconstrained)" if loose else ""))
 
 
 def layout(inputs: Inputs) -> tuple[Figure, np.ndarray]:
@@ -144,12 +146,12 @@ def draw_fits(ax_zs: Axes, ax_ts: Axes, inputs: Inputs) -> None:
     k = np.geomspace(family["K_i_J"].min(), family["K_i_J"].max(), 200)
     norm = slope_norm(slopes)
     for s in (slopes[0], slopes[-1]):
-        z_fit, pinned = fit_curve(inputs.fits, group_label(target, s, width), "eq3", k, m, inputs.g)
-        draw_fit(ax_zs, k, 100.0 * z_fit, pinned, f"eq. (3), $s$={s:g}", slope_color(s, norm))
-    t_fit, pinned = fit_curve(
+        z_fit, loose = fit_curve(inputs.fits, group_label(target, s, width), "eq3", k, m, inputs.g)
+        draw_fit(ax_zs, k, 100.0 * z_fit, loose, f"eq. (3), $s$={s:g}", slope_color(s, norm))
+    t_fit, loose = fit_curve(
         inputs.fits, group_label(target, slopes[0], width), "eq4", k, m, inputs.g
     )
-    draw_fit(ax_ts, k, t_fit, pinned, f"eq. (4), $s$={slopes[0]:g}", slope_color(slopes[0], norm))
+    draw_fit(ax_ts, k, t_fit, loose, f"eq. (4), $s$={slopes[0]:g}", slope_color(slopes[0], norm))
     ax_zs.set_ylabel("$z_{stop}$ (cm)")
     ax_ts.set_ylabel("$t_{stop}$ (s)")
     for ax in (ax_zs, ax_ts):
