@@ -190,12 +190,12 @@ def test_track_stage_on_a_dask_cluster(small_campaign, tmp_path: Path) -> None:
 
     local = tmp_path / "local"
     _track_stage(small_campaign["raw"], local, small_campaign["params"], tmp_path / "local.ipynb")
-    with LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        dashboard_address=None,
-        local_directory=tmp_path / "dask",  # not /tmp/dask-scratch-space
-    ) as cluster:
+    import dask
+
+    with (
+        dask.config.set({"temporary-directory": str(tmp_path)}),  # not /tmp/dask-scratch-space
+        LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster,
+    ):
         params_path = write_params(
             tmp_path / "params.yaml",
             synthesize={"campaign": "small"},
