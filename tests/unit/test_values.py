@@ -16,6 +16,8 @@ from granular_impact.manuscript.build import ManuscriptError
 from granular_impact.manuscript.values import (
     VIRTUAL_METRICS,
     QuotedParams,
+    floor_clauses,
+    grid_position,
     is_virtual,
     text_switches,
     virtual_metrics,
@@ -100,3 +102,30 @@ def test_every_switch_is_declared_in_main_tex(tmp_path: Path) -> None:
 def test_a_switch_name_that_is_not_letters_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ManuscriptError, match="macro name 'eq_4' must be letters only"):
         write_values({}, tmp_path / "values.tex", {"eq_4": True})
+
+
+@pytest.mark.parametrize(
+    ("floor_runs", "clause", "remainder"),
+    [
+        (0, "which no run of this campaign reached", ""),
+        (1, "which 1 run reached", " (the remaining 1 reached the floor)"),
+        (3, "which 3 runs reached", " (the remaining 3 reached the floor)"),
+    ],
+)
+def test_floor_clauses_follow_the_count(floor_runs: int, clause: str, remainder: str) -> None:
+    assert floor_clauses(floor_runs) == {"FloorRunsClause": clause, "FloorRemainder": remainder}
+
+
+@pytest.mark.parametrize(
+    ("used", "best", "words"),
+    [
+        (0.025, 0.025, "at the optimum of X"),
+        (0.025, 0.035, "one grid step below the optimum of X"),
+        (0.025, 0.05, "two grid steps below the optimum of X"),
+        (0.05, 0.02, "three grid steps above the optimum of X"),
+        (0.03, 0.035, "off the grid scanned for X (optimum 3.5\\,\\%)"),
+    ],
+)
+def test_grid_position_says_where_the_setting_lies(used: float, best: float, words: str) -> None:
+    grid = [0.01, 0.02, 0.025, 0.035, 0.05, 0.1]
+    assert grid_position(grid, used, best, "X") == words

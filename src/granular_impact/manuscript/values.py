@@ -351,7 +351,7 @@ def validation_values(validation: dict) -> dict[str, str]:
         "ContactErrorMaxPx": _number(contact["error_px_max_abs"], 2),
         "ContactStillErrorMaxPx": _number(contact["still_error_px_max_abs"], 3),
         "NStopRuns": str(stops["runs"]),
-        "NOtherRuns": str(track["runs"] - stops["runs"]),
+        **floor_clauses(track["runs"] - stops["runs"]),
         "TstopWithinFramePct": _percent(stops["t_stop_within_1_frame"]),
         "TstopMaxErrorFrames": _number(stops["t_stop_max_abs_error_frames"], 1),
         "ZstopMaxErrorCm": _number(stops["z_stop_max_abs_error_cm"], 3),
@@ -387,13 +387,40 @@ def _scientific(value: float) -> str:
     return f"{mantissa}\\times 10^{{{int(exponent)}}}"
 
 
-def numerics_values(numerics: dict, stability: dict) -> dict[str, str]:
-    """Work-precision of the default integrator, the analysis chain's error budget and the count
-    of stiff and extreme cases."""
+def floor_clauses(floor_runs: int) -> dict[str, str]:
+    """The clauses that say how many runs reached the container's floor (none left out when
+    none did): after "a damped floor," and after "Of the N runs that stopped in the bed"."""
+    reached = "no run of this campaign" if floor_runs == 0 else f"{floor_runs} run"
+    plural = "s" if floor_runs > 1 else ""
+    return {
+        "FloorRunsClause": f"which {reached}{plural} reached",
+        "FloorRemainder": f" (the remaining {floor_runs} reached the floor)" if floor_runs else "",
+    }
+
+
+def grid_position(grid: list[float], used: float, best: float, what: str) -> str:
+    """Where the setting ``used`` lies on the scanned ``grid`` against the optimum ``best`` of
+    ``what``, in words ("one grid step below the optimum of ...")."""
+    if used not in grid:
+        return f"off the grid scanned for {what} (optimum {100 * best:g}\\,\\%)"
+    steps = grid.index(best) - grid.index(used)
+    if steps == 0:
+        return f"at the optimum of {what}"
+    words = ("one", "two", "three", "four", "five", "six", "seven", "eight", "nine")
+    count = words[abs(steps) - 1] if abs(steps) <= len(words) else str(abs(steps))
+    count += " grid step" + ("s" if abs(steps) > 1 else "")
+    return f"{count} {'below' if steps > 0 else 'above'} the optimum of {what}"
+
+
+def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> dict[str, str]:
+    """Work-precision of the default integrator, the analysis chain's error budget (where the
+    smoothing ``width_fraction`` used lies against its optima) and the count of stiff and
+    extreme cases."""
     full = numerics["work_precision"]["full_model"]["default"]
     smooth = numerics["work_precision"]["constant_f_h"]["default"]
     chain = numerics["chain"]
     widths = chain["at_width_fraction"]
+    grid = sorted(float(w) for w in widths)
     optimum = chain["optimal_width_fraction"]
     rates = chain["frame_rate_hz"]
     runs = chain["runs_per_group_median"]
@@ -415,6 +442,11 @@ def numerics_values(numerics: dict, stability: dict) -> dict[str, str]:
         "AccelErrorAtOptimumPct": _percent(
             widths[f"{optimum['a_rms_rel_error']:g}"]["a_rms_rel_error"]
         ),
+        "WidthAgainstOptima": " and ".join(
+            grid_position(grid, width_fraction, optimum[key], what)
+            for key, what in (("int_h_max_rel_error", "$\\inth$"), ("a_rms_rel_error", "$a(t)$"))
+        ),
+        "IntHErrorFullRatePct": _percent(rates["30000"]["int_h_max_rel_error"]),
         "IntHErrorHalfRatePct": _percent(rates["15000"]["int_h_max_rel_error"]),
         "IntHErrorQuarterRatePct": _percent(rates["7500"]["int_h_max_rel_error"]),
         "TstopErrorFullRateFrames": _number(rates["30000"]["t_stop_rms_frames"], 2),
@@ -515,7 +547,9 @@ def collect_values(
             | validation_values(virtual["validation"])
             | true_collapse_values(virtual["validation"])
             | true_tip_values(virtual["validation"])
-            | numerics_values(virtual["numerics"], virtual["stability"])
+            | numerics_values(
+                virtual["numerics"], virtual["stability"], config.smoothing.width_fraction
+            )
         )
     return out
 
