@@ -19,6 +19,7 @@ from granular_impact.manuscript.values import (
     floor_clauses,
     grid_position,
     is_virtual,
+    spread_change,
     text_switches,
     virtual_metrics,
     write_values,
@@ -129,3 +130,10 @@ def test_floor_clauses_follow_the_count(floor_runs: int, clause: str, remainder:
 def test_grid_position_says_where_the_setting_lies(used: float, best: float, words: str) -> None:
     grid = [0.01, 0.02, 0.025, 0.035, 0.05, 0.1]
     assert grid_position(grid, used, best, "X") == words
+
+
+def test_a_scaling_that_moves_the_targets_apart_is_said_to() -> None:
+    closer = {"spread_unscaled": 0.29, "spread_rho_half": 0.15}
+    apart = {"spread_unscaled": 0.10, "spread_rho_half": 0.15}
+    assert spread_change(closer, "spread_rho_half").startswith("brings the two targets closer")
+    assert spread_change(apart, "spread_rho_half").startswith("does not bring")

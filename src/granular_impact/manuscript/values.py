@@ -144,6 +144,14 @@ def drag_values(drag_summary: pd.DataFrame) -> dict[str, str]:
     }
 
 
+def spread_change(stops: dict, scaled: str) -> str:
+    """What a scaling of the stopping data does to the targets' spread, in words, ending where
+    the text quotes the two spreads ("... from X to Y")."""
+    if stops[scaled] < stops["spread_unscaled"]:
+        return "brings the two targets closer, the spread falling"
+    return "does not bring the two targets closer, the spread rising"
+
+
 def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
     """Collapse spreads of the recovered curves, and the fits of eqs. 3 and 4."""
     shape, width, rho = collapse["shape_1_plus_s2"], collapse["width_w2"], collapse["density_rho"]
@@ -162,6 +170,7 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
         "TstopSpreadRaw": _percent(stops["t_stop_plateau"]["spread_unscaled"]),
         "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
         "TstopSpreadRho": _percent(stops["t_stop_plateau"]["spread_rho"]),
+        "TstopRhoHalfEffect": spread_change(stops["t_stop_plateau"], "spread_rho_half"),
     }
     fitted = fits[fits["eq3_b_kg_m"].notna()]
     out["NFitGroups"] = str(len(fitted))
@@ -274,12 +283,12 @@ def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[st
         & both["stopped"]
         & (both["K_i_J"] > config.collapse.plateau_energy_j)
     ]
-    return {
-        f"TstopPlateau{target.capitalize()}Ms": _number(
-            1000 * flat.loc[flat["target"] == target, "t_stop_s"].mean(), 1
-        )
-        for target in runs["target"].unique()
-    }
+    means = {t: 1000 * flat.loc[flat["target"] == t, "t_stop_s"].mean() for t in runs["target"]}
+    out = {f"TstopPlateau{t.capitalize()}Ms": _number(ms, 1) for t, ms in means.items()}
+    if {"sand", "couscous"} <= means.keys():
+        longer = means["couscous"] > means["sand"]
+        out["TstopCouscousVersusSand"] = "longer" if longer else "shorter"
+    return out
 
 
 def settings_values(settings: dict) -> dict[str, str]:
