@@ -145,10 +145,15 @@ LINK_FROM_BYTES = 2**20
 
 
 def linked_copy(
-    source: Path, dest: Path, edited: tuple[str, ...] = (), under: tuple[str, ...] = ("",)
+    source: Path,
+    dest: Path,
+    edited: tuple[str, ...] = (),
+    under: tuple[str, ...] = ("",),
+    skip: tuple[str, ...] = (),
 ) -> Path:
-    """``source``'s tree at ``dest``, its large files under one of the folders ``under``
-    (relative to ``source``, with a trailing slash) hard-linked, every other file copied.
+    """``source``'s tree at ``dest`` without the folders ``skip`` (relative to ``source``), its
+    large files under one of the folders ``under`` (relative, with a trailing slash)
+    hard-linked, every other file copied.
 
     A hard link is the file itself: writing into it in place (``os.truncate``, ``r+``) would
     change the session's shared data for every later test, so a large file the test edits is
@@ -163,15 +168,21 @@ def linked_copy(
         else:
             shutil.copyfile(src, dst)  # writable, whatever the mode of the source
 
-    shutil.copytree(source, dest, symlinks=True, copy_function=place)
+    def skipped(folder: str, names: list[str]) -> set[str]:
+        return {n for n in names if (Path(folder) / n).relative_to(source).as_posix() in skip}
+
+    shutil.copytree(source, dest, symlinks=True, copy_function=place, ignore=skipped)
     return dest
 
 
 def linked_repository(source: Path, dest: Path) -> Path:
-    """A copy of a built repository whose data and DVC cache are hard links (``linked_copy``):
-    DVC replaces what it rewrites there, while its own databases, the locks and the paper's
-    build files, written in place, are copies."""
-    return linked_copy(source, dest, under=("data/", ".dvc/cache/"))
+    """A copy of a built repository that shares its DVC cache and whose data are hard links
+    (``linked_copy``): DVC replaces what it rewrites there, while its own databases, the locks
+    and the paper's build files, written in place, are copies."""
+    linked_copy(source, dest, under=("data/",), skip=(".dvc/cache",))
+    local = f"[cache]\n    type = hardlink\n    dir = {source / '.dvc' / 'cache'}\n"
+    (dest / ".dvc" / "config.local").write_text(local)
+    return dest
 
 
 def dvc(
