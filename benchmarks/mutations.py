@@ -71,6 +71,27 @@ MUTATIONS = (
         ("tests/unit/test_drag.py",),
     ),
     Mutation(
+        "(1 + s^2) dropped from the scaled int h dz curves",
+        "src/granular_impact/analysis/collapse.py",
+        "        scaled.append((z, y * (1 + s * s)))\n",
+        "        scaled.append((z, y))\n",
+        ("tests/unit/test_collapse.py",),
+    ),
+    Mutation(
+        "rho_g in place of rho_g^(1/2) in the reference's t_stop scaling",
+        "src/granular_impact/analysis/collapse.py",
+        "        t_scaled.append(np.mean(high) * np.sqrt(density[target]))\n",
+        "        t_scaled.append(np.mean(high) * density[target])\n",
+        ("tests/unit/test_collapse.py",),
+    ),
+    Mutation(
+        "collapse spread with a sample's std (ddof = 1)",
+        "src/granular_impact/analysis/collapse.py",
+        "    return float(np.mean(values.std(axis=0)[inside] / mean[inside]))\n",
+        "    return float(np.mean(values.std(axis=0, ddof=1)[inside] / mean[inside]))\n",
+        ("tests/unit/test_collapse.py",),
+    ),
+    Mutation(
         "t_stop fit window halved",
         "src/granular_impact/analysis/kinematics.py",
         "    first = max(guess - int(round(stop_fit_s / dt)),",

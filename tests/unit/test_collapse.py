@@ -14,6 +14,7 @@ from granular_impact.analysis.collapse import (
     scaled_spread,
     shape_collapse,
     spread,
+    stop_scaling,
     t_stop_law,
     z_stop_law,
 )
@@ -58,6 +59,12 @@ def test_spread_is_zero_for_identical_curves_and_scale_free() -> None:
     assert a > 0 and spread([(x, 7 * (x + 1)), (x, 7 * (2 * x + 1))], 0, 5) == pytest.approx(a)
 
 
+def test_spread_is_the_population_std_over_the_mean() -> None:
+    """Two curves at 1 and 3: std 1 (over the curves present, not a sample's 1.41), mean 2."""
+    x = np.linspace(0, 5, 50)
+    assert spread([(x, np.ones_like(x)), (x, 3 * np.ones_like(x))], 0, 5) == pytest.approx(0.5)
+
+
 def test_exact_scalings_collapse_exactly() -> None:
     z = np.linspace(0, 8, 401)
     curves = {
@@ -85,6 +92,41 @@ def test_shape_collapse_finds_the_tip_term() -> None:
     assert table.set_index("slope").loc[2.1, "h_tip_kg_m"] == pytest.approx(0.2, rel=1e-3)
     assert metrics["h_spread_with_tip"] < 1e-3 < metrics["h_spread_1_plus_s2"]
     assert metrics["h_spread_1_plus_s2"] < metrics["h_spread_unscaled"]
+
+
+def test_curves_that_scale_as_1_over_1_plus_s2_collapse_beyond_the_tips() -> None:
+    """Without a tip region (the full width from the surface) and without a tip term, int h dz
+    of h = C / (1 + s^2) collapses exactly once multiplied by (1 + s^2)."""
+    z = np.linspace(0, 10, 1001)
+    curves = {
+        s: pd.DataFrame({"z_cm": z, "int_h_kg": 1.9 / (1 + s * s) * z / 100})
+        for s in (0.0, 0.5, 1.0, 1.7)
+    }
+    metrics, _ = shape_collapse(curves, 3.8, 2.0)
+    assert metrics["spread_1_plus_s2"] < 1e-12 < 0.3 < metrics["spread_unscaled"]
+
+
+def test_stop_scalings_of_exact_stops() -> None:
+    """z_stop proportional to 1 / rho_g collapses under rho_g z_stop; a t_stop plateau
+    proportional to rho_g^(-1/2) under rho_g^(1/2) t_stop and not under rho_g t_stop."""
+    density = {"sand": 2.1, "couscous": 1.2}
+    k_i = np.geomspace(0.06, 2.0, 9)
+    events = pd.DataFrame(
+        [
+            {
+                "target": target,
+                "K_i_J": k,
+                "z_stop_cm": (3.0 + np.log(k)) / rho,
+                "t_stop_s": 0.057 / np.sqrt(rho),
+            }
+            for target, rho in density.items()
+            for k in k_i
+        ]
+    )
+    result = stop_scaling(events, density, 0.5)
+    assert result["z_stop"]["spread_rho"] < 1e-12 < 0.2 < result["z_stop"]["spread_unscaled"]
+    stops = result["t_stop_plateau"]
+    assert stops["spread_rho_half"] < 1e-12 < 0.1 < stops["spread_rho"]
 
 
 def _drag_table(z: np.ndarray, h: np.ndarray, h_std: np.ndarray) -> pd.DataFrame:
