@@ -64,6 +64,13 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "contact still at the integer peak of its match (no refinement)",
+        "src/granular_impact/analysis/tracking.py",
+        "    return float(roi.row_start + tracked.template.centre + d[0])\n",
+        "    return float(roi.row_start + tracked.template.centre + best - top)\n",
+        ("tests/unit/test_marker_lock.py::test_contact_still_measured_with_the_runs_template",),
+    ),
+    Mutation(
         "drag: the plain mean of the pairs' K_p instead of the regression over the runs",
         "src/granular_impact/analysis/drag.py",
         "    kp, dof = energy_regression(energies, k_i, weights)\n",

@@ -40,7 +40,8 @@ def film(tmp_path: Path, run_id: str, scene: dict, camera: dict | None = None) -
     raw, truth = tmp_path / "raw", tmp_path / "truth"
     row = synthesis.synthesize_run(run, cfg, framings, raw, truth)
     pd.DataFrame([row]).to_csv(truth / "runs.csv", index=False)
-    synthesis.synthesize_still(run, cfg, framings[run.framing], raw)
+    still = synthesis.synthesize_still(run, cfg, framings[run.framing], raw)
+    pd.DataFrame([still]).to_csv(truth / "contact.csv", index=False)
     return raw / run.video_path, raw / run.contact_path, raw, truth, cfg
 
 
@@ -110,11 +111,11 @@ def test_contact_still_measured_with_the_runs_template(tmp_path: Path) -> None:
     video, still, _, truth, cfg = film(tmp_path, "sand_s1_w3.8_h90_1", {})
     tracked = lock_and_track(video, cfg.camera.cm_per_px)
     row = measure_still(still, tracked, TrackerConfig())
-    run = pd.read_csv(truth / "runs.csv").iloc[0]
-    # The still's own truth: its band sits at the run's contact row moved by the still's bed
-    # level; measured against the run's, the bed-level scatter between drops shows.
-    level = cfg.scatter.surface_cm / cfg.camera.cm_per_px
-    assert abs(row - run["marker_row_at_impact_px"]) < 5 * level
+    # The still's own truth: its band's row on its own freshly levelled bed (achieved 0.006 px;
+    # the integer peak of the match alone is off by up to half a pixel).
+    true_row = pd.read_csv(truth / "contact.csv")["contact_row_px"].iloc[0]
+    print(f"contact still: {row - true_row:+.4f} px")
+    assert abs(row - true_row) < 0.05
     with pytest.raises(TrackingError, match="nothing in view moves.*--roi"):
         lock_and_track(still, cfg.camera.cm_per_px)
 
