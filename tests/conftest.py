@@ -71,11 +71,7 @@ def share(folder: Path) -> None:
 
 
 def _changed_shared_files() -> list[str]:
-    changed = []
-    for path, stamp in SHARED.items():
-        if not path.exists() or _stamp(path) != stamp:
-            changed.append(str(path))
-    return changed
+    return [str(p) for p, stamp in SHARED.items() if not p.exists() or _stamp(p) != stamp]
 
 
 @pytest.hookimpl(hookwrapper=True)
@@ -84,7 +80,11 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Itera
     report = outcome.get_result()
     _fail_if_skipped(report)
     if call.when == "teardown" and (changed := _changed_shared_files()):
-        SHARED.update((Path(path), _stamp(Path(path))) for path in changed if Path(path).exists())
+        for path in map(Path, changed):  # blamed once: later tests are judged from here on
+            if path.exists():
+                SHARED[path] = _stamp(path)
+            else:
+                del SHARED[path]
         report.outcome = "failed"
         report.longrepr = (
             f"{item.nodeid} changed files the session's tests share (work on linked_copy or "
