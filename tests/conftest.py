@@ -26,12 +26,13 @@ from filelock import FileLock
 import granular_impact
 from granular_impact.checks.config import CheckParams
 from tests.helpers import (
-    LAB_PARAMS,
     ROOT,
+    campaign_params,
     copy_repository,
     dvc,
     load_params,
     probe_env,
+    write_params,
 )
 
 if Path(granular_impact.__file__).resolve().parents[1] != ROOT / "src":
@@ -138,8 +139,7 @@ def small_campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         for stage, target in (("synthesize", "virtual/dvc.yaml:synthesize"), ("track", "track")):
             done = dvc(repo, "repro", target, env=probe_env(folder / "reads" / f"{stage}.keys"))
             (folder / f"repro-{stage}.log").write_text(done.stdout + done.stderr)
-        params = (repo / LAB_PARAMS.name).read_text() + (repo / "virtual/params.yaml").read_text()
-        (folder / "params.yaml").write_text(params)
+        write_params(folder / "params.yaml", **campaign_params("small"))  # the repo's, in one
 
     _once(tmp_path_factory, "small", build)
     campaign = {

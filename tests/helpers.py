@@ -132,11 +132,15 @@ def copy_repository(
         edit_yaml(dest / "virtual" / "params.yaml", **campaign_params(campaign))
     for command in (["init", "-q"], ["add", "-A"]):
         subprocess.run(["git", *command], cwd=dest, check=True)
-    local = "[cache]\n    type = hardlink\n"
-    if cache is not None:
-        local += f"    dir = {cache}\n"
-    (dest / ".dvc" / "config.local").write_text(local)
+    link_into_cache(dest, cache)
     return dest
+
+
+def link_into_cache(repo: Path, cache: Path | None) -> None:
+    """``repo``'s outputs as hard links into its DVC cache, ``cache`` if given (a folder its
+    copies share) or its own."""
+    local = "[cache]\n    type = hardlink\n" + (f"    dir = {cache}\n" if cache else "")
+    (repo / ".dvc" / "config.local").write_text(local)
 
 
 #: Files at least this large are hard-linked by ``linked_copy`` (videos, stills); smaller ones
@@ -180,8 +184,7 @@ def linked_repository(source: Path, dest: Path) -> Path:
     (``linked_copy``): DVC replaces what it rewrites there, while its own databases, the locks
     and the paper's build files, written in place, are copies."""
     linked_copy(source, dest, under=("data/",), skip=(".dvc/cache",))
-    local = f"[cache]\n    type = hardlink\n    dir = {source / '.dvc' / 'cache'}\n"
-    (dest / ".dvc" / "config.local").write_text(local)
+    link_into_cache(dest, source / ".dvc" / "cache")
     return dest
 
 
