@@ -99,6 +99,27 @@ MUTATIONS = (
         ("tests/unit/test_collapse.py",),
     ),
     Mutation(
+        "the bed's width exponent ignored (h always grows as w^2)",
+        "src/granular_impact/experiment/forces.py",
+        "        half = 0.5 * bed.width_exponent\n",
+        "        half = 1.0\n",
+        ("tests/unit/test_forces.py",),
+    ),
+    Mutation(
+        "exponent error without the lever arm of ln x",
+        "src/granular_impact/analysis/collapse.py",
+        "    err = float(np.sqrt(1.0 / np.sum(weight * centred**2))) if weighted",
+        "    err = float(np.sqrt(1.0 / np.sum(weight))) if weighted",
+        ("tests/unit/test_collapse.py",),
+    ),
+    Mutation(
+        "a 2-3 sigma pull called consistent",
+        "src/granular_impact/analysis/collapse.py",
+        "    elif abs(pull) <= CONSISTENT_SIGMA:\n",
+        "    elif abs(pull) <= REJECT_SIGMA:\n",
+        ("tests/unit/test_collapse.py",),
+    ),
+    Mutation(
         "t_stop fit window halved",
         "src/granular_impact/analysis/kinematics.py",
         "    first = max(guess - int(round(stop_fit_s / dt)),",

@@ -20,8 +20,8 @@ stages:
     deps: [virtual/notebooks/synthesize.ipynb, data/code/virtual/synthesize.txt]
     params:
       - constants
-      - virtual/params.yaml: [synthesize, campaigns, intruder, targets, physics, scatter, camera,
-          scene, accelerometer]
+      - virtual/params.yaml: [synthesize, campaigns, intruder, targets, physics, beds, scatter,
+          camera, scene, accelerometer]
     outs: [data/raw, data/truth, reports/notebooks/synthesize.ipynb]
   validation:
     wdir: ..
@@ -60,10 +60,9 @@ stages:
     params: # the chain sweeps its own windows (no smoothing.width_fraction); the runs it replays
       - params.yaml: [constants, drag, smoothing.fit_frames, smoothing.max_gap_frames,
           smoothing.stop_fit_s]
-      - virtual/params.yaml: [numerics, physics, intruder.mass_kg, targets, campaigns, scatter,
-          synthesize.campaign, synthesize.seed, synthesize.fluctuations, synthesize.scatter,
-          camera.frame_rate_hz, camera.shutter_s, camera.pretrigger_s,
-          camera.record_after_impact_s, camera.rest_after_stop_s, camera.max_record_after_impact_s]
+      - virtual/params.yaml: [numerics, physics, beds, intruder.mass_kg, targets, campaigns,
+          scatter, synthesize.campaign, synthesize.bed, synthesize.seed, synthesize.fluctuations, synthesize.scatter,
+          camera.frame_rate_hz, camera.shutter_s, camera.max_record_s]
     outs:
       - paper/figures/numerics
       - reports/notebooks/numerics.ipynb
@@ -92,8 +91,9 @@ stages:
           smoothing.max_gap_frames, smoothing.stop_fit_s, drag.dz_cm, drag.kp_cutoff,
           drag.min_relative_dk, drag.h_smoothing_cm, drag.taper_cm, drag.min_runs]
       - virtual/params.yaml: [numerics.runs, intruder.mass_kg, targets, camera.frame_rate_hz,
-          synthesize.campaign, physics.drag_coefficient, physics.tip_coefficient,
-          physics.tip_min_slope, physics.bearing_factor, physics.static_saturation_cm,
+          synthesize.campaign, synthesize.bed, beds, physics.reference_width_cm,
+          physics.reference_density_g_cm3, physics.drag_coefficient, physics.tip_coefficient,
+          physics.tip_min_slope, physics.static_saturation_cm,
           physics.cone_friction, physics.container_depth_cm, physics.floor_stiffness_n_m,
           physics.floor_damping_n_s_m, physics.integrator, physics.rtol, physics.atol_m]
     outs:
@@ -101,6 +101,34 @@ stages:
       - reports/notebooks/stability.ipynb
       - reports/stages/stability.json
       - reports/tables/stability.csv
+  ensemble:
+    wdir: ..
+    cmd: >-
+      ${papermill} virtual/notebooks/ensemble.ipynb reports/notebooks/ensemble.ipynb
+      -p table_path ../../reports/tables/ensemble.csv -p beds_path ../../reports/tables/beds.csv
+      -p report_path ../../reports/stages/ensemble.json -p tex_path ../../paper/figures/beds.tex
+    deps:
+      - virtual/notebooks/ensemble.ipynb
+      - data/code/virtual/ensemble.txt
+      - reports/stages/collapse.json
+      - data/collapse/tip.csv
+      - reports/stages/validation.json
+    params: # the replay runs the lab's analysis on the virtual experiment's drops, every bed
+      - params.yaml: [constants, smoothing.width_fraction, smoothing.fit_frames,
+          smoothing.stop_fit_s, drag, collapse]
+      - virtual/params.yaml: [ensemble, beds, synthesize.campaign, synthesize.fluctuations,
+          synthesize.scatter, campaigns, intruder.mass_kg, intruder.marker_height_cm,
+          intruder.body_height_cm, intruder.band_clearance_cm, targets, physics, scatter,
+          camera.frame_rate_hz, camera.cm_per_px, camera.shutter_s, camera.trigger_gate_cm,
+          camera.pretrigger_s, camera.min_record_s, camera.rest_after_stop_s,
+          camera.record_step_s, camera.max_record_s, camera.roi_width_px, camera.roi_margin_px,
+          camera.bed_rows_px, scene.shake_px, scene.shake_hz, scene.shake_decay_s]
+    outs:
+      - reports/notebooks/ensemble.ipynb
+      - reports/tables/ensemble.csv
+      - reports/tables/beds.csv
+      - reports/stages/ensemble.json
+      - paper/figures/beds.tex
   virtual_settings:
     wdir: ..
     cmd: >-
@@ -109,12 +137,14 @@ stages:
       -p report_path ../../reports/stages/virtual_experiment.json
     deps: [virtual/notebooks/virtual_settings.ipynb, data/code/virtual/virtual_settings.txt]
     params:
-      - params.yaml: [collapse.shape_target, collapse.shape_width_cm]
-      - virtual/params.yaml: [targets, physics.drag_coefficient, physics.tip_coefficient,
-          physics.tip_min_slope, physics.bearing_factor, physics.static_saturation_cm,
+      - params.yaml: [collapse.shape_target, collapse.shape_width_cm, constants.g_m_s2]
+      - virtual/params.yaml: [targets, synthesize.bed, beds, intruder.mass_kg,
+          physics.reference_width_cm, physics.reference_density_g_cm3,
+          physics.drag_coefficient, physics.tip_coefficient,
+          physics.tip_min_slope, physics.static_saturation_cm,
           physics.cone_friction, physics.fluctuation_amplitude, physics.correlation_grains,
           physics.container_depth_cm, scatter.packing_rel, scatter.tilt_deg, scatter.surface_cm,
-          camera.bit_depth, camera.roi_width_px, camera.flicker_rel, camera.flicker_hz,
+          camera.bit_depth, camera.trigger_gate_cm, camera.roi_width_px, camera.flicker_rel, camera.flicker_hz,
           camera.vignetting, camera.prnu_rel, camera.hot_pixels, scene.ejecta_count,
           scene.shake_px, scene.shake_hz, accelerometer.full_scale_g,
           accelerometer.bandwidth_hz, accelerometer.sample_rate_hz]

@@ -5,6 +5,7 @@
 
 synthesize:
   campaign: paper          # which entry of `campaigns` the virtual experiment performs: paper | small
+  bed: default             # which entry of `beds` the targets are made of
   seed: 20261214           # master seed; each run derives its own stream from it and its run id
   fluctuations: true       # sporadic-collision fluctuations of the drag along depth
   scatter: true            # run-to-run scatter: packing density, release height, tilt
@@ -94,6 +95,49 @@ campaigns:
       heights_cm:
       - 60
       accelerometer: true
+    # Repeats of the two highest drops of every intruder of the three families: the runs that
+    # reach deepest, so that each curve reaches the K_p cutoff and the shape series shares depths
+    # beyond its longest tip; and each group's own scatter.
+    deep_shape:
+      targets:
+      - sand
+      widths_cm:
+      - 3.8
+      slopes:
+      - 0.0
+      - 0.2
+      - 0.5
+      - 1.0
+      - 1.4
+      - 1.7
+      - 2.1
+      heights_cm:
+      - 140
+      - 200
+      repeats: 3
+    deep_width:
+      targets:
+      - sand
+      widths_cm:
+      - 2.2
+      - 3.0
+      slopes:
+      - 1.0
+      heights_cm:
+      - 140
+      - 200
+      repeats: 3
+    deep_target:
+      targets:
+      - couscous
+      widths_cm:
+      - 3.8
+      slopes:
+      - 0.0
+      heights_cm:
+      - 140
+      - 200
+      repeats: 3
   small:  # just enough for every figure: two drops per intruder, so each has a pair
     shape:
       targets:
@@ -156,28 +200,54 @@ intruder:
   band_clearance_cm: 0.5   # the band sits this far above the body and above the bed at the deepest stop
 
 targets:
+  # bearing_factor: N in f = N rho_g g lambda (1 - exp(-z/lambda)) (1 + mu s) w_eff^2; a punch's
+  # bearing capacity grows steeply with the friction angle, higher for the rough, elongated grains
   sand:
     grain_density_g_cm3: 2.1
     grain_diameter_mm: 0.3
+    bearing_factor: 4.8
   couscous:
     grain_density_g_cm3: 1.2
     grain_diameter_mm: 2.0
+    bearing_factor: 6.0
 
 physics:
   drag_coefficient: 0.80       # C in h = C rho_g w_eff^2 / (1 + s^2): collisions normal to the cone face
   tip_coefficient: 0.045       # C_tip in the tip term C_tip rho_g w_eff^2 (1 - exp(-2 s))...
   tip_min_slope: 1.0           # ...carried by cones sharper than this only (the reference's assumption)
-  bearing_factor: 8.8          # N in f = N rho_g g lambda (1 - exp(-z/lambda)) (1 + mu s) w_eff^2
-  static_saturation_cm: 2.5    # lambda: below a few lambda the static pressure saturates (arching)
+  static_saturation_cm: 6.0    # lambda of f (targets' bearing_factor): below a few lambda the static pressure saturates (arching)
   cone_friction: 0.6           # mu: Coulomb friction on a cone face
   fluctuation_amplitude: 0.25  # relative std of the collisional drag along depth (log-normal field)
   correlation_grains: 10       # correlation length of the fluctuations, in grain diameters
+  reference_width_cm: 3.8      # every bed of `beds` has the default bed's force law at this width...
+  reference_density_g_cm3: 2.1 # ...and this grain density (the flat cylinder in sand)
   container_depth_cm: 30.0     # an intruder tip reaching this depth meets the floor
   floor_stiffness_n_m: 1.0e7   # very stiff floor contact
   floor_damping_n_s_m: 200.0   # energy lost in the floor contact
   integrator: RK45             # see reports/stages/numerics.json for its work-precision
   rtol: 1.0e-8
   atol_m: 1.0e-12
+
+beds:
+  # The scalings the paper tests, as exponents of the force law: h grows as w^b / (1 + s^q), h and
+  # f as rho_g^a. `default` is the collisional model (the hypotheses); each other bed breaks one
+  # of them, so that the analysis, blind to the bed, can be seen to reject it.
+  default:
+    width_exponent: 2.0    # b
+    shape_exponent: 2.0    # q
+    density_exponent: 1.0  # a
+  width_w1.5:
+    width_exponent: 1.5
+    shape_exponent: 2.0
+    density_exponent: 1.0
+  shape_1_plus_s:
+    width_exponent: 2.0
+    shape_exponent: 1.0
+    density_exponent: 1.0
+  density_rho1.5:
+    width_exponent: 2.0
+    shape_exponent: 2.0
+    density_exponent: 1.5
 
 scatter:
   packing_rel: 0.01        # relative std of the bed density from run to run
@@ -190,10 +260,15 @@ camera:
   cm_per_px: 0.04
   shutter_s: 2.0e-5        # exposure shorter than the frame: motion blur of v times this
   bit_depth: 12            # 8 or 12 (12 is written packed, as Photron cameras do)
-  pretrigger_s: 0.002      # recorded before impact
-  record_after_impact_s: 0.05
-  rest_after_stop_s: 0.02        # a slow run is recorded until this long after its stop...
-  max_record_after_impact_s: 0.5 # ...but never longer than this
+  # The intruder's tip crossing a light gate triggers the camera, as in a lab: the frames before
+  # impact vary with the speed. The operator sets one record length per framing (intruder and
+  # target), long enough for its slowest drop, from trial drops.
+  trigger_gate_cm: 1.0     # the gate's beam this far above the bed surface
+  pretrigger_s: 0.001      # recorded before the trigger
+  min_record_s: 0.05       # recorded after the trigger: at least this...
+  rest_after_stop_s: 0.01  # ...and this long after the framing's latest stop...
+  record_step_s: 0.01      # ...rounded up to whole steps...
+  max_record_s: 0.5        # ...but never longer than this
   roi_width_px: 64         # region of interest, centred on the rod
   roi_margin_px: 8         # rows kept above the band's highest position
   bed_rows_px: 8           # rows of bed kept below its surface
@@ -283,3 +358,24 @@ numerics:
   - 4
   subsets: 12                  # random subsets of runs per number of runs
   seed: 6
+
+ensemble:
+  # Campaigns of the selected campaign's design (other seeds) replayed through the analysis
+  # without video (checks.replay), per bed; the first bed is the reference, whose scalings are
+  # the hypotheses. Its spread is each headline number's error; the other beds show which wrong
+  # scalings the analysis rejects.
+  campaigns:
+    paper:
+      default: 50
+      width_w1.5: 20
+      shape_1_plus_s: 20
+      density_rho1.5: 20
+    small:
+      default: 4
+      width_w1.5: 2
+      shape_1_plus_s: 2
+      density_rho1.5: 2
+  first_seed: 1
+  tracker_noise_px: 0.007    # white noise per frame: validation.json's tracking.rms_px_median (0.0068)
+  tracker_offset_px: 0.03    # a track against its contact still: validation's still error (<= 0.031)
+  workers: 2

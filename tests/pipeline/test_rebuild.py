@@ -40,7 +40,14 @@ from tests.helpers import (
 )
 
 #: Mappings of named entries read as a whole: the probe records the mapping itself.
-MAPPINGS = ("targets", "campaigns", "numerics.runs", "numerics.groups")
+MAPPINGS = (
+    "targets",
+    "campaigns",
+    "beds",
+    "numerics.runs",
+    "numerics.groups",
+    "ensemble.campaigns",
+)
 #: Keys a stage reads only on data the small campaign does not have, so listed but not read
 #: here (stage -> key -> why).
 _BAND_ONLY = (
@@ -52,6 +59,10 @@ READ_ON_OTHER_DATA = {
         "the small campaign's have 2",
     },
     "drag": {"drag.max_band_fraction": _BAND_ONLY},
+    "ensemble": {
+        "drag.max_band_fraction": _BAND_ONLY,
+        "collapse.min_energy_ratio": "compared only in a group with 3 distinct K_i or more",
+    },
     "numerics": {"drag.max_band_fraction": _BAND_ONLY},
 }
 

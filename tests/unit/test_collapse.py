@@ -8,11 +8,14 @@ import pytest
 
 from granular_impact.analysis.collapse import (
     autocorrelation_time,
+    exponent_test,
     fit_law,
     plateau_slope,
     plateau_trend,
+    power_exponent,
     scaled_spread,
     shape_collapse,
+    shape_exponent,
     spread,
     stop_scaling,
     t_stop_law,
@@ -198,3 +201,82 @@ def test_plateau_trend_of_a_straight_line() -> None:
     assert trend["t_stop_trend_err"] < 1e-12
     assert trend["t_stop_plateau_s"] == pytest.approx(np.mean(t[k_i > 0.5]), rel=1e-15)
     assert np.isnan(plateau_trend(k_i[:7], t[:7], 0.5)["t_stop_trend_s_per_decade"])
+
+
+# --- exponent tests --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("p", [1.0, 1.5, 2.0, 2.5])
+def test_power_exponent_of_an_exact_power_law(p: float) -> None:
+    x = np.array([2.2, 3.0, 3.8])
+    h = 0.7 * x**p
+    value, err = power_exponent(x, h, 0.02 * h)
+    assert value == pytest.approx(p, abs=1e-12)
+    # closed form: 1 / sqrt(sum w (ln x - mean)^2) with w = 1 / 0.02^2
+    log_x = np.log(x)
+    assert err == pytest.approx(0.02 / np.sqrt(np.sum((log_x - log_x.mean()) ** 2)), rel=1e-12)
+
+
+def test_power_exponent_error_holds_the_scatter_of_noisy_power_laws() -> None:
+    rng = np.random.default_rng(5)
+    x = np.array([2.2, 3.0, 3.8])
+    rel = np.array([0.03, 0.05, 0.04])
+    found = [
+        power_exponent(x, 2.0 * x**1.5 * (1 + rel * rng.standard_normal(3)), 2.0 * x**1.5 * rel)
+        for _ in range(4000)
+    ]
+    values, errs = np.array(found).T
+    assert np.mean(values) == pytest.approx(1.5, abs=0.01)
+    assert np.std(values) == pytest.approx(np.median(errs), rel=0.1)
+
+
+def test_power_exponent_without_errors_or_with_one_x() -> None:
+    value, err = power_exponent([2.0, 4.0], [1.0, 4.0], [np.nan, 0.1])
+    assert value == pytest.approx(2.0) and np.isnan(err)
+    assert all(np.isnan(power_exponent([3.0, 3.0], [1.0, 1.1], [0.1, 0.1])))
+
+
+@pytest.mark.parametrize("q", [1.0, 2.0, 3.0])
+def test_shape_exponent_of_exact_cones(q: float) -> None:
+    s = np.array([0.0, 0.2, 0.5, 1.0])
+    h = 2.4 / (1 + s**q)
+    value, err = shape_exponent(s, h, 0.01 * h)
+    assert value == pytest.approx(q, abs=1e-6)
+    assert 0.0 < err < 1.0
+
+
+def test_shape_exponent_is_undetermined_by_slopes_0_and_1_alone() -> None:
+    s = np.array([0.0, 1.0, 0.0])
+    assert all(np.isnan(shape_exponent(s, 2.4 / (1 + s**2), np.full(3, 0.01))))
+
+
+@pytest.mark.parametrize(
+    ("value", "err", "verdict"),
+    [
+        (2.1, 0.1, "consistent"),
+        (2.25, 0.1, "tension"),
+        (1.5, 0.1, "rejected"),
+        (1.5, np.nan, "undetermined"),
+    ],
+)
+def test_exponent_test_verdicts(value: float, err: float, verdict: str) -> None:
+    test = exponent_test(value, err, 2.0)
+    assert test["verdict"] == verdict
+    if np.isfinite(err):
+        assert test["pull"] == pytest.approx((value - 2.0) / err)
+
+
+def test_exact_cones_collapse_at_equal_displaced_volume() -> None:
+    """int h dz of h = C w_eff^2 / (1 + s^2) (no tip term) is (1 + s^2) times a function of
+    z - 2 l_tip / 3 beyond the tip: that spread vanishes, the one at equal depth does not."""
+    width_cm, curves = 3.8, {}
+    z = np.arange(0.0, 12.0, 0.01)
+    for s in (0.0, 0.5, 1.0, 2.1):
+        tip = s * width_cm / 2.0
+        w_eff = np.where(z < tip, z / max(tip, 1e-12), 1.0) if s > 0 else np.ones_like(z)
+        h = 2.4 * w_eff**2 / (1 + s * s)
+        int_h = np.concatenate([[0.0], np.cumsum(0.5 * (h[1:] + h[:-1]) * np.diff(z) / 100.0)])
+        curves[s] = pd.DataFrame({"z_cm": z, "int_h_kg": int_h})
+    metrics, _ = shape_collapse(curves, width_cm, tip_slope=5.0)
+    assert metrics["spread_1_plus_s2_volume"] < 1e-3
+    assert metrics["spread_1_plus_s2"] > 0.05

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from granular_impact.experiment.forces import (
+    Bed,
     DepthProfile,
     Floor,
     ForceLaw,
@@ -309,20 +310,74 @@ def test_lognormal_field_deterministic() -> None:
 # --- mean force law --------------------------------------------------------------------------
 
 RHO_SAND = PARAMS.targets["sand"].grain_density_g_cm3 * 1000.0
+DEFAULT_BED = Bed()
 
 
-def force_law(slope: float, width_cm: float = 3.8) -> ForceLaw:
+def force_law(
+    slope: float, width_cm: float = 3.8, bed: Bed = DEFAULT_BED, rho: float = RHO_SAND
+) -> ForceLaw:
     return ForceLaw(
         Intruder(slope, width_cm, MASS),
-        RHO_SAND,
+        rho,
         PHYS.drag_coefficient,
         PHYS.tip_coefficient,
         PHYS.tip_min_slope,
-        PHYS.bearing_factor,
+        PARAMS.targets["sand"].bearing_factor,
         PHYS.static_saturation_cm / 100.0,
         PHYS.cone_friction,
         G,
+        bed,
     )
+
+
+DEEP = np.linspace(0.1, 0.2, 11)  # beyond every tip here
+
+
+@settings(max_examples=30, deadline=None)
+@given(b=st.floats(0.5, 3.0), width_cm=st.floats(1.0, 6.0))
+def test_drag_grows_as_w_to_the_bed_exponent(b: float, width_cm: float) -> None:
+    bed = Bed(width_exponent=b)
+    ratio = force_law(0.5, width_cm, bed).drag(DEEP) / force_law(0.5, 3.8, bed).drag(DEEP)
+    np.testing.assert_allclose(ratio, (width_cm / 3.8) ** b, rtol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(q=st.floats(0.5, 3.0), slope=st.floats(0.05, 1.0))
+def test_blunt_cone_drag_falls_as_one_over_one_plus_s_to_the_q(q: float, slope: float) -> None:
+    bed = Bed(shape_exponent=q)
+    ratio = force_law(slope, bed=bed).drag(DEEP) / force_law(0.0, bed=bed).drag(DEEP)
+    np.testing.assert_allclose(ratio, 1.0 / (1.0 + slope**q), rtol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(a=st.floats(0.0, 3.0), rho=st.floats(500.0, 5000.0))
+def test_drag_and_static_force_grow_as_rho_to_the_bed_exponent(a: float, rho: float) -> None:
+    bed = Bed(density_exponent=a)
+    law, reference = force_law(1.4, bed=bed, rho=rho), force_law(1.4, bed=bed)
+    expected = (rho / RHO_SAND) ** a
+    np.testing.assert_allclose(law.drag(DEEP) / reference.drag(DEEP), expected, rtol=1e-12)
+    np.testing.assert_allclose(law.static(DEEP) / reference.static(DEEP), expected, rtol=1e-12)
+
+
+def test_every_bed_is_the_default_one_at_the_reference() -> None:
+    z = np.linspace(0.0, 0.1, 51)
+    default = force_law(0.0)
+    for bed in (Bed(1.5, 2.0, 1.0), Bed(2.0, 1.0, 1.0), Bed(2.0, 2.0, 1.5)):
+        np.testing.assert_allclose(force_law(0.0, bed=bed).drag(z), default.drag(z), rtol=1e-14)
+        np.testing.assert_allclose(force_law(0.0, bed=bed).static(z), default.static(z), rtol=1e-14)
+    # s = 1 has 1 + s^q = 2 for every q: the shape exponent is invisible there
+    np.testing.assert_allclose(
+        force_law(1.0, bed=Bed(shape_exponent=1.0)).drag(DEEP), force_law(1.0).drag(DEEP)
+    )
+
+
+def test_default_bed_drag_is_exactly_rho_w_squared() -> None:
+    """The exponents go through numpy's exact square: the default bed's data do not change."""
+    widths = np.random.default_rng(3).uniform(1.0, 6.0, 200)
+    for width_cm in widths:
+        w = width_cm / 100.0
+        drag = force_law(0.0, width_cm).drag(0.05)
+        assert drag == RHO_SAND * w * w * PHYS.drag_coefficient
 
 
 def test_flat_intruder_has_no_tip_term() -> None:
@@ -364,10 +419,18 @@ def test_static_force_saturates(slope: float) -> None:
     law = force_law(slope)
     lam = PHYS.static_saturation_cm / 100.0
     friction = 1.0 + PHYS.cone_friction * slope
-    plateau = PHYS.bearing_factor * RHO_SAND * G * lam * friction * 0.038**2
+    plateau = PARAMS.targets["sand"].bearing_factor * RHO_SAND * G * lam * friction * 0.038**2
     z = np.linspace(1e-4, 0.3, 400)
     w = law.intruder.effective_width_m(z)
-    expected = PHYS.bearing_factor * RHO_SAND * G * lam * friction * w**2 * (1 - np.exp(-z / lam))
+    expected = (
+        PARAMS.targets["sand"].bearing_factor
+        * RHO_SAND
+        * G
+        * lam
+        * friction
+        * w**2
+        * (1 - np.exp(-z / lam))
+    )
     np.testing.assert_allclose(law.static(z), expected, rtol=1e-13)
     assert np.all(np.diff(law.static(z)) > 0.0)
     # Ten saturation lengths below the tip the force is within e^-10 of its plateau.

@@ -34,6 +34,9 @@ def test_repository_params_load(repo_params: CheckParams) -> None:
         "target",
         "repeatability",
         "accelerometer",
+        "deep_shape",
+        "deep_width",
+        "deep_target",
     }
 
 

@@ -19,6 +19,7 @@ from granular_impact.experiment.config import SeriesConfig
 from granular_impact.experiment.forces import DepthProfile
 from granular_impact.experiment.synthesis import force_law, synthesize_campaign
 from granular_impact.io import photron
+from tests.helpers import load_params
 
 
 def _runs(small_campaign: dict[str, Path]) -> pd.DataFrame:
@@ -91,31 +92,67 @@ def test_only_the_accelerometer_run_has_a_record(small_campaign: dict[str, Path]
     assert pd.isna(runs["accelerometer"]).sum() == len(runs) - 1
 
 
-def test_videos_load_with_pymraw(
-    small_campaign: dict[str, Path], repo_params: CheckParams
-) -> None:
+def test_videos_load_with_pymraw(small_campaign: dict[str, Path], repo_params: CheckParams) -> None:
     cam = repo_params.camera
     before = round(cam.pretrigger_s * cam.frame_rate_hz)
-    after = round(cam.record_after_impact_s * cam.frame_rate_hz)
     summary = pd.read_csv(small_campaign["truth"] / "runs.csv").set_index("run")
-    heights = {}
+    heights, lengths = {}, {}
     for run in _runs(small_campaign).itertuples():
         images, cih = pyMRAW.load_video(str(small_campaign["raw"] / run.video))
-        t_stop = summary.loc[run.run, "t_stop_s"]
-        total = camera.frame_count(cam, t_stop)[1]
-        assert images.shape[0] == total == cih["Total Frame"]
-        assert total == before + after or t_stop + cam.rest_after_stop_s > cam.record_after_impact_s
+        assert images.shape[0] == cih["Total Frame"]
         assert cih["Record Rate(fps)"] == 30000
         assert cih["Color Bit"] == 12
         assert images.max() <= 4095
         assert images.shape[2] >= 64
         ours = photron.Video(small_campaign["raw"] / run.video).read(frames=slice(0, 5))
         assert np.array_equal(np.asarray(images[:5]), ours)
-        heights.setdefault(summary.loc[run.run, "framing"], set()).add(images.shape[1])
+        framing = summary.loc[run.run, "framing"]
+        heights.setdefault(framing, set()).add(images.shape[1])
+        lengths.setdefault(framing, set()).add(images.shape[0])
         header = photron.read_header(small_campaign["raw"] / run.video)
         assert header.trigger_frame == before
     assert all(len(h) == 1 for h in heights.values()), "one framing per intruder and target"
     assert len(set().union(*heights.values())) > 1, "each framing fits its intruder's travel"
+    assert all(len(n) == 1 for n in lengths.values()), "one record length per framing"
+
+
+def test_records_hold_every_stop_and_their_triggers_vary(
+    small_campaign: dict[str, Path], repo_params: CheckParams
+) -> None:
+    """The light gate triggers each record: the frames before impact vary with the speed, so the
+    trigger tells nothing of the impact's frame; every stop lies inside its framing's record,
+    with the rest the operator keeps after it."""
+    cam = repo_params.camera
+    summary = pd.read_csv(small_campaign["truth"] / "runs.csv").set_index("run")
+    before_impact = {}
+    for run in summary.index:
+        truth = _truth(small_campaign, run)
+        before_impact[run] = int((truth["t_s"] < 0).sum())
+        t_gate = camera.gate_time(
+            summary.loc[run, "v_impact_m_s"],
+            repo_params.constants.g_m_s2,
+            cam.trigger_gate_cm / 100.0,
+        )
+        expected = round((cam.pretrigger_s - t_gate) * cam.frame_rate_hz)
+        assert abs(before_impact[run] - expected) <= 1
+        assert truth["t_s"].iloc[-1] >= summary.loc[run, "t_stop_s"] + cam.rest_after_stop_s - 1e-3
+    assert len(set(before_impact.values())) > len(before_impact) / 2
+
+
+def test_record_length_is_the_operators_rounded_choice() -> None:
+    cam = load_params().camera
+    assert camera.record_length(cam, 0.0) == cam.min_record_s
+    assert camera.record_length(cam, 0.0612) == pytest.approx(
+        np.ceil((0.0612 + cam.rest_after_stop_s) / cam.record_step_s) * cam.record_step_s
+    )
+    assert camera.record_length(cam, np.inf) == cam.max_record_s
+
+
+def test_gate_time_is_the_free_fall_across_the_gate() -> None:
+    v, g, d = 3.0, 9.81, 0.01
+    t = camera.gate_time(v, g, d)
+    assert t < 0.0
+    assert v * t + 0.5 * g * t * t == pytest.approx(-d, rel=1e-12)
 
 
 def test_band_rendered_where_the_truth_says(tmp_path: Path, repo_params: CheckParams) -> None:
@@ -136,7 +173,6 @@ def test_truth_is_consistent(small_campaign: dict[str, Path], repo_params: Check
         assert np.allclose(after["z_cm"], row.z_stop_cm) and (after["v_m_s"] == 0).all()
         before = truth[truth["t_s"] < 0]
         assert np.allclose(before["a_m_s2"], repo_params.constants.g_m_s2)
-        assert before["t_s"].min() == pytest.approx(-repo_params.camera.pretrigger_s, abs=1 / 3e4)
         dz = np.diff(truth["z_cm"].to_numpy()) / 100
         v_mid = 0.5 * (truth["v_m_s"].to_numpy()[1:] + truth["v_m_s"].to_numpy()[:-1])
         assert np.allclose(dz * 30000, v_mid, atol=2e-3)
@@ -222,8 +258,8 @@ def reference_drop(
 #: linear); a cone's h ~ z^2 and f ~ z^3 are tabulated piecewise linear, and the kinks at every
 #: node (0.1 mm) cost RK45's error control two orders of magnitude.
 MEAN_LAW_TOLERANCES = {
-    "sand_s0_w3.8_h90_1": (8e-8, 1e-7, 1e-7, 8e-8),  # (1.9e-8, 2.3e-8, 2.3e-8, 1.6e-8)
-    "couscous_s1_w3.8_h40_1": (1e-7, 3e-7, 3e-7, 2.5e-6),  # (2.2e-8, 6.3e-8, 6.3e-8, 5.4e-7)
+    "sand_s0_w3.8_h90_1": (5e-8, 1e-8, 4e-8, 5e-8),  # (9.3e-9, 1.8e-9, 7.6e-9, 1.0e-8)
+    "couscous_s1_w3.8_h40_1": (5e-7, 2.5e-6, 2.5e-6, 4.5e-6),  # (1.0e-7, 5.1e-7, 5.1e-7, 9.1e-7)
 }
 
 
@@ -238,7 +274,7 @@ def test_switches_make_the_mean_model(repo_params: CheckParams, run_id: str) -> 
         ),
     )
     run = next(r for r in plan(quiet) if r.run_id == run_id)
-    real, trajectory, times = synthesis.drop(quiet, run)
+    real, trajectory, times = synthesis.drop(quiet, run, quiet.camera.max_record_s)
     assert (real.density_factor, real.tilt_rad, real.surface_cm) == (1.0, 0.0, 0.0)
     assert real.release_height_cm == run.release_height_cm
     depth = quiet.physics.container_depth_cm / 100.0 + 0.01

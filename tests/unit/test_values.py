@@ -16,10 +16,14 @@ from granular_impact.manuscript.build import ManuscriptError
 from granular_impact.manuscript.values import (
     VIRTUAL_METRICS,
     QuotedParams,
+    deep_repeats,
+    ensemble_values,
+    exponent_values,
     floor_clauses,
     grid_position,
     is_virtual,
     spread_change,
+    stop_scaling_verdict,
     text_switches,
     virtual_metrics,
     write_values,
@@ -50,8 +54,11 @@ def test_lab_mode_reads_none(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("present", "missing"),
     [
-        (("virtual_experiment", "validation"), r"numerics\.json, \S+stability\.json are missing"),
-        (("validation",), r"virtual_experiment\.json, .*stability\.json are missing"),
+        (
+            ("virtual_experiment", "validation"),
+            r"numerics\.json, \S+stability\.json, \S+ensemble\.json are missing",
+        ),
+        (("validation",), r"virtual_experiment\.json, .*ensemble\.json are missing"),
     ],
 )
 def test_a_partial_set_stops_the_build(tmp_path: Path, present, missing) -> None:
@@ -137,3 +144,86 @@ def test_a_scaling_that_moves_the_targets_apart_is_said_to() -> None:
     apart = {"spread_unscaled": 0.10, "spread_rho_half": 0.15}
     assert spread_change(closer, "spread_rho_half").startswith("brings the two targets closer")
     assert spread_change(apart, "spread_rho_half").startswith("does not bring")
+
+
+def test_the_better_stop_scaling_is_named_first() -> None:
+    half = stop_scaling_verdict({"spread_rho_half": 0.03, "spread_rho": 0.11})
+    assert half.startswith("collapse better under the reference's") and half.endswith("(11\\,\\%)")
+    rho = stop_scaling_verdict({"spread_rho_half": 0.15, "spread_rho": 0.02})
+    assert rho.startswith("collapse better under $\\rho_g\\tstop$ (2")
+
+
+def test_exponent_verdicts_become_words() -> None:
+    tests = {
+        "width": {"value": 1.48, "err": 0.15, "pull": -3.5, "verdict": "rejected"},
+        "shape": {"value": 2.1, "err": 0.5, "pull": 0.2, "verdict": "consistent"},
+        "density": {
+            "value": 1.0,
+            "err": float("nan"),
+            "pull": float("nan"),
+            "verdict": "undetermined",
+        },
+    }
+    values = exponent_values({"exponents": tests})
+    assert values["WidthExponent"] == "1.48" and values["WidthExponentVerdict"] == "rejecting"
+    assert values["ShapeExponentVerdict"] == "consistent with"
+    assert values["DensityExponentErr"] == "--"
+
+
+def _ensemble(sigma_width: float) -> dict:
+    verdict = {"rejected_fraction": 0.0, "exponent_mean": 2.0, "exponent_std": sigma_width}
+    return {
+        "campaigns": {"default": 50, "width_w1.5": 20},
+        "reference_bed": "default",
+        "drops_per_intruder": 13,
+        "tracker_error_px": {"noise": 0.007, "offset": 0.03},
+        "power": {
+            "width": {
+                "sigma": sigma_width,
+                "formal_err_mean": 0.13,
+                "difference_2_sigma": 2 * sigma_width,
+                "difference_3_sigma": 3 * sigma_width,
+                "alternatives": {"width_w1.5": {"drops_per_intruder_3_sigma": 7.2}},
+            }
+        },
+        "verdicts": {
+            "default/width": {**verdict, "true_exponent": 2.0, "hypothesis": 2.0},
+            "width_w1.5/width": {
+                **verdict,
+                "rejected_fraction": 0.6,
+                "exponent_mean": 1.48,
+                "true_exponent": 1.5,
+                "hypothesis": 2.0,
+            },
+        },
+        "headline": {
+            "width_spread_w2": {"mean": 0.08, "std": 0.022},
+            "kp_end_sand_s0_w3.8": {"mean": 0.071, "std": 0.02},
+        },
+        "committed_pulls": {"a": 0.5, "b": -2.5, "c": 1.0},
+    }
+
+
+@pytest.mark.parametrize(("sigma", "resolved"), [(0.12, "tells"), (0.2, "does not tell")])
+def test_the_power_says_whether_the_design_tells_the_alternative(
+    sigma: float, resolved: str
+) -> None:
+    values = ensemble_values(_ensemble(sigma), "sand_s0_w3.8")
+    assert values["ResolvedWidth"] == resolved
+    assert values["RejectedWidth"] == "60" and values["DropsNeededWidth"] == "8"
+    assert values["WidthSpreadScaledErr"] == "2.2"
+    assert (values["CommittedNumbers"], values["CommittedInsideTwoSigma"]) == ("3", "2")
+    assert (values["KpEndFlatMean"], values["KpEndFlatStd"]) == ("0.071", "0.020")
+
+
+def test_deep_repeats_count_the_most_drops_from_one_height() -> None:
+    runs = pd.DataFrame(
+        {
+            "target": ["sand"] * 6,
+            "slope": [0.0] * 6,
+            "width_cm": [3.8] * 6,
+            "release_height_cm": [10, 200, 200, 200, 40, 40],
+            "series": ["shape", "shape", "deep", "deep", "repeatability", "repeatability"],
+        }
+    )
+    assert deep_repeats(runs) == 3

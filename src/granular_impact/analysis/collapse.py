@@ -224,8 +224,10 @@ def shape_collapse(
     Returns
     -------
     metrics : dict
-        Spreads of int h dz beyond the longest tip (``range_cm``; NaN if a curve ends before it)
-        and of h beyond each cone's own tip, unscaled, scaled by (1 + s^2) and with the tip term.
+        Spreads of int h dz beyond the longest tip (``range_cm``; NaN if a curve ends before it),
+        of the same at equal displaced volume (``volume_range_cm``, against z - 2 l_tip / 3: the
+        tip's offset as the hypothesis has it) and of h beyond each cone's own tip, unscaled,
+        scaled by (1 + s^2) and with the tip term.
     tips : pandas.DataFrame
         Per slope: h beyond the tip (``h_plateau_kg_m``), its face and tip parts, both scalings.
     """
@@ -238,6 +240,7 @@ def shape_collapse(
         len(blunt), 1
     )
     rows, raw, scaled, corrected, slopes = [], [], [], [], {"raw": [], "scaled": [], "tip": []}
+    volume, volume_tip = [], []
     for s, c in sorted(curves.items()):
         z, y = c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy()
         h, h_err = plateau[s]
@@ -261,12 +264,19 @@ def shape_collapse(
         raw.append((z, y))
         scaled.append((z, y * (1 + s * s)))
         corrected.append((z, y * factor))
+        # Beyond its tip a cone has displaced the volume of a cylinder 2 l_tip / 3 shorter.
+        volume.append((z - 2.0 * tips[s] / 3.0, y * (1 + s * s)))
+        volume_tip.append((z - 2.0 * tips[s] / 3.0, y * factor))
         slopes["raw"].append(h)
         slopes["scaled"].append(h * (1 + s * s))
         slopes["tip"].append(h * factor)
     # Inside a tip the curves differ for geometric reasons, so the integrals are compared beyond
     # the longest tip only: NaN when some curve ends before it (the h spreads still apply).
     lo, hi = _common_range(raw, max(tips.values()))
+    # The same at equal displaced volume: h grows as w_eff^2, so the hypothesis makes int h dz of
+    # every cone (1 + s^2) times a function of the volume below the surface, a cylinder's depth
+    # z - 2 l_tip / 3 beyond the tip.
+    v_lo, v_hi = _common_range(volume, max(t / 3.0 for t in tips.values()))
 
     def rel(values: list[float]) -> float:
         return float(np.nanstd(values) / np.nanmean(values))
@@ -278,6 +288,9 @@ def shape_collapse(
         "spread_unscaled": spread(raw, lo, hi),
         "spread_1_plus_s2": spread(scaled, lo, hi),
         "spread_with_tip": spread(corrected, lo, hi),
+        "volume_range_cm": [v_lo, v_hi],
+        "spread_1_plus_s2_volume": spread(volume, v_lo, v_hi),
+        "spread_with_tip_volume": spread(volume_tip, v_lo, v_hi),
         "h_spread_unscaled": rel(slopes["raw"]),
         "h_spread_1_plus_s2": rel(slopes["scaled"]),
         "h_spread_with_tip": rel(slopes["tip"]),
@@ -353,3 +366,69 @@ def repeat_stops(events: pd.DataFrame) -> dict:
         "t_stop_mean_s": float(t_stop.mean()) if len(repeats) else float("nan"),
         "t_stop_std_s": float(t_stop.std()) if len(repeats) > 1 else float("nan"),
     }
+
+
+#: |pull| up to this is consistent with the hypothesis; above REJECT_SIGMA it is rejected.
+CONSISTENT_SIGMA, REJECT_SIGMA = 2.0, 3.0
+
+
+def power_exponent(x: np.ndarray, h: np.ndarray, h_err: np.ndarray) -> tuple[float, float]:
+    """Exponent p of h = A x^p: a straight line through ln h against ln x weighted by h's
+    relative errors, and the standard error of its slope from those errors alone (exact with two
+    points, whose line has no residual). NaN for fewer than two distinct x, an error NaN with any
+    h error missing (the fit is then unweighted)."""
+    x, h, h_err = (np.asarray(v, dtype=float) for v in (x, h, h_err))
+    keep = np.isfinite(h) & (h > 0.0) & (x > 0.0)
+    x, h, h_err = x[keep], h[keep], h_err[keep]
+    if np.unique(x).size < 2:
+        return float("nan"), float("nan")
+    log_x, log_h = np.log(x), np.log(h)
+    rel = h_err / h
+    weighted = bool(np.all(np.isfinite(rel) & (rel > 0.0)))
+    weight = rel**-2.0 if weighted else np.ones_like(rel)
+    centred = log_x - np.sum(weight * log_x) / np.sum(weight)
+    slope = float(np.sum(weight * centred * log_h) / np.sum(weight * centred**2))
+    err = float(np.sqrt(1.0 / np.sum(weight * centred**2))) if weighted else float("nan")
+    return slope, err
+
+
+def shape_exponent(slopes: np.ndarray, h: np.ndarray, h_err: np.ndarray) -> tuple[float, float]:
+    """Exponent q of h = A / (1 + s^q) over cones without a tip term, by weighted least squares,
+    and its standard error from h's errors. Only slopes other than 0 and 1 tell q (1 + s^q is 1
+    and 2 there whatever q): NaN without one, or without h errors."""
+    from scipy.optimize import curve_fit
+
+    s, h, h_err = (np.asarray(v, dtype=float) for v in (slopes, h, h_err))
+    keep = np.isfinite(h) & np.isfinite(h_err) & (h_err > 0.0)
+    s, h, h_err = s[keep], h[keep], h_err[keep]
+    telling = (s > 0.0) & ~np.isclose(s, 1.0)
+    if not telling.any() or s.size < 3:
+        return float("nan"), float("nan")
+
+    def law(slope: np.ndarray, amplitude: float, q: float) -> np.ndarray:
+        return amplitude / (1.0 + slope**q)
+
+    start = (float(h[np.argmin(s)]) * (1.0 + float(s.min()) ** 2), 2.0)
+    try:
+        (_, q), cov = curve_fit(
+            law, s, h, p0=start, sigma=h_err, absolute_sigma=True, bounds=([0, 0.05], [np.inf, 8.0])
+        )
+    except RuntimeError:
+        return float("nan"), float("nan")
+    return float(q), float(np.sqrt(cov[1, 1]))
+
+
+def exponent_test(value: float, err: float, hypothesis: float) -> dict:
+    """A recovered exponent against the hypothesis: its pull and the verdict (``consistent``
+    within CONSISTENT_SIGMA, ``rejected`` beyond REJECT_SIGMA, ``tension`` between,
+    ``undetermined`` without an error)."""
+    pull = (value - hypothesis) / err if np.isfinite(err) and err > 0.0 else float("nan")
+    if not np.isfinite(pull):
+        verdict = "undetermined"
+    elif abs(pull) <= CONSISTENT_SIGMA:
+        verdict = "consistent"
+    elif abs(pull) > REJECT_SIGMA:
+        verdict = "rejected"
+    else:
+        verdict = "tension"
+    return {"hypothesis": hypothesis, "value": value, "err": err, "pull": pull, "verdict": verdict}

@@ -58,6 +58,11 @@ class DragConfig:
     max_band_fraction: float = bounded(0.5, gt=0.0)  # ... or where the 2-sigma band exceeds this
 
 
+#: The scalings of the collisional model (eq. 8) that the families test, as exponents:
+#: h grows as w^2 (width), falls as 1 / (1 + s^q) with q = 2 (shape), grows as rho_g (density).
+HYPOTHESES = {"width": 2.0, "shape": 2.0, "density": 1.0}
+
+
 @dataclass(frozen=True)
 class CollapseConfig:
     """The ``collapse`` section of params.yaml: which runs form each family."""

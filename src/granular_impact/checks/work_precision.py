@@ -179,7 +179,7 @@ def experiment_problem(params: CheckParams, run_ids: list[str], reference: Setti
             params.physics, integrator=s.method, rtol=s.rtol, atol_m=s.atol_m
         )
         with_setting = dataclasses.replace(params, physics=physics)
-        return [simulate(with_setting, run, real, prof)[0] for run, real, prof in drops]
+        return [simulate(with_setting, run, real, prof) for run, real, prof in drops]
 
     z_ref = [traj.position(SAMPLE_TIMES_S) for traj in solve(reference)]
 

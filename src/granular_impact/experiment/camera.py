@@ -46,17 +46,20 @@ class Scene:
         return self.marker_row_at_impact + np.asarray(z_m) * 100.0 / cm_per_px
 
 
-def frame_count(cam: CameraConfig, t_stop: float) -> tuple[int, int]:
-    """(frames before impact, total frames) of a record that also holds the stop.
+def gate_time(v_impact: float, g: float, gate_m: float) -> float:
+    """When (s, before impact: negative) the falling tip crosses a light gate ``gate_m`` above
+    the bed: the root nearest impact of z(t) = v_i t + g t^2 / 2 = -gate_m."""
+    speed_at_gate = np.sqrt(max(v_impact**2 - 2.0 * g * gate_m, 0.0))
+    return float((speed_at_gate - v_impact) / g) if g > 0.0 else -gate_m / v_impact
 
-    The operator records ``record_after_impact_s``, longer when the intruder is still moving
-    then (a slow, narrow cone), so that ``rest_after_stop_s`` of rest follows the stop; never
-    more than ``max_record_after_impact_s``.
-    """
-    before = int(round(cam.pretrigger_s * cam.frame_rate_hz))
-    after_s = max(cam.record_after_impact_s, t_stop + cam.rest_after_stop_s)
-    after_s = min(after_s, cam.max_record_after_impact_s)
-    return before, before + int(round(after_s * cam.frame_rate_hz))
+
+def record_length(cam: CameraConfig, latest_stop_after_trigger_s: float) -> float:
+    """The record (s after the trigger) an operator sets for a framing whose slowest trial drop
+    stops ``latest_stop_after_trigger_s`` after its trigger: ``rest_after_stop_s`` more, rounded
+    up to whole ``record_step_s``, at least ``min_record_s``, never more than ``max_record_s``."""
+    wanted = latest_stop_after_trigger_s + cam.rest_after_stop_s
+    steps = np.ceil(wanted / cam.record_step_s - 1e-9) if np.isfinite(wanted) else np.inf
+    return float(min(max(steps * cam.record_step_s, cam.min_record_s), cam.max_record_s))
 
 
 def _edge_mean(rows: np.ndarray, start: np.ndarray, stop: np.ndarray, sigma: float) -> np.ndarray:

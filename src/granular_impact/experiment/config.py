@@ -24,6 +24,7 @@ LAB_PARAMS = Path("params.yaml")
 @dataclass(frozen=True)
 class SynthesizeConfig:
     campaign: str
+    bed: str
     seed: int = bounded(ge=0)
     fluctuations: bool
     scatter: bool
@@ -53,6 +54,7 @@ class IntruderConfig:
 class TargetConfig:
     grain_density_g_cm3: float = bounded(gt=0.0, le=25.0)
     grain_diameter_mm: float = bounded(gt=0.0, le=100.0)
+    bearing_factor: float = bounded(ge=0.0, le=1000.0)  # N of f: grows with the friction angle
 
 
 @dataclass(frozen=True)
@@ -60,7 +62,6 @@ class PhysicsConfig:
     drag_coefficient: float = bounded(ge=0.0)
     tip_coefficient: float = bounded(ge=0.0)
     tip_min_slope: float = bounded(ge=0.0)
-    bearing_factor: float = bounded(ge=0.0, le=1000.0)
     static_saturation_cm: float = bounded(gt=0.0, le=1000.0)
     cone_friction: float = bounded(ge=0.0, le=10.0)
     fluctuation_amplitude: float = bounded(ge=0.0, le=3.0)
@@ -68,9 +69,20 @@ class PhysicsConfig:
     container_depth_cm: float = bounded(gt=0.0)
     floor_stiffness_n_m: float = bounded(gt=0.0)
     floor_damping_n_s_m: float = bounded(ge=0.0)
+    reference_width_cm: float = bounded(gt=0.0, le=20.0)
+    reference_density_g_cm3: float = bounded(gt=0.0, le=25.0)
     integrator: str = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
     rtol: float = bounded(gt=0.0, lt=1.0)
     atol_m: float = bounded(gt=0.0)
+
+
+@dataclass(frozen=True)
+class BedConfig:
+    """The exponents of one bed's force law: h as w^b / (1 + s^q), h and f as rho_g^a."""
+
+    width_exponent: float = bounded(ge=0.0, le=4.0)
+    shape_exponent: float = bounded(gt=0.0, le=4.0)
+    density_exponent: float = bounded(ge=0.0, le=4.0)
 
 
 @dataclass(frozen=True)
@@ -87,10 +99,12 @@ class CameraConfig:
     cm_per_px: float = bounded(gt=0.0)
     shutter_s: float = bounded(gt=0.0)
     bit_depth: int = choice(8, 12)
-    pretrigger_s: float = bounded(ge=0.0)
-    record_after_impact_s: float = bounded(gt=0.0)
-    rest_after_stop_s: float = bounded(ge=0.0)
-    max_record_after_impact_s: float = bounded(gt=0.0, le=10.0)
+    trigger_gate_cm: float = bounded(gt=0.0, le=100.0)  # light gate's beam above the bed
+    pretrigger_s: float = bounded(ge=0.0, le=10.0)  # recorded before the trigger
+    min_record_s: float = bounded(gt=0.0, le=10.0)  # after the trigger, at least...
+    rest_after_stop_s: float = bounded(ge=0.0, le=10.0)  # ...and this long after the latest stop
+    record_step_s: float = bounded(gt=0.0, le=10.0)  # ...rounded up to whole steps...
+    max_record_s: float = bounded(gt=0.0, le=10.0)  # ...but never longer than this
     roi_width_px: int = bounded(ge=64, le=4096)
     roi_margin_px: int = bounded(ge=0, le=4096)
     bed_rows_px: int = bounded(ge=1, le=4096)
@@ -145,6 +159,7 @@ class Experiment:
     intruder: IntruderConfig
     targets: dict[str, TargetConfig]
     physics: PhysicsConfig
+    beds: dict[str, BedConfig]
     scatter: ScatterConfig
     camera: CameraConfig
     scene: SceneConfig
@@ -153,7 +168,9 @@ class Experiment:
     def check(self) -> None:
         """The campaign chosen and the series' targets exist; a record fits a camera."""
         _check_campaigns(self)
+        _check_bed(self.synthesize.bed, self.beds, "synthesize.bed")
         _check_record(self.camera)
+        _check_gate(self)
 
     def campaign(self) -> dict[str, SeriesConfig]:
         """The series of the campaign selected by ``synthesize.campaign``."""
@@ -185,12 +202,29 @@ def _check_campaigns(experiment: Experiment) -> None:
                     )
 
 
+def _check_bed(name: str, beds: dict[str, BedConfig], key: str) -> None:
+    if name not in beds:
+        raise ParamsError(f"{key} = {name!r} is not one of the beds ({', '.join(sorted(beds))})")
+
+
+def _check_gate(experiment: Experiment) -> None:
+    """Every drop starts above the light gate, or nothing would trigger the camera."""
+    gate = experiment.camera.trigger_gate_cm
+    for name, series in experiment.campaigns.items():
+        for sname, cfg in series.items():
+            if min(cfg.heights_cm) <= gate:
+                raise ParamsError(
+                    f"campaigns.{name}.{sname}.heights_cm: a drop from {min(cfg.heights_cm):g} cm "
+                    f"starts below the light gate (camera.trigger_gate_cm = {gate:g})"
+                )
+
+
 def _check_record(cam: CameraConfig) -> None:
     """A synthesised record must fit the frame bound a real camera's memory sets."""
-    frames = cam.frame_rate_hz * (cam.pretrigger_s + cam.max_record_after_impact_s)
+    frames = cam.frame_rate_hz * (cam.pretrigger_s + cam.max_record_s)
     if frames > MAX_FRAMES:
         raise ParamsError(
-            f"camera.frame_rate_hz x (camera.pretrigger_s + camera.max_record_after_impact_s) = "
+            f"camera.frame_rate_hz x (camera.pretrigger_s + camera.max_record_s) = "
             f"{frames:.3g} frames per record, more than the {MAX_FRAMES} a camera holds"
         )
 

@@ -5,6 +5,11 @@ The mean h(z) is the collisional model (momentum lost to force-chain clusters hi
 face, plus a tip term for sharp cones); f(z) is the bed's quasi-static bearing resistance, linear
 in depth near the surface and saturating below it. A run realises both on a depth grid, with
 sporadic-collision fluctuations and its own packing density.
+
+The scalings the paper tests are exponents of the law (a bed): h grows as w^b and falls as
+1 / (1 + s^q); h and f grow as rho_g^a. The default bed (b = 2, q = 2, a = 1) is the hypothesis;
+other beds break one scaling each, so that the analysis can be seen to reject it. All beds agree
+at the reference width and density.
 """
 
 from __future__ import annotations
@@ -21,6 +26,23 @@ class PhysicsError(ValueError):
     """A case the integrator refuses rather than returning a wrong number."""
 
 
+def _power(x: np.ndarray | float, exponent: float) -> np.ndarray:
+    """x ** exponent through a numpy array: its square is exactly x * x, where the C library's
+    pow of a Python float can differ in the last bit (and so change the default bed's data)."""
+    return np.asarray(x, dtype=float) ** exponent
+
+
+@dataclass(frozen=True)
+class Bed:
+    """The exponents of a bed's force law, and the reference where all beds agree (SI units)."""
+
+    width_exponent: float = 2.0  # b: h grows as w^b
+    shape_exponent: float = 2.0  # q: h falls as 1 / (1 + s^q)
+    density_exponent: float = 1.0  # a: h and f grow as rho_g^a
+    reference_width_m: float = 0.038
+    reference_density_kg_m3: float = 2100.0
+
+
 @dataclass(frozen=True)
 class ForceLaw:
     """Mean force law of one intruder in one granular target (SI units)."""
@@ -34,22 +56,37 @@ class ForceLaw:
     static_saturation_m: float
     cone_friction: float
     g: float
+    bed: Bed
+
+    def _density(self) -> float:
+        """rho_g^a in kg/m^3, made dimensional by the reference density (rho_g itself at a = 1)."""
+        bed = self.bed
+        return float(
+            _power(self.grain_density_kg_m3, bed.density_exponent)
+            * _power(bed.reference_density_kg_m3, 1.0 - bed.density_exponent)
+        )
 
     def drag(self, depth_m: np.ndarray | float) -> np.ndarray:
         """Inertial drag coefficient h(z) in kg/m.
 
         Normal collisions with a cone face of slope s transfer a fraction 1 / (1 + s^2) of the
-        momentum a flat face would. Cones sharper than ``tip_min_slope`` also carry a tip term
-        C_tip (1 - exp(-2 s)) (the 2-D photoelastic fit's shape); blunter ones carry none, as
-        the reference's analysis assumes.
+        momentum a flat face would (1 / (1 + s^q) on another bed). Cones sharper than
+        ``tip_min_slope`` also carry a tip term C_tip (1 - exp(-2 s)) (the 2-D photoelastic
+        fit's shape); blunter ones carry none, as the reference's analysis assumes.
         """
         s = self.intruder.slope
         w = self.intruder.effective_width_m(depth_m)
-        shape = self.drag_coefficient / (1.0 + s * s) + self.tip_term(s)
-        return self.grain_density_kg_m3 * w * w * shape
+        bed = self.bed
+        # w^b = root^2, made dimensional by the reference width; at b = 2 root is w itself and
+        # the product's order that of rho w w, so the default bed's numbers stay bit for bit.
+        half = 0.5 * bed.width_exponent
+        root = _power(w, half) * _power(bed.reference_width_m, 1.0 - half)
+        shape = self.drag_coefficient / (1.0 + _power(s, bed.shape_exponent)) + self.tip_term(s)
+        return self._density() * root * root * shape
 
     def tip_term(self, slope: float) -> float:
-        """Dimensionless tip contribution to h / (rho_g w_eff^2) of a cone of this slope."""
+        """Dimensionless tip contribution of a cone of this slope (the factor of rho_g w_eff^2
+        in h on the default bed)."""
         if slope <= self.tip_min_slope:
             return 0.0
         return self.tip_coefficient * (1.0 - np.exp(-2.0 * slope))
@@ -66,7 +103,7 @@ class ForceLaw:
         z = np.maximum(np.asarray(depth_m, dtype=float), 0.0)
         w = self.intruder.effective_width_m(z)
         lam = self.static_saturation_m
-        pressure = self.bearing_factor * self.grain_density_kg_m3 * self.g * lam
+        pressure = self.bearing_factor * self._density() * self.g * lam
         friction = 1.0 + self.cone_friction * self.intruder.slope
         return pressure * friction * w * w * -np.expm1(-z / lam)
 

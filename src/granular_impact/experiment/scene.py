@@ -28,6 +28,7 @@ class Framing:
     width_px: int
     contact_row: float  # band-centre row with the tip on a nominal bed surface
     band_above_tip_px: float  # the band's height above the intruder's tip
+    record_s: float  # recorded after the trigger
 
 
 @dataclass(frozen=True)
@@ -50,13 +51,18 @@ class Ejecta:
 
 
 def plan_framing(
-    cam: CameraConfig, band_above_tip_px: float, travel_before_px: float, band_px: float
+    cam: CameraConfig,
+    band_above_tip_px: float,
+    travel_before_px: float,
+    band_px: float,
+    record_s: float,
 ) -> Framing:
-    """Rows from just above the band's highest position down to a few rows into the bed."""
+    """Rows from just above the band's highest position down to a few rows into the bed, and the
+    record's length after the trigger."""
     contact = cam.roi_margin_px + band_px / 2.0 + travel_before_px
     height = int(np.ceil(contact + band_above_tip_px + cam.bed_rows_px))
     width = cam.roi_width_px + cam.roi_width_px % 2  # 12-bit packing stores pixel pairs
-    return Framing(height, width, contact, band_above_tip_px)
+    return Framing(height, width, contact, band_above_tip_px, record_s)
 
 
 def build_backdrop(

@@ -8,15 +8,20 @@ settings through this report instead, beside the checks' reports.
 
 from __future__ import annotations
 
+import dataclasses
+
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.experiment.config import Experiment
+from granular_impact.experiment.synthesis import force_law
+from granular_impact.geometry import Intruder
 
 _PHYSICS = (
     "drag_coefficient",
     "tip_coefficient",
     "tip_min_slope",
-    "bearing_factor",
     "static_saturation_cm",
+    "reference_width_cm",
+    "reference_density_g_cm3",
     "cone_friction",
     "fluctuation_amplitude",
     "correlation_grains",
@@ -38,17 +43,23 @@ _ACCELEROMETER = ("full_scale_g", "bandwidth_hz", "sample_rate_hz")
 
 def quoted_settings(config: Experiment, collapse: CollapseConfig) -> dict:
     """The force law's constants, the scatter, the camera and the scene it films, the
-    accelerometer's range and rates, and the mean h (kg/m) the model gives the flat intruder of
-    the shape family (``collapse``)."""
+    accelerometer's range and rates, the bed's exponents, and the mean h (kg/m) the model gives
+    the flat intruder of the shape family (``collapse``)."""
     target = collapse.shape_target
-    rho_kg_m3 = 1000.0 * config.targets[target].grain_density_g_cm3
-    width_m = collapse.shape_width_cm / 100.0
+    flat = Intruder(0.0, collapse.shape_width_cm, config.intruder.mass_kg)
     return {
+        "bed": {
+            "name": config.synthesize.bed,
+            **dataclasses.asdict(config.beds[config.synthesize.bed]),
+        },
         "physics": {key: getattr(config.physics, key) for key in _PHYSICS},
         "scatter": {key: getattr(config.scatter, key) for key in _SCATTER},
         "camera": {key: getattr(config.camera, key) for key in _CAMERA},
         "scene": {key: getattr(config.scene, key) for key in _SCENE},
         "accelerometer": {key: getattr(config.accelerometer, key) for key in _ACCELEROMETER},
-        # The mean drag at s = 0, where the tip term vanishes: C rho_g w^2.
-        "flat_h_kg_m": {target: config.physics.drag_coefficient * rho_kg_m3 * width_m**2},
+        "bearing_factor": {name: t.bearing_factor for name, t in config.targets.items()},
+        "trigger_gate_cm": config.camera.trigger_gate_cm,
+        # The mean drag at s = 0, where the tip term vanishes (C rho_g w^2 on the default bed);
+        # the same at every depth.
+        "flat_h_kg_m": {target: float(force_law(config, flat, target).drag(0.0))},
     }

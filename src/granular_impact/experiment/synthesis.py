@@ -25,6 +25,7 @@ from granular_impact.experiment import scene as lab
 from granular_impact.experiment.campaign import Run, plan, runs_table
 from granular_impact.experiment.config import CameraConfig, Experiment
 from granular_impact.experiment.forces import (
+    Bed,
     DepthProfile,
     Floor,
     ForceLaw,
@@ -52,24 +53,38 @@ class Realisation:
     release_height_cm: float
     tilt_rad: float
     col_offset_px: float
-    impact_phase: float  # fraction of a frame between impact and the next frame's mid-exposure
+    impact_phase: float  # fraction of a frame between the trigger and the next frame's mid-exposure
     surface_cm: float  # the bed's level against the nominal one (down is positive)
 
 
+def bed(params: Experiment, name: str) -> Bed:
+    """The exponents of bed ``name`` (of ``beds``), at the reference of ``physics``."""
+    exponents, ph = params.beds[name], params.physics
+    return Bed(
+        exponents.width_exponent,
+        exponents.shape_exponent,
+        exponents.density_exponent,
+        ph.reference_width_cm / 100.0,
+        ph.reference_density_g_cm3 * 1000.0,
+    )
+
+
 def force_law(params: Experiment, intruder: Intruder, target: str) -> ForceLaw:
-    """The mean force law of an intruder in a target, from ``physics`` and ``targets``."""
-    ph = params.physics
-    rho = params.targets[target].grain_density_g_cm3 * 1000.0
+    """The mean force law of an intruder in a target, from ``physics``, ``targets`` and the bed
+    ``synthesize.bed`` names."""
+    ph, bed_target = params.physics, params.targets[target]
+    rho = bed_target.grain_density_g_cm3 * 1000.0
     return ForceLaw(
         intruder,
         rho,
         ph.drag_coefficient,
         ph.tip_coefficient,
         ph.tip_min_slope,
-        ph.bearing_factor,
+        bed_target.bearing_factor,
         ph.static_saturation_cm / 100.0,
         ph.cone_friction,
         params.constants.g_m_s2,
+        bed(params, params.synthesize.bed),
     )
 
 
@@ -123,15 +138,13 @@ def run_profile(
     return mean.scaled(real.density_factor * field, real.density_factor)
 
 
-def simulate(
-    params: Experiment, run: Run, real: Realisation, profile: DepthProfile
-) -> tuple[Trajectory, np.ndarray]:
-    """Integrate the drop; return it with the true mid-exposure time of every recorded frame."""
+def simulate(params: Experiment, run: Run, real: Realisation, profile: DepthProfile) -> Trajectory:
+    """Integrate the drop from impact for as long as any record lasts."""
     cam = params.camera
     g = params.constants.g_m_s2
     v_impact = float(np.sqrt(2.0 * g * real.release_height_cm / 100.0))
-    horizon = cam.max_record_after_impact_s + 2.0 / cam.frame_rate_hz + cam.shutter_s
-    trajectory = integrate(
+    horizon = cam.max_record_s + 2.0 / cam.frame_rate_hz + cam.shutter_s
+    return integrate(
         profile,
         run.intruder.mass_kg,
         g,
@@ -142,35 +155,68 @@ def simulate(
         params.physics.atol_m,
         method=params.physics.integrator,
     )
-    before, total = camera.frame_count(cam, trajectory.t_stop)
-    times = (np.arange(total) - before + real.impact_phase) / cam.frame_rate_hz
-    return trajectory, times
+
+
+def trigger_time(params: Experiment, trajectory: Trajectory) -> float:
+    """When the tip crosses the light gate (s after impact: negative)."""
+    return camera.gate_time(
+        trajectory.v_impact, params.constants.g_m_s2, params.camera.trigger_gate_cm / 100.0
+    )
+
+
+def frame_times(
+    params: Experiment, real: Realisation, trajectory: Trajectory, record_s: float
+) -> np.ndarray:
+    """True mid-exposure time (s after impact) of every frame of a record of ``record_s`` after
+    the trigger; the frame clock runs free of the gate (``real.impact_phase``)."""
+    cam = params.camera
+    before = int(round(cam.pretrigger_s * cam.frame_rate_hz))
+    total = before + int(round(record_s * cam.frame_rate_hz))
+    return (
+        trigger_time(params, trajectory)
+        + (np.arange(total) - before + real.impact_phase) / cam.frame_rate_hz
+    )
 
 
 @dataclass(frozen=True)
 class Extent:
-    """How far one drop's band travels in view: what the framing must hold."""
+    """How far one drop's band travels in view, and how long it lasts: what the framing and its
+    record length must hold."""
 
     run: str
     above_px: float  # band rows above its contact position in the first frame's exposure
     deepest_cm: float  # deepest tip position
+    stop_after_trigger_s: float  # the stop, counted from the trigger (inf: still moving)
 
 
-def drop(params: Experiment, run: Run) -> tuple[Realisation, Trajectory, np.ndarray]:
-    """The run's scatter, its integrated drop and its frame times; the same at every call."""
+def integrated(params: Experiment, run: Run) -> tuple[Realisation, Trajectory]:
+    """The run's scatter and its integrated drop; the same at every call."""
     rng_scatter, rng_field, _, _ = run_streams(params.synthesize.seed, run.run_id)
     real = realise(run, params, rng_scatter)
-    trajectory, times = simulate(params, run, real, run_profile(params, run, real, rng_field))
-    return real, trajectory, times
+    return real, simulate(params, run, real, run_profile(params, run, real, rng_field))
+
+
+def drop(
+    params: Experiment, run: Run, record_s: float
+) -> tuple[Realisation, Trajectory, np.ndarray]:
+    """The run's scatter, its integrated drop and the frame times of a ``record_s`` record."""
+    real, trajectory = integrated(params, run)
+    return real, trajectory, frame_times(params, real, trajectory, record_s)
 
 
 def extent(run: Run, params: Experiment) -> Extent:
-    """The band's travel in one drop, from its simulation."""
-    _, trajectory, times = drop(params, run)
+    """The band's travel in one drop and its stop after the trigger, from its simulation."""
+    real, trajectory = integrated(params, run)
     cam = params.camera
-    z_open = trajectory.position(times[:1] - 0.5 * cam.shutter_s)[0]
-    deepest = max(float(trajectory.position(times).max()), trajectory.z_stop)
-    return Extent(run.run_id, -z_open * 100.0 / cam.cm_per_px, deepest * 100.0)
+    first = frame_times(params, real, trajectory, 0.0)[:1]
+    z_open = trajectory.position(first - 0.5 * cam.shutter_s)[0]
+    t_trigger = trigger_time(params, trajectory)
+    return Extent(
+        run.run_id,
+        -z_open * 100.0 / cam.cm_per_px,
+        trajectory.z_stop * 100.0,  # the tip moves down until it stops (or the record ends)
+        trajectory.t_stop - t_trigger,
+    )
 
 
 def plan_framings(
@@ -186,6 +232,7 @@ def plan_framings(
     # the body or the bed at the deepest stop, whichever is higher.
     clear: dict[str, float] = {}
     above: dict[str, float] = {}  # per framing
+    latest: dict[str, float] = {}  # per framing: its slowest stop after the trigger
     intruder: dict[str, str] = {}
     for run in runs:
         extent = by_run[run.run_id]
@@ -193,11 +240,18 @@ def plan_framings(
         body_top_cm = run.intruder.tip_length_cm + rod.body_height_cm
         clear[label] = max(clear.get(label, body_top_cm), extent.deepest_cm)
         above[run.framing] = max(above.get(run.framing, 0.0), extent.above_px)
+        latest[run.framing] = max(latest.get(run.framing, 0.0), extent.stop_after_trigger_s)
         intruder[run.framing] = label
     framings = {}
     for name, label in intruder.items():
         height_cm = clear[label] + rod.band_clearance_cm + band_px * cam.cm_per_px
-        framings[name] = lab.plan_framing(cam, height_cm / cam.cm_per_px, above[name], band_px)
+        framings[name] = lab.plan_framing(
+            cam,
+            height_cm / cam.cm_per_px,
+            above[name],
+            band_px,
+            camera.record_length(cam, latest[name]),
+        )
     for name, framing in sorted(framings.items()):
         _check_framing(cam, name, framing)
     return framings
@@ -280,7 +334,7 @@ def synthesize_run(
 ) -> dict:
     """Perform one drop, write its video (and accelerometer record) and its truth."""
     _, _, rng_camera, rng_accel = run_streams(params.synthesize.seed, run.run_id)
-    real, trajectory, times = drop(params, run)
+    real, trajectory, times = drop(params, run, framings[run.framing].record_s)
     cam = params.camera
     half_exposure = 0.5 * cam.shutter_s
     z, v, a = trajectory.state(times)
@@ -301,7 +355,8 @@ def synthesize_run(
     )
     _write(params, raw_dir / run.video_path, frames, before, f"run {run.run_id}")
     if run.accelerometer:
-        offset = real.impact_phase / cam.frame_rate_hz
+        # the accelerometer shares the camera's clock: zero at the trigger frame
+        offset = trigger_time(params, trajectory) + real.impact_phase / cam.frame_rate_hz
         record = accelerometer.record(
             lambda t: trajectory.state(t + offset)[2],
             float(times[0] - offset),

@@ -28,8 +28,7 @@ from granular_impact.manuscript.build import ManuscriptError
 
 #: The virtual experiment's reports (reports/stages/<name>.json): all present in virtual mode,
 #: none in lab mode.
-VIRTUAL_METRICS = ("virtual_experiment", "validation", "numerics", "stability")
-
+VIRTUAL_METRICS = ("virtual_experiment", "validation", "numerics", "stability", "ensemble")
 
 
 @dataclass(frozen=True)
@@ -44,6 +43,9 @@ class QuotedParams:
 #: metrics/summary.json, the headline numbers the conclusions quote (unit in the key): report,
 #: dotted path in it, factor to the key's unit. The virtual experiment's are left out in lab mode.
 HEADLINES: dict[str, tuple[str, str, float]] = {
+    "width_exponent": ("collapse", "exponents.width.value", 1.0),
+    "shape_exponent": ("collapse", "exponents.shape.value", 1.0),
+    "density_exponent": ("collapse", "exponents.density.value", 1.0),
     "shape_h_spread_unscaled_pct": ("collapse", "shape_1_plus_s2.h_spread_unscaled", 100.0),
     "shape_h_spread_1_plus_s2_pct": ("collapse", "shape_1_plus_s2.h_spread_1_plus_s2", 100.0),
     "shape_h_spread_with_tip_pct": ("collapse", "shape_1_plus_s2.h_spread_with_tip", 100.0),
@@ -93,6 +95,7 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
         "NRepeats": str(
             int(runs["series"].str.split("+").apply(lambda s: "repeatability" in s).sum())
         ),
+        "NDeepRepeats": str(deep_repeats(runs)),
         "SlopeList": _list(sorted(runs["slope"].unique())),
         "WidthList": _list(sorted(runs["width_cm"].unique())),
         "HeightMin": f"{runs['release_height_cm'].min():g}",
@@ -117,6 +120,14 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
         "PlateauEnergy": f"{config.collapse.plateau_energy_j:g}",
         "MinEnergyRatio": f"{config.collapse.min_energy_ratio:g}",
     }
+
+
+def deep_repeats(runs: pd.DataFrame) -> int:
+    """The most drops of one intruder into one target from one height, outside the repeatability
+    series (the repeats of a campaign's highest drops)."""
+    repeatability = runs["series"].str.split("+").apply(lambda s: "repeatability" in s)
+    keys = ["target", "slope", "width_cm", "release_height_cm"]
+    return int(runs[~repeatability].groupby(keys).size().max()) if (~repeatability).any() else 0
 
 
 def target_values(runs: pd.DataFrame) -> dict[str, str]:
@@ -144,12 +155,60 @@ def drag_values(drag_summary: pd.DataFrame) -> dict[str, str]:
     }
 
 
+#: Why a drag curve ended (the drag stage's ``ends_at``), as the text says it.
+END_REASONS = {
+    "K_p at": "the $K_p$ cutoff",
+    "fewer than": "too few runs left",
+    "band above": "its band reaching its value",
+}
+
+
+def curve_end_values(drag_summary: pd.DataFrame, config) -> dict[str, str]:
+    """Where the flat cylinder's drag curve in the shape family's target ends: depth, K_p there
+    and why (the drag stage's summary)."""
+    label = group_label(config.collapse.shape_target, 0.0, config.collapse.shape_width_cm)
+    rows = drag_summary.set_index("group")
+    if label not in rows.index or not np.isfinite(rows.loc[label, "z_max_cm"]):
+        return {
+            "ZEndFlatCm": "--",
+            "KpEndFlat": "--",
+            "EndReasonFlat": "no curve",
+            "KpEndFlatClause": "without a curve",
+        }
+    row = rows.loc[label]
+    reason = str(row["ends_at"])
+    words = next((v for k, v in END_REASONS.items() if reason.startswith(k)), reason)
+    cutoff = f"{config.drag.kp_cutoff:g}"
+    return {
+        "ZEndFlatCm": _number(row["z_max_cm"], 1),
+        "KpEndFlat": _number(row["kp_end"], 3),
+        "EndReasonFlat": words,
+        "KpEndFlatClause": (
+            f"at the reference's cutoff {cutoff}"
+            if reason.startswith("K_p at")
+            else f"short of the reference's cutoff {cutoff}: beyond the stops of the "
+            "second-highest drops only runs of one energy remain, and the regression has "
+            "nothing to separate $K_p$ from the static term with"
+        ),
+    }
+
+
 def spread_change(stops: dict, scaled: str) -> str:
     """What a scaling of the stopping data does to the targets' spread, in words, ending where
     the text quotes the two spreads ("... from X to Y")."""
     if stops[scaled] < stops["spread_unscaled"]:
         return "brings the two targets closer, the spread falling"
     return "does not bring the two targets closer, the spread rising"
+
+
+def stop_scaling_verdict(plateau: dict) -> str:
+    """Which of rho_g^(1/2) t_stop and rho_g t_stop collapses the targets' plateaus better, in
+    words, with both spreads."""
+    half, full = plateau["spread_rho_half"], plateau["spread_rho"]
+    by_half = f"the reference's $\\rho_g^{{1/2}}\\tstop$ ({_percent(half)}\\,\\%)"
+    by_rho = f"$\\rho_g\\tstop$ ({_percent(full)}\\,\\%)"
+    better, worse = (by_half, by_rho) if half < full else (by_rho, by_half)
+    return f"collapse better under {better} than under {worse}"
 
 
 def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
@@ -171,6 +230,10 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
         "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
         "TstopSpreadRho": _percent(stops["t_stop_plateau"]["spread_rho"]),
         "TstopRhoHalfEffect": spread_change(stops["t_stop_plateau"], "spread_rho_half"),
+        "TstopScalingVerdict": stop_scaling_verdict(stops["t_stop_plateau"]),
+        "ShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
+        "ShapeVolumeSpreadScaled": _percent(shape["spread_1_plus_s2_volume"]),
+        "ShapeVolumeSpreadTip": _percent(shape["spread_with_tip_volume"]),
     }
     fitted = fits[fits["eq3_b_kg_m"].notna()]
     out["NFitGroups"] = str(len(fitted))
@@ -222,6 +285,9 @@ def stopping_law_values(fits: pd.DataFrame, runs: pd.DataFrame, config) -> dict[
         ]
     )
     shape_trends = 1000 * shape_fits.get("t_stop_trend_s_per_decade", pd.Series(dtype=float))
+    shape_plateaus = 1000 * shape_fits.get("t_stop_plateau_s", pd.Series(dtype=float))
+    flat = _group_fit(fits, c.shape_target, c.density_slope, c.density_width_cm)
+    trend, err = (flat.get(k, np.nan) for k in ("t_stop_trend_s_per_decade", "t_stop_trend_err"))
     sharpest = float(shape["slope"].max()) if not shape.empty else np.nan
     row = _group_fit(fits, c.shape_target, sharpest, c.shape_width_cm)
     widths = runs.loc[runs["target"] == c.width_target, "width_cm"]
@@ -231,6 +297,13 @@ def stopping_law_values(fits: pd.DataFrame, runs: pd.DataFrame, config) -> dict[
     return out | {
         "SharpestSlope": f"{sharpest:g}",
         "EqThreeRmsSharpPct": _percent(row.get("eq3_rms_rel", np.nan), 1),
+        "TstopTrendFlatWords": (
+            "flat within two standard errors"
+            if abs(trend) <= 2 * err
+            else "not flat within two standard errors"
+        ),
+        "TstopPlateauShapeMin": _number(shape_plateaus.min(), 1),
+        "TstopPlateauShapeMax": _number(shape_plateaus.max(), 1),
         "TstopTrendShapeMin": _number(shape_trends.min(), 0),
         "TstopTrendShapeMax": _number(shape_trends.max(), 0),
         "TstopTrendNarrowest": _number(
@@ -288,7 +361,14 @@ def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[st
     if {"sand", "couscous"} <= means.keys():
         longer = means["couscous"] > means["sand"]
         out["TstopCouscousVersusSand"] = "longer" if longer else "shorter"
+    if "sand" in means:
+        inside = abs(means["sand"] - REFERENCE_TSTOP_MS[0]) <= REFERENCE_TSTOP_MS[1]
+        out["TstopSandVersusReference"] = "within" if inside else "outside"
     return out
+
+
+#: The reference's stopping time above 0.5 J in sand, for every slope: 40 +- 5 ms.
+REFERENCE_TSTOP_MS = (40.0, 5.0)
 
 
 def settings_values(settings: dict) -> dict[str, str]:
@@ -296,36 +376,45 @@ def settings_values(settings: dict) -> dict[str, str]:
     mean h its model gives the flat intruder (e.g. ``\\TrueHFlatSand``, kg/m)."""
     physics, scatter = settings["physics"], settings["scatter"]
     accelerometer, cam, scene = settings["accelerometer"], settings["camera"], settings["scene"]
-    return {
-        "BitDepth": str(cam["bit_depth"]),
-        "RoiWidthPx": str(cam["roi_width_px"]),
-        "FlickerPct": f"{100 * cam['flicker_rel']:g}",
-        "FlickerHz": f"{cam['flicker_hz']:g}",
-        "VignettingPct": f"{100 * cam['vignetting']:g}",
-        "PrnuPct": f"{100 * cam['prnu_rel']:g}",
-        "HotPixels": str(cam["hot_pixels"]),
-        "EjectaCount": str(scene["ejecta_count"]),
-        "ShakePx": f"{scene['shake_px']:g}",
-        "ShakeHz": f"{scene['shake_hz']:g}",
-        "SurfaceScatterMm": f"{10 * scatter['surface_cm']:g}",
-        "ContainerDepthCm": f"{physics['container_depth_cm']:g}",
-        "DragCoefficient": f"{physics['drag_coefficient']:g}",
-        "TipCoefficient": f"{physics['tip_coefficient']:g}",
-        "TipMinSlope": f"{physics['tip_min_slope']:g}",
-        "BearingFactor": f"{physics['bearing_factor']:g}",
-        "StaticSaturationCm": f"{physics['static_saturation_cm']:g}",
-        "ConeFriction": f"{physics['cone_friction']:g}",
-        "FluctuationPct": f"{100 * physics['fluctuation_amplitude']:g}",
-        "CorrelationGrains": f"{physics['correlation_grains']:g}",
-        "PackingPct": f"{100 * scatter['packing_rel']:g}",
-        "TiltDeg": f"{scatter['tilt_deg']:g}",
-        "AccelRangeG": f"{accelerometer['full_scale_g']:g}",
-        "AccelBandwidthHz": f"{accelerometer['bandwidth_hz']:g}",
-        "AccelRateHz": f"{accelerometer['sample_rate_hz']:g}",
-    } | {
-        f"TrueHFlat{target.capitalize()}": _number(h, 2)
-        for target, h in settings["flat_h_kg_m"].items()
-    }
+    return (
+        {
+            "BitDepth": str(cam["bit_depth"]),
+            "RoiWidthPx": str(cam["roi_width_px"]),
+            "FlickerPct": f"{100 * cam['flicker_rel']:g}",
+            "FlickerHz": f"{cam['flicker_hz']:g}",
+            "VignettingPct": f"{100 * cam['vignetting']:g}",
+            "PrnuPct": f"{100 * cam['prnu_rel']:g}",
+            "HotPixels": str(cam["hot_pixels"]),
+            "EjectaCount": str(scene["ejecta_count"]),
+            "ShakePx": f"{scene['shake_px']:g}",
+            "ShakeHz": f"{scene['shake_hz']:g}",
+            "SurfaceScatterMm": f"{10 * scatter['surface_cm']:g}",
+            "ContainerDepthCm": f"{physics['container_depth_cm']:g}",
+            "DragCoefficient": f"{physics['drag_coefficient']:g}",
+            "TipCoefficient": f"{physics['tip_coefficient']:g}",
+            "TipMinSlope": f"{physics['tip_min_slope']:g}",
+            "StaticSaturationCm": f"{physics['static_saturation_cm']:g}",
+            "ConeFriction": f"{physics['cone_friction']:g}",
+            "FluctuationPct": f"{100 * physics['fluctuation_amplitude']:g}",
+            "CorrelationGrains": f"{physics['correlation_grains']:g}",
+            "PackingPct": f"{100 * scatter['packing_rel']:g}",
+            "TiltDeg": f"{scatter['tilt_deg']:g}",
+            "AccelRangeG": f"{accelerometer['full_scale_g']:g}",
+            "AccelBandwidthHz": f"{accelerometer['bandwidth_hz']:g}",
+            "AccelRateHz": f"{accelerometer['sample_rate_hz']:g}",
+            "TriggerGateCm": f"{settings['trigger_gate_cm']:g}",
+            "ReferenceWidthCm": f"{physics['reference_width_cm']:g}",
+            "ReferenceDensity": f"{physics['reference_density_g_cm3']:g}",
+        }
+        | {
+            f"TrueHFlat{target.capitalize()}": _number(h, 2)
+            for target, h in settings["flat_h_kg_m"].items()
+        }
+        | {
+            f"BearingFactor{target.capitalize()}": f"{n:g}"
+            for target, n in settings["bearing_factor"].items()
+        }
+    )
 
 
 def drag_error_values(validation: dict) -> dict[str, str]:
@@ -541,7 +630,9 @@ def collect_values(
         campaign_values(runs, summary, config)
         | target_values(runs)
         | drag_values(pd.read_csv(Path(drag_dir) / "summary.csv"))
+        | curve_end_values(pd.read_csv(Path(drag_dir) / "summary.csv"), config)
         | collapse_values(collapse, fits)
+        | exponent_values(collapse)
         | plateau_values(runs, summary, config)
         | stopping_law_values(fits, runs, config)
         | repeat_values(runs, collapse)
@@ -558,6 +649,10 @@ def collect_values(
             | true_tip_values(virtual["validation"])
             | numerics_values(
                 virtual["numerics"], virtual["stability"], config.smoothing.width_fraction
+            )
+            | ensemble_values(
+                virtual["ensemble"],
+                group_label(config.collapse.shape_target, 0.0, config.collapse.shape_width_cm),
             )
         )
     return out
@@ -578,3 +673,109 @@ def summary_metrics(reports_dir: str | Path) -> dict[str, float]:
         if value is not None and np.isfinite(value):
             summary[key] = float(f"{value * factor:.4g}")
     return summary
+
+
+#: How the text states an exponent test's verdict on the hypothesis, before it is named.
+VERDICT_WORDS = {
+    "consistent": "consistent with",
+    "tension": "in tension (2 to 3 standard errors) with",
+    "rejected": "rejecting",
+    "undetermined": "without an error to test",
+}
+
+
+def exponent_values(collapse: dict) -> dict[str, str]:
+    """Each family's recovered exponent, its error and its verdict on eq. 8's."""
+    out = {}
+    for family, test in collapse["exponents"].items():
+        name = family.capitalize()
+        out[f"{name}Exponent"] = _number(test["value"], 2)
+        out[f"{name}ExponentErr"] = _number(test["err"], 2)
+        out[f"{name}ExponentPull"] = _number(test["pull"], 1)
+        out[f"{name}ExponentVerdict"] = VERDICT_WORDS[test["verdict"]]
+    return out
+
+
+#: Headline numbers the text quotes with their ensemble error: macro, key of ensemble.csv.
+ENSEMBLE_ERRORS = {
+    "WidthSpreadScaledErr": "width_spread_w2",
+    "DensitySpreadScaledErr": "density_spread_rho",
+    "ShapeHSpreadScaledErr": "shape_h_spread_1_plus_s2",
+    "ShapeHSpreadTipErr": "shape_h_spread_with_tip",
+    "ShapeVolumeSpreadErr": "shape_spread_1_plus_s2_volume",
+    "ShapeVolumeSpreadTipErr": "shape_spread_with_tip_volume",
+    "ZstopSpreadRhoErr": "z_stop_spread_rho",
+    "TstopSpreadRhoHalfErr": "t_stop_spread_rho_half",
+    "TstopSpreadRhoErr": "t_stop_spread_rho",
+}
+
+
+def _power_tex(base: str, exponent: float) -> str:
+    return base if exponent == 1.0 else f"{base}^{{{exponent:g}}}"
+
+
+#: Each family's law with a bed's exponent, in math mode (w^b, 1/(1 + s^q), rho_g^a).
+ALTERNATIVE_LAWS = {
+    "width": lambda b: _power_tex("w", b),
+    "shape": lambda q: f"1/(1+{_power_tex('s', q)})",
+    "density": lambda a: _power_tex("\\rho_g", a),
+}
+
+
+def ensemble_values(ensemble: dict, flat_group: str) -> dict[str, str]:
+    """The ensemble's size, the power of each exponent test, the ensemble errors of the
+    headline numbers (percentage points for the spreads) and where ``flat_group``'s drag curve
+    ends over the ensemble (K_p there)."""
+    campaigns = ensemble["campaigns"]
+    reference = ensemble["reference_bed"]
+    others = [n for bed, n in campaigns.items() if bed != reference]
+    out = {
+        "EnsembleCampaigns": str(campaigns[reference]),
+        "EnsembleAltCampaigns": str(min(others)) if others else "0",
+        "EnsembleBeds": str(len(others)),
+        "DropsPerIntruder": str(ensemble["drops_per_intruder"]),
+        "TrackerNoisePx": f"{ensemble['tracker_error_px']['noise']:g}",
+        "TrackerOffsetPx": f"{ensemble['tracker_error_px']['offset']:g}",
+    }
+    for family, power in ensemble["power"].items():
+        name = family.capitalize()
+        out[f"PowerTwoSigma{name}"] = _number(power["difference_2_sigma"], 2)
+        out[f"PowerThreeSigma{name}"] = _number(power["difference_3_sigma"], 2)
+        out[f"EnsembleSigma{name}"] = _number(power["sigma"], 2)
+        out[f"FormalErr{name}"] = _number(power["formal_err_mean"], 2)
+        # A campaign too small to give an exponent an error (two drops per intruder) has none.
+        needed = [
+            a["drops_per_intruder_3_sigma"]
+            for a in power["alternatives"].values()
+            if a["drops_per_intruder_3_sigma"] is not None
+        ]
+        out[f"DropsNeeded{name}"] = str(int(np.ceil(max(needed)))) if needed else "--"
+        verdicts = ensemble["verdicts"]
+        false = verdicts[f"{reference}/{family}"]["rejected_fraction"]
+        out[f"FalseRejected{name}"] = _percent(false)
+        alternatives = [
+            v
+            for k, v in verdicts.items()
+            if k.endswith(f"/{family}") and v["true_exponent"] != v["hypothesis"]
+        ]
+        if alternatives:
+            alt = alternatives[0]
+            width = power["difference_3_sigma"]
+            told = width is not None and width <= abs(alt["true_exponent"] - alt["hypothesis"])
+            out[f"Resolved{name}"] = "tells" if told else "does not tell"
+            out[f"Rejected{name}"] = _percent(alternatives[0]["rejected_fraction"])
+            out[f"AltExponent{name}"] = _number(alternatives[0]["exponent_mean"], 2)
+            out[f"AltExponentSigma{name}"] = _number(alternatives[0]["exponent_std"], 2)
+            out[f"AltTrue{name}"] = f"{alt['true_exponent']:g}"
+            out[f"AltLaw{name}"] = ALTERNATIVE_LAWS[family](alt["true_exponent"])
+    headline = ensemble["headline"]
+    for macro, key in ENSEMBLE_ERRORS.items():
+        out[macro] = _percent(headline.get(key, {}).get("std"), 1)
+    kp_end = headline.get(f"kp_end_{flat_group}", {})
+    out["KpEndFlatMean"] = _number(kp_end.get("mean"), 3)
+    out["KpEndFlatStd"] = _number(kp_end.get("std"), 3)
+    pulls = [abs(p) for p in ensemble["committed_pulls"].values()]
+    out["CommittedNumbers"] = str(len(pulls))
+    out["CommittedInsideTwoSigma"] = str(sum(p <= 2.0 for p in pulls))
+    out["CommittedMaxPull"] = _number(max(pulls, default=float("nan")), 1)
+    return out

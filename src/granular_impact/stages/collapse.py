@@ -12,16 +12,20 @@ import pandas as pd
 from granular_impact.analysis.collapse import (
     FIT_COLUMNS,
     CollapseError,
+    exponent_test,
     fit_law,
+    plateau_slope,
     plateau_trend,
+    power_exponent,
     repeat_stops,
     scaled_spread,
     shape_collapse,
+    shape_exponent,
     stop_scaling,
     t_stop_law,
     z_stop_law,
 )
-from granular_impact.analysis.config import CollapseConfig
+from granular_impact.analysis.config import HYPOTHESES, CollapseConfig
 from granular_impact.io.outputs import staged_directory, write_csv, write_metrics
 from granular_impact.io.runs import group_label, read_runs
 
@@ -65,15 +69,46 @@ def collapse_campaign(
     dict
         The metrics written to ``metrics_path``.
     """
-    columns = ("target", "slope", "width_cm", "mass_kg", "grain_density_g_cm3", "series")
-    runs = read_runs(Path(raw_dir) / "runs.csv", columns)
-    events = runs.merge(pd.read_csv(Path(kin_dir) / "summary.csv"), on="run")
-    events = events[events["stopped"]]
+    runs = read_runs(Path(raw_dir) / "runs.csv", RUN_COLUMNS)
+    events = pd.read_csv(Path(kin_dir) / "summary.csv")
     drag_dir = Path(drag_dir)
+    curves = {}
+    for target, slope, width in (
+        runs[["target", "slope", "width_cm"]].drop_duplicates().itertuples(index=False)
+    ):
+        path = drag_dir / f"{group_label(target, slope, width)}.csv"
+        if path.exists():
+            curves[target, slope, width] = pd.read_csv(path)
+    metrics, fits, tip_table = campaign_collapse(runs, events, curves, config, g)
+    with staged_directory(out_dir, inputs=(raw_dir, kin_dir, drag_dir)) as out:
+        write_csv(fits, out / "fits.csv")
+        write_csv(tip_table, out / "tip.csv")
+    write_metrics(metrics, metrics_path)
+    return metrics
+
+
+#: What ``campaign_collapse`` reads of runs.csv.
+RUN_COLUMNS = ("target", "slope", "width_cm", "mass_kg", "grain_density_g_cm3", "series")
+
+
+def campaign_collapse(
+    runs: pd.DataFrame,
+    summary: pd.DataFrame,
+    curves: dict[tuple[str, float, float], pd.DataFrame],
+    config: CollapseConfig,
+    g: float,
+) -> tuple[dict, pd.DataFrame, pd.DataFrame]:
+    """The collapse stage's numbers from tables in memory (the stage and the ensemble's replay).
+
+    ``runs`` has ``run`` and ``RUN_COLUMNS``, ``summary`` the kinematics events of each run,
+    ``curves`` the drag table of each (target, slope, width) that has one. Returns the metrics,
+    the fits table and the tip table.
+    """
+    events = runs.merge(summary, on="run")
+    events = events[events["stopped"]]
 
     def curve(target: str, slope: float, width: float) -> pd.DataFrame | None:
-        path = drag_dir / f"{group_label(target, slope, width)}.csv"
-        return pd.read_csv(path) if path.exists() else None
+        return curves.get((target, slope, width))
 
     fits = []
     for (target, slope, width), rows in events.groupby(["target", "slope", "width_cm"]):
@@ -125,11 +160,43 @@ def collapse_campaign(
             density,
             config.plateau_energy_j,
         ),
+        "exponents": exponent_tests(widths, targets, density, tip_table, config),
         "repeat_series": repeat_stops(events),
         "fits": {row["group"]: {k: v for k, v in row.items() if k != "group"} for row in fits},
     }
-    with staged_directory(out_dir, inputs=(raw_dir, kin_dir, drag_dir)) as out:
-        write_csv(pd.DataFrame(fits, columns=_fit_columns(fits)), out / "fits.csv")
-        write_csv(tip_table, out / "tip.csv")
-    write_metrics(metrics, metrics_path)
-    return metrics
+    return metrics, pd.DataFrame(fits, columns=_fit_columns(fits)), tip_table
+
+
+def exponent_tests(
+    widths: dict[float, pd.DataFrame],
+    targets: dict[str, pd.DataFrame],
+    density: dict[str, float],
+    tip_table: pd.DataFrame,
+    config: CollapseConfig,
+) -> dict:
+    """Each family's exponent recovered from h beyond the tips, tested against eq. 8's.
+
+    Width: h of each width at ``width_slope`` against w; density: h of each target at
+    ``density_slope`` against rho_g; shape: h of the cones without a tip term (s up to
+    ``tip_slope``) against 1 / (1 + s^q).
+    """
+    width_h = {w: plateau_slope(c, config.width_slope * w / 2.0) for w, c in widths.items()}
+    tip = config.density_slope * config.density_width_cm / 2.0
+    target_h = {t: plateau_slope(c, tip) for t, c in targets.items()}
+    blunt = tip_table[tip_table["slope"] <= config.tip_slope] if len(tip_table) else tip_table
+    found = {
+        "width": power_exponent(
+            list(width_h), [v[0] for v in width_h.values()], [v[1] for v in width_h.values()]
+        ),
+        "density": power_exponent(
+            [density[t] for t in target_h],
+            [v[0] for v in target_h.values()],
+            [v[1] for v in target_h.values()],
+        ),
+        "shape": shape_exponent(
+            blunt.get("slope", []),
+            blunt.get("h_plateau_kg_m", []),
+            blunt.get("h_plateau_err_kg_m", []),
+        ),
+    }
+    return {family: exponent_test(*found[family], HYPOTHESES[family]) for family in HYPOTHESES}

@@ -34,7 +34,8 @@ def drag_campaign(
         The kinematics stage's folder: ``<run>.csv`` and ``summary.csv``.
     out_dir
         Output folder: ``<group>.csv`` per group (``group_drag``), ``pairs/<group>.csv``
-        (``pair_table``) and ``summary.csv``.
+        (``pair_table``) and ``summary.csv`` (with where each curve ends: ``z_max_cm``, and
+        ``kp_end``, its K_p there).
     config
         The ``drag`` section.
 
@@ -73,7 +74,8 @@ def drag_campaign(
                 continue
             write_csv(table, out / f"{label}.csv")
             write_csv(pair_table(z_grid, energies, events, config), out / "pairs" / f"{label}.csv")
-            rows.append({**keys, **stats, "z_max_cm": float(table["z_cm"].iloc[-1])})
+            end = {"z_max_cm": float(table["z_cm"].iloc[-1]), "kp_end": float(table["kp"].iloc[-1])}
+            rows.append({**keys, **stats, **end})
         result = pd.DataFrame(rows)
         write_csv(result, out / "summary.csv")
     if alone:

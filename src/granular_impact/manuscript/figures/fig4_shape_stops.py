@@ -1,10 +1,11 @@
 """Figure 4: trajectories and stopping of the cone family: z(t), v(t) at one release height,
 z_stop(K_i) with eq. 3 fits and t_stop(K_i) with the eq. 4 fit.
 
-Error bars: one standard deviation of z_stop and t_stop over the repeatability series (the same
-drop repeated, figure 2), as a fraction of each value. A fit that does not determine its
-parameters (fits.csv ``eqN_unconstrained``: pinned at a bound, or a 2-sigma interval reaching
-zero) is drawn dashed in gray and labelled "unconstrained": it is no measurement of b and f.
+Error bars: one standard deviation of z_stop and t_stop of each cone's own repeated drops (the
+relative scatter at the heights it was dropped from more than once), as a fraction of each
+value. A fit that does not determine its parameters (fits.csv ``eqN_unconstrained``: pinned at
+a bound, or a 2-sigma interval reaching zero) is drawn dashed in gray and labelled
+"unconstrained": it is no measurement of b and f.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from granular_impact.analysis.config import CollapseConfig
 from granular_impact.io.runs import group_label
 from granular_impact.manuscript.config import FiguresConfig
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import events, group_runs, repeat_scatter
+from granular_impact.manuscript.figures.selection import events, group_runs, group_scatter
 from granular_impact.manuscript.figures.style import (
     PAGE_IN,
     figure,
@@ -39,13 +40,13 @@ UNCONSTRAINED_STYLE = {"color": "0.5", "linestyle": "--"}
 
 @dataclass(frozen=True)
 class Inputs:
-    """Events of the cone family, the runs' kinematics, the stopping-law fits, the relative
-    scatter of the repeated drops, and what else the figure needs."""
+    """Events of the cone family, the runs' kinematics, the stopping-law fits, each group's
+    relative scatter of its repeated drops, and what else the figure needs."""
 
     family: pd.DataFrame
     kinematics: dict[str, pd.DataFrame]
     fits: pd.DataFrame
-    scatter: dict[str, float]
+    scatter: dict[str, dict[str, float]]
     height_cm: float
     g: float
     paths: list[Path] = field(default_factory=list)
@@ -53,7 +54,7 @@ class Inputs:
 
 def load(params_path: str, raw_dir: str, kin_dir: str, collapse_dir: str) -> Inputs:
     """The shape family named in ``collapse``, one drop per slope near
-    ``figures.trajectory_height_cm``, the fits and the repeats' scatter."""
+    ``figures.trajectory_height_cm``, the fits and each group's scatter."""
     config = params.section(params_path, "collapse", CollapseConfig)
     chosen = params.section(params_path, "figures", FiguresConfig)
     g = params.section(params_path, "constants", params.ConstantsConfig).g_m_s2
@@ -68,7 +69,7 @@ def load(params_path: str, raw_dir: str, kin_dir: str, collapse_dir: str) -> Inp
         family,
         {run: pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in drops},
         pd.read_csv(Path(collapse_dir) / "fits.csv"),
-        repeat_scatter(table, ["z_stop_cm", "t_stop_s"]),
+        group_scatter(table, ["z_stop_cm", "t_stop_s"]),
         height,
         g,
         [Path(raw_dir) / "runs.csv", Path(kin_dir), Path(collapse_dir) / "fits.csv"],
@@ -121,13 +122,14 @@ def draw_trajectories(ax_z: Axes, ax_v: Axes, inputs: Inputs) -> None:
 
 
 def draw_stops(ax: Axes, inputs: Inputs, column: str) -> None:
-    """(c, d) z_stop or t_stop of every stopped run against K_i, with the repeats' error bar."""
+    """(c, d) z_stop or t_stop of every stopped run against K_i, with its cone's error bar."""
     norm = slope_norm(inputs.family["slope"].unique())
     for s, rows in inputs.family[inputs.family["stopped"]].groupby("slope"):
+        label = group_label(rows["target"].iloc[0], s, rows["width_cm"].iloc[0])
         ax.errorbar(
             rows["K_i_J"],
             rows[column],
-            yerr=inputs.scatter[column] * rows[column],
+            yerr=inputs.scatter[label][column] * rows[column],
             fmt="o",
             color=slope_color(s, norm),
             capsize=1.5,

@@ -1,8 +1,9 @@
 """Figure 8: z_stop and t_stop of the flat intruder in both targets, raw and scaled by rho_g and
 rho_g^(1/2).
 
-Error bars: one standard deviation of z_stop and t_stop over the repeatability series (the same
-drop repeated, figure 2), as a fraction of each value, scaled as the value.
+Error bars: one standard deviation of z_stop and t_stop of each target's own repeated drops (the
+relative scatter at the heights dropped from more than once), as a fraction of each value,
+scaled as the value.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from matplotlib.figure import Figure
 
 from granular_impact import params
 from granular_impact.analysis.config import CollapseConfig
+from granular_impact.io.runs import group_label
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import events, group_runs, repeat_scatter
+from granular_impact.manuscript.figures.selection import events, group_runs, group_scatter
 from granular_impact.manuscript.figures.style import (
     PAGE_IN,
     TARGET_COLORS,
@@ -42,35 +44,38 @@ PANELS = {
 
 @dataclass(frozen=True)
 class Inputs:
-    """Events of one intruder in every target, the relative scatter of the repeated drops, the
+    """Events of one intruder in every target, each target's relative scatter of its repeats, the
     energy above which t_stop plateaus, and the files read."""
 
     family: pd.DataFrame
-    scatter: dict[str, float]
+    scatter: dict[str, dict[str, float]]
     plateau_energy_j: float
     paths: list[Path] = field(default_factory=list)
 
 
 def load(params_path: str, raw_dir: str, kin_dir: str) -> Inputs:
-    """The density family named in ``collapse`` and the repeats' scatter."""
+    """The density family named in ``collapse`` and each group's scatter."""
     config = params.section(params_path, "collapse", CollapseConfig)
     table = events(raw_dir, kin_dir)
     return Inputs(
         group_runs(table, None, config.density_slope, config.density_width_cm),
-        repeat_scatter(table, ["z_stop_cm", "t_stop_s"]),
+        group_scatter(table, ["z_stop_cm", "t_stop_s"]),
         config.plateau_energy_j,
         [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv"],
     )
 
 
 def scaled_stops(inputs: Inputs) -> pd.DataFrame:
-    """Per stopped run, by target: K_i, z_stop and t_stop with their error bars (the repeats'
-    relative scatter times the value), raw and scaled by rho_g and rho_g^(1/2)."""
+    """Per stopped run, by target: K_i, z_stop and t_stop with their error bars (the target's
+    relative scatter of its repeats times the value), raw and scaled by rho_g and rho_g^(1/2)."""
     parts = []
     for target, rows in sorted(inputs.family[inputs.family["stopped"]].groupby("target")):
         rho = float(rows["grain_density_g_cm3"].iloc[0])
         z, t = rows["z_stop_cm"], rows["t_stop_s"]
-        dz, dt = inputs.scatter["z_stop_cm"] * z, inputs.scatter["t_stop_s"] * t
+        scatter = inputs.scatter[
+            group_label(target, rows["slope"].iloc[0], rows["width_cm"].iloc[0])
+        ]
+        dz, dt = scatter["z_stop_cm"] * z, scatter["t_stop_s"] * t
         parts.append(
             pd.DataFrame(
                 {

@@ -77,8 +77,18 @@ def repeated_runs(runs: pd.DataFrame) -> pd.DataFrame:
     return chosen
 
 
-def repeat_scatter(table: pd.DataFrame, columns: list[str]) -> dict[str, float]:
-    """Relative standard deviation of ``columns`` over the repeatability series: the error bar
-    of one run's value as a fraction of it."""
-    repeats = repeated_runs(table)
-    return {c: float(repeats[c].std(ddof=1) / repeats[c].mean()) for c in columns}
+def group_scatter(table: pd.DataFrame, columns: list[str]) -> dict[str, dict[str, float]]:
+    """Each group's own relative scatter of ``columns`` (the error bar of one run's value as a
+    fraction of it), keyed by group label: the root mean square, over the heights from which the
+    group's intruder was dropped more than once, of the relative standard deviation there. A
+    group without repeated drops gets NaN (no bar), never another group's scatter."""
+    out = {}
+    for (target, slope, width), rows in table.groupby(["target", "slope", "width_cm"]):
+        repeated = rows.groupby("release_height_cm").filter(lambda h: len(h) > 1)
+        by_height = repeated.groupby("release_height_cm")[columns]
+        relative = by_height.std(ddof=1) / by_height.mean()
+        out[group_label(target, slope, width)] = {
+            c: float(np.sqrt(np.mean(relative[c] ** 2))) if len(relative) else float("nan")
+            for c in columns
+        }
+    return out
