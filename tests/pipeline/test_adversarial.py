@@ -300,6 +300,10 @@ PARAMS_BOMBS = {
     ),
     "pretrigger 1e6 s": (
         lambda p: write_params(p, camera={"pretrigger_s": 1.0e6}),
+        "camera.pretrigger_s = 1000000.0 is out of range",
+    ),
+    "pretrigger 5 s at 1 Mfps": (
+        lambda p: write_params(p, camera={"pretrigger_s": 5.0, "frame_rate_hz": 1.0e6}),
         "frames per record",
     ),
 }
