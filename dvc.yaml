@@ -52,7 +52,8 @@ stages:
   figure_1:
     cmd: ${papermill} notebooks/figure_1.ipynb reports/notebooks/figure_1.ipynb -p output ../paper/figures/fig1.pdf
     deps: [notebooks/figure_1.ipynb, data/code/lab/figure_1.txt, data/raw/runs.csv]
-    params: [collapse.shape_target, collapse.shape_width_cm]
+    params: [collapse.shape_target, collapse.shape_width_cm, collapse.width_slope,
+      collapse.width_target]
     outs: [paper/figures/fig1.pdf, reports/notebooks/figure_1.ipynb]
   figure_2:
     cmd: ${papermill} notebooks/figure_2.ipynb reports/notebooks/figure_2.ipynb -p output ../paper/figures/fig2.pdf

@@ -78,6 +78,20 @@ MUTATIONS = (
         ("tests/unit/test_drag.py",),
     ),
     Mutation(
+        "the 2-sigma band of int h dz widened 1.25x",
+        "src/granular_impact/analysis/drag.py",
+        "    band = np.fmax.accumulate(widen * t_factor * std)\n",
+        "    band = np.fmax.accumulate(1.25 * widen * t_factor * std)\n",
+        ("tests/unit/test_drag.py::test_a_one_depth_band_is_students_t_on_the_jackknife_error",),
+    ),
+    Mutation(
+        "the impact split of the smoothing moved one frame later",
+        "src/granular_impact/analysis/kinematics.py",
+        'smooth_apart(z, dt, sigma, int(np.searchsorted(t, events.t_impact, "right")))',
+        'smooth_apart(z, dt, sigma, int(np.searchsorted(t, events.t_impact, "right")) + 1)',
+        ("tests/unit/test_kinematics.py",),
+    ),
+    Mutation(
         "(1 + s^2) dropped from the scaled int h dz curves",
         "src/granular_impact/analysis/collapse.py",
         "        scaled.append((z, y * (1 + s * s)))\n",

@@ -10,3 +10,5 @@ dvc repro "$@"
 # DVC copies a stage's new outputs into its cache; linking them back keeps one copy of the
 # ~7 GB of raw videos on disk instead of two.
 dvc checkout --relink --quiet
+# DVC records the params files as they are when a stage ends; the stages record what they read.
+python -m granular_impact.pipeline.build_check params

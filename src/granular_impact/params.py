@@ -23,7 +23,7 @@ from typing import Any
 
 import yaml
 
-from granular_impact.schema import bounded
+from granular_impact.schema import GRAVITY_M_S2, bounded
 
 #: A params file is a page of knobs (the two together: 8.5 KB, 5 levels, 430 nodes). These
 #: limits are far above it and far below what hurts: an 8.7 KB alias bomb expands to billions of
@@ -34,7 +34,23 @@ MAX_NODES = 100_000
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads ``1e-5`` and ``1.0e7`` as numbers (YAML 1.1 wants ``1.0e+7``)."""
+    """SafeLoader that also reads ``1e-5`` and ``1.0e7`` as numbers (YAML 1.1 wants ``1.0e+7``)
+    and refuses a key given twice in one mapping (PyYAML keeps the last, DVC refuses the file:
+    the two would read different values)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: dict = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if isinstance(key, typing.Hashable) and key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"key {key!r} appears twice in one mapping (lines {seen[key] + 1} and "
+                    f"{key_node.start_mark.line + 1})",
+                )
+            seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
 
 
 _Loader.add_implicit_resolver(
@@ -48,13 +64,17 @@ class ParamsError(ValueError):
     """A params file that cannot be used; the message names the file and the key."""
 
 
+#: Every section this process has read, per params file (``record_of_reads``).
+_READS: dict[str, dict[str, Any]] = {}
+
+
 @dataclass(frozen=True)
 class ConstantsConfig:
     """The ``constants`` section: physical constants that the analysis and the virtual
     experiment share."""
 
-    # Standard gravity unless params.yaml says otherwise; at most the 100 g of a centrifuge.
-    g_m_s2: float = bounded(9.81, ge=0.0, le=1000.0)
+    # Standard gravity unless params.yaml says otherwise; the bound is the Earth's surface.
+    g_m_s2: float = bounded(9.81, ge=GRAVITY_M_S2[0], le=GRAVITY_M_S2[1])
 
 
 T = typing.TypeVar("T")
@@ -69,9 +89,34 @@ def section(path: str | Path, name: str, tp: Any) -> Any:
         present = ", ".join(sorted(map(str, raw))) or "none"
         raise ParamsError(f"{path}: missing section {name!r} (sections present: {present})")
     try:
-        return _build(tp, raw[name], name)
+        built = _build(tp, raw[name], name)
     except ParamsError as err:
         raise ParamsError(f"{path}: {err}") from None
+    _READS.setdefault(_repository_path(path), {})[name] = raw[name]
+    return built
+
+
+def record_of_reads() -> dict[str, dict[str, Any]]:
+    """The sections read so far, as ``{file: {section: value as in the file}}``, the files named
+    from their DVC repository's root (as ``dvc.lock`` names them). The notebook engine keeps
+    it in each executed notebook: what a stage's outputs were built with, whatever the params
+    file says by the time DVC writes its lock (``pipeline.params_record`` compares the two)."""
+    return {path: dict(sections) for path, sections in sorted(_READS.items())}
+
+
+def forget_reads() -> None:
+    """Start a new record of reads (a process that runs several notebooks, e.g. a test)."""
+    _READS.clear()
+
+
+def _repository_path(path: Path) -> str:
+    """``path`` from the root of the DVC repository holding it (the folder with ``.dvc``), or as
+    given outside one."""
+    resolved = path.resolve()
+    for folder in resolved.parents:
+        if (folder / ".dvc").is_dir():
+            return resolved.relative_to(folder).as_posix()
+    return path.as_posix()
 
 
 def load(cls: type[T], *paths: str | Path) -> T:
@@ -246,7 +291,10 @@ def _scalar(tp: Any, value: Any, key: str) -> Any:
             raise ParamsError(f"{key} must be a number, got {_shown(value)}")
         if value != value or value in (float("inf"), float("-inf")):
             raise ParamsError(f"{key} must be finite, got {_shown(value)}")
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an integer of hundreds of digits
+            raise ParamsError(f"{key} = {_shown(value)} is too large for a number") from None
     if tp is str:
         if not isinstance(value, str):
             raise ParamsError(f"{key} must be a string, got {_shown(value)}")

@@ -658,12 +658,11 @@ def test_runs_table_paths_and_ids(small_campaign, tmp_path: Path, column, value,
         read_runs(tmp_path / "runs.csv", ("video", "cm_per_px"))
 
 
-def test_numeric_run_ids_are_refused_clearly(small_campaign, tmp_path: Path) -> None:
-    runs = pd.read_csv(small_campaign["raw"] / "runs.csv")
-    runs["run"] = range(len(runs))
+def test_numeric_looking_run_ids_stay_as_typed(small_campaign, tmp_path: Path) -> None:
+    runs = pd.read_csv(small_campaign["raw"] / "runs.csv", dtype=str)
+    runs["run"] = [f"{i:03d}" for i in range(len(runs) - 1)] + ["1e3"]
     runs.to_csv(tmp_path / "runs.csv", index=False)
-    with pytest.raises(RunsError, match="run id 0 is a number; give runs names with a letter"):
-        read_runs(tmp_path / "runs.csv", ("video",))
+    assert list(read_runs(tmp_path / "runs.csv", ("video",))["run"]) == list(runs["run"])
 
 
 def test_a_video_outside_the_raw_folder_in_the_track_stage(small_campaign, tmp_path) -> None:

@@ -108,7 +108,7 @@ def test_kinematics_slope_and_gravity(tmp_path: Path) -> None:
     for name, extra, slope, g in (
         ("default", [], 0.0, G),
         ("cone", ["--slope", 2.1], 2.1, G),
-        ("gravity", ["--g", 9.5], 0.0, 9.5),
+        ("gravity", ["--g", 9.78], 0.0, 9.78),  # at the equator
     ):
         out, events = tmp_path / f"{name}.csv", tmp_path / f"{name}_events.csv"
         args = ("kinematics", track, "--mass-kg", MASS, "-o", out, "--events", events)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import yaml
 
+from granular_impact.pipeline import build_check
 from tests.helpers import dvc, notebook_stages
 
 
@@ -25,6 +26,20 @@ def test_repro_after_a_full_build_does_nothing(built_repo: Path) -> None:
     assert "Running stage" not in done.stdout, done.stdout
     assert json.loads(dvc(built_repo, "status", "--json").stdout) == {}
     assert [lock.read_bytes() for lock in locks] == before
+
+
+def test_the_build_matches_its_locks_and_cache(built_repo: Path) -> None:
+    """Every stage recorded the params it read, and they are the lock's; every cache file the
+    locks name hashes to its name."""
+    locks = [built_repo / "dvc.lock", built_repo / "virtual" / "dvc.lock"]
+    for lock in locks:
+        for name, stage in yaml.safe_load(lock.read_text())["stages"].items():
+            for out in (o["path"] for o in stage.get("outs", []) if o["path"].endswith(".ipynb")):
+                metadata = json.loads((built_repo / out).read_text())["metadata"]
+                read = metadata["granular_impact"]["params_read"]
+                assert bool(read) == bool(stage.get("params")), (name, read)
+    assert build_check.params_mismatches(built_repo, locks) == []
+    assert build_check.cache_mismatches(built_repo, locks) == []
 
 
 def test_repro_prints_a_few_lines_per_stage_and_no_warning(built_repo: Path) -> None:

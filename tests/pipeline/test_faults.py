@@ -189,7 +189,7 @@ def test_unreadable_track_on_the_command_line(tmp_path: Path, outputs) -> None:
         ("--mass-kg", 0.0, "--mass-kg = 0.0 is out of range; it must be a finite number > 0"),
         ("--mass-kg", "inf", "--mass-kg = inf is out of range; it must be a finite number > 0"),
         ("--slope=-0.5", None, "--slope = -0.5 is out of range; it must be a finite number >= 0"),
-        ("--g", -9.81, "--g = -9.81 is out of range; it must be >= 0.0"),
+        ("--g", -9.81, "--g = -9.81 is out of range; it must be the Earth's surface gravity"),
         ("--contact-row-px", "nan", "--contact-row-px must be finite"),
     ],
 )

@@ -18,7 +18,7 @@ from pathlib import Path
 import psutil
 import pytest
 
-from granular_impact.io.outputs import MARKER
+from granular_impact.io.outputs import MARKER, staging_pattern
 from tests.helpers import DVC, REBUILD_ENV, dvc, linked_repository, outputs_digest
 
 pytestmark = pytest.mark.full  # the full tier: scripts/test.sh --full
@@ -48,7 +48,7 @@ def _interrupt_tracking(repo: Path, sig: signal.Signals) -> None:
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 120
-    marked = f".tracks.*.partial/{MARKER}"
+    marked = f"{staging_pattern(repo / 'data' / 'tracks')}/{MARKER}"
     while not list((repo / "data").glob(marked)) and time.monotonic() < deadline:
         time.sleep(0.005)
     assert process.poll() is None, "the stage ended before it could be interrupted"

@@ -178,6 +178,26 @@ def test_int_h_band_holds_the_truth_at_the_gaussian_two_sigma_rate() -> None:
     assert plain < coverage
 
 
+def test_a_one_depth_band_is_students_t_on_the_jackknife_error() -> None:
+    """With one depth past the surface the whole-curve factor is 1, so the band is exactly the
+    pointwise 2-sigma interval: Student's t at 95.45 % on the effective degrees of freedom times
+    the jackknife error (to the factor's quadrature, 1 %). A band widened or narrowed by a
+    constant factor fails here, where a coverage rate over random groups barely moves."""
+    rng = np.random.default_rng(11)
+    k_i = np.array([0.06, 0.1, 0.16, 0.25, 0.4, 0.6, 0.9, 1.4, 2.0])
+    z = np.array([0.0, 2e-4])
+    energies = (
+        k_i[:, None]
+        * np.exp(-2.0 * 2.0 * z / MASS)
+        * (1.0 + [0.0, 0.02] * rng.standard_normal((k_i.size, 2)))
+    )
+    config = DragConfig(max_band_fraction=1e9, taper_cm=0.0)  # no fade: both depths weighed
+    table, _ = integral_of_drag(energies, k_i, MASS, config)
+    deep = table.iloc[1]
+    pointwise = student_t.ppf(norm.cdf(2.0), deep["dof"]) * deep["int_h_std_kg"]
+    assert deep["int_h_band_kg"] == pytest.approx(pointwise, rel=0.01)
+
+
 def test_int_h_band_covers_the_truth() -> None:
     """``integral_of_drag`` on nine runs of a constant drag b, each run's b off by 5 % (the
     fluctuating bed) plus 2e-4 J of noise: the 2-sigma band of int h dz holds b z in about 95 %

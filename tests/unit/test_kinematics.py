@@ -104,3 +104,31 @@ def test_velocity_after_impact_is_not_smoothed_into_the_free_fall() -> None:
     v_true = MASS / 2.0 * w * np.tan(w * (t_stop - tau))
     error = frame.loc[early, "v_m_s"].to_numpy() / v_true - 1.0
     assert np.max(np.abs(error)) < 2e-3
+
+
+def test_the_free_fall_before_impact_keeps_its_acceleration() -> None:
+    """On an exact track the frames up to the impact are one parabola: smoothed apart from the
+    penetration, their acceleration is g to rounding (achieved: below 1e-6 m/s^2). A split one
+    frame late puts a penetration frame into the fall and bends its last milliseconds."""
+    t, z, _ = constant_drag_track(3.0, 0.0)
+    exact = np.zeros(t.size, dtype=bool)
+    frame = track_kinematics(t, z, exact, MASS, 0.0, SmoothingConfig(), G, 0.0, "exact")[0]
+    falling = frame["t_s"] <= 0.0
+    assert falling.sum() > 10
+    assert np.max(np.abs(frame.loc[falling, "a_m_s2"] - G)) < 1e-3
+
+
+def test_the_penetration_starts_with_its_own_deceleration() -> None:
+    """a(t) in the first 2 ms after impact, on the same exact track, against the closed form
+    dv/dt = -(m/2) w^2 / cos^2(w (t_stop - t)): within 50 m/s^2 (achieved 16, the smoothing's
+    edge; a split one frame late mixes the fall in and gives 238)."""
+    t, z, _ = constant_drag_track(3.0, 0.0)
+    exact = np.zeros(t.size, dtype=bool)
+    frame = track_kinematics(t, z, exact, MASS, 0.0, SmoothingConfig(), G, 0.0, "exact")[0]
+    c = (6.0 - MASS * G) / 2.0  # f and b of constant_drag_track
+    w = 2.0 * np.sqrt(c) / MASS
+    t_stop = np.arctan(3.0 / np.sqrt(c)) / w
+    early = (frame["t_s"] > 0.0) & (frame["t_s"] < 0.002)
+    tau = frame.loc[early, "t_s"].to_numpy()
+    a_true = -0.5 * MASS * w**2 / np.cos(w * (t_stop - tau)) ** 2
+    assert np.max(np.abs(frame.loc[early, "a_m_s2"].to_numpy() - a_true)) < 50.0

@@ -108,6 +108,6 @@ def test_tables_and_wall_time_figure(tmp_path: Path) -> None:
     paths = [tmp_path / "a.pdf", tmp_path / "b.pdf"]
     for path in paths:
         numerics_report.plot_work_precision_time(
-            wp, {"full_model": "full"}, {"full_model": "error"}, default, trackers, timings, path
+            wp, {"full_model": "full"}, {"full_model": "error"}, default, timings, path
         )
     assert paths[0].read_bytes() == paths[1].read_bytes()

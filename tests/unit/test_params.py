@@ -79,6 +79,20 @@ def test_repository_params_load(repo_params: CheckParams) -> None:
             lambda r: r["collapse"].update(width_slope=0.7),
             "collapse.width_target, collapse.width_slope: no drop of the virtual campaign 'paper'",
         ),
+        # Values a later reader or an allocation depends on: refused here, with its bound.
+        (lambda r: r["intruder"].update(mass_kg=1e300), "intruder.mass_kg = 1e+300 is out of"),
+        (lambda r: r["camera"].update(cm_per_px=500), "camera.cm_per_px = 500.0 is out of range"),
+        (lambda r: r["camera"].update(frame_rate_hz=0.5), "camera.frame_rate_hz = 0.5 is out of"),
+        (lambda r: r["drag"].update(dz_cm=1e-7), "drag.dz_cm = 1e-07 is out of range"),
+        (
+            lambda r: r["accelerometer"].update(sample_rate_hz=1e9),
+            "accelerometer.sample_rate_hz = 1000000000.0 is out of range",
+        ),
+        (
+            lambda r: r["accelerometer"].update(sample_rate_hz=1e6),
+            "samples per record, more than 100000",
+        ),
+        (lambda r: r["camera"].update(cm_per_px=10**400), "camera.cm_per_px = 1000"),
     ],
 )
 def test_bad_params_name_the_key(
@@ -164,6 +178,18 @@ def test_missing_file_and_bad_yaml(tmp_path: Path) -> None:
     broken.write_text("camera: [1, 2\n")
     with pytest.raises(params.ParamsError, match="not valid YAML"):
         params.load(CheckParams, broken)
+
+
+def test_duplicated_key_is_refused(tmp_path: Path) -> None:
+    """PyYAML keeps the last of two equal keys and DVC refuses the file: we refuse it too."""
+    path = tmp_path / "params.yaml"
+    path.write_text("constants:\n  g_m_s2: 9.81\n  g_m_s2: 9.7\n")
+    done = run_cli("check-params", path)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"granular-impact check-params: error: {path}: not valid YAML: key 'g_m_s2' appears "
+        "twice in one mapping (lines 2 and 3)"
+    ]
 
 
 def test_command_line_refuses_bad_params_with_one_line(tmp_path: Path) -> None:

@@ -540,3 +540,18 @@ def test_overwrite_and_failed_overwrite(tmp_path: Path) -> None:
         write_video(path, failing(), color_bit=12, frame_rate=RATE, shutter_s=SHUTTER)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["v.cih", "v.mraw"]
     np.testing.assert_array_equal(Video(path).read(), second)
+
+
+@pytest.mark.parametrize("bits", [8, 12])
+def test_a_file_that_shrinks_while_mapped_is_refused(tmp_path: Path, bits: int) -> None:
+    """Truncated under the reader (a copy overwritten in place): one refusal naming the file,
+    not a SIGBUS on the next page touched."""
+    path = tmp_path / "run.cih"
+    header = write(path, random_frames(bits), bits)
+    with Video(path) as video:
+        first = video.read(frames=slice(0, 2))
+        with open(header.mraw_path, "r+b") as data:
+            data.truncate(header.frame_bytes)
+        with pytest.raises(PhotronError, match=r"run\.mraw: shrank to \d+ bytes while being"):
+            video.read(frames=slice(2, 4))
+    assert first.shape[0] == 2

@@ -24,8 +24,12 @@ from granular_impact.analysis.config import DragConfig
 from granular_impact.io.tables import check_numbers, read_table
 
 #: The columns drag reads from each run's events and kinematics tables.
-EVENT_COLUMNS = ("K_i_J", "t_stop_s", "z_stop_cm")
+EVENT_COLUMNS = ("K_i_J", "v_i_m_s", "t_stop_s", "z_stop_cm")
 KINEMATICS_COLUMNS = ("t_s", "z_cm", "v_m_s")
+#: Two numbers that stand for one value (a group's masses, K_i_J and m v_i^2 / 2) agree to this
+#: relative difference: the tables keep 10 significant digits (``io.outputs.write_csv``), which
+#: moves m v_i^2 / 2 by at most 2e-9, while a typo in a mass's third digit moves it by 1e-2.
+SAME_RTOL = 1.0e-6
 #: A stop may lie this far (cm) beyond the deepest smoothed position of its run (the stop fit
 #: reads the raw track; the two agree to a small fraction of a pixel).
 STOP_REACH_CM = 1.0
@@ -51,8 +55,8 @@ def read_kinematics(path: str | Path) -> pd.DataFrame:
 
 def read_events(paths: list[Path], runs: list[str]) -> pd.DataFrame:
     """The events of ``runs`` from events tables (``run`` and EVENT_COLUMNS), indexed by run,
-    in that order; each run must appear once, with K_i_J > 0, z_stop_cm >= 0 and t_stop_s >= 0
-    or empty (still moving)."""
+    in that order; each run must appear once, with K_i_J > 0, v_i_m_s > 0, z_stop_cm >= 0 and
+    t_stop_s >= 0 or empty (still moving)."""
     tables = [read_table(p, ("run", *EVENT_COLUMNS), DragError, "events table") for p in paths]
     events = pd.concat(tables, ignore_index=True)
     events["run"] = events["run"].astype(str)
@@ -65,9 +69,34 @@ def read_events(paths: list[Path], runs: list[str]) -> pd.DataFrame:
         raise DragError(f"{where}: no events for run(s) {', '.join(missing)}")
     events = events.set_index("run").loc[runs].reset_index()
     check_numbers(Path(where), events, "K_i_J", ">", DragError)
+    check_numbers(Path(where), events, "v_i_m_s", ">", DragError)
     check_numbers(Path(where), events, "z_stop_cm", ">=", DragError)
     check_numbers(Path(where), events[events["t_stop_s"].notna()], "t_stop_s", ">=", DragError)
     return events.set_index("run")
+
+
+def check_impact_energies(
+    events: pd.DataFrame, mass_kg: float | np.ndarray, where: str | Path, mass_key: str
+) -> None:
+    """Refuse events (indexed by run, from ``where``) whose K_i_J is not m v_i^2 / 2 within
+    SAME_RTOL, with the mass ``mass_kg`` (one, or one per run) that ``mass_key`` gave.
+
+    int h dz compares K_i with the m v^2 / 2 of each run's kinematics: a K_i from another mass,
+    or edited, bends K_p, and int h dz comes out negative or tenfold without any other sign.
+    """
+    k_i = events["K_i_J"].to_numpy(dtype=float)
+    v_i = events["v_i_m_s"].to_numpy(dtype=float)
+    mass = np.broadcast_to(np.asarray(mass_kg, dtype=float), k_i.shape)
+    expected = 0.5 * mass * v_i**2
+    off = ~(np.abs(k_i - expected) <= SAME_RTOL * expected)
+    if off.any():
+        r = int(np.argmax(off))
+        raise DragError(
+            f"{where}: run {events.index[r]!r} has K_i_J = {k_i[r]:.10g} J, but m v_i^2 / 2 = "
+            f"{expected[r]:.10g} J with its v_i_m_s = {v_i[r]:.10g} m/s and m = {mass[r]:.10g} kg "
+            f"({mass_key}): K_i_J gives m = {2.0 * k_i[r] / v_i[r] ** 2:.6g} kg. Likely: "
+            f"{mass_key} is not the mass the kinematics used, or K_i_J was edited"
+        )
 
 
 def energy_on_grid(

@@ -12,6 +12,11 @@ fits of the raw track around the smoothed estimates:
 
 The reported z, v and a are then smoothed on each side of the impact apart (``smooth_apart``),
 so that the jump of the acceleration there is not blurred into the free fall.
+
+Before any result, the frames before the impact are fitted with the free fall's acceleration
+left free, which must be g (``check_free_fall``): a track in m or mm instead of cm, with t in
+ms, or read at a frame rate k times the true one falls at 0.01, 10, 1e-6 or k^2 times g, and
+would otherwise give a plausible v_i.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import numpy as np
 import pandas as pd
 from scipy.ndimage import correlate1d
 from scipy.optimize import minimize_scalar
+from scipy.special import ndtr, stdtrit
 
 from granular_impact.analysis.config import SmoothingConfig
 from granular_impact.io.tables import check_numbers, read_table
@@ -30,6 +36,32 @@ from granular_impact.schema import MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
 
 #: Largest |z_cm| of a track: 100 m, far beyond any drop (at most 2 m) and bed (20 cm).
 MAX_TRACK_CM = 1.0e4
+#: The fall before impact must accelerate at g within this fraction of it. The tracker's bias
+#: wanders by ~0.005 px over a fall, which the fit's standard error (frames independent) does
+#: not count: on the paper campaign's 136 runs the 48 slow ones (standard error below 0.03 g)
+#: scatter by 2.6 % (6.6 % at most), up to 6.6 of their standard errors. Air drag takes up to
+#: 2.5 % off a 3.8 cm intruder at 6 m/s, and g varies by 0.4 % over the Earth. 15 % is six of
+#: that scatter; the errors to catch are far larger: a frame rate off by 2 gives 0.25 or 4 g,
+#: a unit of z or t 0.01 g and beyond.
+FALL_TOLERANCE = 0.15
+#: ... or within this many of the fit's standard errors where that is wider: a short or noisy
+#: segment is refused only when it can tell. Five sigma refuse a right track by chance once in
+#: 1.7 million (Student's t on the fit's degrees of freedom keeps that for a few frames; the
+#: 88 faster runs' deviations stay within 2.9 of them), and still tell 4 g from g on the
+#: fastest runs' 2.6 ms falls (standard error 0.12 to 0.16 g).
+FALL_SIGMAS = 5.0
+#: Up to the velocity's peak (without a contact row) a may exceed g by this fraction of it. The
+#: camera rings after the impact (the virtual one 0.1 px at 60 Hz: up to 0.6 g of apparent
+#: acceleration), and a cone's peak comes milliseconds after its impact: its stretch took in
+#: +0.13 g on the small campaign. Half of g still tells mm from cm (10 g), a frame rate off by 2
+#: (4 g) and a cm_per_px off by 2 (2 g).
+RING_TOLERANCE = 0.5
+#: What makes a track fall at another rate than g, with the factor each gives.
+FALL_CAUSES = (
+    "Likely: z_cm in m (0.01 g) or mm (10 g) instead of cm, t_s in ms (1e-6 g), a frame rate "
+    "(the video header's) k times the true one (k^2 g), a cm_per_px k times the true one "
+    "(k g), or a wrong g (--g, constants.g_m_s2)"
+)
 
 
 class KinematicsError(ValueError):
@@ -191,6 +223,88 @@ def _change_point(
     return float(result.x), fit(float(result.x))[1]
 
 
+def free_fall(t: np.ndarray, z: np.ndarray, g: float) -> np.ndarray:
+    """Velocity and position at t = 0 (``np.polyval`` coefficients) of the free fall at ``g``
+    fitted to the frames (t, z)."""
+    return np.polyfit(t, z - 0.5 * g * t**2, 1)
+
+
+def opening_frames(fit_frames: int, n_frames: int) -> int:
+    """How many of a record's first frames the impact fit without a contact row takes as free
+    fall: ``fit_frames``, at most a quarter of the record."""
+    return min(fit_frames, n_frames // 4)
+
+
+def fall_acceleration(t: np.ndarray, z: np.ndarray, g: float) -> tuple[float, float]:
+    """Acceleration (m/s^2) of the frames (t, z) and its standard error: ``free_fall`` with a
+    term c t^2 added, so a = g + 2 c (t counted from the last frame: a lab's clock may read
+    hours)."""
+    tau = t - t[-1]
+    coef, cov = np.polyfit(tau, z - 0.5 * g * tau**2, 2, cov=True)
+    return g + 2.0 * float(coef[0]), 2.0 * float(np.sqrt(cov[0, 0]))
+
+
+def check_free_fall(
+    t: np.ndarray,
+    z: np.ndarray,
+    measured: np.ndarray,
+    v_smooth: np.ndarray,
+    t_impact: float,
+    g: float,
+    opening: int | None,
+) -> None:
+    """Refuse a track that does not fall at ``g`` (m/s^2) before its impact.
+
+    The measured frames before ``t_impact`` are fitted by ``fall_acceleration``: a must be g
+    within FALL_TOLERANCE of it, or FALL_SIGMAS standard errors of a (as Student's t on the
+    fit's degrees of freedom) where that is wider; fewer than 4 frames cannot tell.
+
+    Without a contact row (``opening``: the first frames the impact fit took as free fall) the
+    impact is found with g, and a track falling at another rate pulls it towards its first
+    frames, where the frames before it cannot tell. The impact must then leave the ``opening``
+    frames, and the track must not fall faster than g (by RING_TOLERANCE, or the standard
+    errors) up to the peak of the smoothed velocity ``v_smooth``: a cone's comes after its
+    impact, but past an impact the bed only holds the intruder back, and a parabola's fitted
+    acceleration is an average of the track's with positive weights.
+    """
+    if opening is not None and t_impact < t[opening]:
+        raise KinematicsError(
+            f"without a contact row, the impact is where the track leaves the free fall at g = "
+            f"{g:g} m/s^2, and it leaves it within the first {opening} frames, which that fit "
+            f"takes as free fall. {FALL_CAUSES}; or an impact this fit cannot place (a sharp "
+            f"cone's): give the contact row"
+        )
+    _check_stretch(t, z, measured & (t < t_impact), g, "before impact", FALL_TOLERANCE, True)
+    if opening is not None:
+        peak = measured & (np.arange(t.size) < int(np.argmax(v_smooth)))
+        _check_stretch(t, z, peak, g, "before its velocity peaks", RING_TOLERANCE, False)
+
+
+def _check_stretch(
+    t: np.ndarray,
+    z: np.ndarray,
+    stretch: np.ndarray,
+    g: float,
+    where: str,
+    tolerance: float,
+    two_sided: bool,
+) -> None:
+    """Refuse the frames ``stretch`` (described by ``where``) if their acceleration is off g,
+    either way or only above it, by more than ``tolerance`` of g and FALL_SIGMAS standard
+    errors."""
+    n = int(stretch.sum())
+    if n < 4:
+        return
+    a, sigma = fall_acceleration(t[stretch], z[stretch], g)
+    allowed = max(tolerance * g, float(stdtrit(n - 3, ndtr(FALL_SIGMAS))) * sigma)
+    excess = abs(a - g) if two_sided else a - g
+    if excess > allowed:
+        raise KinematicsError(
+            f"the track accelerates at {a:.4g} +- {sigma:.2g} m/s^2 over its {n} frames {where}, "
+            f"{a / g:.3g} times g = {g:g} m/s^2 (allowed: {allowed / g:.2g} of it). {FALL_CAUSES}"
+        )
+
+
 def _departure_from_free_fall(t: np.ndarray, z: np.ndarray, g: float, first: int) -> int:
     """First frame where the track falls behind the free fall fitted to its opening frames.
 
@@ -198,9 +312,8 @@ def _departure_from_free_fall(t: np.ndarray, z: np.ndarray, g: float, first: int
     accelerating after touching the bed (its drag grows from zero), so its velocity peaks long
     after impact. Leaving free fall marks the impact for every shape.
     """
-    n = min(first, t.size // 4)
-    fall = z[:n] - 0.5 * g * t[:n] ** 2
-    coef = np.polyfit(t[:n], fall, 1)
+    n = opening_frames(first, t.size)
+    coef = free_fall(t[:n], z[:n], g)
     residual = z - (np.polyval(coef, t) + 0.5 * g * t**2)
     noise = max(float(np.std(residual[:n])), 1e-12)
     behind = residual < -6.0 * noise
@@ -225,7 +338,7 @@ def impact_at_contact(
     tw, zw = t[window][keep], z[window][keep]
     if tw.size < 3:
         raise KinematicsError("fewer than 3 measured frames of free fall before contact")
-    coef = np.polyfit(tw, zw - 0.5 * g * tw**2, 1)
+    coef = free_fall(tw, zw, g)
     roots = np.roots([0.5 * g, coef[0], coef[1] - z_contact])  # leading zero dropped if g = 0
     real = [r.real for r in roots if abs(r.imag) < 1e-12]
     t_impact = float(min(real, key=lambda r: abs(r - t[crossing])))
@@ -395,8 +508,8 @@ def kinematics(
     ------
     KinematicsError
         The track is unreadable, unevenly spaced or has unbridged gaps, does not move, moves
-        upward at impact, or gives no impact, no stop or non-finite values; the message names
-        the file.
+        upward at impact, does not fall at g before it (``check_free_fall``), or gives no
+        impact, no stop or non-finite values; the message names the file.
     """
     t, z, bridged = read_track(track_path, config.max_gap_frames)
     return track_kinematics(t, z, bridged, mass_kg, slope, config, g, z_contact_cm, track_path)
@@ -415,8 +528,9 @@ def track_kinematics(
 ) -> tuple[pd.DataFrame, dict]:
     """``kinematics`` of a track already read (t in s, z in m); errors name ``where``.
 
-    A track that does not move, that enters the bed upward, or whose kinematics are not finite
-    is refused: none is a drop, and each would otherwise give a plausible-looking number.
+    A track that does not move, that enters the bed upward, that does not fall at g before it,
+    or whose kinematics are not finite is refused: none is a drop as the track claims it, and
+    each would otherwise give a plausible-looking number.
     """
     dt = float(np.median(np.diff(t)))
     sigma = sigma_frames(t.size, config.width_fraction)
@@ -441,6 +555,8 @@ def track_kinematics(
                 f"the marker moves upward at impact (v_i = {events.v_impact:.3g} m/s): z_cm must "
                 "grow downward"
             )
+        opening = None if contact is not None else opening_frames(config.fit_frames, t.size)
+        check_free_fall(t, z, ~bridged, v, events.t_impact, g, opening)
         # The events are found on the whole record's smoothing; what is reported is smoothed
         # on each side of the impact apart.
         z_s, v, a = smooth_apart(z, dt, sigma, int(np.searchsorted(t, events.t_impact, "right")))

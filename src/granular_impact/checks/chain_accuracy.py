@@ -18,7 +18,15 @@ import pandas as pd
 from granular_impact.analysis.config import DragConfig, SmoothingConfig
 from granular_impact.analysis.drag import DragError, group_drag
 from granular_impact.analysis.kinematics import read_track, track_kinematics
-from granular_impact.checks.validation import FROM_CM, drag_errors, stop_errors
+from granular_impact.checks.validation import (
+    CURVE_COLUMNS,
+    FROM_CM,
+    TRUE_STOP_COLUMNS,
+    drag_errors,
+    read_input,
+    stop_errors,
+)
+from granular_impact.io.runs import read_runs
 from granular_impact.stages.kinematics import read_contacts
 
 
@@ -44,11 +52,15 @@ class ChainResult:
     errors: dict[str, float]
 
 
+#: What the chain reads of runs.csv besides ``run``.
+RUN_COLUMNS = ("target", "slope", "width_cm", "mass_kg", "cm_per_px", "frame_rate_hz")
+
+
 def load_group(
     raw_dir: Path, tracks_dir: Path, truth_dir: Path, label: str, max_gap_frames: int
 ) -> Group:
     """Read what the chain and its scoring need for group ``label`` (``<target>_s<s>_w<w>``)."""
-    runs = pd.read_csv(raw_dir / "runs.csv")
+    runs = read_runs(raw_dir / "runs.csv", RUN_COLUMNS)
     labels = runs.apply(lambda r: f"{r.target}_s{r.slope:g}_w{r.width_cm:g}", axis=1)
     rows = runs[labels == label]
     if len(rows) < 2:
@@ -56,7 +68,8 @@ def load_group(
             f"numerics.groups: {label!r} has {len(rows)} run(s) in {raw_dir / 'runs.csv'}; "
             f"at least 2 are needed (groups: {', '.join(sorted(set(labels)))})"
         )
-    truth = pd.read_csv(truth_dir / "runs.csv").set_index("run")
+    truth = read_input(truth_dir / "runs.csv", TRUE_STOP_COLUMNS, "true runs table")
+    truth = truth.set_index("run")
     contacts = read_contacts(tracks_dir / "summary.csv", rows["run"])
     rows = rows.assign(contact_row_px=rows["run"].map(contacts))
     tracks = [read_track(tracks_dir / f"{run}.csv", max_gap_frames) for run in rows["run"]]
@@ -69,16 +82,17 @@ def load_group(
             _truth_at(truth_dir / "runs" / f"{run}.csv", tracks_dir / f"{run}.csv", track[0])
             for run, track in zip(rows["run"], tracks, strict=True)
         ],
-        pd.read_csv(truth_dir / "models" / f"{label}.csv"),
+        read_input(truth_dir / "models" / f"{label}.csv", CURVE_COLUMNS, "model"),
     )
 
 
 def _truth_at(truth_path: Path, track_path: Path, t: np.ndarray) -> pd.DataFrame:
     """The true frames the chain kept (a track's flagged ends are cut off), row for row."""
-    track = pd.read_csv(track_path, usecols=["frame", "t_s"])
+    track = read_input(track_path, ("frame", "t_s"), "track")[["frame", "t_s"]]
     rate = 1.0 / float(np.median(np.diff(track["t_s"])))
     frames = track["frame"].iloc[0] + np.rint((t - track["t_s"].iloc[0]) * rate).astype(int)
-    return pd.read_csv(truth_path).set_index("frame").loc[frames].reset_index()
+    truth = read_input(truth_path, ("frame", "t_s", "a_m_s2"), "true track")
+    return truth.set_index("frame").loc[frames].reset_index()
 
 
 def acceleration_error(recovered: pd.DataFrame, truth: pd.DataFrame, t_stop: float) -> float:

@@ -16,7 +16,7 @@ from granular_impact.analysis.config import (
 )
 from granular_impact.experiment.config import LAB_PARAMS, VIRTUAL_PARAMS, Experiment, planned_names
 from granular_impact.params import ParamsError
-from granular_impact.schema import bounded, choice
+from granular_impact.schema import MAX_SEED, bounded, choice
 
 
 @dataclass(frozen=True)
@@ -27,14 +27,14 @@ class NumericsConfig:
     rtols: list[float] = bounded(gt=0.0, lt=1.0)
     reference_method: str = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
     reference_rtol: float = bounded(gt=0.0, lt=1.0)
-    max_evaluations: int = bounded(ge=100)
+    max_evaluations: int = bounded(ge=100, le=10_000_000)
     # Per campaign (keys of ``campaigns``): the one ``synthesize.campaign`` names is used.
     runs: dict[str, list[str]]  # full-model drops of the work-precision
     groups: dict[str, list[str]]  # groups (``<target>_s<s>_w<w>``) whose runs are re-analysed
     width_fractions: list[float] = bounded(gt=0.0, lt=1.0)
     decimations: list[int] = bounded(ge=1, le=64)
     subsets: int = bounded(ge=1, le=1000)
-    seed: int = bounded(ge=0)
+    seed: int = bounded(ge=0, le=MAX_SEED)
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,7 @@ class EnsembleConfig:
     """The ``ensemble`` section: replayed campaigns of the selected campaign's design per bed."""
 
     campaigns: dict[str, dict[str, int]]  # per campaign: bed -> campaigns (the first: reference)
-    first_seed: int = bounded(ge=0)
+    first_seed: int = bounded(ge=0, le=MAX_SEED // 2)  # room for the ensemble's seeds after it
     tracker_noise_px: float = bounded(ge=0.0, le=10.0)
     tracker_offset_px: float = bounded(ge=0.0, le=10.0)
     workers: int = bounded(ge=1, le=64)

@@ -28,7 +28,7 @@ from granular_impact.checks.replay import (
     replay_campaign,
     with_seed_and_bed,
 )
-from granular_impact.checks.validation import FROM_CM, drag_errors
+from granular_impact.checks.validation import FROM_CM, drag_errors, read_input
 from granular_impact.experiment.campaign import plan, runs_table
 from granular_impact.experiment.config import Experiment
 from granular_impact.experiment.synthesis import force_law, model_table
@@ -39,6 +39,10 @@ from granular_impact.workers import map_runs
 
 #: Which exponent of a bed each family's test recovers.
 BED_EXPONENT = {"width": "width_exponent", "shape": "shape_exponent", "density": "density_exponent"}
+
+
+#: What ``headline`` reads of a tip table.
+HEADLINE_TIP_COLUMNS = ("slope", "h_tip_kg_m")
 
 
 def headline(metrics: dict, tips: pd.DataFrame) -> dict:
@@ -291,7 +295,8 @@ def ensemble_report(
     reference = next(iter(beds))
     design = drops_per_intruder(runs_table(plan(params), params), analysis.collapse)
     collapse_path, tip_path, validation_path = committed
-    numbers = headline(json.loads(Path(collapse_path).read_text()), pd.read_csv(tip_path))
+    tips = read_input(Path(tip_path), HEADLINE_TIP_COLUMNS, "tip table")
+    numbers = headline(json.loads(Path(collapse_path).read_text()), tips)
     validation = json.loads(Path(validation_path).read_text())
     numbers["coverage_2_sigma"] = validation["drag_coverage_2_sigma_all_groups"]
     for group, errors in validation["drag"].items():

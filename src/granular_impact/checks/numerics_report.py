@@ -16,6 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import FuncFormatter, NullFormatter  # noqa: E402
 
 from granular_impact.checks.work_precision import (  # noqa: E402
     Setting,
@@ -32,12 +34,6 @@ CHAIN_ERRORS = {
     "a_rms_rel_error": r"RMS rel. error of $a(t)$",
 }
 MARKERS = {"RK45": "o", "DOP853": "s", "Radau": "^", "BDF": "v", "LSODA": "D"}
-TRACKER_MARKERS = {
-    "ours": "*",
-    "OpenCV matchTemplate": "s",
-    "phase correlation": "^",
-    "phase corr. norm=None": "v",
-}
 #: Significant digits of the CSV tables: last-bit differences between machines in sums over
 #: many integrations must not change the files (as for the stage's JSON report).
 TABLE_FORMAT = "%.6g"
@@ -92,14 +88,17 @@ def plot_work_precision_time(
     titles: dict[str, str],
     labels: dict[str, str],
     default: Setting,
-    trackers: pd.DataFrame,
     timings: dict,
     path: Path,
 ) -> None:
-    """Error against measured wall time: the integrators on each problem and the trackers."""
+    """Error against measured wall time, the integrators on each problem (the trackers' times,
+    from the same benchmark, are a table: they measure another thing)."""
     with plt.rc_context({"svg.hashsalt": "numerics", "font.size": 8}):
-        fig, axes = plt.subplots(1, len(tables) + 1, figsize=(7.0, 2.9), layout="constrained")
-        for ax, (key, table) in zip(axes[:-1], tables.items(), strict=True):
+        fig, axes = plt.subplots(
+            1, len(tables), figsize=(7.0, 2.9), layout="constrained", squeeze=False
+        )
+        axes = axes[0]
+        for ax, (key, table) in zip(axes, tables.items(), strict=True):
             timed = table[np.isfinite(table["wall_ms"])]
             _plot_methods(ax, timed, "wall_ms")
             if not timed.empty:
@@ -128,26 +127,6 @@ def plot_work_precision_time(
             ax.set_title(titles[key], fontsize=8)
             ax.set_xlabel("wall time (ms)")
             ax.set_ylabel(labels[key])
-        ax = axes[-1]
-        for row in trackers.itertuples():
-            if np.isfinite(row.rms_px):
-                ax.loglog(
-                    row.wall_ms_per_frame,
-                    row.rms_px,
-                    ls="none",
-                    ms=6 if row.method == "ours" else 4,
-                    marker=TRACKER_MARKERS.get(row.method, "o"),
-                    label=row.method,
-                )
-            else:
-                ax.axvline(row.wall_ms_per_frame, color="k", ls=":", lw=1, label=row.method)
-        ax.set_title("trackers (ball video)", fontsize=8)
-        # Two lines: on one, the label overran the right edge of the figure.
-        ax.set_xlabel("wall time\n(ms per frame)")
-        ax.set_ylabel("RMS about its parabola (px)")
-        # Between the points (fast and accurate below, a failed tracker top right) and right of
-        # the plain read's line, which the legend crossed at centre right.
-        ax.legend(fontsize=5, frameon=False, loc="center")
         handles, names = axes[0].get_legend_handles_labels()
         fig.legend(handles, names, loc="outside lower center", ncol=len(names), fontsize=6,
                    frameon=False)  # fmt: skip
@@ -156,7 +135,22 @@ def plot_work_precision_time(
             f"{timings['machine']['cpu']} (benchmarks/timings.py)",
             fontsize=6,
         )
+        plain_log_ticks(fig)
         write_pdf(fig, path, PDF_METADATA)
+
+
+def plain_log_ticks(fig: Figure) -> None:
+    """Tick labels of every logarithmic axis of ``fig`` as plain numbers (0.06, 2, 30000), not
+    6x10^-2; an axis spanning less than a decade labels its minor ticks too, else only its
+    decades (minor labels would collide)."""
+    plain = FuncFormatter(lambda value, _: f"{value:g}")
+    for ax in fig.axes:
+        for axis, limits in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+            if axis.get_scale() != "log":
+                continue
+            low, high = sorted(limits)
+            axis.set_major_formatter(plain)
+            axis.set_minor_formatter(plain if high < 10 * low else NullFormatter())
 
 
 def pareto_in(table: pd.DataFrame, cost: str) -> np.ndarray:
@@ -236,6 +230,7 @@ def plot_work_precision(
         handles, names = np.atleast_1d(axes)[0].get_legend_handles_labels()
         fig.legend(handles, names, loc="outside lower center", ncol=len(names), fontsize=6,
                    frameon=False)  # fmt: skip
+        plain_log_ticks(fig)
         write_pdf(fig, path, PDF_METADATA)
 
 
@@ -253,9 +248,19 @@ def plot_width_sweep(sweep: pd.DataFrame, optima: dict[str, float], path: Path) 
             ax.set_yscale("log")
             ax.set_xlabel("Gaussian window (% of record)")
             ax.set_ylabel(label)
-            ax.set_title(f"optimum {optima[column] * 100:g} %", fontsize=8)
+            ax.set_title(optimum_title(optima[column], sweep["width_fraction"]), fontsize=8)
         axes[0].legend(fontsize=6, frameon=False)
+        plain_log_ticks(fig)
         write_pdf(fig, path, PDF_METADATA)
+
+
+def optimum_title(best: float, scanned: pd.Series) -> str:
+    """A panel's title for the window of smallest error: an optimum only inside the scanned
+    range; at its edge the error may fall further outside it."""
+    percent = f"{best * 100:g} %"
+    if np.isclose(best, scanned.min()) or np.isclose(best, scanned.max()):
+        return f"smallest at the scan's edge, {percent}"
+    return f"optimum {percent}"
 
 
 def plot_against(sweep: pd.DataFrame, x: str, xlabel: str, path: Path) -> None:
@@ -278,6 +283,7 @@ def plot_against(sweep: pd.DataFrame, x: str, xlabel: str, path: Path) -> None:
             ax.set_xlabel(xlabel)
             ax.set_ylabel(label)
         axes[0].legend(fontsize=6, frameon=False)
+        plain_log_ticks(fig)
         write_pdf(fig, path, PDF_METADATA)
 
 

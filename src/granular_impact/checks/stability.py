@@ -22,7 +22,7 @@ from granular_impact.analysis.drag import DragError, group_drag, integral_of_dra
 from granular_impact.analysis.kinematics import KinematicsError, kinematics
 from granular_impact.analysis.tracking import TrackingError, track_video
 from granular_impact.checks.config import CheckParams
-from granular_impact.checks.validation import drag_errors
+from granular_impact.checks.validation import drag_errors, read_input
 from granular_impact.checks.work_precision import (
     NO_FLOOR,
     closed_form_inputs,
@@ -46,7 +46,8 @@ from granular_impact.experiment.synthesis import (
 )
 from granular_impact.geometry import Intruder
 from granular_impact.io import photron
-from granular_impact.io.outputs import write_csv, write_metrics, write_text
+from granular_impact.io.outputs import atomic_path, write_csv, write_metrics, write_text
+from granular_impact.io.runs import read_runs
 
 #: Significant digits of the errors in the report and table: last-bit differences between
 #: machines in long integrations must not change the files.
@@ -268,7 +269,9 @@ def case_kp_zero(ctx: Context) -> CaseResult:
 
 
 def _run_row(ctx: Context) -> pd.Series:
-    return pd.read_csv(ctx.raw_dir / "runs.csv").set_index("run").loc[ctx.run_id]
+    # RunsError (read_input: ValueError), none of REFUSALS: a bad input is no case's result.
+    runs = read_runs(ctx.raw_dir / "runs.csv", ("mass_kg", "slope", "cm_per_px", "video"))
+    return runs.set_index("run").loc[ctx.run_id]
 
 
 def _kinematics(ctx: Context, track: Path, **smoothing) -> tuple[pd.DataFrame, dict]:
@@ -280,7 +283,9 @@ def _kinematics(ctx: Context, track: Path, **smoothing) -> tuple[pd.DataFrame, d
 
 
 def _true_stop(ctx: Context) -> pd.Series:
-    return pd.read_csv(ctx.truth_dir / "runs.csv").set_index("run").loc[ctx.run_id]
+    columns = ("run", "t_stop_s", "marker_row_at_impact_px")
+    truth = read_input(ctx.truth_dir / "runs.csv", columns, "true runs table")
+    return truth.set_index("run").loc[ctx.run_id]
 
 
 def case_wide_filter(ctx: Context) -> CaseResult:
@@ -296,7 +301,9 @@ def case_wide_filter(ctx: Context) -> CaseResult:
 
 def _gapped_track(ctx: Context, frames: int) -> Path:
     """The run's track with ``frames`` frames lost from 2 ms after impact."""
-    track = pd.read_csv(ctx.tracks_dir / f"{ctx.run_id}.csv")
+    track = read_input(
+        ctx.tracks_dir / f"{ctx.run_id}.csv", ("t_s", "z_px", "z_cm", "quality"), "track"
+    )
     first = int(np.searchsorted(track["t_s"].to_numpy(), 0.002))
     lost = slice(first, first + frames)
     track.loc[track.index[lost], "z_px"] = np.nan
@@ -304,7 +311,8 @@ def _gapped_track(ctx: Context, frames: int) -> Path:
     track.loc[track.index[lost], "quality"] = "lost"
     ctx.work_dir.mkdir(parents=True, exist_ok=True)
     path = ctx.work_dir / f"{ctx.run_id}_gap{frames}.csv"
-    track.to_csv(path, index=False)
+    with atomic_path(path) as tmp:  # pandas' own float format, as the case was measured with
+        track.to_csv(tmp, index=False)
     return path
 
 
@@ -352,7 +360,9 @@ def case_saturated(ctx: Context) -> CaseResult:
         **photron.recording_of(header),
     )
     track = track_video(out, float(_run_row(ctx).cm_per_px), settings=ctx.params.tracking.method)
-    truth = pd.read_csv(ctx.truth_dir / "runs" / f"{ctx.run_id}.csv")
+    truth = read_input(
+        ctx.truth_dir / "runs" / f"{ctx.run_id}.csv", ("marker_row_px",), "true track"
+    )
     ok = (track["quality"] == "ok").to_numpy()
     error = (track["z_px"] - truth["marker_row_px"]).to_numpy()[ok]
     return CaseResult(

@@ -20,10 +20,19 @@ from granular_impact.analysis.collapse import scaled_spread, shape_collapse
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.io.outputs import write_csv, write_metrics
 from granular_impact.io.runs import group_label, read_runs
+from granular_impact.io.tables import read_table
 
 #: Depth (cm) from which int h dz is compared with the truth: above it the curve is a few grams
 #: and any relative error is large (see the cones' tip in the injection-recovery test).
 FROM_CM = 1.0
+#: What is compared of a drag table and of a true model (``drag_errors``).
+CURVE_COLUMNS = ("z_cm", "int_h_kg")
+
+
+def read_input(path: Path, columns: tuple[str, ...], what: str) -> pd.DataFrame:
+    """A stage's or the truth's table with ``columns`` (``io.tables.read_table``: run ids and
+    targets as the text typed); a missing or unreadable one raises ValueError naming it."""
+    return read_table(path, columns, ValueError, what)
 
 
 def track_errors(tracks_dir: Path, truth_dir: Path, runs: pd.Series) -> pd.DataFrame:
@@ -32,8 +41,10 @@ def track_errors(tracks_dir: Path, truth_dir: Path, runs: pd.Series) -> pd.DataF
     the contact row calibrates it away)."""
     rows = []
     for run in runs:
-        track = pd.read_csv(tracks_dir / f"{run}.csv")
-        truth = pd.read_csv(truth_dir / "runs" / f"{run}.csv")
+        track = read_input(tracks_dir / f"{run}.csv", ("frame", "z_px", "quality"), "track")
+        truth = read_input(
+            truth_dir / "runs" / f"{run}.csv", ("frame", "marker_row_px"), "true track"
+        )
         both = track.merge(truth[["frame", "marker_row_px"]], on="frame")
         kept = both[both["quality"] == "ok"]
         error = (kept["z_px"] - kept["marker_row_px"]).to_numpy()
@@ -52,11 +63,12 @@ def track_errors(tracks_dir: Path, truth_dir: Path, runs: pd.Series) -> pd.DataF
 def contact_errors(tracks_dir: Path, truth_dir: Path) -> pd.DataFrame:
     """Contact row measured from each run's still against the run's true contact row (which
     differs by the bed's level from drop to drop) and against the still's own truth (px)."""
-    measured = pd.read_csv(tracks_dir / "summary.csv")[["run", "contact_row_px"]]
-    truth = pd.read_csv(truth_dir / "runs.csv")[["run", "framing", "marker_row_at_impact_px"]]
-    stills = pd.read_csv(truth_dir / "contact.csv").rename(
-        columns={"contact_row_px": "still_row_px"}
-    )
+    columns = ["run", "contact_row_px"]
+    measured = read_input(tracks_dir / "summary.csv", tuple(columns), "track summary")[columns]
+    columns = ["run", "framing", "marker_row_at_impact_px"]
+    truth = read_input(truth_dir / "runs.csv", tuple(columns), "true runs table")[columns]
+    stills = read_input(truth_dir / "contact.csv", ("framing", "contact_row_px"), "true contacts")
+    stills = stills.rename(columns={"contact_row_px": "still_row_px"})
     both = measured.merge(truth, on="run").dropna(subset=["contact_row_px"])
     both = both.merge(stills, on="framing")
     return pd.DataFrame(
@@ -66,6 +78,11 @@ def contact_errors(tracks_dir: Path, truth_dir: Path) -> pd.DataFrame:
             "still_error_px": both["contact_row_px"] - both["still_row_px"],
         }
     )
+
+
+#: What ``stop_errors`` compares of the kinematics summary and of the true runs table.
+STOP_COLUMNS = ("run", "stopped", "t_stop_s", "z_stop_cm", "v_i_m_s")
+TRUE_STOP_COLUMNS = ("run", "outcome", "t_stop_s", "z_stop_cm", "v_impact_m_s")
 
 
 def stop_errors(
@@ -158,9 +175,13 @@ def collapse_side_by_side(
 
     def family(keys: list[tuple[str, float, float]]) -> tuple[dict, dict]:
         found = {k: drag_dir / f"{group_label(*k)}.csv" for k in keys}
-        rec = {k: pd.read_csv(p) for k, p in found.items() if p.exists()}
+        rec = {
+            k: read_input(p, CURVE_COLUMNS, "drag table") for k, p in found.items() if p.exists()
+        }
         true = {
-            k: _truncate(pd.read_csv(models_dir / f"{group_label(*k)}.csv"), c)
+            k: _truncate(
+                read_input(models_dir / f"{group_label(*k)}.csv", CURVE_COLUMNS, "model"), c
+            )
             for k, c in rec.items()
         }
         return rec, true
@@ -212,15 +233,15 @@ def validate(
     columns = ("target", "slope", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
     runs = read_runs(raw_dir / "runs.csv", columns)
     stops = stop_errors(
-        pd.read_csv(Path(kin_dir) / "summary.csv"),
-        pd.read_csv(truth_dir / "runs.csv"),
+        read_input(Path(kin_dir) / "summary.csv", STOP_COLUMNS, "kinematics summary"),
+        read_input(truth_dir / "runs.csv", TRUE_STOP_COLUMNS, "true runs table"),
         float(runs["frame_rate_hz"].iloc[0]),
     )
-    groups = pd.read_csv(drag_dir / "summary.csv")
+    groups = read_input(drag_dir / "summary.csv", ("group", "pairs_used"), "drag summary")
     drag = {
         g: drag_errors(
-            pd.read_csv(drag_dir / f"{g}.csv"),
-            pd.read_csv(truth_dir / "models" / f"{g}.csv"),
+            read_input(drag_dir / f"{g}.csv", (*CURVE_COLUMNS, "int_h_band_kg"), "drag table"),
+            read_input(truth_dir / "models" / f"{g}.csv", CURVE_COLUMNS, "model"),
             from_cm,
         )
         for g in groups.loc[groups["pairs_used"] > 0, "group"]

@@ -13,7 +13,22 @@ from pathlib import Path
 
 from granular_impact import params
 from granular_impact.params import ConstantsConfig, ParamsError
-from granular_impact.schema import MAX_FRAMES, bounded, choice, group_label, run_label
+from granular_impact.schema import (
+    MAX_CM_PER_PX,
+    MAX_FRAME_RATE,
+    MAX_FRAMES,
+    MAX_MASS_KG,
+    MAX_NAME,
+    MAX_SAMPLE_RATE,
+    MAX_SEED,
+    MIN_FRAME_RATE,
+    NAME_RULE,
+    bounded,
+    choice,
+    group_label,
+    is_safe_name,
+    run_label,
+)
 
 #: Where the virtual experiment's params live, and the lab's (for ``constants``), from the
 #: repository's root.
@@ -25,7 +40,7 @@ LAB_PARAMS = Path("params.yaml")
 class SynthesizeConfig:
     campaign: str
     bed: str
-    seed: int = bounded(ge=0)
+    seed: int = bounded(ge=0, le=MAX_SEED)
     fluctuations: bool
     scatter: bool
     workers: int = bounded(ge=1, le=64)
@@ -43,9 +58,9 @@ class SeriesConfig:
 
 @dataclass(frozen=True)
 class IntruderConfig:
-    mass_kg: float = bounded(gt=0.0)
-    rod_width_cm: float = bounded(gt=0.0)
-    marker_height_cm: float = bounded(gt=0.0)
+    mass_kg: float = bounded(gt=0.0, le=MAX_MASS_KG)
+    rod_width_cm: float = bounded(gt=0.0, le=100.0)
+    marker_height_cm: float = bounded(gt=0.0, le=100.0)
     body_height_cm: float = bounded(ge=0.0, le=100.0)  # 0: the body is not drawn
     band_clearance_cm: float = bounded(gt=0.0, le=100.0)
 
@@ -59,21 +74,22 @@ class TargetConfig:
 
 @dataclass(frozen=True)
 class PhysicsConfig:
-    drag_coefficient: float = bounded(ge=0.0)
-    tip_coefficient: float = bounded(ge=0.0)
-    tip_min_slope: float = bounded(ge=0.0)
+    # Dimensionless coefficients of order 1 (the defaults: 0.8, 0.045); slopes as the series'.
+    drag_coefficient: float = bounded(ge=0.0, le=100.0)
+    tip_coefficient: float = bounded(ge=0.0, le=100.0)
+    tip_min_slope: float = bounded(ge=0.0, le=20.0)
     static_saturation_cm: float = bounded(gt=0.0, le=1000.0)
     cone_friction: float = bounded(ge=0.0, le=10.0)
     fluctuation_amplitude: float = bounded(ge=0.0, le=3.0)
-    correlation_grains: float = bounded(gt=0.0)
-    container_depth_cm: float = bounded(gt=0.0)
-    floor_stiffness_n_m: float = bounded(gt=0.0)
-    floor_damping_n_s_m: float = bounded(ge=0.0)
+    correlation_grains: float = bounded(gt=0.0, le=1.0e4)
+    container_depth_cm: float = bounded(gt=0.0, le=1000.0)
+    floor_stiffness_n_m: float = bounded(gt=0.0, le=1.0e12)
+    floor_damping_n_s_m: float = bounded(ge=0.0, le=1.0e9)
     reference_width_cm: float = bounded(gt=0.0, le=20.0)
     reference_density_g_cm3: float = bounded(gt=0.0, le=25.0)
     integrator: str = choice("RK45", "DOP853", "Radau", "BDF", "LSODA")
     rtol: float = bounded(gt=0.0, lt=1.0)
-    atol_m: float = bounded(gt=0.0)
+    atol_m: float = bounded(gt=0.0, lt=1.0)
 
 
 @dataclass(frozen=True)
@@ -88,16 +104,17 @@ class BedConfig:
 @dataclass(frozen=True)
 class ScatterConfig:
     packing_rel: float = bounded(ge=0.0, lt=0.5)
-    height_cm: float = bounded(ge=0.0)
+    height_cm: float = bounded(ge=0.0, le=100.0)
     tilt_deg: float = bounded(ge=0.0, le=30.0)
     surface_cm: float = bounded(ge=0.0, le=1.0)
 
 
 @dataclass(frozen=True)
 class CameraConfig:
-    frame_rate_hz: float = bounded(gt=0.0, le=1.0e7)  # the fastest cameras reach 10 Mfps
-    cm_per_px: float = bounded(gt=0.0)
-    shutter_s: float = bounded(gt=0.0)
+    # The bounds the Photron reader and the runs table apply.
+    frame_rate_hz: float = bounded(ge=MIN_FRAME_RATE, le=MAX_FRAME_RATE)
+    cm_per_px: float = bounded(gt=0.0, le=MAX_CM_PER_PX)
+    shutter_s: float = bounded(gt=0.0, le=10.0)
     bit_depth: int = choice(8, 12)
     trigger_gate_cm: float = bounded(gt=0.0, le=100.0)  # light gate's beam above the bed
     pretrigger_s: float = bounded(ge=0.0, le=10.0)  # recorded before the trigger
@@ -113,10 +130,10 @@ class CameraConfig:
     background_level: float = bounded(gt=0.0, le=1.0)
     rod_level: float = bounded(ge=0.0, le=1.0)
     marker_level: float = bounded(ge=0.0, le=1.0)
-    electrons_per_level: float = bounded(gt=0.0)
+    electrons_per_level: float = bounded(gt=0.0, le=1.0e9)
     read_noise_levels: float = bounded(ge=0.0, lt=1.0)
     flicker_rel: float = bounded(ge=0.0, lt=0.5)
-    flicker_hz: float = bounded(gt=0.0)
+    flicker_hz: float = bounded(gt=0.0, le=1.0e6)
     vignetting: float = bounded(ge=0.0, lt=1.0)
     prnu_rel: float = bounded(ge=0.0, lt=0.5)
     hot_pixels: int = bounded(ge=0, le=10000)
@@ -136,16 +153,16 @@ class SceneConfig:
     ejecta_speed_rel: float = bounded(ge=0.0, le=2.0)
     ejecta_spread_s: float = bounded(gt=0.0, le=1.0)
     shake_px: float = bounded(ge=0.0, le=10.0)
-    shake_hz: float = bounded(gt=0.0)
-    shake_decay_s: float = bounded(gt=0.0)
+    shake_hz: float = bounded(gt=0.0, le=1.0e6)
+    shake_decay_s: float = bounded(gt=0.0, le=100.0)
 
 
 @dataclass(frozen=True)
 class AccelerometerConfig:
-    full_scale_g: float = bounded(gt=0.0)
-    bandwidth_hz: float = bounded(gt=0.0)
-    sample_rate_hz: float = bounded(gt=0.0)
-    noise_density_g_rthz: float = bounded(ge=0.0)
+    full_scale_g: float = bounded(gt=0.0, le=1.0e6)
+    bandwidth_hz: float = bounded(gt=0.0, le=MAX_SAMPLE_RATE)
+    sample_rate_hz: float = bounded(ge=1.0, le=MAX_SAMPLE_RATE)
+    noise_density_g_rthz: float = bounded(ge=0.0, le=1.0e3)
     adc_bits: int = bounded(ge=4, le=24)
 
 
@@ -166,10 +183,13 @@ class Experiment:
     accelerometer: AccelerometerConfig
 
     def check(self) -> None:
-        """The campaign chosen and the series' targets exist; a record fits a camera."""
+        """Names are safe; the campaign chosen and the series' targets exist; a record fits a
+        camera."""
+        _check_names(self)
         _check_campaigns(self)
         _check_bed(self.synthesize.bed, self.beds, "synthesize.bed")
         _check_record(self.camera)
+        _check_samples(self.camera, self.accelerometer)
         _check_gate(self)
 
     def campaign(self) -> dict[str, SeriesConfig]:
@@ -182,6 +202,23 @@ def load(
 ) -> Experiment:
     """The virtual experiment's sections from ``virtual_path``, ``constants`` from ``lab_path``."""
     return params.load(Experiment, virtual_path, lab_path)
+
+
+def _check_names(experiment: Experiment) -> None:
+    """Targets, beds, campaigns and series are named safely (``schema.is_safe_name``): a target
+    names run ids, group labels and the truth's files, and every name lands in table cells."""
+    named = {
+        "targets": experiment.targets,
+        "beds": experiment.beds,
+        "campaigns": experiment.campaigns,
+        **{f"campaigns.{name}": series for name, series in experiment.campaigns.items()},
+    }
+    for key, names in named.items():
+        for name in names:
+            if not is_safe_name(name):
+                raise ParamsError(
+                    f"{key}: {name[:60]!r} is not usable as a name (at most {MAX_NAME} {NAME_RULE})"
+                )
 
 
 def _check_campaigns(experiment: Experiment) -> None:
@@ -226,6 +263,22 @@ def _check_record(cam: CameraConfig) -> None:
         raise ParamsError(
             f"camera.frame_rate_hz x (camera.pretrigger_s + camera.max_record_s) = "
             f"{frames:.3g} frames per record, more than the {MAX_FRAMES} a camera holds"
+        )
+
+
+#: Accelerometer samples in one record at most: 0.5 s at 200 kHz, far above the bandwidth of any
+#: accelerometer mounted in an intruder; the synthesis filters 200 substeps per sample, so this
+#: bounds its arrays to about 160 MB.
+MAX_SAMPLES = 100_000
+
+
+def _check_samples(cam: CameraConfig, acc: AccelerometerConfig) -> None:
+    """An accelerometer record, sampled over the longest camera record, must stay renderable."""
+    samples = acc.sample_rate_hz * (cam.pretrigger_s + cam.max_record_s)
+    if samples > MAX_SAMPLES:
+        raise ParamsError(
+            f"accelerometer.sample_rate_hz x (camera.pretrigger_s + camera.max_record_s) = "
+            f"{samples:.3g} samples per record, more than {MAX_SAMPLES}"
         )
 
 

@@ -2,21 +2,29 @@
 
 Files are written under a fresh temporary name (``tempfile``, in the target's directory, so no
 planted file or symlink can be written through) and renamed into place; an output that is the
-same file as one of the inputs is refused first. A stage's output folder is built beside its
-final name and swapped in only when complete, and only over a folder the pipeline wrote itself
-(it carries ``MARKER``) while holding a lock that refuses a second writer. An interrupted stage
-therefore leaves either the previous complete output or nothing, and never replaces a folder of
-someone else's files.
+same file as one of the inputs is refused first, and so is one that exists as anything but a
+regular file (a folder, ``/dev/null``, a FIFO, a socket, a symbolic link such as ``/dev/stdout``),
+which the rename would replace. A stage's output folder is built beside its final name and
+swapped in only when complete, and only over a folder the pipeline wrote itself (it carries
+``MARKER``) while holding a lock that refuses a second writer. An interrupted stage therefore
+leaves either the previous complete output or nothing, and never replaces a folder of someone
+else's files.
+
+Temporaries and locks have short names (``TEMP_PREFIX``), not the output's name and more, so
+that every name a file system allows can be an output. An OS error while writing (a full disk,
+a read-only folder) is an ``OutputError`` naming the output.
 """
 
 from __future__ import annotations
 
 import contextlib
 import fcntl
+import hashlib
 import json
 import math
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -31,24 +39,57 @@ if TYPE_CHECKING:
 #: The file that marks a folder as written by the pipeline (it may then be replaced whole).
 MARKER = ".granular-impact-output"
 _MARKER_TEXT = "written by granular-impact: this folder is replaced whole when its stage runs\n"
+#: The start of every temporary name beside an output (files, staging folders, locks): short, so
+#: that an output name of the 255 bytes a file system allows still leaves room for it.
+TEMP_PREFIX = ".gi-"
+#: What a path that is not a regular file is, for messages (``stat``'s tests, in order).
+_KINDS = (
+    (stat.S_ISREG, "a file"),
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISLNK, "a symbolic link"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+)
 
 
 class OutputError(ValueError):
-    """An output that cannot be written without harming an input or a folder the pipeline does
-    not own; the message names the paths."""
+    """An output that cannot be written without harming an input, a folder the pipeline does
+    not own or something that is not a regular file, or that the system refused (a full disk);
+    the message names the paths."""
 
 
 def check_outputs(outputs: Iterable[str | Path], inputs: Iterable[str | Path]) -> None:
-    """Refuse outputs that are the same file as an input or as each other, or a folder."""
+    """Refuse, before any work, outputs that are the same file as an input or as each other, or
+    that exist as anything but a regular file (``_check_replaceable``)."""
     inputs = [Path(p) for p in inputs]
     seen: list[Path] = []
     for output in map(Path, outputs):
-        if output.is_dir():
-            raise OutputError(f"{output}: is a folder, expected an output file name")
         for other in (*inputs, *seen):
             if _same_file(output, other):
                 raise OutputError(f"{output}: output would overwrite {other}")
+        _check_replaceable(output)
         seen.append(output)
+
+
+def _check_replaceable(path: Path) -> None:
+    """Refuse ``path`` unless it is absent or a regular file: the rename into place would replace
+    a folder, a device (``/dev/null``), a FIFO, a socket or a symbolic link (``/dev/stdout``)."""
+    kind = _kind(path)
+    if kind not in (None, "a file"):
+        raise OutputError(f"{path}: is {kind}; an output may only replace a regular file")
+
+
+def _kind(path: Path) -> str | None:
+    """What ``path`` itself is (a symbolic link is not followed), or None if it does not exist."""
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return None
+    except NotADirectoryError:
+        raise OutputError(f"{path}: a part of its folder is a file, not a folder") from None
+    return next((name for test, name in _KINDS if test(mode)), "not a regular file")
 
 
 def _same_file(a: Path, b: Path) -> bool:
@@ -68,22 +109,40 @@ _UMASK = _read_umask()
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a fresh temporary sibling of ``path``; rename it to ``path`` if the block succeeds."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.is_dir():
-        raise OutputError(f"{path}: is a folder, expected an output file name")
-    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp = Path(name)
+def _naming(path: Path) -> Iterator[None]:
+    """Turn an OSError of the block into an OutputError naming the output ``path``: a full disk
+    says no file name, and a temporary's is not the one the user gave."""
     try:
-        yield tmp
-        # mkstemp makes the file private (0600); an output gets the permissions of any new file.
-        os.chmod(tmp, 0o666 & ~_UMASK)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+        yield
+    except OSError as err:
+        reason = err.strerror or str(err)
+        # A file elsewhere (a missing source of a copy, a parent folder) is named too.
+        if err.filename and Path(os.fsdecode(err.filename)).parent != path.parent:
+            reason = f"{reason}: {os.fsdecode(err.filename)}"
+        raise OutputError(f"{path}: cannot be written ({reason})") from err
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a fresh temporary sibling of ``path``; rename it to ``path`` if the block succeeds.
+
+    Refused before the block: ``path`` existing as anything but a regular file. Any OSError,
+    the block's included, is an OutputError naming ``path``."""
+    path = Path(path)
+    with _naming(path):
+        _check_replaceable(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        tmp = Path(name)
+        try:
+            yield tmp
+            # mkstemp's file is private (0600); an output gets the permissions of any new file.
+            os.chmod(tmp, 0o666 & ~_UMASK)
+            _check_replaceable(path)  # again: the block may have run for minutes
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
 
 
 def write_csv(frame: pd.DataFrame, path: str | Path, float_format: str = "%.10g") -> None:
@@ -144,26 +203,57 @@ def staged_directory(path: str | Path, inputs: Iterable[str | Path] = ()) -> Ite
     """Yield an empty staging folder that replaces ``path`` when the block succeeds.
 
     Refused before any work: ``path`` overlapping an input folder (equal, inside or around it),
-    ``path`` a file or a non-empty folder without ``MARKER``, or another writer holding the
-    lock. Staging folders left by an interrupted writer (they carry the marker) are removed.
+    ``path`` anything but a folder (a file, a symbolic link...) or a non-empty folder without
+    ``MARKER``, or another writer holding the lock. Staging folders left by an interrupted
+    writer (they carry the marker) are removed. The folder's own OSErrors (a full disk) are
+    OutputErrors naming ``path``; the block's are its own (its files name themselves).
     """
     path = Path(os.path.abspath(path))  # '.' and '..' have no name to stage beside
     if not path.name:
         raise OutputError(f"{path}: the root folder cannot be an output folder")
-    path.parent.mkdir(parents=True, exist_ok=True)
+    with _naming(path):
+        path.parent.mkdir(parents=True, exist_ok=True)
     with _lock(path):
         _check_folder(path, [Path(p) for p in inputs])
-        for stale in path.parent.glob(f".{path.name}.*.partial"):
-            if (stale / MARKER).is_file():
-                shutil.rmtree(stale)
-        stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
-        os.chmod(stage, 0o777 & ~_UMASK)  # mkdtemp's folder is private; outputs are not
-        (stage / MARKER).write_text(_MARKER_TEXT)
+        with _naming(path):
+            stage = _new_stage(path)
         try:
             yield stage
-            _publish(stage, path)
+            with _naming(path):
+                _publish(stage, path)
         finally:
             shutil.rmtree(stage, ignore_errors=True)
+
+
+def staging_pattern(path: Path) -> str:
+    """The glob pattern of the staging folders of the output folder ``path``, beside it."""
+    return f"{_temp_stem(path)}.*.partial"
+
+
+def _temp_stem(path: Path) -> str:
+    """The start of the names of ``path``'s staging folders and lock: short for any name, and
+    its own, so that a writer never takes another output's staging folder for stale."""
+    return TEMP_PREFIX + hashlib.sha256(os.fsencode(path.name)).hexdigest()[:16]
+
+
+def _new_stage(path: Path) -> Path:
+    """A fresh, marked staging folder beside ``path``, after removing those an interrupted
+    writer left (they carry the marker)."""
+    for stale in path.parent.glob(staging_pattern(path)):
+        if (stale / MARKER).is_file():
+            shutil.rmtree(stale)
+    stage = _marked_folder(path)
+    os.chmod(stage, 0o777 & ~_UMASK)  # mkdtemp's folder is private; outputs are not
+    return stage
+
+
+def _marked_folder(path: Path) -> Path:
+    """A new empty folder beside ``path`` that ``_new_stage`` recognises as stale if left."""
+    folder = Path(
+        tempfile.mkdtemp(prefix=f"{_temp_stem(path)}.", suffix=".partial", dir=path.parent)
+    )
+    (folder / MARKER).write_text(_MARKER_TEXT)
+    return folder
 
 
 def _check_folder(path: Path, inputs: list[Path]) -> None:
@@ -174,8 +264,9 @@ def _check_folder(path: Path, inputs: list[Path]) -> None:
         source = folder.resolve()
         if target == source or source.is_relative_to(target) or target.is_relative_to(source):
             raise OutputError(f"{path}: output folder overlaps the input {folder}")
-    if path.exists() and not path.is_dir():
-        raise OutputError(f"{path}: is a file, expected an output folder")
+    kind = _kind(path)
+    if kind not in (None, "a folder"):
+        raise OutputError(f"{path}: is {kind}, expected an output folder")
     if path.is_dir() and any(path.iterdir()) and not (path / MARKER).is_file():
         raise OutputError(
             f"{path}: not empty and not written by granular-impact (no {MARKER}); refusing to "
@@ -185,9 +276,10 @@ def _check_folder(path: Path, inputs: list[Path]) -> None:
 
 @contextlib.contextmanager
 def _lock(path: Path) -> Iterator[None]:
-    """Hold ``.<name>.lock`` beside ``path``; refuse if another writer holds it."""
-    lock = path.with_name(f".{path.name}.lock")
-    fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    """Hold a lock file beside ``path``; refuse if another writer holds it."""
+    lock = path.with_name(f"{_temp_stem(path)}.lock")
+    with _naming(path):
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -209,10 +301,9 @@ def _publish(stage: Path, path: Path) -> None:
     if not path.exists():
         os.replace(stage, path)
         return
-    old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
     # Marked before the old output moves in: a writer killed at any point leaves either an
     # empty folder or one the next writer recognises and removes.
-    (old / MARKER).write_text(_MARKER_TEXT)
+    old = _marked_folder(path)
     os.replace(path, old / path.name)
     os.replace(stage, path)
     shutil.rmtree(old)

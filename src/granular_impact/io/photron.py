@@ -10,15 +10,15 @@ from __future__ import annotations
 
 import math
 import os
-import secrets
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
+from granular_impact.io.outputs import atomic_path
 from granular_impact.schema import MAX_FRAME_PIXELS, MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
 
 __all__ = [
@@ -419,6 +419,17 @@ def _local_slice(indices: range, offset: int) -> slice:
     return slice(start, stop if stop >= 0 else None, indices.step)
 
 
+def _check_unchanged(file: BinaryIO, header: VideoHeader) -> None:
+    """Refuse to read a mapped file that has shrunk since it was opened: touching a page past
+    its new end raises SIGBUS, which kills the process without a word."""
+    size = os.fstat(file.fileno()).st_size
+    if size < header.expected_size:
+        raise PhotronError(
+            f"{header.mraw_path}: shrank to {size} bytes while being read (its header gives "
+            f"{header.expected_size}); is another program writing it?"
+        )
+
+
 class Video:
     """Lazy, memory-mapped access to a Photron recording; opening reads no pixel data.
 
@@ -445,6 +456,7 @@ class Video:
     def __init__(self, path: str | Path) -> None:
         self.header = read_header(path)
         self._map: np.ndarray | None = None
+        self._file: BinaryIO | None = None
 
     def __len__(self) -> int:
         return self.header.n_frames
@@ -468,6 +480,7 @@ class Video:
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.header = state["header"]
         self._map = None
+        self._file = None
 
     def __enter__(self) -> Video:
         return self
@@ -478,9 +491,12 @@ class Video:
     def close(self) -> None:
         """Drop the memory map (it is re-created on the next read)."""
         self._map = None
+        if self._file is not None:
+            self._file.close()
+            self._file = None
 
     def _memmap(self) -> np.ndarray:
-        if self._map is None:
+        if self._map is None or self._file is None:
             h = self.header
             if h.color_bit == 8:
                 dtype, shape = np.dtype(np.uint8), h.shape
@@ -492,9 +508,12 @@ class Video:
             else:
                 dtype, shape = np.dtype(np.uint8), (h.n_frames, h.frame_bytes)
             try:
-                self._map = np.memmap(h.mraw_path, dtype=dtype, mode="r", shape=shape)
+                self._file = open(h.mraw_path, "rb")  # noqa: SIM115 - held as long as the map
+                self._map = np.memmap(self._file, dtype=dtype, mode="r", shape=shape)
             except OSError as err:  # e.g. no address space left for a huge recording
+                self.close()
                 raise PhotronError(f"{h.mraw_path}: cannot be mapped ({err.strerror})") from None
+        _check_unchanged(self._file, self.header)
         return self._map
 
     def read(
@@ -573,11 +592,6 @@ def _format_shutter(shutter_s: float) -> str:
     if denominator >= 1 and math.isclose(inverse, denominator, rel_tol=1e-9, abs_tol=0.0):
         return f"1/{denominator}"
     return _format_number(shutter_s)
-
-
-def _temp_path(final: Path) -> Path:
-    # Same directory so the final rename is atomic; hidden so globbing '*.cih' never sees it.
-    return final.with_name(f".{final.name}.{secrets.token_hex(8)}.tmp")
 
 
 def _encoder(header_path: Path, color_bit: int) -> Callable[[np.ndarray], np.ndarray]:
@@ -722,10 +736,9 @@ def write_video(
             raise ValueError(f"{header_path}: {name} must be a single line, got {text!r}")
 
     mraw_path = header_path.with_suffix(".mraw")
-    tmp_mraw, tmp_header = _temp_path(mraw_path), _temp_path(header_path)
-    mraw_renamed = done = False
-    try:
-        with open(tmp_mraw, "xb") as file:
+    # The data are renamed into place first (the inner block ends first), then the header.
+    with atomic_path(header_path) as tmp_header, atomic_path(mraw_path) as tmp_mraw:
+        with open(tmp_mraw, "wb") as file:
             n_frames, height, width = _stream_frames(header_path, file, chunks, color_bit)
         if trigger_frame >= n_frames:
             raise ValueError(
@@ -744,18 +757,7 @@ def write_video(
             time=time,
             trigger_frame=trigger_frame,
         )
-        with open(tmp_header, "xb") as file:
-            file.write(text.encode("utf-8"))
+        tmp_header.write_bytes(text.encode("utf-8"))
         # Remove an old header first so it is never paired with the new data.
         header_path.unlink(missing_ok=True)
-        os.replace(tmp_mraw, mraw_path)
-        mraw_renamed = True
-        os.replace(tmp_header, header_path)
-        done = True
-    finally:
-        if not done:
-            tmp_mraw.unlink(missing_ok=True)
-            tmp_header.unlink(missing_ok=True)
-            if mraw_renamed:
-                mraw_path.unlink(missing_ok=True)
     return read_header(header_path)

@@ -13,7 +13,7 @@ from granular_impact.schema import bounded
 class FiguresConfig:
     """The ``figures`` section."""
 
-    trajectory_height_cm: float = bounded(90.0, gt=0.0)  # figure 4 (a, b): release height
+    trajectory_height_cm: float = bounded(90.0, gt=0.0, le=5000.0)  # fig. 4 (a, b): release height
     pairs_target: str = "sand"  # figure 5: the intruder whose pair analysis is shown
-    pairs_slope: float = bounded(0.0, ge=0.0)
-    pairs_width_cm: float = bounded(3.8, gt=0.0)
+    pairs_slope: float = bounded(0.0, ge=0.0, le=20.0)
+    pairs_width_cm: float = bounded(3.8, gt=0.0, le=20.0)

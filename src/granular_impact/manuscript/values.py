@@ -23,7 +23,8 @@ import pandas as pd
 
 from granular_impact.analysis.config import CollapseConfig, DragConfig, SmoothingConfig
 from granular_impact.io.outputs import atomic_path
-from granular_impact.io.runs import group_label
+from granular_impact.io.runs import group_label, read_runs
+from granular_impact.io.tables import read_table
 from granular_impact.manuscript.build import ManuscriptError
 
 #: The virtual experiment's reports (reports/stages/<name>.json): all present in virtual mode,
@@ -70,6 +71,39 @@ HEADLINES: dict[str, tuple[str, str, float]] = {
     "drag_coverage_2_sigma_pct": ("validation", "drag_coverage_2_sigma_all_groups", 100.0),
     "integrator_error_nm": ("numerics", "work_precision.full_model.default.error", 1e9),
 }
+
+#: What the values read of each table (besides ``run`` of runs.csv), which must be there: the
+#: tables are read with ``io.tables.read_table``, run ids and targets as the text typed.
+RUN_COLUMNS = (
+    "series",
+    "target",
+    "slope",
+    "width_cm",
+    "mass_kg",
+    "grain_density_g_cm3",
+    "grain_diameter_mm",
+    "release_height_cm",
+    "frame_rate_hz",
+    "cm_per_px",
+    "shutter_s",
+)
+SUMMARY_COLUMNS = ("run", "K_i_J", "t_stop_s", "stopped")
+FIT_COLUMNS = ("group", "eq3_b_kg_m", "eq4_at_bound", "eq4_unconstrained")
+TIP_COLUMNS = ("slope", "h_plateau_kg_m", "h_tip_kg_m", "h_tip_err_kg_m")
+DRAG_COLUMNS = (
+    "group",
+    "pairs_used",
+    "pairs_dropped_ill_conditioned",
+    "band_widening",
+    "z_max_cm",
+    "kp_end",
+    "ends_at",
+)
+
+
+def _table(path: Path, columns: tuple[str, ...], what: str) -> pd.DataFrame:
+    """A stage's table with ``columns``; a missing or unreadable one stops the build."""
+    return read_table(path, columns, ManuscriptError, what)
 
 
 def _number(value: float | None, digits: int) -> str:
@@ -565,8 +599,8 @@ def text_switches(
     """The text's switches (main.tex declares each with ``\\newif``): ``virtual``, whether the
     virtual experiment's reports exist; ``EqFourFlat<Target>Determined``, whether eq. 4 fitted
     to the flat cylinder in that target determines b and f (fits.csv ``eq4_unconstrained``)."""
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
-    fits = pd.read_csv(Path(collapse_dir) / "fits.csv")
+    runs = _table(Path(raw_dir) / "runs.csv", ("target",), "runs table")
+    fits = _table(Path(collapse_dir) / "fits.csv", ("group",), "fits table")
     c = config.collapse
     switches = {"virtual": is_virtual(reports_dir)}
     for target in sorted(runs["target"].unique()):
@@ -621,16 +655,17 @@ def collect_values(
 ) -> dict[str, str]:
     """Every macro of values.tex from the stage outputs; the virtual experiment's settings and
     checks where its reports exist."""
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
-    summary = pd.read_csv(Path(kin_dir) / "summary.csv")
+    runs = read_runs(Path(raw_dir) / "runs.csv", RUN_COLUMNS)
+    summary = _table(Path(kin_dir) / "summary.csv", SUMMARY_COLUMNS, "kinematics summary")
     collapse = json.loads((Path(reports_dir) / "collapse.json").read_text())
-    fits = pd.read_csv(Path(collapse_dir) / "fits.csv")
-    tips = pd.read_csv(Path(collapse_dir) / "tip.csv")
+    fits = _table(Path(collapse_dir) / "fits.csv", FIT_COLUMNS, "fits table")
+    tips = _table(Path(collapse_dir) / "tip.csv", TIP_COLUMNS, "tip table")
+    drag = _table(Path(drag_dir) / "summary.csv", DRAG_COLUMNS, "drag summary")
     out = (
         campaign_values(runs, summary, config)
         | target_values(runs)
-        | drag_values(pd.read_csv(Path(drag_dir) / "summary.csv"))
-        | curve_end_values(pd.read_csv(Path(drag_dir) / "summary.csv"), config)
+        | drag_values(drag)
+        | curve_end_values(drag, config)
         | collapse_values(collapse, fits)
         | exponent_values(collapse)
         | plateau_values(runs, summary, config)

@@ -20,11 +20,13 @@ from pathlib import Path
 
 from granular_impact import params
 from granular_impact.analysis.config import (
+    GRAVITY_M_S2,
     CollapseConfig,
     DragConfig,
     SmoothingConfig,
     TrackerConfig,
     TrackingConfig,
+    check_gravity,
 )
 from granular_impact.manuscript.config import FiguresConfig
 
@@ -39,7 +41,6 @@ _OPTION_BOUNDS: dict[str, tuple[type, str] | None] = {
     "lost_correlation": (TrackerConfig, "lost_correlation"),
     "contact_row_px": None,
     "width_fraction": (SmoothingConfig, "width_fraction"),
-    "g": (params.ConstantsConfig, "g_m_s2"),
     "kp_cutoff": (DragConfig, "kp_cutoff"),
 }
 #: Numeric options that stand for a column of runs.csv, checked as that column is.
@@ -61,6 +62,8 @@ def _check_options(args: argparse.Namespace) -> None:
             check_value(dest, value, option)
         else:
             params.check_number(value, option, *(_OPTION_BOUNDS[dest] or ()))
+    if getattr(args, "g", None) is not None:
+        check_gravity(args.g, "--g", params.ParamsError)
 
 
 @dataclass(frozen=True)
@@ -224,7 +227,13 @@ def _track_scale(path: str | Path) -> float:
 
 
 def _drag(args: argparse.Namespace) -> None:
-    from granular_impact.analysis.drag import DragError, group_drag, read_events, read_kinematics
+    from granular_impact.analysis.drag import (
+        DragError,
+        check_impact_energies,
+        group_drag,
+        read_events,
+        read_kinematics,
+    )
     from granular_impact.io.outputs import check_outputs, write_csv
 
     check_outputs([args.output], [*args.kinematics, *args.events])
@@ -233,6 +242,7 @@ def _drag(args: argparse.Namespace) -> None:
     if repeated:
         raise DragError(f"run {repeated[0]!r}: more than one kinematics file (runs are file stems)")
     events = read_events([Path(p) for p in args.events], runs)
+    check_impact_energies(events, args.mass_kg, ", ".join(args.events), "--mass-kg")
     kinematics = [read_kinematics(p) for p in args.kinematics]
     table, stats = group_drag(
         kinematics, events, args.mass_kg, DragConfig(kp_cutoff=args.kp_cutoff)
@@ -389,7 +399,7 @@ def _add_kinematics(commands: argparse._SubParsersAction[argparse.ArgumentParser
         "--g",
         type=float,
         default=params.ConstantsConfig.g_m_s2,
-        help="gravity, m/s^2 (default: %(default)s)",
+        help=f"gravity, m/s^2, {GRAVITY_M_S2[0]:g} to {GRAVITY_M_S2[1]:g} (default: %(default)s)",
     )
     kin.add_argument("-o", "--output", required=True, help="output kinematics CSV")
     kin.add_argument("--events", help="also write the events as a one-row CSV (run = output stem)")

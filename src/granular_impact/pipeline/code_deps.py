@@ -84,11 +84,13 @@ def manifest(notebook: Path, src: Path = SRC) -> str:
 
 def write_manifests(notebooks: Path, out: Path, src: Path = SRC) -> list[Path]:
     """A manifest per notebook of ``notebooks``, written into ``out``; their paths."""
+    from granular_impact.io.outputs import write_text  # numpy and pandas only to write
+
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for notebook in sorted(notebooks.glob("*.ipynb")):
         paths.append(out / f"{notebook.stem}.txt")
-        paths[-1].write_text(manifest(notebook, src))
+        write_text(manifest(notebook, src), paths[-1])
     return paths
 
 

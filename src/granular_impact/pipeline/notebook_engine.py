@@ -5,8 +5,10 @@ kernel and talking to it over sockets: a stage with nothing to compute then cost
 and its imports only (a kernel's start, connection and shutdown were about a second of each of
 the 13 stages a smoothing edit re-runs). The notebook keeps what a kernel would have given it:
 streams, rich displays (tables, figures through matplotlib's inline backend), results and
-errors, in the executed copy. The terminal gets one line per stage with its wall time; the
-executed copy carries no times, so that it is as deterministic as the stage's other outputs.
+errors, in the executed copy, and the params sections its cells read (``params_read`` in its
+metadata, checked against ``dvc.lock`` by ``params_record``). The terminal gets one line per
+stage with its wall time; the executed copy carries no times, so that it is as deterministic as
+the stage's other outputs.
 
 A reviewer runs the same notebooks in Jupyter with the project's kernel (``granular-impact``),
 and gets the same data, figures and reports. The engine does shape the executed copies, which
@@ -29,6 +31,8 @@ from IPython.core.displaypub import DisplayPublisher
 from IPython.core.interactiveshell import InteractiveShell
 from papermill.engines import Engine
 from traitlets.config import Config
+
+from granular_impact import params
 
 #: Papermill's per-cell and per-notebook clock readings, dropped from the executed copy.
 _TIMING_KEYS = ("start_time", "end_time", "duration")
@@ -151,11 +155,15 @@ class InProcessEngine(Engine):
         for cell in nb.cells:
             if "injected-parameters" in cell.metadata.get("tags", []):
                 cell.id = "injected-parameters"  # papermill gives it a random one
+        # The params the cells read, beside the outputs they built: DVC reads the params files
+        # again when the stage ends, and records an edit made meanwhile as what was built.
+        nb.metadata["granular_impact"] = {"params_read": params.record_of_reads()}
         return nb
 
     @classmethod
     def execute_managed_notebook(cls, nb_man: Any, kernel_name: str, **kwargs: Any) -> None:
         start = time.perf_counter()
+        params.forget_reads()
         # Before any cell imports matplotlib: the backend a kernel uses, so that figures are
         # drawn into the notebook as in Jupyter (and nowhere else).
         os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"

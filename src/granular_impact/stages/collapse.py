@@ -1,6 +1,6 @@
 """The ``collapse`` stage's body: the stopping-law fits of every group and the shape, width and
 density collapses of a campaign. The fits and collapses themselves are
-``granular_impact.analysis.collapse``."""
+``granular_impact.analysis.collapse``; the groups are the drag stage's (``intruder_groups``)."""
 
 from __future__ import annotations
 
@@ -25,9 +25,11 @@ from granular_impact.analysis.collapse import (
     t_stop_law,
     z_stop_law,
 )
-from granular_impact.analysis.config import HYPOTHESES, CollapseConfig
+from granular_impact.analysis.config import HYPOTHESES, CollapseConfig, check_gravity
 from granular_impact.io.outputs import staged_directory, write_csv, write_metrics
 from granular_impact.io.runs import group_label, read_runs
+from granular_impact.io.tables import read_table
+from granular_impact.stages.drag import intruder_groups
 
 
 def _fit_columns(fits: list[dict]) -> list[str]:
@@ -62,23 +64,31 @@ def collapse_campaign(
     config
         The ``collapse`` section: which runs form each family.
     g
-        Gravity (m/s^2).
+        Gravity (m/s^2), ``constants.g_m_s2`` (``check_gravity``).
 
     Returns
     -------
     dict
         The metrics written to ``metrics_path``.
+
+    Raises
+    ------
+    CollapseError
+        A g off the Earth's, or groups that ``intruder_groups`` refuses.
     """
-    runs = read_runs(Path(raw_dir) / "runs.csv", RUN_COLUMNS)
-    events = pd.read_csv(Path(kin_dir) / "summary.csv")
+    check_gravity(g, "constants.g_m_s2", CollapseError)
+    runs_path = Path(raw_dir) / "runs.csv"
+    runs = read_runs(runs_path, RUN_COLUMNS)
+    groups = intruder_groups(runs, runs_path, CollapseError)
+    events = read_table(
+        Path(kin_dir) / "summary.csv", ("run", "stopped"), CollapseError, "kinematics summary"
+    )
     drag_dir = Path(drag_dir)
     curves = {}
-    for target, slope, width in (
-        runs[["target", "slope", "width_cm"]].drop_duplicates().itertuples(index=False)
-    ):
-        path = drag_dir / f"{group_label(target, slope, width)}.csv"
+    for key, label, _ in groups:
+        path = drag_dir / f"{label}.csv"
         if path.exists():
-            curves[target, slope, width] = pd.read_csv(path)
+            curves[key] = read_table(path, ("z_cm", "int_h_kg"), CollapseError, "drag table")
     metrics, fits, tip_table = campaign_collapse(runs, events, curves, config, g)
     with staged_directory(out_dir, inputs=(raw_dir, kin_dir, drag_dir)) as out:
         write_csv(fits, out / "fits.csv")

@@ -1,5 +1,6 @@
 """The ``drag`` stage's body: int h dz and h(z) of every intruder and target of a campaign. The
-science of one group is ``granular_impact.analysis.drag``."""
+science of one group is ``granular_impact.analysis.drag``; the groups themselves, which the
+collapse stage shares, are ``intruder_groups``."""
 
 from __future__ import annotations
 
@@ -10,7 +11,9 @@ import pandas as pd
 
 from granular_impact.analysis.config import DragConfig
 from granular_impact.analysis.drag import (
+    SAME_RTOL,
     DragError,
+    check_impact_energies,
     energies_on_grid,
     integral_of_drag,
     pair_table,
@@ -19,6 +22,55 @@ from granular_impact.analysis.drag import (
 )
 from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.io.runs import group_label, read_runs
+
+#: The columns of runs.csv whose values make a group: one intruder in one target.
+GROUP_KEYS = ["target", "slope", "width_cm"]
+
+
+def intruder_groups(
+    runs: pd.DataFrame, path: Path, error: type[Exception]
+) -> list[tuple[tuple, str, pd.DataFrame]]:
+    """The runs of each intruder in each target: (target, slope, width), the group's label and
+    its rows, in the order of the keys.
+
+    Refused with ``error``, naming ``path`` and the runs: a run without a target (grouping
+    would drop it); two groups with one label (``group_label`` keeps 6 significant digits, and
+    a label names files, which some file systems compare without case: one group's tables
+    would overwrite the other's); a group whose masses differ by more than SAME_RTOL (its drag
+    and stopping laws take one mass).
+    """
+    empty = runs["target"].isna() | (runs["target"].astype(str).str.strip() == "")
+    if empty.any():
+        raise error(
+            f"{path}: run {runs.loc[empty, 'run'].iloc[0]!r} has an empty target; every run "
+            "needs the bed it was dropped into"
+        )
+    groups, seen = [], {}
+    for key, group in runs.groupby(GROUP_KEYS):
+        label = group_label(*key)
+        first_key, first_run = seen.setdefault(label.casefold(), (key, group["run"].iloc[0]))
+        if first_key != key:
+            raise error(
+                f"{path}: runs {first_run!r} ({_keys(first_key)}) and {group['run'].iloc[0]!r} "
+                f"({_keys(key)}) are different groups with one name, {label!r}: give them one "
+                "value, or values that differ within 6 significant digits and not only in case"
+            )
+        masses = group["mass_kg"].to_numpy(dtype=float)
+        if masses.max() - masses.min() > SAME_RTOL * masses.max():
+            light, heavy = group["run"].iloc[masses.argmin()], group["run"].iloc[masses.argmax()]
+            raise error(
+                f"{path}: group {label!r} has more than one mass_kg: run {light!r} "
+                f"{masses.min():.10g}, run {heavy!r} {masses.max():.10g}; one intruder has one "
+                "mass (a typo?)"
+            )
+        groups.append((key, label, group))
+    return groups
+
+
+def _keys(key: tuple) -> str:
+    """A group's key values as runs.csv names them, every digit shown."""
+    shown = [value if isinstance(value, str) else float(value) for value in key]
+    return ", ".join(f"{name} {value!r}" for name, value in zip(GROUP_KEYS, shown, strict=True))
 
 
 def drag_campaign(
@@ -49,14 +101,19 @@ def drag_campaign(
     ------
     DragError
         A run of ``runs.csv`` without events, events or kinematics that are not finite (K_i_J
-        must be > 0), or a stop deeper than its run's kinematics reach.
+        must be > 0), a K_i_J that is not m v_i^2 / 2, a stop deeper than its run's kinematics
+        reach, or groups that ``intruder_groups`` refuses.
     """
-    runs = read_runs(Path(raw_dir) / "runs.csv", ("target", "slope", "width_cm", "mass_kg"))
-    summary = read_events([Path(kin_dir) / "summary.csv"], list(runs["run"]))
+    runs_path = Path(raw_dir) / "runs.csv"
+    runs = read_runs(runs_path, (*GROUP_KEYS, "mass_kg"))
+    groups = intruder_groups(runs, runs_path, DragError)
+    summary_path = Path(kin_dir) / "summary.csv"
+    summary = read_events([summary_path], list(runs["run"]))
+    masses = runs["mass_kg"].to_numpy(dtype=float)
+    check_impact_energies(summary, masses, summary_path, f"mass_kg of {runs_path}")
     rows, alone = [], []
     with staged_directory(out_dir, inputs=(raw_dir, kin_dir)) as out:
-        for (target, slope, width), group in runs.groupby(["target", "slope", "width_cm"]):
-            label = group_label(target, slope, width)
+        for (target, slope, width), label, group in groups:
             if len(group) < 2:
                 alone.append(f"{group['run'].iloc[0]} ({label})")
                 continue

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from granular_impact.analysis.config import SmoothingConfig
+from granular_impact.analysis.config import SmoothingConfig, check_gravity
 from granular_impact.analysis.kinematics import KinematicsError, kinematics
 from granular_impact.io.outputs import staged_directory, write_csv
 from granular_impact.io.runs import read_runs
@@ -57,13 +57,19 @@ def kinematics_campaign(
     config
         The ``smoothing`` section.
     g
-        Gravity (m/s^2).
+        Gravity (m/s^2), ``constants.g_m_s2`` (``check_gravity``).
 
     Returns
     -------
     pandas.DataFrame
         The events of every run, one row each (the content of ``summary.csv``).
+
+    Raises
+    ------
+    KinematicsError
+        A g off the Earth's, before any work, or a track that ``kinematics`` refuses.
     """
+    check_gravity(g, "constants.g_m_s2", KinematicsError)
     raw_dir, tracks_dir = Path(raw_dir), Path(tracks_dir)
     runs = read_runs(raw_dir / "runs.csv", ("mass_kg", "slope", "cm_per_px"))
     contact = read_contacts(tracks_dir / "summary.csv", runs["run"])

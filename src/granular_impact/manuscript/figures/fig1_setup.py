@@ -16,7 +16,7 @@ from granular_impact import params
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.geometry import Intruder
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import group_runs
+from granular_impact.manuscript.figures.selection import group_runs, runs_table
 from granular_impact.manuscript.figures.style import (
     PAGE_IN,
     figure,
@@ -30,23 +30,29 @@ BODY_HEIGHT_CM = 2.5  # cylinder drawn above the tip; the real body is taller
 
 @dataclass(frozen=True)
 class Inputs:
-    """The slopes of the shape family as run, their width and mass, and the files read."""
+    """The slopes of the shape family as run, their width and mass, the other widths of the
+    width family and its slope, and the files read."""
 
     slopes: list[float]
     width_cm: float
     mass_kg: float
+    widths: list[float] = field(default_factory=list)
+    width_slope: float = 1.0
     paths: list[Path] = field(default_factory=list)
 
 
 def load(params_path: str, raw_dir: str) -> Inputs:
-    """The shape family named in ``collapse`` (its slopes as run in runs.csv)."""
+    """The shape and width families named in ``collapse`` (as run in runs.csv)."""
     config = params.section(params_path, "collapse", CollapseConfig)
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    runs = runs_table(raw_dir, ("mass_kg",))
     family = group_runs(runs, config.shape_target, None, config.shape_width_cm)
+    widths = group_runs(runs, config.width_target, config.width_slope, None)["width_cm"]
     return Inputs(
         [float(s) for s in sorted(family["slope"].unique())],
         config.shape_width_cm,
         float(family["mass_kg"].iloc[0]),
+        [float(w) for w in sorted(widths.unique()) if not np.isclose(w, config.shape_width_cm)],
+        config.width_slope,
         [Path(raw_dir) / "runs.csv"],
     )
 
@@ -76,15 +82,18 @@ def _arrow(ax: Axes, start, end, **style) -> None:
 
 
 def draw_top_view(ax: Axes) -> None:
-    """(a) Camera, backlight, the bed with the intruder and the 45-degree mirror, from above."""
-    ax.add_patch(Circle((0, 0), 1.0, fill=False, lw=0.8))
+    """(a) Camera, backlight, the bed with the intruder and the 45-degree mirror, from above.
+    The bed is the reference's rectangular box, drawn in its proportions (38 x 49 cm)."""
+    ax.add_patch(Rectangle((-0.78, -1.0), 1.56, 2.0, fill=False, lw=0.8))
     ax.text(0.0, -1.25, "granular bed", ha="center", fontsize=6)
     ax.add_patch(Circle((0, 0), 0.12, color="0.3"))
-    # Outside the bed's circle, clear of the light paths that cross it.
+    # Outside the bed's box, clear of the light paths that cross it and of the panel label.
     ax.annotate(
         "intruder",
         xy=(-0.1, 0.08),
-        xytext=(-1.55, 0.75),
+        xytext=(0.55, 1.12),
+        ha="left",
+        va="bottom",
         fontsize=6,
         arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.3"},
     )
@@ -133,16 +142,30 @@ def draw_collision(ax: Axes, slope: float = 1.0) -> None:
     ax.axis("off")
 
 
-def draw_silhouettes(ax: Axes, slopes: list[float], width_cm: float, mass_kg: float) -> None:
-    """(c) Side views of the intruders, tip down, coloured by s as in the later figures."""
+def draw_silhouettes(ax: Axes, inputs: Inputs) -> None:
+    """(c) Side views of the intruders, tip down, coloured by s as in the later figures: the
+    shape series, then the width series' narrower intruders (labelled by their widths)."""
+    slopes, width_cm, mass_kg = inputs.slopes, inputs.width_cm, inputs.mass_kg
     norm = slope_norm(slopes)
     gap = 1.0
-    for k, s in enumerate(sorted(slopes)):
+    offset = 0.0
+    for s in sorted(slopes):
         x, y = Intruder(s, width_cm, mass_kg).silhouette_cm(BODY_HEIGHT_CM)
-        offset = k * (width_cm + gap)
         ax.fill(x + offset, y, color=slope_color(s, norm), lw=0.5, ec="black")
         ax.text(offset, -0.5, f"{s:g}", ha="center", va="top", fontsize=6)
+        offset += width_cm + gap
     ax.text(-0.5 * width_cm - 0.3, -0.5, "$s$ =", ha="right", va="top", fontsize=6)
+    if inputs.widths:
+        offset += gap - 0.5 * width_cm  # a wider gap parts the width series from the shape's
+        start = offset
+        for w in inputs.widths:
+            offset += 0.5 * w
+            x, y = Intruder(inputs.width_slope, w, mass_kg).silhouette_cm(BODY_HEIGHT_CM)
+            ax.fill(x + offset, y, color=slope_color(inputs.width_slope, norm), lw=0.5, ec="black")
+            ax.text(offset, -0.5, f"{w:g}", ha="center", va="top", fontsize=6)
+            offset += 0.5 * w + gap
+        label = f"$w$ (cm), $s$={inputs.width_slope:g}"
+        ax.text(0.5 * (start + offset - gap), -1.6, label, ha="center", va="top", fontsize=6)
     bar_y = BODY_HEIGHT_CM + 2.2 * width_cm / 2 + 0.6
     ax.plot([0, 1.0], [bar_y, bar_y], color="black", lw=1.2)
     ax.text(0.5, bar_y + 0.2, "1 cm", ha="center", va="bottom", fontsize=6)
@@ -160,7 +183,7 @@ def draw(inputs: Inputs) -> Figure:
     fig, axes = layout()
     draw_top_view(axes[0])
     draw_collision(axes[1])
-    draw_silhouettes(axes[2], inputs.slopes, inputs.width_cm, inputs.mass_kg)
+    draw_silhouettes(axes[2], inputs)
     label_panels(axes)
     return fig
 

@@ -11,7 +11,12 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import mean_and_std, repeated_runs
+from granular_impact.manuscript.figures.selection import (
+    events,
+    mean_and_std,
+    repeated_runs,
+    stage_table,
+)
 from granular_impact.manuscript.figures.style import COLUMN_IN, band, figure, panel_label
 
 QUANTITIES = [
@@ -35,14 +40,16 @@ class Inputs:
 def load(raw_dir: str, kin_dir: str) -> Inputs:
     """The repeatability series of runs.csv and each of its drops' kinematics (t = 0 at the
     drop's impact)."""
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
-    chosen = repeated_runs(runs)
+    chosen = repeated_runs(events(raw_dir, kin_dir, ("series", "frame_rate_hz")))
     files = [Path(kin_dir) / f"{run}.csv" for run in chosen["run"]]
     return Inputs(
         chosen,
-        {run: pd.read_csv(path) for run, path in zip(chosen["run"], files, strict=True)},
+        {
+            run: stage_table(path, ("t_s", *(q for q, _ in QUANTITIES)), "kinematics table")
+            for run, path in zip(chosen["run"], files, strict=True)
+        },
         float(chosen["frame_rate_hz"].iloc[0]),
-        [Path(raw_dir) / "runs.csv", *files],
+        [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv", *files],
     )
 
 
@@ -63,6 +70,26 @@ def draw_mean(ax: Axes, stats: pd.DataFrame, column: str) -> None:
     """One quantity's mean over the drops with its one-standard-deviation band."""
     band(ax, stats["t_s"], stats[column], stats[f"{column}_std"])
     ax.set_ylabel(dict(QUANTITIES)[column])
+
+
+def mark_stop(axes: np.ndarray, chosen: pd.DataFrame) -> None:
+    """The drops' stopping time: their mean (dotted) and one standard deviation (shaded)."""
+    t_stop = chosen["t_stop_s"].dropna().to_numpy()
+    if not t_stop.size:
+        return
+    mean, std = float(t_stop.mean()), float(t_stop.std())
+    for ax in axes:
+        ax.axvspan(mean - std, mean + std, color="0.9", lw=0, zorder=0)
+        ax.axvline(mean, color="black", lw=0.5, ls=":", zorder=0)
+    axes[1].annotate(
+        r"$t_{\mathrm{stop}}$",
+        (mean, 0.85),
+        xycoords=("data", "axes fraction"),
+        xytext=(-3, 0),
+        textcoords="offset points",
+        ha="right",
+        fontsize=7,
+    )
 
 
 def label_panels(axes: np.ndarray, inputs: Inputs) -> None:
@@ -87,6 +114,7 @@ def draw(inputs: Inputs) -> Figure:
     fig, axes = layout()
     for ax, (column, _) in zip(axes, QUANTITIES, strict=True):
         draw_mean(ax, stats, column)
+    mark_stop(axes, inputs.chosen)
     label_panels(axes, inputs)
     return fig
 

@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 
 from granular_impact import params
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import events
+from granular_impact.manuscript.figures.selection import events, stage_table
 from granular_impact.manuscript.figures.style import COLUMN_IN, figure
 
 #: How long after the stop the panel goes on, s.
@@ -41,11 +41,15 @@ def accelerometer_run(events: pd.DataFrame) -> pd.Series:
 def load(params_path: str, raw_dir: str, kin_dir: str) -> Inputs:
     """The first run of runs.csv with an accelerometer record, its smoothed track and the
     sensor's samples."""
-    run = accelerometer_run(events(raw_dir, kin_dir))
+    run = accelerometer_run(events(raw_dir, kin_dir, ("accelerometer",)))
     return Inputs(
         run,
-        pd.read_csv(Path(kin_dir) / f"{run['run']}.csv"),
-        pd.read_csv(Path(raw_dir) / run["accelerometer"]),
+        stage_table(Path(kin_dir) / f"{run['run']}.csv", ("t_s", "a_m_s2"), "kinematics table"),
+        stage_table(
+            Path(raw_dir) / run["accelerometer"],
+            ("t_s", "specific_force_g"),
+            "accelerometer record",
+        ),
         params.section(params_path, "constants", params.ConstantsConfig).g_m_s2,
         [Path(raw_dir) / "runs.csv", Path(raw_dir) / run["accelerometer"], Path(kin_dir)],
     )
@@ -82,14 +86,17 @@ def draw_imaging(ax: Axes, imaging: pd.DataFrame) -> None:
 
 
 def draw_sensor(ax: Axes, measured: pd.DataFrame) -> None:
-    """The accelerometer's samples (red, one marker per sample)."""
+    """The accelerometer's samples (red dots, not joined: a line would draw values between
+    samples that the sensor never gave)."""
     ax.plot(
         measured["t_s"],
         measured["a_m_s2"],
         color="tab:red",
         marker="o",
-        markersize=2.0,
+        markersize=2.5,
+        linestyle="none",
         label="accelerometer",
+        zorder=3,
     )
 
 

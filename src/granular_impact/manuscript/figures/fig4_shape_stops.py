@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
+from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 
 from granular_impact import params
@@ -24,7 +25,12 @@ from granular_impact.analysis.config import CollapseConfig
 from granular_impact.io.runs import group_label
 from granular_impact.manuscript.config import FiguresConfig
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import events, group_runs, group_scatter
+from granular_impact.manuscript.figures.selection import (
+    events,
+    group_runs,
+    group_scatter,
+    stage_table,
+)
 from granular_impact.manuscript.figures.style import (
     PAGE_IN,
     figure,
@@ -36,6 +42,15 @@ from granular_impact.manuscript.figures.style import (
 
 #: The line of an unconstrained fit (a determined one is solid, in its slope's colour).
 UNCONSTRAINED_STYLE = {"color": "0.5", "linestyle": "--"}
+#: Panels (c, d) shift each slope's markers by this factor in K_i from the next slope's, so
+#: that drops of one energy do not hide each other (the axis is logarithmic).
+STAGGER = 10**0.012
+#: (c, d) draw each stop quantity in these units: t_stop in ms reads without four decimals.
+STOP_UNITS = {"z_stop_cm": (1.0, "$z_{stop}$ (cm)"), "t_stop_s": (1e3, "$t_{stop}$ (ms)")}
+#: A fit's line is its slope's colour darkened by this factor: viridis' yellow is pale on white.
+FIT_SHADE = 0.75
+#: What panels (a) and (b) draw of a run's kinematics table.
+KINEMATICS_COLUMNS = ("t_s", "z_cm", "v_m_s")
 
 
 @dataclass(frozen=True)
@@ -58,7 +73,7 @@ def load(params_path: str, raw_dir: str, kin_dir: str, collapse_dir: str) -> Inp
     config = params.section(params_path, "collapse", CollapseConfig)
     chosen = params.section(params_path, "figures", FiguresConfig)
     g = params.section(params_path, "constants", params.ConstantsConfig).g_m_s2
-    table = events(raw_dir, kin_dir)
+    table = events(raw_dir, kin_dir, ("mass_kg",))
     family = group_runs(table, config.shape_target, None, config.shape_width_cm)
     height = chosen.trajectory_height_cm
     drops = [
@@ -67,8 +82,11 @@ def load(params_path: str, raw_dir: str, kin_dir: str, collapse_dir: str) -> Inp
     ]
     return Inputs(
         family,
-        {run: pd.read_csv(Path(kin_dir) / f"{run}.csv") for run in drops},
-        pd.read_csv(Path(collapse_dir) / "fits.csv"),
+        {
+            run: stage_table(Path(kin_dir) / f"{run}.csv", KINEMATICS_COLUMNS, "kinematics table")
+            for run in drops
+        },
+        stage_table(Path(collapse_dir) / "fits.csv", ("group",), "fits table"),
         group_scatter(table, ["z_stop_cm", "t_stop_s"]),
         height,
         g,
@@ -90,15 +108,19 @@ def fit_curve(
     return curve, bool(row[f"{law}_unconstrained"])
 
 
-def draw_fit(ax: Axes, k: np.ndarray, y: np.ndarray, loose: bool, label: str, color) -> None:
-    """A fitted law: solid in ``color``, or dashed gray and labelled "unconstrained"."""
-    style = UNCONSTRAINED_STYLE if loose else {"color": color, "linestyle": "-"}
+def draw_fit(
+    ax: Axes, k: np.ndarray, y: np.ndarray, loose: bool, label: str, color, linestyle: str = "-"
+) -> None:
+    """A fitted law: ``linestyle`` in ``color`` darkened, or dashed gray and labelled
+    "unconstrained"."""
+    shade = tuple(FIT_SHADE * c for c in to_rgb(color))
+    style = UNCONSTRAINED_STYLE if loose else {"color": shade, "linestyle": linestyle}
     ax.plot(k, y, **style, label=label + (" (unconstrained)" if loose else ""))
 
 
 def layout(inputs: Inputs) -> tuple[Figure, np.ndarray]:
     fig, axes = figure(PAGE_IN, 4.4, nrows=2, ncols=2)
-    slope_colorbar(fig, axes, slope_norm(inputs.family["slope"].unique()))
+    slope_colorbar(fig, axes, inputs.family["slope"].unique())
     return fig, axes
 
 
@@ -123,20 +145,24 @@ def draw_trajectories(ax_z: Axes, ax_v: Axes, inputs: Inputs) -> None:
 
 def draw_stops(ax: Axes, inputs: Inputs, column: str) -> None:
     """(c, d) z_stop or t_stop of every stopped run against K_i, with its cone's error bar."""
-    norm = slope_norm(inputs.family["slope"].unique())
+    slopes = sorted(inputs.family["slope"].unique())
+    norm = slope_norm(slopes)
+    unit, ylabel = STOP_UNITS[column]
     for s, rows in inputs.family[inputs.family["stopped"]].groupby("slope"):
         label = group_label(rows["target"].iloc[0], s, rows["width_cm"].iloc[0])
+        shift = STAGGER ** (slopes.index(s) - 0.5 * (len(slopes) - 1))
         ax.errorbar(
-            rows["K_i_J"],
-            rows[column],
-            yerr=inputs.scatter[label][column] * rows[column],
+            rows["K_i_J"] * shift,
+            unit * rows[column],
+            yerr=unit * inputs.scatter[label][column] * rows[column],
             fmt="o",
             color=slope_color(s, norm),
-            capsize=1.5,
-            lw=0.6,
+            markersize=2.5,
+            capsize=1.0,
+            lw=0.5,
         )
     ax.set_xscale("log")
-    ax.set_xlabel("$K_i$ (J)")
+    ax.set(xlabel="$K_i$ (J)", ylabel=ylabel)
 
 
 def draw_fits(ax_zs: Axes, ax_ts: Axes, inputs: Inputs) -> None:
@@ -147,15 +173,16 @@ def draw_fits(ax_zs: Axes, ax_ts: Axes, inputs: Inputs) -> None:
     target, width = family["target"].iloc[0], float(family["width_cm"].iloc[0])
     k = np.geomspace(family["K_i_J"].min(), family["K_i_J"].max(), 200)
     norm = slope_norm(slopes)
-    for s in (slopes[0], slopes[-1]):
+    for s, linestyle in ((slopes[0], "-"), (slopes[-1], "--")):
         z_fit, loose = fit_curve(inputs.fits, group_label(target, s, width), "eq3", k, m, inputs.g)
-        draw_fit(ax_zs, k, 100.0 * z_fit, loose, f"eq. (3), $s$={s:g}", slope_color(s, norm))
+        color = slope_color(s, norm)
+        draw_fit(ax_zs, k, 100.0 * z_fit, loose, f"eq. (3), $s$={s:g}", color, linestyle)
     t_fit, loose = fit_curve(
         inputs.fits, group_label(target, slopes[0], width), "eq4", k, m, inputs.g
     )
-    draw_fit(ax_ts, k, t_fit, loose, f"eq. (4), $s$={slopes[0]:g}", slope_color(slopes[0], norm))
-    ax_zs.set_ylabel("$z_{stop}$ (cm)")
-    ax_ts.set_ylabel("$t_{stop}$ (s)")
+    unit = STOP_UNITS["t_stop_s"][0]
+    color = slope_color(slopes[0], norm)
+    draw_fit(ax_ts, k, unit * t_fit, loose, f"eq. (4), $s$={slopes[0]:g}", color)
     for ax in (ax_zs, ax_ts):
         ax.legend(frameon=False, loc="best")  # where it covers the fewest points
 

@@ -21,7 +21,13 @@ from granular_impact import params
 from granular_impact.analysis.config import DragConfig
 from granular_impact.manuscript.config import FiguresConfig
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import drag_curve, events, group_runs
+from granular_impact.manuscript.figures.selection import (
+    CURVE_COLUMNS,
+    drag_curve,
+    events,
+    group_runs,
+    stage_table,
+)
 from granular_impact.manuscript.figures.style import (
     COLUMN_IN,
     band,
@@ -31,6 +37,12 @@ from granular_impact.manuscript.figures.style import (
     slope_color,
     slope_norm,
 )
+
+#: (c)'s axis reaches this many times the largest h: the band near the curve's end, where few
+#: runs remain, can be ten times the signal and would flatten the curve into the axis.
+H_AXIS_FACTOR = 2.5
+#: What panels (a) to (c) draw of the drag table, besides ``CURVE_COLUMNS``.
+PAIR_CURVE_COLUMNS = ("kp_pairs_mean", "kp_pairs_std", "kp", "h_kg_m", "h_band_kg_m")
 
 
 @dataclass(frozen=True)
@@ -54,7 +66,11 @@ def load(params_path: str, raw_dir: str, kin_dir: str, drag_dir: str) -> Inputs:
     pairs_path = drag_curve(drag_dir, *intruder, pairs=True)
     paths = [Path(raw_dir) / "runs.csv", Path(kin_dir) / "summary.csv", curve_path, pairs_path]
     return Inputs(
-        group, pd.read_csv(pairs_path), pd.read_csv(curve_path), kp_cutoff, paths
+        group,
+        stage_table(pairs_path, ("z_cm",), "pair table"),
+        stage_table(curve_path, (*CURVE_COLUMNS, *PAIR_CURVE_COLUMNS), "drag table"),
+        kp_cutoff,
+        paths,
     )
 
 
@@ -84,8 +100,12 @@ def draw_pairs(ax: Axes, inputs: Inputs) -> None:
     band(ax, curve["z_cm"], curve["kp_pairs_mean"], curve["kp_pairs_std"], label="mean of pairs")
     ax.plot(curve["z_cm"], curve["kp"], "--", color="tab:blue", label="least-squares $K_p$")
     ax.axhline(inputs.kp_cutoff, color="black", lw=0.5, ls=":")
-    ax.set(ylabel="$K_p$", ylim=(0.0, 1.05))
-    ax.legend(frameon=False, loc="lower left", fontsize=6)
+    end = float(curve["z_cm"].iloc[-1])
+    # At the left, where every K_p is still near 1: the line is read where no curve crosses it.
+    ax.text(0.02 * end, inputs.kp_cutoff, f"cutoff {inputs.kp_cutoff:g}", fontsize=6, va="bottom")
+    ax.set(ylabel="$K_p$", ylim=(0.0, 1.05), xlim=(0.0, 1.02 * end))
+    # Above the pair lines (all start at 1) and left of the inset.
+    ax.legend(frameon=False, loc="upper left", bbox_to_anchor=(0.08, 1.0), fontsize=6)
     first = inputs.group.iloc[0]
     ax.set_title(
         f"$s$={first['slope']:g}, $w$={first['width_cm']:g} cm into {first['target']}, "
@@ -104,6 +124,11 @@ def draw_energies_inset(ax: Axes, inputs: Inputs) -> Axes:
         inset.plot(inputs.pairs["z_cm"], energy, color=slope_color(np.log(k), norm), lw=0.7)
     inset.set_xlabel("$z$ (cm)", fontsize=6, labelpad=1)
     inset.set_ylabel("$K$ (J)", fontsize=6, labelpad=1)
+    inset.set_title(
+        f"colour: $K_i$, {k_i.min():.2g} (dark) to {k_i.max():.2g} J",
+        fontsize=5,
+        pad=2,
+    )
     inset.tick_params(labelsize=5, pad=1.5)
     return inset
 
@@ -119,12 +144,14 @@ def draw_drag(ax: Axes, curve: pd.DataFrame) -> None:
     """(c) h(z) with its 2-sigma band."""
     band(ax, curve["z_cm"], curve["h_kg_m"], curve["h_band_kg_m"])
     ax.set(xlabel="$z$ (cm)", ylabel="$h$ (kg/m)")
-    ax.set_ylim(0.0, None)
+    ax.set_ylim(0.0, H_AXIS_FACTOR * float(curve["h_kg_m"].max()))
 
 
 def label_panels(axes: np.ndarray) -> None:
-    for ax, letter in zip(axes, "abc", strict=True):
-        panel_label(ax, letter, "lower right")
+    for ax, letter, corner in zip(
+        axes, "abc", ["upper left", "lower right", "lower right"], strict=True
+    ):
+        panel_label(ax, letter, corner)
 
 
 def draw(inputs: Inputs) -> Figure:

@@ -21,12 +21,19 @@ from granular_impact import params
 from granular_impact.analysis.collapse import tip_factor
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import drag_curve, group_runs
+from granular_impact.manuscript.figures.selection import (
+    CURVE_COLUMNS,
+    drag_curve,
+    group_runs,
+    runs_table,
+    stage_table,
+)
 from granular_impact.manuscript.figures.style import (
     COLUMN_IN,
     clear_inset,
     figure,
     panel_label,
+    readable_depths,
     slope_color,
     slope_colorbar,
     slope_norm,
@@ -34,6 +41,7 @@ from granular_impact.manuscript.figures.style import (
 
 #: The validation stage's table of the true tip terms, in the reports folder (virtual build only).
 TRUE_TIPS = "validation_tip.csv"
+
 
 @dataclass(frozen=True)
 class Inputs:
@@ -53,22 +61,23 @@ def load(
     where the virtual experiment's validation wrote them (``validation_tip.csv`` in
     ``reports_dir``), the true tip terms beside the recovered ones."""
     shape = params.section(params_path, "collapse", CollapseConfig)
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    runs = runs_table(raw_dir)
     family = group_runs(runs, shape.shape_target, None, shape.shape_width_cm)
     paths = {
         s: drag_curve(drag_dir, shape.shape_target, s, shape.shape_width_cm)
         for s in sorted(family["slope"].unique())
     }
     tip_path = Path(collapse_dir) / "tip.csv"
-    tips = pd.read_csv(tip_path)
+    tips = stage_table(tip_path, ("slope", "h_side_kg_m", "h_tip_kg_m"), "tip table")
     read = [Path(raw_dir) / "runs.csv", *paths.values(), tip_path]
     truth_path = Path(reports_dir) / TRUE_TIPS
     if truth_path.exists():
-        truth = pd.read_csv(truth_path)[["slope", "h_tip_true_kg_m"]]
+        columns = ["slope", "h_tip_true_kg_m"]
+        truth = stage_table(truth_path, tuple(columns), "true tip table")[columns]
         tips = tips.merge(truth, on="slope", how="left")
         read.append(truth_path)
     return Inputs(
-        {s: pd.read_csv(p) for s, p in paths.items()},
+        {s: stage_table(p, CURVE_COLUMNS, "drag table") for s, p in paths.items()},
         tips,
         shape.shape_target,
         shape.shape_width_cm,
@@ -94,20 +103,28 @@ def scale_factors(inputs: Inputs) -> pd.DataFrame:
 
 def layout(inputs: Inputs) -> tuple[Figure, np.ndarray]:
     fig, axes = figure(COLUMN_IN, 6.0, nrows=3, sharex=True)
-    slope_colorbar(fig, axes, slope_norm(inputs.curves))
+    slope_colorbar(fig, axes, inputs.curves)
     return fig, axes[:, 0]
 
 
 def draw_scaled(ax: Axes, inputs: Inputs, factors: dict[float, float], ylabel: str) -> None:
-    """int h dz of every slope times its factor, with its 2-sigma band in the slope's colour."""
+    """int h dz of every slope times its factor, with its 2-sigma band in the slope's colour
+    where it is readable (``readable_depths``)."""
     norm = slope_norm(inputs.curves)
+    top = 0.0
     for s, curve in sorted(inputs.curves.items()):
         color, k = slope_color(s, norm), factors[s]
-        y, half = k * curve["int_h_kg"], k * curve["int_h_band_kg"]
-        ax.fill_between(curve["z_cm"], y - half, y + half, color=color, alpha=0.2, linewidth=0)
-        ax.plot(curve["z_cm"], y, color=color)
+        y = k * curve["int_h_kg"].to_numpy()
+        half = k * curve["int_h_band_kg"].to_numpy()
+        z = curve["z_cm"].to_numpy()
+        shown = readable_depths(y, half)
+        ax.fill_between(
+            z[:shown], (y - half)[:shown], (y + half)[:shown], color=color, alpha=0.2, lw=0
+        )
+        ax.plot(z, y, color=color)
+        top = max(top, float(np.nanmax(y)), float(np.nanmax((y + half)[:shown], initial=0.0)))
     ax.set_ylabel(ylabel)
-    ax.set_ylim(0.0, None)
+    ax.set_ylim(0.0, 1.05 * top)
 
 
 def draw_tip_inset(ax: Axes, tips: pd.DataFrame) -> Axes | None:
@@ -143,14 +160,17 @@ def draw_tip_inset(ax: Axes, tips: pd.DataFrame) -> Axes | None:
     inset.set_xlabel("$s$", fontsize=6, labelpad=1)
     inset.set_ylabel("$h_{tip}$ (kg/m)", fontsize=6, labelpad=2)
     inset.tick_params(labelsize=5, pad=1.5)
-    # Beside the inset, not in it: the error bars span most of its height.
+    # In its own frame, above the points: the y range grows by a third to leave the room.
+    low, high = inset.get_ylim()
+    inset.set_ylim(low, high + (high - low) / 3.0)
     inset.legend(
         frameon=False,
         fontsize=5,
-        loc="center left",
-        bbox_to_anchor=(1.0, 0.5),
+        loc="upper left",
+        ncol=2,
         handletextpad=0.2,
         borderaxespad=0.2,
+        columnspacing=0.8,
     )
     return inset
 

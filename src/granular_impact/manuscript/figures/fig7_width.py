@@ -16,7 +16,13 @@ from matplotlib.figure import Figure
 from granular_impact import params
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import drag_curve, group_runs
+from granular_impact.manuscript.figures.selection import (
+    CURVE_COLUMNS,
+    drag_curve,
+    group_runs,
+    runs_table,
+    stage_table,
+)
 from granular_impact.manuscript.figures.style import (
     Series,
     draw_scaled_series,
@@ -43,14 +49,14 @@ class Inputs:
 def load(params_path: str, raw_dir: str, drag_dir: str) -> Inputs:
     """The width family named in ``collapse``: every width of its cone in its target."""
     config = params.section(params_path, "collapse", CollapseConfig)
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    runs = runs_table(raw_dir)
     family = group_runs(runs, config.width_target, config.width_slope, None)
     paths = {
         float(w): drag_curve(drag_dir, config.width_target, config.width_slope, w)
         for w in sorted(family["width_cm"].unique())
     }
     return Inputs(
-        {w: pd.read_csv(p) for w, p in paths.items()},
+        {w: stage_table(p, CURVE_COLUMNS, "drag table") for w, p in paths.items()},
         config.width_target,
         config.width_slope,
         [Path(raw_dir) / "runs.csv", *paths.values()],

@@ -1,5 +1,5 @@
 """Figure 8: z_stop and t_stop of the flat intruder in both targets, raw and scaled by rho_g and
-rho_g^(1/2).
+by rho_g^(1/2): each quantity under both scalings, the one it obeys beside the one it does not.
 
 Error bars: one standard deviation of z_stop and t_stop of each target's own repeated drops (the
 relative scatter at the heights dropped from more than once), as a fraction of each value,
@@ -29,17 +29,18 @@ from granular_impact.manuscript.figures.style import (
     panel_label,
 )
 
-#: The panels: (column of ``scaled_stops`` drawn, its error bar's column, y label).
+#: The panels, z_stop above t_stop, raw | times rho_g | times rho_g^(1/2): (quantity, scaling
+#: exponent of rho_g, y label). t_stop is drawn in ms.
 PANELS = {
-    "a": ("z_stop_cm", "z_stop_err_cm", "$z_{stop}$ (cm)"),
-    "b": ("rho_z_stop", "rho_z_stop_err", r"$\rho_g\,z_{stop}$ (g cm$^{-2}$)"),
-    "c": ("t_stop_s", "t_stop_err_s", "$t_{stop}$ (s)"),
-    "d": (
-        "sqrt_rho_t_stop",
-        "sqrt_rho_t_stop_err",
-        r"$\rho_g^{1/2}\,t_{stop}$ (s g$^{1/2}$ cm$^{-3/2}$)",
-    ),
+    "a": ("z_stop", 0.0, "$z_{stop}$ (cm)"),
+    "b": ("z_stop", 1.0, r"$\rho_g\,z_{stop}$ (g cm$^{-2}$)"),
+    "c": ("z_stop", 0.5, r"$\rho_g^{1/2}\,z_{stop}$ (g$^{1/2}$ cm$^{-1/2}$)"),
+    "d": ("t_stop", 0.0, "$t_{stop}$ (ms)"),
+    "e": ("t_stop", 1.0, r"$\rho_g\,t_{stop}$ (ms g cm$^{-3}$)"),
+    "f": ("t_stop", 0.5, r"$\rho_g^{1/2}\,t_{stop}$ (ms g$^{1/2}$ cm$^{-3/2}$)"),
 }
+#: Each quantity's column in the events and the unit it is drawn in (per unit of the column).
+QUANTITIES = {"z_stop": ("z_stop_cm", 1.0), "t_stop": ("t_stop_s", 1e3)}
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,7 @@ class Inputs:
 def load(params_path: str, raw_dir: str, kin_dir: str) -> Inputs:
     """The density family named in ``collapse`` and each group's scatter."""
     config = params.section(params_path, "collapse", CollapseConfig)
-    table = events(raw_dir, kin_dir)
+    table = events(raw_dir, kin_dir, ("grain_density_g_cm3",))
     return Inputs(
         group_runs(table, None, config.density_slope, config.density_width_cm),
         group_scatter(table, ["z_stop_cm", "t_stop_s"]),
@@ -65,54 +66,51 @@ def load(params_path: str, raw_dir: str, kin_dir: str) -> Inputs:
     )
 
 
+def panel_column(letter: str) -> str:
+    """The column of ``scaled_stops`` that panel ``letter`` draws (its error: ``_err`` added)."""
+    quantity, exponent, _ = PANELS[letter]
+    return f"{quantity}_rho{exponent:g}"
+
+
 def scaled_stops(inputs: Inputs) -> pd.DataFrame:
-    """Per stopped run, by target: K_i, z_stop and t_stop with their error bars (the target's
-    relative scatter of its repeats times the value), raw and scaled by rho_g and rho_g^(1/2)."""
+    """Per stopped run, by target: K_i and each panel's value with its error bar (the target's
+    relative scatter of its repeats times the value), in the panels' units."""
     parts = []
     for target, rows in sorted(inputs.family[inputs.family["stopped"]].groupby("target")):
         rho = float(rows["grain_density_g_cm3"].iloc[0])
-        z, t = rows["z_stop_cm"], rows["t_stop_s"]
         scatter = inputs.scatter[
             group_label(target, rows["slope"].iloc[0], rows["width_cm"].iloc[0])
         ]
-        dz, dt = scatter["z_stop_cm"] * z, scatter["t_stop_s"] * t
-        parts.append(
-            pd.DataFrame(
-                {
-                    "target": target,
-                    "rho_g_g_cm3": rho,
-                    "K_i_J": rows["K_i_J"],
-                    "z_stop_cm": z,
-                    "z_stop_err_cm": dz,
-                    "rho_z_stop": z * rho,
-                    "rho_z_stop_err": dz * rho,
-                    "t_stop_s": t,
-                    "t_stop_err_s": dt,
-                    "sqrt_rho_t_stop": t * np.sqrt(rho),
-                    "sqrt_rho_t_stop_err": dt * np.sqrt(rho),
-                }
-            )
-        )
+        part = pd.DataFrame({"target": target, "rho_g_g_cm3": rho, "K_i_J": rows["K_i_J"]})
+        for letter, (quantity, exponent, _) in PANELS.items():
+            column, unit = QUANTITIES[quantity]
+            value = unit * rows[column] * rho**exponent
+            part[panel_column(letter)] = value
+            part[f"{panel_column(letter)}_err"] = scatter[column] * value
+        parts.append(part)
     if not parts:
-        drawn = [c for column, error, _ in PANELS.values() for c in (column, error)]
+        drawn = [
+            c for letter in PANELS for c in (panel_column(letter), f"{panel_column(letter)}_err")
+        ]
         return pd.DataFrame(columns=["target", "rho_g_g_cm3", "K_i_J", *drawn])
     return pd.concat(parts)
 
 
 def layout() -> tuple[Figure, np.ndarray]:
-    """Raw (left) and scaled (right), z_stop above t_stop, over a shared K_i axis."""
-    return figure(PAGE_IN, 4.4, nrows=2, ncols=2, sharex=True)
+    """Raw, times rho_g and times rho_g^(1/2) (columns), z_stop above t_stop, over a shared K_i
+    axis."""
+    return figure(PAGE_IN, 4.4, nrows=2, ncols=3, sharex=True)
 
 
 def draw_stops(ax: Axes, stops: pd.DataFrame, letter: str) -> None:
     """One panel of ``PANELS``: every target's stopped runs against K_i with error bars."""
-    column, error, ylabel = PANELS[letter]
+    column, ylabel = panel_column(letter), PANELS[letter][2]
     for target, rows in stops.groupby("target", sort=True):
         rho = float(rows["rho_g_g_cm3"].iloc[0])
         ax.errorbar(
             rows["K_i_J"],
             rows[column],
-            yerr=rows[error],
+            yerr=rows[f"{column}_err"],
             marker=TARGET_MARKERS.get(target, "s"),
             color=TARGET_COLORS.get(target, "tab:gray"),
             linestyle="none",
@@ -130,21 +128,21 @@ def draw_plateau(axes: np.ndarray, energy_j: float) -> None:
 
 
 def label_panels(axes: np.ndarray) -> None:
-    (_, ax_zr), (ax_t, ax_tr) = axes
-    for ax in (ax_t, ax_tr):
+    for ax in axes[1]:
         ax.set_xlabel("$K_i$ (J)")
     for ax in axes.ravel():
         ax.set_xscale("log")
-    ax_zr.legend(frameon=False, loc="lower right")
-    for ax, letter in zip(axes.ravel(), "abcd", strict=True):
-        panel_label(ax, letter, "upper left" if letter in "ab" else "upper right")
+    # Above the low-energy stops, which sit low in (c): no marker under the legend.
+    axes[0, 2].legend(frameon=False, loc="upper left", bbox_to_anchor=(0.08, 1.0))
+    for ax, letter in zip(axes.ravel(), PANELS, strict=True):
+        panel_label(ax, letter, "upper left" if letter in "abc" else "upper right")
 
 
 def draw(inputs: Inputs) -> Figure:
     """The figure, panel by panel (the notebook makes the same calls)."""
     stops = scaled_stops(inputs)
     fig, axes = layout()
-    for ax, letter in zip(axes.ravel(), "abcd", strict=True):
+    for ax, letter in zip(axes.ravel(), PANELS, strict=True):
         draw_stops(ax, stops, letter)
     draw_plateau(axes[1], inputs.plateau_energy_j)
     label_panels(axes)

@@ -16,7 +16,13 @@ from matplotlib.figure import Figure
 from granular_impact import params
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.manuscript.figures.provenance import save
-from granular_impact.manuscript.figures.selection import drag_curve, group_runs
+from granular_impact.manuscript.figures.selection import (
+    CURVE_COLUMNS,
+    drag_curve,
+    group_runs,
+    runs_table,
+    stage_table,
+)
 from granular_impact.manuscript.figures.style import (
     TARGET_COLORS,
     Series,
@@ -26,7 +32,9 @@ from granular_impact.manuscript.figures.style import (
     scaled_legend,
 )
 
-YLABEL = r"$\int h\,dz\,/\,\rho_g$ (kg cm$^3$/g)"
+YLABEL = r"$\int h\,dz\,/\,\rho_g$ (cm$^3$)"
+#: kg / (g/cm^3) = 1000 cm^3: int h dz over rho_g is a volume, drawn in cm^3.
+CM3_PER_KG_CM3_G = 1000.0
 
 
 @dataclass(frozen=True)
@@ -43,14 +51,14 @@ class Inputs:
 def load(params_path: str, raw_dir: str, drag_dir: str) -> Inputs:
     """The density family named in ``collapse``: one intruder in every target."""
     config = params.section(params_path, "collapse", CollapseConfig)
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
+    runs = runs_table(raw_dir, ("grain_density_g_cm3",))
     family = group_runs(runs, None, config.density_slope, config.density_width_cm)
     density = dict(zip(family["target"], family["grain_density_g_cm3"], strict=False))
     paths = {
         t: drag_curve(drag_dir, t, config.density_slope, config.density_width_cm) for t in density
     }
     return Inputs(
-        {t: pd.read_csv(p) for t, p in paths.items()},
+        {t: stage_table(p, CURVE_COLUMNS, "drag table") for t, p in paths.items()},
         density,
         config.density_slope,
         [Path(raw_dir) / "runs.csv", *paths.values()],
@@ -58,13 +66,14 @@ def load(params_path: str, raw_dir: str, drag_dir: str) -> Inputs:
 
 
 def series(inputs: Inputs) -> list[Series]:
-    """Per target, in name order: its label, colour, drag table and scale rho_g (g/cm^3)."""
+    """Per target, in name order: its label, colour, drag table and scale rho_g (g/cm^3, as
+    kg per 1000 cm^3, so that the scaled curve is in cm^3)."""
     return [
         (
             rf"{target}, $\rho_g$={inputs.density[target]:g} g/cm$^3$",
             TARGET_COLORS.get(target, "tab:gray"),
             curve,
-            inputs.density[target],
+            inputs.density[target] / CM3_PER_KG_CM3_G,
         )
         for target, curve in sorted(inputs.curves.items())
     ]

@@ -1,5 +1,10 @@
 """Which data a figure shows: runs joined with their events, the runs of one intruder in one
-target, the drag stage's curve of a group, and curves averaged over runs."""
+target, the drag stage's curve of a group, and curves averaged over runs.
+
+Every table a figure reads goes through ``runs_table`` (``io.runs.read_runs``) or
+``stage_table`` (``io.tables.read_table``): run ids and targets stay the text typed ('007'
+names ``007.csv``, not ``7.csv``), and a missing file or column stops with a message naming the
+file."""
 
 from __future__ import annotations
 
@@ -8,7 +13,27 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from granular_impact.io.runs import group_label
+from granular_impact.io.runs import group_label, read_runs
+from granular_impact.io.tables import read_table
+
+#: What ``group_runs`` reads of runs.csv besides ``run``.
+RUN_COLUMNS = ("target", "slope", "width_cm", "release_height_cm")
+#: What the figures read of the kinematics summary (``events``).
+EVENT_COLUMNS = ("t_impact_s", "K_i_J", "t_stop_s", "z_stop_cm", "stopped")
+#: What the figures draw of a drag stage's table (``drag_curve``).
+CURVE_COLUMNS = ("z_cm", "int_h_kg", "int_h_band_kg")
+
+
+def runs_table(raw_dir: str | Path, columns: tuple[str, ...] = ()) -> pd.DataFrame:
+    """``runs.csv`` of ``raw_dir`` with ``RUN_COLUMNS`` and ``columns``, checked as every stage
+    checks it (``io.runs.read_runs``, ``RunsError``)."""
+    return read_runs(Path(raw_dir) / "runs.csv", (*RUN_COLUMNS, *columns))
+
+
+def stage_table(path: str | Path, columns: tuple[str, ...], what: str) -> pd.DataFrame:
+    """The stage output at ``path`` with ``columns`` (``io.tables.read_table``: names as
+    text); a missing or unreadable file or column raises ValueError calling it ``what``."""
+    return read_table(path, columns, ValueError, what)
 
 
 def mean_and_std(
@@ -26,10 +51,12 @@ def mean_and_std(
     return pd.DataFrame(out)
 
 
-def events(raw_dir: str | Path, kin_dir: str | Path) -> pd.DataFrame:
-    """runs.csv joined with the kinematics summary: one row per run with K_i, t_stop, z_stop."""
-    runs = pd.read_csv(Path(raw_dir) / "runs.csv")
-    return runs.merge(pd.read_csv(Path(kin_dir) / "summary.csv"), on="run")
+def events(raw_dir: str | Path, kin_dir: str | Path, columns: tuple[str, ...] = ()) -> pd.DataFrame:
+    """runs.csv (with ``columns``, see ``runs_table``) joined with the kinematics summary: one
+    row per run with K_i, t_stop, z_stop."""
+    runs = runs_table(raw_dir, columns)
+    summary = Path(kin_dir) / "summary.csv"
+    return runs.merge(stage_table(summary, ("run", *EVENT_COLUMNS), "kinematics summary"), on="run")
 
 
 def group_runs(

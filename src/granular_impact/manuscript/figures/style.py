@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
-from matplotlib.colors import Normalize
+from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
 from matplotlib.figure import Figure
 
 #: Single-column and two-column widths of a revtex4-1 page, inches.
@@ -65,10 +65,20 @@ def slope_color(slope: float, norm: Normalize) -> tuple[float, ...]:
     return matplotlib.colormaps[SLOPE_CMAP](norm(slope))
 
 
-def slope_colorbar(fig: Figure, axes, norm: Normalize) -> None:
-    """A colour bar labelled s beside ``axes``."""
-    mappable = matplotlib.cm.ScalarMappable(norm=norm, cmap=SLOPE_CMAP)
-    bar = fig.colorbar(mappable, ax=axes, pad=0.02, fraction=0.05)
+def slope_colorbar(fig: Figure, axes, slopes: Iterable[float]) -> None:
+    """A colour bar labelled s beside ``axes``, one block per slope drawn: the slopes are a few
+    discrete values, and a continuous bar makes neighbours (1.4, 1.7) look alike."""
+    values = sorted(set(slopes))
+    norm = slope_norm(values)
+    colours = ListedColormap([slope_color(s, norm) for s in values])
+    edges = np.arange(len(values) + 1) - 0.5
+    mappable = matplotlib.cm.ScalarMappable(norm=BoundaryNorm(edges, len(values)), cmap=colours)
+    # Long and thin (aspect): the bar spans every panel of a column figure too.
+    bar = fig.colorbar(
+        mappable, ax=axes, pad=0.02, fraction=0.05, aspect=50, ticks=range(len(values))
+    )
+    bar.ax.set_yticklabels([f"{s:g}" for s in values])
+    bar.ax.tick_params(length=0)
     bar.set_label("$s$")
 
 
@@ -179,23 +189,53 @@ def scaled_layout() -> tuple[Figure, Axes]:
     return fig, axes[0, 0]
 
 
+#: A band is drawn while its half width is at most this fraction of its curve.
+READABLE_BAND = 0.5
+
+
+def readable_depths(value: np.ndarray, half: np.ndarray) -> int:
+    """How many depths of a band to draw: up to where, past its narrowest relative width, it
+    first exceeds READABLE_BAND of the value. Beyond, where few runs remain, seven such bands
+    overlap into one gray area and hide the curves they belong to."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        relative = np.where(value > 0, half / value, np.nan)
+    if not np.isfinite(relative).any():
+        return 0
+    past = np.arange(value.size) >= np.nanargmin(relative)
+    wide = past & ~(relative <= READABLE_BAND)
+    return int(np.argmax(wide)) if wide.any() else value.size
+
+
 def draw_scaled_series(ax: Axes, series: list[Series], ylabel: str) -> None:
-    """int h dz of each series divided by its scale, with its 2-sigma band in its colour."""
+    """int h dz of each series divided by its scale, with its 2-sigma band in its colour where
+    it is readable (``readable_depths``)."""
     for label, color, curve, scale in series:
-        y, half = curve["int_h_kg"] / scale, curve["int_h_band_kg"] / scale
-        ax.fill_between(curve["z_cm"], y - half, y + half, color=color, alpha=0.2, linewidth=0)
-        ax.plot(curve["z_cm"], y, color=color, label=label)
+        y = curve["int_h_kg"].to_numpy() / scale
+        half = curve["int_h_band_kg"].to_numpy() / scale
+        z = curve["z_cm"].to_numpy()
+        shown = readable_depths(y, half)
+        ax.fill_between(
+            z[:shown], (y - half)[:shown], (y + half)[:shown], color=color, alpha=0.2, lw=0
+        )
+        ax.plot(z, y, color=color, label=label)
     ax.set(xlabel="$z$ (cm)", ylabel=ylabel)
     ax.set_ylim(0.0, None)
 
 
 def scaled_legend(ax: Axes, title: str) -> None:
-    """The legend above the panel, in two columns, under ``title``."""
+    """The legend above the panel, in one row (up to three entries a row, read left to right),
+    under ``title``."""
+    handles, labels = ax.get_legend_handles_labels()
+    columns = min(len(labels), 3)
+    # matplotlib fills a legend column by column: reorder so that its rows read in order.
+    order = [i for c in range(columns) for i in range(c, len(labels), columns)]
     ax.legend(
+        [handles[i] for i in order],
+        [labels[i] for i in order],
         frameon=False,
         loc="lower left",
         bbox_to_anchor=(0.0, 1.0),
-        ncols=2,
+        ncols=columns,
         title=title,
         fontsize=6,
         title_fontsize=7,
