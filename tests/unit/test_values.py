@@ -131,7 +131,10 @@ def test_floor_clauses_follow_the_count(floor_runs: int, clause: str, remainder:
         (0.025, 0.035, "one grid step below the optimum of X"),
         (0.025, 0.05, "two grid steps below the optimum of X"),
         (0.05, 0.02, "three grid steps above the optimum of X"),
-        (0.03, 0.035, "off the grid scanned for X (optimum 3.5\\,\\%)"),
+        (0.03, 0.035, "off the grid scanned for X (smallest error at 3.5\\,\\%)"),
+        # A best window at an end of the scan is no optimum: the error may fall beyond it.
+        (0.025, 0.1, "three grid steps below the scan's edge, where the error of X is smallest"),
+        (0.01, 0.01, "at the scan's edge, where the error of X is smallest"),
     ],
 )
 def test_grid_position_says_where_the_setting_lies(used: float, best: float, words: str) -> None:

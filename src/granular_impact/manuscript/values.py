@@ -531,17 +531,23 @@ def floor_clauses(floor_runs: int) -> dict[str, str]:
 
 
 def grid_position(grid: list[float], used: float, best: float, what: str) -> str:
-    """Where the setting ``used`` lies on the scanned ``grid`` against the optimum ``best`` of
-    ``what``, in words ("one grid step below the optimum of ...")."""
+    """Where the setting ``used`` lies on the scanned ``grid`` against the window ``best`` of
+    smallest error of ``what``, in words ("one grid step below the optimum of ..."). A best
+    window at an end of the grid is no optimum (the error may fall further outside): it is
+    called the scan's edge."""
+    if best in (grid[0], grid[-1]):
+        target = f"the scan's edge, where the error of {what} is smallest"
+    else:
+        target = f"the optimum of {what}"
     if used not in grid:
-        return f"off the grid scanned for {what} (optimum {100 * best:g}\\,\\%)"
+        return f"off the grid scanned for {what} (smallest error at {100 * best:g}\\,\\%)"
     steps = grid.index(best) - grid.index(used)
     if steps == 0:
-        return f"at the optimum of {what}"
+        return f"at {target}"
     words = ("one", "two", "three", "four", "five", "six", "seven", "eight", "nine")
     count = words[abs(steps) - 1] if abs(steps) <= len(words) else str(abs(steps))
     count += " grid step" + ("s" if abs(steps) > 1 else "")
-    return f"{count} {'below' if steps > 0 else 'above'} the optimum of {what}"
+    return f"{count} {'below' if steps > 0 else 'above'} {target}"
 
 
 def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> dict[str, str]:
