@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from granular_impact.analysis.config import SmoothingConfig
@@ -89,17 +90,27 @@ def test_filter_wider_than_the_record_is_refused() -> None:
         smooth_derivatives(np.zeros(100), 1 / 30000, 100 / 5)
 
 
-def test_velocity_after_impact_is_not_smoothed_into_the_free_fall() -> None:
-    """v in the first millimetres of the penetration, on an exact track of constant f and b.
-    A window across the impact mixed the free fall in: v came out 1.3 % low in the first 0.5 ms
-    (achieved now: 0.13 %), and h(z) of the flat intruder nearly twice its value at z = 0."""
+def _exact_flat_drop() -> tuple[pd.DataFrame, float, float]:
+    """The kinematics of constant_drag_track's exact 3 m/s drop (constant f and b), with the
+    closed form's w and t_stop: v = (m/2) w tan(w (t_stop - t)) after the impact."""
     t, z, _ = constant_drag_track(3.0, 0.0)
     exact = np.zeros(t.size, dtype=bool)
     frame = track_kinematics(t, z, exact, MASS, 0.0, SmoothingConfig(), G, 0.0, "exact")[0]
     c = (6.0 - MASS * G) / 2.0  # f and b of constant_drag_track
     w = 2.0 * np.sqrt(c) / MASS
-    t_stop = np.arctan(3.0 / np.sqrt(c)) / w
-    early = (frame["t_s"] > 0.0) & (frame["t_s"] < 0.002)
+    return frame, w, float(np.arctan(3.0 / np.sqrt(c)) / w)
+
+
+def _first_2_ms(frame: pd.DataFrame) -> pd.Series:
+    return (frame["t_s"] > 0.0) & (frame["t_s"] < 0.002)
+
+
+def test_velocity_after_impact_is_not_smoothed_into_the_free_fall() -> None:
+    """v in the first millimetres of the penetration, on an exact track of constant f and b.
+    A window across the impact mixed the free fall in: v came out 1.3 % low in the first 0.5 ms
+    (achieved now: 0.13 %), and h(z) of the flat intruder nearly twice its value at z = 0."""
+    frame, w, t_stop = _exact_flat_drop()
+    early = _first_2_ms(frame)
     tau = frame.loc[early, "t_s"].to_numpy()
     v_true = MASS / 2.0 * w * np.tan(w * (t_stop - tau))
     error = frame.loc[early, "v_m_s"].to_numpy() / v_true - 1.0
@@ -109,10 +120,8 @@ def test_velocity_after_impact_is_not_smoothed_into_the_free_fall() -> None:
 def test_the_free_fall_before_impact_keeps_its_acceleration() -> None:
     """On an exact track the frames up to the impact are one parabola: smoothed apart from the
     penetration, their acceleration is g to rounding (achieved: below 1e-6 m/s^2). A split one
-    frame late puts a penetration frame into the fall and bends its last milliseconds."""
-    t, z, _ = constant_drag_track(3.0, 0.0)
-    exact = np.zeros(t.size, dtype=bool)
-    frame = track_kinematics(t, z, exact, MASS, 0.0, SmoothingConfig(), G, 0.0, "exact")[0]
+    frame early puts a penetration frame into the fall and bends its last milliseconds."""
+    frame, _, _ = _exact_flat_drop()
     falling = frame["t_s"] <= 0.0
     assert falling.sum() > 10
     assert np.max(np.abs(frame.loc[falling, "a_m_s2"] - G)) < 1e-3
@@ -122,13 +131,8 @@ def test_the_penetration_starts_with_its_own_deceleration() -> None:
     """a(t) in the first 2 ms after impact, on the same exact track, against the closed form
     dv/dt = -(m/2) w^2 / cos^2(w (t_stop - t)): within 50 m/s^2 (achieved 16, the smoothing's
     edge; a split one frame late mixes the fall in and gives 238)."""
-    t, z, _ = constant_drag_track(3.0, 0.0)
-    exact = np.zeros(t.size, dtype=bool)
-    frame = track_kinematics(t, z, exact, MASS, 0.0, SmoothingConfig(), G, 0.0, "exact")[0]
-    c = (6.0 - MASS * G) / 2.0  # f and b of constant_drag_track
-    w = 2.0 * np.sqrt(c) / MASS
-    t_stop = np.arctan(3.0 / np.sqrt(c)) / w
-    early = (frame["t_s"] > 0.0) & (frame["t_s"] < 0.002)
+    frame, w, t_stop = _exact_flat_drop()
+    early = _first_2_ms(frame)
     tau = frame.loc[early, "t_s"].to_numpy()
     a_true = -0.5 * MASS * w**2 / np.cos(w * (t_stop - tau)) ** 2
     assert np.max(np.abs(frame.loc[early, "a_m_s2"].to_numpy() - a_true)) < 50.0
