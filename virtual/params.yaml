@@ -138,6 +138,20 @@ campaigns:
       - 140
       - 200
       repeats: 3
+    # Two more repeats of the flat cylinder's two highest drops in sand: with three its K_p curve
+    # ends at 0.069 +- 0.020 (the band reaching its value, 50 replayed campaigns), with five at
+    # the reference's cutoff (0.0507 +- 0.0007 over 10). Its trend and density collapse gain too.
+    cutoff:
+      targets:
+      - sand
+      widths_cm:
+      - 3.8
+      slopes:
+      - 0.0
+      heights_cm:
+      - 140
+      - 200
+      repeats: 5
   small:  # just enough for every figure: two drops per intruder, so each has a pair
     shape:
       targets:
