@@ -139,8 +139,8 @@ campaigns:
       - 200
       repeats: 3
     # Two more repeats of the flat cylinder's two highest drops in sand: with three its K_p curve
-    # ends at 0.069 +- 0.020 (the band reaching its value, 50 replayed campaigns), with five at
-    # the reference's cutoff (0.0507 +- 0.0007 over 10). Its trend and density collapse gain too.
+    # ends at K_p = 0.069 +- 0.020 (the band reaching its value, 50 replayed campaigns), with five
+    # at 0.057 +- 0.012, most at the reference's cutoff 0.05. Its trend and density collapse gain.
     cutoff:
       targets:
       - sand
