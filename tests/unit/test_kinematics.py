@@ -127,6 +127,24 @@ def test_the_free_fall_before_impact_keeps_its_acceleration() -> None:
     assert np.max(np.abs(frame.loc[falling, "a_m_s2"] - G)) < 1e-3
 
 
+def test_the_free_fall_keeps_g_up_to_its_ends_under_noise() -> None:
+    """With the tracker's noise (0.005 px, 40 draws) the first frames of the free fall are no
+    noisier than its middle: its parabola continues each end over the whole window (achieved:
+    a - g of 1.1 m/s^2 rms at the ends, 1.3 in the middle; fitted over 3 sigma, 4.9 at the ends)."""
+    rng = np.random.default_rng(2)
+    t, z, _ = constant_drag_track(3.0, 0.0)
+    ends, middle = [], []
+    for _ in range(40):
+        noisy = z + 0.005 * 4e-4 * rng.standard_normal(t.size)
+        frame = track_kinematics(
+            t, noisy, np.zeros(t.size, dtype=bool), MASS, 0.0, SmoothingConfig(), G, 0.0, "n"
+        )[0]
+        fall = frame.loc[frame["t_s"] <= 0.0, "a_m_s2"].to_numpy() - G
+        ends.append(np.abs(fall[[0, 1, 2, -3, -2, -1]]).max())
+        middle.append(fall[fall.size // 2])
+    assert np.sqrt(np.mean(np.square(ends))) < 1.5 * np.sqrt(np.mean(np.square(middle)))
+
+
 def test_the_penetration_starts_with_its_own_deceleration() -> None:
     """a(t) in the first 2 ms after impact, on the same exact track, against the closed form
     dv/dt = -(m/2) w^2 / cos^2(w (t_stop - t)): within 50 m/s^2 (achieved 16, the smoothing's

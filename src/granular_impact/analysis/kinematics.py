@@ -36,6 +36,13 @@ from granular_impact.schema import MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
 
 #: Largest |z_cm| of a track: 100 m, far beyond any drop (at most 2 m) and bed (20 cm).
 MAX_TRACK_CM = 1.0e4
+#: Each end of a record is continued by the parabola fitted to this many sigma of its frames
+#: (a longer stretch would bend a decelerating motion's extension)...
+EDGE_FIT_SIGMAS = 3.0
+#: ... but the free fall before the impact is a parabola throughout, and fitted over 3 sigma the
+#: curvature carried the frames' noise into its a (-28 to +41 m/s^2 on the paper campaign's
+#: runs, instead of g): it is fitted over the window's full width.
+FREE_FALL_FIT_SIGMAS = 6.0
 #: The fall before impact must accelerate at g within this fraction of it. The tracker's bias
 #: wanders by ~0.005 px over a fall, which the fit's standard error (frames independent) does
 #: not count: on the paper campaign's 136 runs the 48 slow ones (standard error below 0.03 g)
@@ -101,9 +108,9 @@ def sigma_frames(n_frames: int, width_fraction: float) -> float:
 def smooth_derivatives(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarray, ...]:
     """z, v, a convolved with a Gaussian of ``sigma`` frames.
 
-    The record is extended at each end by the parabola fitted to its last 3 sigma of samples,
-    which continues the motion there (free fall at the start, rest at the end) instead of
-    inventing a stop or a bounce.
+    The record is extended at each end by the parabola fitted to its last ``EDGE_FIT_SIGMAS``
+    of samples, which continues the motion there (free fall at the start, rest at the end)
+    instead of inventing a stop or a bounce.
     """
     if sigma * 6.0 >= z.size:
         raise KinematicsError(
@@ -121,16 +128,23 @@ def smooth_apart(z: np.ndarray, dt: float, sigma: float, split: int) -> tuple[np
     across it mixes the free fall into the first millimetres of the penetration, where v then
     comes out low and K(z) falls too fast (h of the flat intruder at z = 0 twice its value in
     the virtual experiment). Either part may be shorter than the window: its ends are continued
-    by the parabola of its own frames (free fall is one).
+    by the parabola of its own frames (free fall is one, fitted over ``FREE_FALL_FIT_SIGMAS``).
     """
-    parts = [_smooth(part, dt, sigma) for part in (z[:split], z[split:]) if part.size]
+    parts = [
+        _smooth(part, dt, sigma, fit_sigmas)
+        for part, fit_sigmas in ((z[:split], FREE_FALL_FIT_SIGMAS), (z[split:], EDGE_FIT_SIGMAS))
+        if part.size
+    ]
     return tuple(np.concatenate(columns) for columns in zip(*parts, strict=True))
 
 
-def _smooth(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarray, ...]:
-    """z, v, a of ``z`` (at least 3 frames) by the Gaussian kernels, its ends extended."""
+def _smooth(
+    z: np.ndarray, dt: float, sigma: float, fit_sigmas: float = EDGE_FIT_SIGMAS
+) -> tuple[np.ndarray, ...]:
+    """z, v, a of ``z`` (at least 3 frames) by the Gaussian kernels, each end extended by the
+    parabola of its last ``fit_sigmas`` sigma of frames."""
     pad = int(np.ceil(4.0 * sigma)) + 1
-    n = min(max(int(np.ceil(3.0 * sigma)), 3), z.size)
+    n = min(max(int(np.ceil(fit_sigmas * sigma)), 3), z.size)
     ahead = np.arange(-pad, 0)
     behind = np.arange(z.size, z.size + pad)
     head = np.polyval(np.polyfit(np.arange(n), z[:n], 2), ahead)

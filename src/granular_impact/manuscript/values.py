@@ -285,6 +285,15 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
     return out
 
 
+def shape_slopes(runs: pd.DataFrame, collapse) -> list[float]:
+    """The slopes of the shape family (its target at its width), in order."""
+    shape = runs[
+        (runs["target"] == collapse.shape_target)
+        & np.isclose(runs["width_cm"], collapse.shape_width_cm)
+    ]
+    return sorted(float(s) for s in shape["slope"].unique())
+
+
 def _group_fit(fits: pd.DataFrame, target: str, slope: float, width_cm: float) -> pd.Series:
     """The fits.csv row of one intruder in one target; empty if that group was not fitted."""
     rows = fits[fits["group"] == group_label(target, slope, width_cm)]
@@ -309,20 +318,15 @@ def stopping_law_values(fits: pd.DataFrame, runs: pd.DataFrame, config) -> dict[
             f"TstopTrend{label}": _number(1000 * row.get("t_stop_trend_s_per_decade", np.nan), 1),
             f"TstopTrend{label}Err": _number(1000 * row.get("t_stop_trend_err", np.nan), 1),
         }
-    shape = runs[
-        (runs["target"] == c.shape_target) & np.isclose(runs["width_cm"], c.shape_width_cm)
-    ]
+    slopes = shape_slopes(runs, c)
     shape_fits = pd.DataFrame(
-        [
-            _group_fit(fits, c.shape_target, s, c.shape_width_cm)
-            for s in sorted(shape["slope"].unique())
-        ]
+        [_group_fit(fits, c.shape_target, s, c.shape_width_cm) for s in slopes]
     )
     shape_trends = 1000 * shape_fits.get("t_stop_trend_s_per_decade", pd.Series(dtype=float))
     shape_plateaus = 1000 * shape_fits.get("t_stop_plateau_s", pd.Series(dtype=float))
     flat = _group_fit(fits, c.shape_target, c.density_slope, c.density_width_cm)
     trend, err = (flat.get(k, np.nan) for k in ("t_stop_trend_s_per_decade", "t_stop_trend_err"))
-    sharpest = float(shape["slope"].max()) if not shape.empty else np.nan
+    sharpest = max(slopes, default=np.nan)
     row = _group_fit(fits, c.shape_target, sharpest, c.shape_width_cm)
     widths = runs.loc[runs["target"] == c.width_target, "width_cm"]
     narrowest = _group_fit(fits, c.width_target, c.width_slope, float(widths.min()))
@@ -695,6 +699,13 @@ def collect_values(
                 virtual["ensemble"],
                 group_label(config.collapse.shape_target, 0.0, config.collapse.shape_width_cm),
             )
+            | shape_trend_values(
+                virtual["ensemble"],
+                [
+                    group_label(config.collapse.shape_target, s, config.collapse.shape_width_cm)
+                    for s in shape_slopes(runs, config.collapse)
+                ],
+            )
         )
     return out
 
@@ -749,6 +760,22 @@ ENSEMBLE_ERRORS = {
     "TstopSpreadRhoHalfErr": "t_stop_spread_rho_half",
     "TstopSpreadRhoErr": "t_stop_spread_rho",
 }
+
+
+def shape_trend_values(ensemble: dict, groups: list[str]) -> dict[str, str]:
+    """The range of the stopping time's trend (ms per decade of K_i) over the shape family's
+    ``groups`` that the bed itself gives (the ensemble's means), and the range of one campaign's
+    scatter about it (their standard deviations)."""
+    headline = ensemble["headline"]
+    stats = [headline.get(f"t_stop_trend_{g}_s_per_decade", {}) for g in groups]
+    means = [1000 * x["mean"] for x in stats if "mean" in x]
+    scatter = [1000 * x["std"] for x in stats if "std" in x]
+    return {
+        "TstopTrendShapeBedMin": _number(min(means, default=np.nan), 1),
+        "TstopTrendShapeBedMax": _number(max(means, default=np.nan), 1),
+        "TstopTrendShapeScatterMin": _number(min(scatter, default=np.nan), 1),
+        "TstopTrendShapeScatterMax": _number(max(scatter, default=np.nan), 1),
+    }
 
 
 def _power_tex(base: str, exponent: float) -> str:
