@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from granular_impact.io.runs import group_label
-from granular_impact.manuscript.figures import fig4_shape_stops, fig6_shape_drag
+from granular_impact.manuscript.figures import fig6_shape_drag, stop_fits
 from granular_impact.manuscript.figures.style import (
     COLUMN_IN,
     clear_inset,
@@ -98,10 +98,8 @@ def test_unconstrained_fit_is_dashed_gray_and_says_so() -> None:
     k = np.geomspace(0.05, 2.0, 20)
     for unconstrained, style in ((True, "--"), (False, "-")):
         fig, axes = figure(COLUMN_IN, 2.0)
-        y, loose = fig4_shape_stops.fit_curve(
-            _fits(unconstrained), "sand_s0_w3.8", "eq4", k, 0.1, 9.81
-        )
-        fig4_shape_stops.draw_fit(axes[0, 0], k, y, loose, "eq. (4)", "tab:blue")
+        y, loose = stop_fits.fit_curve(_fits(unconstrained), "sand_s0_w3.8", "eq4", k, 0.1, 9.81)
+        stop_fits.draw_fit(axes[0, 0], k, y, loose, "eq. (4)", "tab:blue")
         line = axes[0, 0].get_lines()[0]
         assert loose is unconstrained and line.get_linestyle() == style
         assert ("unconstrained" in line.get_label()) is unconstrained

@@ -3,9 +3,8 @@ z_stop(K_i) with eq. 3 fits and t_stop(K_i) with the eq. 4 fit.
 
 Error bars: one standard deviation of z_stop and t_stop of each cone's own repeated drops (the
 relative scatter at the heights it was dropped from more than once), as a fraction of each
-value. A fit that does not determine its parameters (fits.csv ``eqN_unconstrained``: pinned at
-a bound, or a 2-sigma interval reaching zero) is drawn dashed in gray and labelled
-"unconstrained": it is no measurement of b and f.
+value. A fit that does not determine its parameters is drawn dashed in gray and labelled
+"unconstrained" (``stop_fits``): it is no measurement of b and f.
 """
 
 from __future__ import annotations
@@ -16,11 +15,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
-from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 
 from granular_impact import params
-from granular_impact.analysis.collapse import t_stop_law, z_stop_law
 from granular_impact.analysis.config import CollapseConfig
 from granular_impact.io.runs import group_label
 from granular_impact.manuscript.config import FiguresConfig
@@ -31,6 +28,7 @@ from granular_impact.manuscript.figures.selection import (
     group_scatter,
     stage_table,
 )
+from granular_impact.manuscript.figures.stop_fits import draw_fit, fit_curve
 from granular_impact.manuscript.figures.style import (
     PAGE_IN,
     figure,
@@ -40,15 +38,11 @@ from granular_impact.manuscript.figures.style import (
     slope_norm,
 )
 
-#: The line of an unconstrained fit (a determined one is solid, in its slope's colour).
-UNCONSTRAINED_STYLE = {"color": "0.5", "linestyle": "--"}
 #: Panels (c, d) shift each slope's markers by this factor in K_i from the next slope's, so
 #: that drops of one energy do not hide each other (the axis is logarithmic).
 STAGGER = 10**0.012
 #: (c, d) draw each stop quantity in these units: t_stop in ms reads without four decimals.
 STOP_UNITS = {"z_stop_cm": (1.0, "$z_{stop}$ (cm)"), "t_stop_s": (1e3, "$t_{stop}$ (ms)")}
-#: A fit's line is its slope's colour darkened by this factor: viridis' yellow is pale on white.
-FIT_SHADE = 0.75
 #: What panels (a) and (b) draw of a run's kinematics table.
 KINEMATICS_COLUMNS = ("t_s", "z_cm", "v_m_s")
 
@@ -92,30 +86,6 @@ def load(params_path: str, raw_dir: str, kin_dir: str, collapse_dir: str) -> Inp
         g,
         [Path(raw_dir) / "runs.csv", Path(kin_dir), Path(collapse_dir) / "fits.csv"],
     )
-
-
-def fit_curve(
-    fits: pd.DataFrame, group: str, law: str, k: np.ndarray, m: float, g: float
-) -> tuple[np.ndarray, bool]:
-    """The fitted law (``eq3``: z_stop in m, ``eq4``: t_stop in s) of ``group`` on energies
-    ``k``, and whether the fit is unconstrained (NaN, False if it was not fitted)."""
-    rows = fits.set_index("group") if "group" in fits.columns else pd.DataFrame()
-    if group not in rows.index or not np.isfinite(rows.loc[group, f"{law}_b_kg_m"]):
-        return np.full_like(k, np.nan), False
-    row = rows.loc[group]
-    func = z_stop_law if law == "eq3" else t_stop_law
-    curve = func(k, row[f"{law}_b_kg_m"], row[f"{law}_f_N"], m, g)
-    return curve, bool(row[f"{law}_unconstrained"])
-
-
-def draw_fit(
-    ax: Axes, k: np.ndarray, y: np.ndarray, loose: bool, label: str, color, linestyle: str = "-"
-) -> None:
-    """A fitted law: ``linestyle`` in ``color`` darkened, or dashed gray and labelled
-    "unconstrained"."""
-    shade = tuple(FIT_SHADE * c for c in to_rgb(color))
-    style = UNCONSTRAINED_STYLE if loose else {"color": shade, "linestyle": linestyle}
-    ax.plot(k, y, **style, label=label + (" (unconstrained)" if loose else ""))
 
 
 def layout(inputs: Inputs) -> tuple[Figure, np.ndarray]:
