@@ -92,8 +92,9 @@ stages:
   figure_8:
     cmd: ${papermill} notebooks/figure_8.ipynb reports/notebooks/figure_8.ipynb -p output ../paper/figures/fig8.pdf
     deps: [notebooks/figure_8.ipynb, data/code/lab/figure_8.txt, data/raw/runs.csv,
-      data/kinematics/summary.csv]
-    params: [collapse.density_slope, collapse.density_width_cm, collapse.plateau_energy_j]
+      data/kinematics/summary.csv, data/collapse/fits.csv]
+    params: [collapse.density_slope, collapse.density_width_cm, collapse.plateau_energy_j,
+      constants.g_m_s2]
     outs: [paper/figures/fig8.pdf, reports/notebooks/figure_8.ipynb]
   figure_9:
     cmd: ${papermill} notebooks/figure_9.ipynb reports/notebooks/figure_9.ipynb -p output ../paper/figures/fig9.pdf

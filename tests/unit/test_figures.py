@@ -1,5 +1,6 @@
 """Figure behaviour on small hand-made tables: where insets go, how a pinned fit is drawn, the
-tip-term inset, and that a figure notebook's steps write the bytes of its module's make()."""
+tip-term inset, the fits of figure 8, and that a figure notebook's steps write the bytes of its
+module's make()."""
 
 from __future__ import annotations
 
@@ -14,8 +15,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from granular_impact.analysis.collapse import z_stop_law
 from granular_impact.io.runs import group_label
-from granular_impact.manuscript.figures import fig6_shape_drag, stop_fits
+from granular_impact.manuscript.figures import fig6_shape_drag, fig8_density_stops, stop_fits
 from granular_impact.manuscript.figures.style import (
     COLUMN_IN,
     clear_inset,
@@ -166,14 +168,32 @@ def _trajectory(t: np.ndarray, scale: float) -> pd.DataFrame:
     return pd.DataFrame({"t_s": t, "z_cm": z, "v_m_s": v, "a_m_s2": np.gradient(v, t)})
 
 
+#: Fits of the density family: eq. 3 determined in both targets, eq. 4 in sand only.
+DENSITY_FITS = pd.DataFrame(
+    {
+        "group": ["couscous_s0_w3.8", "sand_s0_w3.8"],
+        "eq3_b_kg_m": [2.0, 4.0],
+        "eq3_f_N": [1.5, 1.8],
+        "eq3_rms_rel": [0.05, 0.04],
+        "eq3_unconstrained": [False, False],
+        "eq4_b_kg_m": [1000.0, 3.0],
+        "eq4_f_N": [1.0, 2.0],
+        "eq4_rms_rel": [0.06, 0.05],
+        "eq4_unconstrained": [True, False],
+    }
+)
+
+
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """A hand-made raw folder, kinematics and drag tables with the families params.yaml names:
     the shape family (sand, w = 3.8 cm), the width family (s = 1 in sand), the density family
-    (s = 0, w = 3.8 cm in both targets), a repeatability series and an accelerometer run."""
+    (s = 0, w = 3.8 cm in both targets), a repeatability series and an accelerometer run; and
+    the density family's fits (``DENSITY_FITS``)."""
     root = tmp_path_factory.mktemp("figures")
     raw, kin, drag = root / "raw", root / "kinematics", root / "drag"
-    for folder in (raw / "accel", kin, drag):
+    collapse = root / "collapse"
+    for folder in (raw / "accel", kin, drag, collapse):
         folder.mkdir(parents=True)
     density = {"sand": 2.1, "couscous": 1.2}
     intruders = [("sand", s, 3.8) for s in (0.0, 0.5, 1.0, 2.1)]
@@ -218,11 +238,13 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         scale = density[target] * width**2 / (1.0 + slope**2) / 1000.0
         curve = pd.DataFrame({"z_cm": z, "int_h_kg": scale * z, "int_h_band_kg": 0.1 * scale * z})
         curve.to_csv(drag / f"{group_label(target, slope, width)}.csv", index=False)
+    DENSITY_FITS.to_csv(collapse / "fits.csv", index=False)
     return {
         "params_path": ROOT / "params.yaml",
         "raw_dir": raw,
         "kinematics_dir": kin,
         "drag_dir": drag,
+        "collapse_dir": collapse,
     }
 
 
@@ -245,3 +267,33 @@ def test_notebook_steps_write_the_bytes_of_make(
                 plt.figure(num).canvas.draw()
     made, stepped = (tmp_path / "make.pdf").read_bytes(), (tmp_path / "notebook.pdf").read_bytes()
     assert made.startswith(b"%PDF") and made == stepped
+
+
+def test_density_stops_draw_each_targets_fit_scaled_as_its_data(campaign: dict[str, Path]) -> None:
+    """Every panel of figure 8 carries the fit of its quantity's law for each target, scaled
+    by rho_g as the panel's data; the unconstrained eq. 4 of couscous is dashed gray and says
+    so, and the one legend lists each line once."""
+    paths = [campaign[k] for k in ("params_path", "raw_dir", "kinematics_dir", "collapse_dir")]
+    fig = fig8_density_stops.draw(fig8_density_stops.load(*map(str, paths)))
+    density = {"sand": 2.1, "couscous": 1.2}
+    for ax, (letter, (quantity, exponent, _)) in zip(
+        fig.axes, fig8_density_stops.PANELS.items(), strict=True
+    ):
+        fits = {line.get_label(): line for line in ax.get_lines() if "eq." in line.get_label()}
+        law = "eq. (3)" if quantity == "z_stop" else "eq. (4)"
+        expected = {
+            f"{law}, sand",
+            f"{law}, couscous" + (" (unconstrained)" if law == "eq. (4)" else ""),
+        }
+        assert set(fits) == expected, letter
+        if quantity == "z_stop":
+            sand = fits["eq. (3), sand"]
+            k = np.asarray(sand.get_xdata())
+            law_cm = 100.0 * z_stop_law(k, 4.0, 1.8, 0.101, 9.81)
+            assert np.allclose(sand.get_ydata(), law_cm * density["sand"] ** exponent), letter
+        else:
+            loose = fits["eq. (4), couscous (unconstrained)"]
+            assert loose.get_linestyle() == "--" and loose.get_color() == "0.5"
+            assert fits["eq. (4), sand"].get_linestyle() == "-"
+    (legend,) = fig.legends
+    assert len(legend.get_texts()) == 6
