@@ -17,7 +17,12 @@ import pytest
 
 from granular_impact.analysis.collapse import z_stop_law
 from granular_impact.io.runs import group_label
-from granular_impact.manuscript.figures import fig6_shape_drag, fig8_density_stops, stop_fits
+from granular_impact.manuscript.figures import (
+    fig6_shape_drag,
+    fig8_density_stops,
+    fig9_density_drag,
+    stop_fits,
+)
 from granular_impact.manuscript.figures.style import (
     COLUMN_IN,
     clear_inset,
@@ -82,6 +87,20 @@ def test_inset_widens_the_axis_when_no_corner_is_clear() -> None:
     inset = clear_inset(ax, 0.3, 0.3, ["upper right"])
     assert _points_under(data_points(ax), _inset_box(ax, inset)) == 0
     assert ax.get_ylim()[1] > 1.05
+
+
+def test_density_drag_shades_the_depths_past_the_shorter_curve() -> None:
+    """Figure 9 shades from the end of the sand curve to the end of the couscous curve, named
+    there, and shades nothing where both curves end at one depth."""
+    density = {"couscous": 1.2, "sand": 2.1}
+    curves = {"couscous": _curve(7.2, 0.08), "sand": _curve(5.7, 0.14)}
+    ax = fig9_density_drag.draw(fig9_density_drag.Inputs(curves, density, 0.0)).axes[0]
+    (span,) = [patch for patch in ax.patches if patch.get_gid() == "untested"]
+    assert np.isclose(span.get_x(), 5.7) and np.isclose(span.get_x() + span.get_width(), 7.2)
+    assert "couscous\nonly" in [text.get_text() for text in ax.texts]
+    curves["sand"] = _curve(7.2, 0.14)
+    ax = fig9_density_drag.draw(fig9_density_drag.Inputs(curves, density, 0.0)).axes[0]
+    assert not [patch for patch in ax.patches if patch.get_gid() == "untested"]
 
 
 def _fits(unconstrained: bool) -> pd.DataFrame:

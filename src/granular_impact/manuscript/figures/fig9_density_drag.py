@@ -2,6 +2,8 @@
 
 Bands: 2-sigma of int h dz from the drag stage (a delete-one-run jackknife, Student's t on the
 effective degrees of freedom, 95.45 %, widened to hold the whole curve), scaled as the curve.
+Shaded: the depths past the end of the shortest curve, where not every target remains and the
+collapse is not tested.
 """
 
 from __future__ import annotations
@@ -30,11 +32,14 @@ from granular_impact.manuscript.figures.style import (
     draw_unscaled_inset,
     scaled_layout,
     scaled_legend,
+    series_table,
 )
 
 YLABEL = r"$\int h\,dz\,/\,\rho_g$ (cm$^3$)"
 #: kg / (g/cm^3) = 1000 cm^3: int h dz over rho_g is a volume, drawn in cm^3.
 CM3_PER_KG_CM3_G = 1000.0
+#: The span of depths where the collapse is not tested: lighter than the bands it lies behind.
+UNTESTED_COLOR = "0.92"
 
 
 @dataclass(frozen=True)
@@ -88,6 +93,28 @@ def draw_collapse(ax: Axes, drawn: list[Series]) -> None:
     draw_scaled_series(ax, drawn, YLABEL)
 
 
+def draw_untested(ax: Axes, inputs: Inputs) -> None:
+    """(main) A light gray span from the end of the shortest curve to the end of the longest,
+    labelled with the targets that remain there: one target's curve alone tests no collapse,
+    and its shape there is no result of the scaling."""
+    ends = series_table(series(inputs)).assign(target=sorted(inputs.curves))
+    start, stop = float(ends["z_cm"].iloc[0]), float(ends["z_max_cm"].max())
+    if stop <= start:
+        return
+    ax.axvspan(start, stop, color=UNTESTED_COLOR, lw=0, zorder=0, gid="untested")
+    left = " and ".join(ends.loc[ends["z_max_cm"] > start, "target"])
+    ax.text(
+        0.5 * (start + stop),
+        0.97,
+        f"{left}\nonly",
+        transform=ax.get_xaxis_transform(),  # x in cm, y in axes fractions
+        ha="center",
+        va="top",
+        fontsize=6,
+        color="0.35",
+    )
+
+
 def draw_inset(ax: Axes, drawn: list[Series]) -> Axes:
     """(inset) int h dz as measured, where no curve or band of the main panel passes."""
     return draw_unscaled_inset(ax, drawn)
@@ -103,6 +130,7 @@ def draw(inputs: Inputs) -> Figure:
     drawn = series(inputs)
     fig, ax = layout()
     draw_collapse(ax, drawn)
+    draw_untested(ax, inputs)
     label(ax, inputs)
     draw_inset(ax, drawn)
     return fig
