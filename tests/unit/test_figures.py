@@ -103,6 +103,21 @@ def test_density_drag_shades_the_depths_past_the_shorter_curve() -> None:
     assert not [patch for patch in ax.patches if patch.get_gid() == "untested"]
 
 
+def test_inset_shrinks_before_it_widens_the_axis() -> None:
+    """Over a diagonal the upper left is free but narrow: allowed to shrink, the inset fits
+    there and the y range stays; at full size only, the range widens."""
+    for smallest, widened in ((0.6, False), (1.0, True)):
+        fig, axes = figure(COLUMN_IN, 2.5)
+        ax = axes[0, 0]
+        diagonal = np.linspace(0.0, 1.0, 50)  # the check reads vertices: many of them
+        ax.plot(diagonal, diagonal, color="black")
+        limits = ax.get_ylim()
+        inset = clear_inset(ax, 0.36, 0.36, ["upper left"], smallest=smallest)
+        assert _points_under(data_points(ax), _inset_box(ax, inset)) == 0
+        assert (ax.get_ylim() != limits) is widened
+        assert (inset.get_axes_locator()._bounds[2] < 0.36) is not widened
+
+
 def _fits(unconstrained: bool) -> pd.DataFrame:
     return pd.DataFrame(
         {
@@ -141,8 +156,10 @@ def test_tip_inset_draws_recovered_with_error_bars_beside_true() -> None:
     ax = axes[0, 0]
     for s in (0.0, 2.1):
         ax.plot(*_curve(6.0, 0.01 / (1 + s))[["z_cm", "int_h_kg"]].to_numpy().T)
+    limits = ax.get_ylim()
     inset = fig6_shape_drag.draw_tip_inset(ax, tips)
     assert _points_under(data_points(ax), _inset_box(ax, inset)) == 0
+    assert ax.get_ylim() == limits  # the inset shrinks rather than widen the panel's range
     recovered = [c for c in inset.containers if c.get_label() == "recovered"][0]
     assert np.allclose(recovered.lines[0].get_ydata(), [0.10, 0.12, 0.16])
     bars = recovered.lines[2][0].get_segments()

@@ -41,6 +41,8 @@ from granular_impact.manuscript.figures.style import (
 
 #: The validation stage's table of the true tip terms, in the reports folder (virtual build only).
 TRUE_TIPS = "validation_tip.csv"
+#: The size of the inset of (c), in axes fractions (width, height); it may shrink to 60 %.
+TIP_INSET = (0.26, 0.40)
 
 
 @dataclass(frozen=True)
@@ -133,7 +135,10 @@ def draw_tip_inset(ax: Axes, tips: pd.DataFrame) -> Axes | None:
     cones = tips[tips["h_tip_kg_m"] != 0].sort_values("slope")
     if cones.empty:
         return None
-    inset = clear_inset(ax, 0.36, 0.36, ["upper left", "lower right"])
+    # Tall and narrow, and shrunk rather than widening (c)'s y range: the room above the
+    # curves is a triangle, high at the surface.
+    width, height = TIP_INSET
+    inset = clear_inset(ax, width, height, ["upper left", "lower right"], smallest=0.6)
     error = cones.get("h_tip_err_kg_m")
     inset.errorbar(
         cones["slope"],
@@ -160,17 +165,19 @@ def draw_tip_inset(ax: Axes, tips: pd.DataFrame) -> Axes | None:
     inset.set_xlabel("$s$", fontsize=6, labelpad=1)
     inset.set_ylabel("$h_{tip}$ (kg/m)", fontsize=6, labelpad=2)
     inset.tick_params(labelsize=5, pad=1.5)
-    # In its own frame, above the points: the y range grows by a third to leave the room.
+    # The end slopes off the spines.
+    inset.margins(x=0.15)
+    # In its own frame, above the points, one entry a row: the y range grows to leave the room.
     low, high = inset.get_ylim()
-    inset.set_ylim(low, high + (high - low) / 3.0)
+    inset.set_ylim(low, high + 0.6 * (high - low))
     inset.legend(
         frameon=False,
         fontsize=5,
         loc="upper left",
-        ncol=2,
-        handletextpad=0.2,
+        handlelength=1.0,
+        handletextpad=0.3,
         borderaxespad=0.2,
-        columnspacing=0.8,
+        labelspacing=0.2,
     )
     return inset
 

@@ -112,16 +112,27 @@ def data_points(ax: Axes) -> np.ndarray:
     return to_axes.transform(points)
 
 
-def clear_inset(ax: Axes, width: float, height: float, corners: Iterable[str]) -> Axes:
+#: The step, in fractions of its size, by which an inset shrinks in search of a clear corner.
+SHRINK_STEP = 0.05
+
+
+def clear_inset(
+    ax: Axes, width: float, height: float, corners: Iterable[str], smallest: float = 1.0
+) -> Axes:
     """An inset of ``width`` x ``height`` (axes fractions) in the first of ``corners`` where
-    no plotted point of ``ax`` lies under it; if none is clear, the first corner, with the
-    y range widened until it is. Tick labels of the inset sit inside it (margins of the
-    corners), so they cover nothing either."""
+    no plotted point of ``ax`` lies under it, shrunk (keeping its aspect, by ``SHRINK_STEP``)
+    down to ``smallest`` times its size while no corner is clear; if none is clear even then,
+    the first corner at full size, with the y range widened until it is. Tick labels of the
+    inset sit inside it (margins of the corners), so they cover nothing either."""
     corners = list(corners)
-    for corner in corners:
-        x0, y0 = CORNERS[corner](width, height)
-        if not _covers(data_points(ax), x0, y0, width, height):
-            return ax.inset_axes([x0, y0, width, height])
+    points = data_points(ax)
+    steps = int(round((1.0 - smallest) / SHRINK_STEP))
+    for scale in 1.0 - SHRINK_STEP * np.arange(steps + 1):
+        w, h = scale * width, scale * height
+        for corner in corners:
+            x0, y0 = CORNERS[corner](w, h)
+            if not _covers(points, x0, y0, w, h):
+                return ax.inset_axes([x0, y0, w, h])
     x0, y0 = CORNERS[corners[0]](width, height)
     lo, hi = ax.get_ylim()
     for _ in range(50):
