@@ -41,8 +41,10 @@ from granular_impact.manuscript.figures.style import (
 
 #: The validation stage's table of the true tip terms, in the reports folder (virtual build only).
 TRUE_TIPS = "validation_tip.csv"
-#: The size of the inset of (c), in axes fractions (width, height); it may shrink to 60 %.
+#: The size of the inset of (c), in axes fractions (width, height), and the fraction of it
+#: that it may shrink to in search of a corner clear of the curves.
 TIP_INSET = (0.26, 0.40)
+TIP_INSET_SMALLEST = 0.6
 
 
 @dataclass(frozen=True)
@@ -138,7 +140,9 @@ def draw_tip_inset(ax: Axes, tips: pd.DataFrame) -> Axes | None:
     # Tall and narrow, and shrunk rather than widening (c)'s y range: the room above the
     # curves is a triangle, high at the surface.
     width, height = TIP_INSET
-    inset = clear_inset(ax, width, height, ["upper left", "lower right"], smallest=0.6)
+    inset = clear_inset(
+        ax, width, height, ["upper left", "lower right"], smallest=TIP_INSET_SMALLEST
+    )
     error = cones.get("h_tip_err_kg_m")
     inset.errorbar(
         cones["slope"],
