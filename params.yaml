@@ -18,11 +18,13 @@ tracking:
     rounds: 1                  # template rebuild and least-squares refinement passes
     max_step_px: 12            # fastest the marker moves between frames (12 px: 14 m/s here)
     max_residual_ratio: 2.5    # a frame fitting this much worse than the frames around it is crossed (lost)
+    resume_tolerance_px: 3.0   # frames resuming after a gap farther than this from where the motion leads stay lost
 
 smoothing:
   width_fraction: 0.025    # Gaussian window (+-3 sigma) for v(t), a(t), as a fraction of the record
   fit_frames: 24           # frames on each side in the impact and stop fits of the raw track
   max_gap_frames: 40       # lost frames bridged by interpolation (0: a track with gaps is refused)
+  resume_tolerance_cm: 0.12  # a bridged gap resuming farther than this from where the motion leads: a splice, refused
   stop_fit_s: 0.01         # approach to rest (before the stop) used by the stop fit
   workers: 2               # processes over the runs (1 = in-process); the results do not depend on it
 

@@ -88,8 +88,8 @@ stages:
       - data/truth
     params: # the cases analyse at the lab's settings
       - params.yaml: [constants, tracking.method, smoothing.width_fraction, smoothing.fit_frames,
-          smoothing.max_gap_frames, smoothing.stop_fit_s, drag.dz_cm, drag.kp_cutoff,
-          drag.min_relative_dk, drag.h_smoothing_cm, drag.taper_cm, drag.min_runs]
+          smoothing.max_gap_frames, smoothing.resume_tolerance_cm, smoothing.stop_fit_s, drag.dz_cm,
+          drag.kp_cutoff, drag.min_relative_dk, drag.h_smoothing_cm, drag.taper_cm, drag.min_runs]
       - virtual/params.yaml: [numerics.runs, intruder.mass_kg, targets, camera.frame_rate_hz,
           synthesize.campaign, synthesize.bed, beds, physics.reference_width_cm,
           physics.reference_density_g_cm3, physics.drag_coefficient, physics.tip_coefficient,

@@ -36,6 +36,8 @@ class TrackerConfig:
     rounds: int = bounded(1, ge=1, le=10)  # template rebuild + refine passes
     max_step_px: int = bounded(12, ge=1, le=1000)  # fastest the marker moves between frames
     max_residual_ratio: float = bounded(2.5, gt=1.0, le=1000.0)  # residual / running median: lost
+    # Frames resuming after a gap farther than this (px) from where the motion leads stay lost.
+    resume_tolerance_px: float = bounded(3.0, gt=0.0, le=1000.0)
 
 
 @dataclass(frozen=True)
@@ -54,6 +56,9 @@ class SmoothingConfig:
     width_fraction: float = bounded(0.025, gt=0.0, lt=1.0)  # Gaussian window / record length
     fit_frames: int = bounded(24, ge=4, le=10000)  # frames each side in impact and stop fits
     max_gap_frames: int = bounded(40, ge=0, le=100_000)  # lost frames interpolated (0: refuse)
+    # A bridged gap after which the track resumes farther than this (cm) from where its motion
+    # leads is a splice onto another feature: refused.
+    resume_tolerance_cm: float = bounded(0.12, gt=0.0, le=100.0)
     stop_fit_s: float = bounded(0.01, gt=0.0, le=10.0)  # approach to rest used by the stop fit
     workers: int = bounded(1, ge=1, le=64)  # processes over the runs of a campaign
 

@@ -31,6 +31,7 @@ from scipy.optimize import minimize_scalar
 from scipy.special import ndtr, stdtrit
 
 from granular_impact.analysis.config import SmoothingConfig
+from granular_impact.analysis.continuity import resume_offset, runs
 from granular_impact.io.tables import check_numbers, read_table
 from granular_impact.schema import MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
 
@@ -398,13 +399,18 @@ def find_events(
     return Events(t_impact, z_impact, v_impact, t_stop, float(coef[0]))
 
 
-def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
+def read_track(
+    path: str | Path,
+    max_gap_frames: int,
+    resume_tolerance_cm: float = SmoothingConfig.resume_tolerance_cm,
+) -> tuple[np.ndarray, ...]:
     """t (s), z (m) and the bridged-frame mask of a checked track CSV.
 
     Frames without a position, and frames missing from the table (a step of t_s of several
     frame intervals), are bridged by linear interpolation only when ``max_gap_frames`` allows,
     and marked; at the record's ends they are cut off. Steps that are not whole frames are
-    refused.
+    refused, and so is a gap after which the track resumes more than ``resume_tolerance_cm``
+    from where its motion leads (``check_continuity``).
     """
     path = Path(path)
     track = read_table(path, ("t_s", "z_cm", "quality"), KinematicsError, "track")
@@ -435,8 +441,31 @@ def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
                 f"smoothing.max_gap_frames = {max_gap_frames} allows bridging gaps up to that "
                 f"length inside the record"
             )
+        check_continuity(path, z, bad, keep.start, resume_tolerance_cm)
     z[bad] = np.interp(t[bad], t[~bad], z[~bad])
     return t, z, bad
+
+
+def check_continuity(
+    path: Path, z: np.ndarray, bad: np.ndarray, first: int, tolerance_cm: float
+) -> None:
+    """Refuse a gap (``bad`` frames, the record starting at frame ``first``) after which the
+    track (z in m) resumes more than ``tolerance_cm`` from where its motion on both sides
+    leads (``continuity.resume_offset``): a tracker that crossed it onto another feature, whose
+    bridge would join two curves into a plausible drop with the wrong v_i and z_stop."""
+    frames = np.arange(z.size, dtype=float)
+    measured = np.flatnonzero(~bad)
+    for start, stop in runs(bad):
+        before, after = measured[measured < start], measured[measured >= stop]
+        offset_cm = 100.0 * resume_offset(frames, z, before, after)
+        if abs(offset_cm) > tolerance_cm:
+            raise KinematicsError(
+                f"{path}: after the lost frames {start + first}-{stop - 1 + first} the track "
+                f"resumes {offset_cm:+.3g} cm from where its motion leads (allowed: "
+                f"smoothing.resume_tolerance_cm = {tolerance_cm:g}): a splice onto another "
+                f"feature; track the video again (granular-impact track --roi) or cut the track "
+                f"there"
+            )
 
 
 def _frame_grid(path: Path, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -507,11 +536,12 @@ def kinematics(
     Raises
     ------
     KinematicsError
-        The track is unreadable, unevenly spaced or has unbridged gaps, does not move, moves
-        upward at impact, does not fall at g before it (``check_free_fall``), or gives no
-        impact, no stop or non-finite values; the message names the file.
+        The track is unreadable, unevenly spaced, has unbridged gaps or a gap after which it
+        resumes away from its motion (a splice), does not move, moves upward at impact, does
+        not fall at g before it (``check_free_fall``), or gives no impact, no stop or
+        non-finite values; the message names the file.
     """
-    t, z, bridged = read_track(track_path, config.max_gap_frames)
+    t, z, bridged = read_track(track_path, config.max_gap_frames, config.resume_tolerance_cm)
     return track_kinematics(t, z, bridged, mass_kg, slope, config, g, z_contact_cm, track_path)
 
 
