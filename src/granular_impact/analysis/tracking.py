@@ -27,6 +27,7 @@ from scipy import fft as sp_fft
 from scipy import ndimage
 
 from granular_impact.analysis.config import TrackerConfig
+from granular_impact.analysis.continuity import resume_offset, runs
 from granular_impact.io import memory
 from granular_impact.io.photron import Video
 
@@ -58,6 +59,17 @@ STATIC_PX = 0.5
 #: Running percentile (the median) of the residuals over this many frames: a clean frame's.
 CLEAN_PERCENTILE = 50
 CLEAN_WINDOW = 301
+#: Without a region, a second structure moving in other columns with at least this fraction of
+#: the lock's score leaves the choice to the user: either may be the marker.
+RIVAL_FRACTION = 0.5
+#: A structure found again in the last frames within this many px of its first place, at this
+#: match or better, has shifted (a bed surface rising or settling), not passed: a falling marker
+#: moves tens of px over a record (the real ball 32, the virtual bands 116 and more).
+SHIFTED_PX = 8
+SHIFTED_MATCH = 0.9
+#: Candidates a refusal lists at most, and the rows and columns kept around each in its --roi.
+LISTED = 4
+ROI_PAD_PX = 8
 
 
 class TrackingError(ValueError):
@@ -106,6 +118,43 @@ class Marker:
     col_start: int  # first column read
     weights: np.ndarray  # per column from col_start
     defects: tuple[np.ndarray, np.ndarray] = (np.empty(0, np.intp), np.empty(0, np.intp))
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A structure whose edges leave their place in the first frame, in frame coordinates."""
+
+    rows: tuple[int, int]  # half-open, of its moving edges
+    cols: tuple[int, int]  # half-open
+    score: float  # its strongest moving edge, in noise levels
+    travel_px: float  # where its first-frame look is found in the last frames, minus its place
+    match: float  # the normalised correlation there
+
+    def __str__(self) -> str:
+        (r0, r1), (c0, c1) = self.rows, self.cols
+        return (
+            f"rows {r0}-{r1 - 1}, columns {c0}-{c1 - 1} (score {self.score:.0f}, at the end "
+            f"{self.travel_px:+.0f} px at match {self.match:.2f})"
+        )
+
+    def overlaps(self, other: Candidate, axis: int) -> bool:
+        """Whether the two share a row (axis 0) or a column (axis 1)."""
+        (a0, a1), (b0, b1) = (self.rows, other.rows) if axis == 0 else (self.cols, other.cols)
+        return a0 < b1 and b0 < a1
+
+
+@dataclass(frozen=True)
+class Lock:
+    """What the tracker locked onto, and the strongest other moving structure in the region."""
+
+    chosen: Candidate
+    runner_up: Candidate | None
+
+    def __str__(self) -> str:
+        if self.runner_up is None:
+            return f"locked on {self.chosen}, no runner-up"
+        ratio = self.runner_up.score / max(self.chosen.score, 1e-12)
+        return f"locked on {self.chosen}; runner-up {self.runner_up}, {ratio:.2f} of its score"
 
 
 def defective_pixels(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -166,14 +215,14 @@ def _clusters(mask: np.ndarray, gap: int) -> list[tuple[int, int]]:
     return list(zip(starts.tolist(), stops.tolist(), strict=True))
 
 
-def locate_moving(first: np.ndarray, last: np.ndarray, where: str) -> tuple[int, int, np.ndarray]:
-    """Rows (half-open) and columns (bool mask) of the topmost moving structure.
+def locate_moving(moved: np.ndarray, noise: float, where: str) -> tuple[int, int, np.ndarray]:
+    """Rows (half-open) and columns (bool mask) of the topmost structure of the ``moved`` map
+    (``moving_structure``).
 
     The topmost, because whatever enters the bed from above (a rod's band, a ball, an
     intruder's top) keeps its highest part in view longest. Moving edges at those rows in
     disjoint columns belong to two objects, and which one is meant cannot be told.
     """
-    moved, noise = moving_structure(first, last)
     peak = float(moved.max())
     if not peak > MOTION_SNR * noise:
         raise TrackingError(
@@ -200,6 +249,54 @@ def locate_moving(first: np.ndarray, last: np.ndarray, where: str) -> tuple[int,
             f"give the marker's region with --roi"
         )
     return top, bottom, columns
+
+
+def found_again(
+    first: np.ndarray, last: np.ndarray, rows: tuple[int, int], cols: tuple[int, int]
+) -> tuple[float, float]:
+    """Shift (px, down positive) and normalised match of the best place of the first frame's
+    structure at ``rows`` (of the gradient, padded by the optics) in the last frames, along
+    the mean profile of its columns."""
+    top, bottom = max(rows[0] - EDGE_PAD_PX, 0), min(rows[1] + EDGE_PAD_PX + 1, first.shape[0])
+    template = first[top:bottom, cols[0] : cols[1]].mean(axis=1)
+    profile = last[:, cols[0] : cols[1]].mean(axis=1)[None, :]
+    _, ncc = _normalised(profile, template)
+    best = int(np.argmax(ncc[0]))
+    return float(best - top), float(ncc[0, best])
+
+
+def _candidate(
+    first: np.ndarray,
+    last: np.ndarray,
+    moved: np.ndarray,
+    noise: float,
+    rows: tuple[int, int],
+    columns: np.ndarray,
+) -> Candidate:
+    """The structure at ``rows`` and the span of ``columns`` (a mask), in region coordinates."""
+    on = np.flatnonzero(columns)
+    cols = (int(on[0]), int(on[-1]) + 1)
+    score = float(moved[rows[0] : rows[1], cols[0] : cols[1]].max()) / noise
+    return Candidate(rows, cols, score, *found_again(first, last, rows, cols))
+
+
+def moving_candidates(
+    first: np.ndarray, last: np.ndarray, moved: np.ndarray, noise: float
+) -> list[Candidate]:
+    """Every structure of the ``moved`` map above MOTION_SNR noise levels, in region
+    coordinates, strongest first.
+
+    Rows closer than MERGE_GAP_PX form one structure, whatever their columns: an edge that
+    changed its contrast along a surface (a bed under an intruder's shadow) breaks into pieces
+    across the frame, which are one surface, not several objects.
+    """
+    mask = moved > MOTION_SNR * noise
+    found = [
+        _candidate(first, last, moved, noise, (a, b), mask[a:b].any(axis=0))
+        for a, b in _clusters(mask.any(axis=1), MERGE_GAP_PX)
+        if mask[a:b].sum() >= 4
+    ]
+    return sorted(found, key=lambda c: -c.score)
 
 
 def locate_strongest(frame: np.ndarray, where: str) -> tuple[int, int, np.ndarray]:
@@ -490,6 +587,14 @@ class Tracked:
     roi: Roi
     marker: Marker
     template: Template
+    lock: Lock
+    spliced: int  # ok frames flagged lost for resuming away from the motion (``continuing``)
+
+    @property
+    def travel_px(self) -> float:
+        """Span of the tracked positions (px): what moved."""
+        z = self.track["z_px"].to_numpy()
+        return float(np.ptp(z[np.isfinite(z)])) if np.isfinite(z).any() else 0.0
 
     @property
     def window(self) -> tuple[int, int]:
@@ -515,19 +620,106 @@ def _ends(video: Video, roi: Roi) -> tuple[np.ndarray, np.ndarray]:
     return first, last
 
 
-def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> Marker:
-    """The moving marker in the region; in a region the user chose where nothing moves (a
-    still) or several things do, its strongest vertical structure."""
+def _shifted(offset: Candidate, roi: Roi) -> Candidate:
+    """A candidate of region coordinates in frame coordinates."""
+    rows = (offset.rows[0] + roi.row_start, offset.rows[1] + roi.row_start)
+    cols = (offset.cols[0] + roi.col_start, offset.cols[1] + roi.col_start)
+    return Candidate(rows, cols, offset.score, offset.travel_px, offset.match)
+
+
+def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> tuple[Marker, Lock]:
+    """The moving marker in the region, and where it locked; in a region the user chose where
+    nothing moves (a still) or several things do, its strongest vertical structure. Without a
+    chosen region an ambiguous choice is refused (``check_unambiguous``)."""
     first, last = _ends(video, roi)
     defects = defective_pixels(first, last)
     first, last = _patched(first, defects), _patched(last, defects)
+    moved, noise = moving_structure(first, last)
     try:
-        rows = locate_moving(first, last, where)
+        rows = locate_moving(moved, noise, where)
     except TrackingError:
         if not chosen:
             raise
         rows = locate_strongest(first, where)
-    return marker_from(first, rows[:2], rows[2], defects)
+    lock = _candidate(first, last, moved, noise, rows[:2], rows[2])
+    others = [
+        c for c in moving_candidates(first, last, moved, noise) if not c.overlaps(lock, axis=0)
+    ]
+    if not chosen:
+        check_unambiguous(lock, others, (first, last), where)
+    runner_up = _shifted(others[0], roi) if others else None
+    return marker_from(first, rows[:2], rows[2], defects), Lock(_shifted(lock, roi), runner_up)
+
+
+def check_unambiguous(
+    lock: Candidate, others: list[Candidate], ends: tuple[np.ndarray, np.ndarray], where: str
+) -> None:
+    """Refuse an automatic lock (in whole-frame coordinates) that may be on the wrong structure:
+    one cut by the frame's edge (not fully in view), one that shifted by a few px (a surface
+    rising or settling), or one with a rival: a structure moving in other columns with
+    RIVAL_FRACTION of its score or more. The message lists the candidates and a --roi that
+    picks each."""
+    width = ends[0].shape[1]
+    rivals = [
+        c for c in others if not c.overlaps(lock, axis=1) and c.score >= RIVAL_FRACTION * lock.score
+    ]
+    if lock.rows[0] == 0 or lock.cols[0] == 0 or lock.cols[1] == width:
+        reason = f"the topmost moving structure ({lock}) is cut by the frame's edge (not in view)"
+    elif abs(lock.travel_px) < SHIFTED_PX and lock.match >= SHIFTED_MATCH:
+        reason = (
+            f"the topmost moving structure ({lock}) only shifted: a surface rising or settling, "
+            f"not a marker passing"
+        )
+    elif rivals:
+        reason = f"{len(rivals) + 1} structures move in separate columns"
+    else:
+        return
+    listed = sorted([lock, *(rivals or others)], key=lambda c: -c.score)[:LISTED]
+    choices = "; ".join(f"{c}: {suggest_roi(c, listed, others + [lock], ends)}" for c in listed)
+    raise TrackingError(f"{where}: {reason}; candidates: {choices}")
+
+
+def suggest_roi(
+    candidate: Candidate,
+    listed: list[Candidate],
+    everything: list[Candidate],
+    ends: tuple[np.ndarray, np.ndarray],
+) -> str:
+    """A --roi that locks onto ``candidate`` and on none of the other ``listed`` ones: its
+    columns (padded, short of the listed structures beside it), its rows to the frame's bottom,
+    or else to the next structure below it. Checked by locking in that region as the tracker
+    would; ``'no --roi isolates it'`` when neither does."""
+    height, width = ends[0].shape
+    c0, c1 = max(candidate.cols[0] - ROI_PAD_PX, 0), min(candidate.cols[1] + ROI_PAD_PX, width)
+    r0 = max(candidate.rows[0] - ROI_PAD_PX, 0)
+    for other in listed:
+        if not other.overlaps(candidate, axis=1):
+            if other.cols[1] <= candidate.cols[0]:
+                c0 = max(c0, other.cols[1])
+            else:
+                c1 = min(c1, other.cols[0])
+        elif other.rows[1] <= candidate.rows[0]:
+            r0 = max(r0, other.rows[1] + 1)
+    below = [
+        c.rows[0]
+        for c in everything
+        if c.rows[0] >= candidate.rows[1] and c.overlaps(candidate, axis=1)
+    ]
+    for r1 in (height, *sorted(below)[:1]):
+        roi = Roi(r0, r1, c0, c1)
+        if r1 - r0 >= MIN_ROI_ROWS and _locks_on(roi, candidate, ends):
+            return f"--roi {r0}:{r1},{c0}:{c1}"
+    return "no --roi isolates it"
+
+
+def _locks_on(roi: Roi, candidate: Candidate, ends: tuple[np.ndarray, np.ndarray]) -> bool:
+    """Whether the tracker, given ``roi``, locks onto ``candidate`` (whole-frame coordinates)."""
+    first, last = (e[roi.row_start : roi.row_stop, roi.col_start : roi.col_stop] for e in ends)
+    try:
+        top, bottom, _ = locate_moving(*moving_structure(first, last), "")
+    except TrackingError:
+        return False
+    return top + roi.row_start < candidate.rows[1] and candidate.rows[0] < bottom + roi.row_start
 
 
 def _flag_crossings(rms: np.ndarray, good: np.ndarray, ratio: float) -> np.ndarray:
@@ -546,6 +738,21 @@ def _flag_crossings(rms: np.ndarray, good: np.ndarray, ratio: float) -> np.ndarr
     return rms > ratio * baseline
 
 
+def continuing(d: np.ndarray, ok: np.ndarray, tolerance: float) -> np.ndarray:
+    """``ok`` without the stretches of frames that resume after a gap more than ``tolerance``
+    px from where the motion on both sides leads (``continuity.resume_offset``): the path
+    crossed the gap onto another feature, and those frames stay lost. Each stretch is judged
+    against the last frames kept before it."""
+    frames = np.arange(d.size, dtype=float)
+    keep = ok.copy()
+    for start, stop in runs(ok)[1:]:
+        before = np.flatnonzero(keep[:start])
+        offset = resume_offset(frames, d, before, np.arange(start, stop)) if before.size else 0.0
+        if abs(offset) > tolerance:
+            keep[start:stop] = False
+    return keep
+
+
 def lock_and_track(
     path: str | Path,
     cm_per_px: float,
@@ -561,7 +768,7 @@ def lock_and_track(
     roi.check(header.height, header.width, where)
     rows = roi.row_stop - roi.row_start
     memory.check(PEAK_PER_PROFILE_BYTE * 8 * len(video) * rows, f"{where}: tracking", TrackingError)
-    marker = lock_marker(video, roi, chosen, where)
+    marker, lock = lock_marker(video, roi, chosen, where)
     profiles = row_profiles(video, roi, marker, settings.chunk_frames)
     shift, match, at_edge = coarse_positions(profiles, marker.window, settings.max_step_px)
     found = (match >= settings.lost_correlation) & ~at_edge
@@ -583,6 +790,9 @@ def lock_and_track(
     quality[(gain < 0.5) | (gain > 2.0) | (last_step > 0.05)] = "lost"
     quality[~found | _flag_crossings(rms, found, settings.max_residual_ratio)] = "lost"
     quality[clipped | at_edge] = "edge"
+    ok = quality == "ok"
+    spliced = ok & ~continuing(d, ok, settings.resume_tolerance_px)
+    quality[spliced] = "lost"
     moved = d[quality == "ok"]
     # In a region the user chose, a marker at rest is an answer; found on its own, it means
     # the lock is on something static.
@@ -596,7 +806,8 @@ def lock_and_track(
     t_s = (frames - header.trigger_frame) / header.frame_rate
     columns = (frames, t_s, z_px, z_px * cm_per_px, quality, match, rms)
     track = pd.DataFrame(dict(zip(TRACK_COLUMNS, columns, strict=True)))
-    return Tracked(track, (header.height, header.width), roi, marker, template)
+    frame_shape = (header.height, header.width)
+    return Tracked(track, frame_shape, roi, marker, template, lock, int(spliced.sum()))
 
 
 def track_video(
