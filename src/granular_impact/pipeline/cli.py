@@ -185,10 +185,12 @@ def _track(args: argparse.Namespace) -> None:
         save_preview(args.preview, args.video, track, tracked.window, tracked.columns)
     counts = track["quality"].value_counts()
     frames = ", ".join(f"{counts.get(q, 0)} {q}" for q in ("ok", "lost", "edge"))
+    if tracked.spliced:
+        frames += f", {tracked.spliced} of them resuming away from the motion after a gap"
     z = track["z_cm"]
     print(
-        f"{args.video}: {len(track)} frames ({frames}), z {z.min():.3f} to {z.max():.3f} cm"
-        f"{contact} -> {args.output}"
+        f"{args.video}: {len(track)} frames ({frames}), z {z.min():.3f} to {z.max():.3f} cm, "
+        f"travel {tracked.travel_px:.1f} px; {tracked.lock}{contact} -> {args.output}"
     )
 
 
@@ -330,7 +332,11 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "vertically. Writes frame, t_s (from the trigger frame), z_px, z_cm (down) and quality "
         "(ok | lost | edge), match (normalised correlation) and residual (fit residual) per "
         "frame; positions of flagged frames are left empty. Prints one line: frames ok, lost "
-        "and edge, and the z range.",
+        "and edge, the z range and travel, and where it locked: the rows and columns of the "
+        "moving edges it chose, their score (in noise levels) and the runner-up's. Without "
+        "--roi, an ambiguous choice (another structure moving in other columns, one cut by the "
+        "frame's edge, a surface that only shifted) is refused, listing the candidates and the "
+        "--roi that picks each.",
         **_examples(
             "track run07.cihx --cm-per-px 0.04 -o run07_track.csv",
             "track run07.cih --cm-per-px 0.04 --roi 0:400,300:340 -o run07_track.csv",

@@ -14,6 +14,7 @@ import pandas as pd
 
 from granular_impact.analysis.config import TrackerConfig
 from granular_impact.analysis.tracking import (
+    Lock,
     TrackingError,
     lock_and_track,
     measure_still,
@@ -37,11 +38,29 @@ def _track_run(
         "run": run_id,
         "frames": len(track),
         **{q: int(counts.get(q, 0)) for q in ("ok", "lost", "edge")},
+        "spliced": tracked.spliced,
         "window_top_px": tracked.window[0],
         "window_bottom_px": tracked.window[1],
         "col_start_px": tracked.columns[0],
         "col_stop_px": tracked.columns[1],
+        "travel_px": tracked.travel_px,
+        **_lock_columns(tracked.lock),
         "contact_row_px": measure_still(still, tracked, settings) if still else np.nan,
+    }
+
+
+def _lock_columns(lock: Lock) -> dict:
+    """The lock's score, and where the runner-up's moving edges were and their score (empty
+    without one): what the tracker chose over what."""
+    runner = lock.runner_up
+    rows, cols = (runner.rows, runner.cols) if runner else ((np.nan,) * 2, (np.nan,) * 2)
+    return {
+        "lock_score": lock.chosen.score,
+        "runner_up_top_px": rows[0],
+        "runner_up_bottom_px": rows[1],
+        "runner_up_col_start_px": cols[0],
+        "runner_up_col_stop_px": cols[1],
+        "runner_up_score": runner.score if runner else np.nan,
     }
 
 
@@ -73,7 +92,10 @@ def track_campaign(
     Returns
     -------
     pandas.DataFrame
-        One row per run: frames, the counts of ``ok``, ``lost`` and ``edge`` frames, and
+        One row per run: frames, the counts of ``ok``, ``lost`` and ``edge`` frames, the ok
+        frames flagged lost for resuming away from the motion (``spliced``), the marker's
+        window and columns, its ``travel_px``, the score of its moving edges (``lock_score``)
+        and where the runner-up's were and their score (``runner_up_*``), and
         ``contact_row_px``.
     """
     raw_dir = Path(raw_dir)
