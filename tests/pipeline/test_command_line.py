@@ -1,13 +1,20 @@
 """Options of the command line and of the track stage that change what is computed: each must
 reach the computation (the result equals the library's with that setting and differs from the
-default's), and a Dask scheduler named in params.yaml is used, or refused when it is not there."""
+default's), every params key a refusal names has its option, and a Dask scheduler named in
+params.yaml is used, or refused when it is not there. The README's own-video example runs, and a
+notebook runs by hand from the repository's root as from its folder."""
 
 from __future__ import annotations
 
 import os
 import re
+import shlex
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
+import nbformat
 import numpy as np
 import pandas as pd
 import papermill
@@ -22,6 +29,7 @@ from tests.helpers import (
     ROOT,
     G,
     constant_drag_track,
+    linked_copy,
     run_cli,
     run_stage_refused,
     write_params,
@@ -114,6 +122,7 @@ def test_kinematics_slope_and_gravity(tmp_path: Path) -> None:
         args = ("kinematics", track, "--mass-kg", MASS, "-o", out, "--events", events)
         done = run_cli(*args, *extra)
         assert done.returncode == 0, done.stderr
+        assert "stopped = True," in done.stdout  # as the events CSV writes it, not 1
         expected = kinematics(track, MASS, slope, SmoothingConfig(), g)[1]
         found[name] = _events(events)
         for key, value in expected.items():
@@ -125,11 +134,29 @@ def test_kinematics_slope_and_gravity(tmp_path: Path) -> None:
         assert found[name]["t_impact_s"] != pytest.approx(found["default"]["t_impact_s"], abs=1e-9)
 
 
-def test_drag_kp_cutoff(tmp_path: Path) -> None:
-    """--kp-cutoff: K_p below it is not used, so int h dz stops shallower."""
+def test_kinematics_max_gap_frames(tmp_path: Path) -> None:
+    """--max-gap-frames sets smoothing.max_gap_frames, the key the refusal of a longer gap
+    names: refused at the default 40, the track's 41 lost frames are bridged at 41."""
+    t, z, _ = constant_drag_track(3.0, 0.0)
+    quality = np.where((t > 0.02) & (t < 0.02 + 40.5 / 30000), "lost", "ok")
+    track = write_track(tmp_path / "track.csv", t, np.where(quality == "ok", z, np.nan), quality)
+    out = tmp_path / "kin.csv"
+    refused = run_cli("kinematics", track, "--mass-kg", MASS, "-o", out)
+    assert refused.returncode == 2 and refused.stdout == ""
+    assert refused.stderr.count("\n") == 1 and "41 frames without a position" in refused.stderr
+    assert "smoothing.max_gap_frames = 40 allows" in refused.stderr
+    assert not out.exists()
+    done = run_cli("kinematics", track, "--mass-kg", MASS, "--max-gap-frames", 41, "-o", out)
+    assert done.returncode == 0, done.stderr
+    expected, _ = kinematics(track, MASS, 0.0, SmoothingConfig(max_gap_frames=41), G)
+    pd.testing.assert_frame_equal(pd.read_csv(out), expected, check_dtype=False, atol=1e-12)
+    assert (expected["quality"] == "bridged").sum() == 41
+
+
+def _drag_inputs(tmp_path: Path, speeds: tuple[float, ...]) -> tuple[list[Path], list[Path]]:
+    """Kinematics and events CSVs of exact constant-drag runs at ``speeds`` (m/s)."""
     outputs, events = [], []
-    # Enough runs that drag.min_runs does not end the curve before the cutoff does.
-    for v_i in (3.0, 4.0, 5.0, 6.0, 7.0):
+    for v_i in speeds:
         t, z, _ = constant_drag_track(v_i, 0.0)
         path = write_track(tmp_path / f"track{v_i}.csv", t, z)
         frame, summary = kinematics(path, MASS, 0.0, SmoothingConfig(), G, z_contact_cm=0.0)
@@ -139,6 +166,53 @@ def test_drag_kp_cutoff(tmp_path: Path) -> None:
         )
         outputs.append(tmp_path / f"run{v_i}.csv")
         events.append(tmp_path / f"events{v_i}.csv")
+    return outputs, events
+
+
+def _library_drag(outputs: list[Path], events: list[Path], config: DragConfig) -> pd.DataFrame:
+    runs = read_events(events, [p.stem for p in outputs])
+    return group_drag([read_kinematics(p) for p in outputs], runs, MASS, config)[0]
+
+
+def test_drag_min_relative_dk(tmp_path: Path) -> None:
+    """--min-relative-dk sets drag.min_relative_dk, the key the refusal of two runs too close
+    in K_i names (3.0 and 3.2 m/s: 13 % apart)."""
+    outputs, events = _drag_inputs(tmp_path, (3.0, 3.2))
+    out = tmp_path / "drag.csv"
+    args = ("drag", *outputs, "--events", *events, "--mass-kg", MASS, "-o", out)
+    refused = run_cli(*args)
+    assert refused.returncode == 2 and refused.stderr.count("\n") == 1
+    assert "no usable pair" in refused.stderr and "drag.min_relative_dk = 0.2" in refused.stderr
+    assert not out.exists()
+    done = run_cli(*args, "--min-relative-dk", 0.1)
+    assert done.returncode == 0, done.stderr
+    expected = _library_drag(outputs, events, DragConfig(min_relative_dk=0.1))
+    pd.testing.assert_frame_equal(pd.read_csv(out), expected, check_dtype=False, atol=1e-12)
+
+
+@pytest.mark.parametrize(("option", "key", "value"), [
+    ("--min-runs", "min_runs", 5),
+    ("--max-band-fraction", "max_band_fraction", 0.01),
+])  # fmt: skip
+def test_drag_curve_end_options(tmp_path: Path, option: str, key: str, value: float) -> None:
+    """--min-runs and --max-band-fraction, the keys the curve's end names (``ends_at``), reach
+    the computation: the table is the library's with that setting."""
+    outputs, events = _drag_inputs(tmp_path, (3.0, 4.0, 5.0, 6.0, 7.0))
+    out = tmp_path / "drag.csv"
+    done = run_cli("drag", *outputs, "--events", *events, "--mass-kg", MASS, option, value,
+                   "-o", out)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    expected = _library_drag(outputs, events, DragConfig(**{key: value}))
+    pd.testing.assert_frame_equal(pd.read_csv(out), expected, check_dtype=False, atol=1e-12)
+    if key == "min_runs":  # five runs needed: the curve ends where the slowest one stops
+        default = _library_drag(outputs, events, DragConfig())
+        assert expected["int_h_kg"].count() < default["int_h_kg"].count()
+
+
+def test_drag_kp_cutoff(tmp_path: Path) -> None:
+    """--kp-cutoff: K_p below it is not used, so int h dz stops shallower."""
+    # Enough runs that drag.min_runs does not end the curve before the cutoff does.
+    outputs, events = _drag_inputs(tmp_path, (3.0, 4.0, 5.0, 6.0, 7.0))
     tables = {}
     for cutoff in (0.05, 0.4):
         out = tmp_path / f"drag{cutoff}.csv"
@@ -156,10 +230,7 @@ def test_drag_kp_cutoff(tmp_path: Path) -> None:
         )
         assert done.returncode == 0, done.stderr
         tables[cutoff] = pd.read_csv(out)
-        runs = read_events(events, [p.stem for p in outputs])
-        expected, _ = group_drag(
-            [read_kinematics(p) for p in outputs], runs, MASS, DragConfig(kp_cutoff=cutoff)
-        )
+        expected = _library_drag(outputs, events, DragConfig(kp_cutoff=cutoff))
         pd.testing.assert_frame_equal(tables[cutoff], expected, check_dtype=False, atol=1e-12)
     strict = tables[0.4].dropna(subset=["int_h_kg"])
     assert (strict["kp"] >= 0.4 - 1e-12).all()
@@ -235,3 +306,72 @@ def test_unreachable_scheduler_is_refused(
     assert error.ename == "TrackingError"
     assert "tracking.scheduler_address" in error.evalue and "tcp://127.0.0.1:9" in error.evalue
     assert not (tmp_path / "tracks").exists()
+
+
+def _readme_example() -> list[list[str]]:
+    """The command lines of the README's example that takes two videos through track,
+    kinematics and drag (the ``sh`` block after "Single recordings")."""
+    text = (ROOT / "README.md").read_text()
+    block = text.split("Single recordings", 1)[1].split("```sh\n", 1)[1].split("```", 1)[0]
+    return [shlex.split(line) for line in block.splitlines()]
+
+
+def test_the_readme_example_runs(small_campaign, tmp_path: Path) -> None:
+    """The README's own-video example, on two drops of the small campaign (one intruder, one
+    bed, 16 and 90 cm), as the files it names: every command succeeds and drag writes int h dz."""
+    videos = small_campaign["raw"] / "videos"
+    for name, run in (("run07", "sand_s0_w3.8_h16_1"), ("run08", "sand_s0_w3.8_h90_1")):
+        shutil.copyfile(videos / f"{run}.cih", tmp_path / f"{name}.cih")
+        os.link(videos / f"{run}.mraw", tmp_path / f"{name}.mraw")
+    commands = _readme_example()
+    assert [c[:2] for c in commands] == [["granular-impact", "track"]] * 2 + [
+        ["granular-impact", "kinematics"]
+    ] * 2 + [["granular-impact", "drag"]]
+    for command in commands:
+        done = run_cli(*command[1:], cwd=tmp_path)
+        assert done.returncode == 0, (command, done.stderr)
+    drag = pd.read_csv(tmp_path / "drag.csv")
+    assert drag["int_h_kg"].count() > 10 and (drag["int_h_kg"].dropna() >= 0).all()
+
+
+def test_a_notebook_runs_by_hand_from_the_root_or_its_folder(small_campaign, tmp_path: Path):
+    """``papermill -k granular-impact notebooks/kinematics.ipynb OUT`` from the repository's
+    root, and ``papermill ... kinematics.ipynb OUT`` from notebooks/, run the same notebook on
+    the same files (its paths count from its folder) and print the smoothing it ran with."""
+    repo = tmp_path / "repo"
+    (repo / ".dvc").mkdir(parents=True)
+    (repo / "notebooks").mkdir()
+    shutil.copyfile(
+        ROOT / "notebooks" / "kinematics.ipynb", repo / "notebooks" / "kinematics.ipynb"
+    )
+    write_params(repo / "params.yaml", smoothing={"width_fraction": 0.03})
+    (repo / "data" / "raw").mkdir(parents=True)
+    shutil.copyfile(small_campaign["raw"] / "runs.csv", repo / "data" / "raw" / "runs.csv")
+    linked_copy(small_campaign["tracks"], repo / "data" / "tracks")
+    papermill_cli = [
+        sys.executable,
+        "-m",
+        "papermill",
+        "-k",
+        "granular-impact",
+        "--no-progress-bar",
+    ]
+    summaries = []
+    for cwd, notebook in (
+        (repo, "notebooks/kinematics.ipynb"),
+        (repo / "notebooks", "kinematics.ipynb"),
+    ):
+        out = tmp_path / f"{cwd.name}.ipynb"
+        done = subprocess.run([*papermill_cli, notebook, str(out)], cwd=cwd, capture_output=True,
+                              text=True, check=False)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        summary = repo / "scratch" / "data" / "kinematics" / "summary.csv"
+        summaries.append(summary.read_bytes())
+        shutil.rmtree(repo / "scratch")
+        printed = "".join(
+            output.get("text", "") for cell in nbformat.read(out, as_version=4).cells
+            for output in cell.get("outputs", [])
+        )  # fmt: skip
+        assert "SmoothingConfig(width_fraction=0.03," in printed
+        assert "smoothing.width_fraction = 0.03 of" in printed
+    assert summaries[0] == summaries[1]

@@ -41,7 +41,11 @@ _OPTION_BOUNDS: dict[str, tuple[type, str] | None] = {
     "lost_correlation": (TrackerConfig, "lost_correlation"),
     "contact_row_px": None,
     "width_fraction": (SmoothingConfig, "width_fraction"),
+    "max_gap_frames": (SmoothingConfig, "max_gap_frames"),
     "kp_cutoff": (DragConfig, "kp_cutoff"),
+    "min_relative_dk": (DragConfig, "min_relative_dk"),
+    "min_runs": (DragConfig, "min_runs"),
+    "max_band_fraction": (DragConfig, "max_band_fraction"),
 }
 #: Numeric options that stand for a column of runs.csv, checked as that column is.
 _OPTION_COLUMNS = ("cm_per_px", "mass_kg", "slope")
@@ -199,7 +203,7 @@ def _kinematics(args: argparse.Namespace) -> None:
     from granular_impact.io.outputs import check_outputs, write_csv
 
     check_outputs([args.output, *([args.events] if args.events else [])], [args.track])
-    config = SmoothingConfig(width_fraction=args.width_fraction)
+    config = SmoothingConfig(width_fraction=args.width_fraction, max_gap_frames=args.max_gap_frames)
     contact_cm = None
     if args.contact_row_px is not None:
         contact_cm = args.contact_row_px * _track_scale(args.track)
@@ -207,7 +211,13 @@ def _kinematics(args: argparse.Namespace) -> None:
     write_csv(frame, args.output)
     if args.events:
         write_csv(pd.DataFrame([{"run": Path(args.output).stem, **summary}]), args.events)
-    print(", ".join(f"{k} = {v:.6g}" for k, v in summary.items()))
+    print(", ".join(f"{k} = {_shown(v)}" for k, v in summary.items()))
+
+
+def _shown(value: float | bool) -> str:
+    """A value of the kinematics summary as printed: a flag as the events CSV writes it
+    (``True``), not as a number."""
+    return str(value) if isinstance(value, bool) else f"{value:.6g}"
 
 
 def _track_scale(path: str | Path) -> float:
@@ -244,9 +254,13 @@ def _drag(args: argparse.Namespace) -> None:
     events = read_events([Path(p) for p in args.events], runs)
     check_impact_energies(events, args.mass_kg, ", ".join(args.events), "--mass-kg")
     kinematics = [read_kinematics(p) for p in args.kinematics]
-    table, stats = group_drag(
-        kinematics, events, args.mass_kg, DragConfig(kp_cutoff=args.kp_cutoff)
+    config = DragConfig(
+        kp_cutoff=args.kp_cutoff,
+        min_relative_dk=args.min_relative_dk,
+        min_runs=args.min_runs,
+        max_band_fraction=args.max_band_fraction,
     )
+    table, stats = group_drag(kinematics, events, args.mass_kg, config)
     write_csv(table, args.output)
     print(", ".join(f"{k} = {v}" for k, v in stats.items()))
 
@@ -348,7 +362,8 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--lost-correlation",
         type=float,
         default=TrackerConfig.lost_correlation,
-        help="match below this flags the frame as lost (default: %(default)s)",
+        help="match below this flags the frame as lost, tracking.method.lost_correlation "
+        "(default: %(default)s)",
     )
     track.add_argument(
         "--contact-video",
@@ -371,8 +386,12 @@ def _add_kinematics(commands: argparse._SubParsersAction[argparse.ArgumentParser
         "kinematics",
         help="velocity, acceleration, impact and stop from a track",
         description="Smooth z(t) of a track CSV (frame, t_s, z_cm, quality) into v(t), a(t); "
-        "locate impact and stop. Writes t_s, z_cm (both from impact), v_m_s, a_m_s2, quality and "
-        "prints t_impact_s, v_i_m_s, K_i_J, t_stop_s, z_stop_cm.",
+        "locate impact and stop. Writes every frame of the record, the free fall before the "
+        "impact included: t_s and z_cm counted from the impact (negative before it), v_m_s, "
+        "a_m_s2, quality (ok | bridged). Prints t_impact_s (on the track's clock, from the "
+        "trigger frame), v_i_m_s, K_i_J, t_stop_s (from the impact), z_stop_cm (below the "
+        "impact), stopped, sigma_frames. An option whose help names a params.yaml key sets "
+        "that key.",
         **_examples(
             "kinematics run07_track.csv --mass-kg 0.101 -o run07_kin.csv",
             "kinematics run07_track.csv --mass-kg 0.101 --slope 2.1 --contact-row-px 212.37 "
@@ -393,13 +412,21 @@ def _add_kinematics(commands: argparse._SubParsersAction[argparse.ArgumentParser
         "--width-fraction",
         type=float,
         default=SmoothingConfig.width_fraction,
-        help="Gaussian window / record length (default: %(default)s)",
+        help="Gaussian window / record length, smoothing.width_fraction (default: %(default)s)",
+    )
+    kin.add_argument(
+        "--max-gap-frames",
+        type=int,
+        default=SmoothingConfig.max_gap_frames,
+        help="longest run of lost frames bridged by a straight line, smoothing.max_gap_frames "
+        "(0: refuse any; default: %(default)s)",
     )
     kin.add_argument(
         "--g",
         type=float,
         default=params.ConstantsConfig.g_m_s2,
-        help=f"gravity, m/s^2, {GRAVITY_M_S2[0]:g} to {GRAVITY_M_S2[1]:g} (default: %(default)s)",
+        help=f"gravity, m/s^2, {GRAVITY_M_S2[0]:g} to {GRAVITY_M_S2[1]:g}, constants.g_m_s2 "
+        "(default: %(default)s)",
     )
     kin.add_argument("-o", "--output", required=True, help="output kinematics CSV")
     kin.add_argument("--events", help="also write the events as a one-row CSV (run = output stem)")
@@ -415,7 +442,8 @@ def _add_drag(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> 
         "run id in the summary CSV with K_i_J, t_stop_s, z_stop_cm) into int h dz = "
         "-(m/2) ln K_p. Writes z_cm, int_h_kg with its standard error int_h_std_kg and "
         "whole-curve 2-sigma band int_h_band_kg, n_runs, dof, h_kg_m with h_std_kg_m and "
-        "h_band_kg_m, kp, the pairs' kp_pairs_mean, kp_pairs_std and n_pairs.",
+        "h_band_kg_m, kp, the pairs' kp_pairs_mean, kp_pairs_std and n_pairs. An option whose help "
+        "names a params.yaml key sets that key.",
         **_examples(
             "drag run07_kin.csv run08_kin.csv --events run07_events.csv run08_events.csv "
             "--mass-kg 0.101 -o drag.csv",
@@ -433,7 +461,27 @@ def _add_drag(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> 
         "--kp-cutoff",
         type=float,
         default=DragConfig.kp_cutoff,
-        help="K_p below this is not used (default: %(default)s)",
+        help="K_p below this is not used, drag.kp_cutoff (default: %(default)s)",
+    )
+    drag.add_argument(
+        "--min-relative-dk",
+        type=float,
+        default=DragConfig.min_relative_dk,
+        help="a pair of runs is used if their K_i differ by this fraction of their mean, "
+        "drag.min_relative_dk (default: %(default)s)",
+    )
+    drag.add_argument(
+        "--min-runs",
+        type=int,
+        default=DragConfig.min_runs,
+        help="the curves end where fewer runs remain, drag.min_runs (default: %(default)s)",
+    )
+    drag.add_argument(
+        "--max-band-fraction",
+        type=float,
+        default=DragConfig.max_band_fraction,
+        help="the curves also end where the 2-sigma band exceeds this fraction of int h dz, "
+        "drag.max_band_fraction (default: %(default)s)",
     )
     drag.add_argument("-o", "--output", required=True, help="output CSV of int h dz against z")
     drag.set_defaults(func=_drag)
@@ -442,7 +490,7 @@ def _add_drag(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="granular-impact",
-        description=__doc__,
+        description=__doc__.replace("``", ""),  # the docstring's literals, without their RST
         **_examples("check-params", "track run07.cihx --cm-per-px 0.04 -o run07_track.csv"),
     )
     version = importlib.metadata.version("granular-impact")
