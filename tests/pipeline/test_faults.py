@@ -13,6 +13,8 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -25,6 +27,7 @@ from granular_impact.io import photron
 from granular_impact.io.outputs import write_csv
 from granular_impact.io.runs import RunsError, read_runs
 from tests.helpers import (
+    ROOT,
     dvc,
     linked_copy,
     linked_repository,
@@ -191,6 +194,7 @@ def test_unreadable_track_on_the_command_line(tmp_path: Path, outputs) -> None:
         ("--slope=-0.5", None, "--slope = -0.5 is out of range; it must be a finite number >= 0"),
         ("--g", -9.81, "--g = -9.81 is out of range; it must be the Earth's surface gravity"),
         ("--contact-row-px", "nan", "--contact-row-px must be finite"),
+        ("--max-gap-frames", -1, "--max-gap-frames = -1.0 is out of range; it must be >= 0"),
     ],
 )
 def test_bad_option_on_the_command_line(
@@ -328,6 +332,20 @@ def test_track_with_lost_frames_in_the_kinematics_stage(
 # --------------------------------------------------------------------------------------------
 
 
+def test_bad_params_in_a_stage_is_one_line(tmp_path: Path) -> None:
+    """A stage's notebook whose params a cell refuses, run as dvc.yaml runs it (papermill's
+    command, the in-process engine): that refusal in one line, exit status 2, no traceback."""
+    path = write_params(tmp_path / "params.yaml", smoothing={"width_fraction": 1.5})
+    command = [sys.executable, "-m", "papermill", "--engine", "inprocess", "--log-level",
+               "WARNING", "--no-progress-bar", "--cwd", ROOT / "notebooks", "-k",
+               "granular-impact", ROOT / "notebooks" / "kinematics.ipynb",
+               tmp_path / "kinematics.ipynb", "-p", "params_path", path]  # fmt: skip
+    done = subprocess.run(list(map(str, command)), capture_output=True, text=True, check=False)
+    assert done.returncode == 2
+    message = f"{path}: smoothing.width_fraction = 1.5 is out of range; it must be < 1.0"
+    assert done.stderr == f"kinematics: {message}\n"
+
+
 def test_bad_params_in_dvc_repro(built_repo: Path, tmp_path: Path) -> None:
     repo = tmp_path / "repo"
     linked_repository(built_repo, repo)
@@ -337,7 +355,10 @@ def test_bad_params_in_dvc_repro(built_repo: Path, tmp_path: Path) -> None:
     done = dvc(repo, "repro", check=False)
     assert done.returncode != 0
     message = "params.yaml: smoothing.width_fraction = 1.5 is out of range; it must be < 1.0"
-    assert message in done.stdout + done.stderr
+    assert f"kinematics: ../{message}\n" in done.stderr  # the path as the notebook names it
+    assert "Traceback" not in done.stdout + done.stderr
+    # DVC empties a stage's outputs before its command runs (scripts/rebuild.sh checks the params
+    # before dvc repro, so through it nothing is deleted).
     assert not (repo / "data" / "kinematics").exists(), "the failed stage left its output"
     assert "Running stage 'drag'" not in done.stdout, "a stage ran after the refusal"
     for lock in ("dvc.lock", "virtual/dvc.lock"):

@@ -8,7 +8,8 @@ streams, rich displays (tables, figures through matplotlib's inline backend), re
 errors, in the executed copy, and the params sections its cells read (``params_read`` in its
 metadata, checked against ``dvc.lock`` by ``params_record``). The terminal gets one line per
 stage with its wall time; the executed copy carries no times, so that it is as deterministic as
-the stage's other outputs.
+the stage's other outputs. A params file that a cell refuses (``params.ParamsError``) ends the
+stage with that one line instead, exit status 2, and no traceback.
 
 A reviewer runs the same notebooks in Jupyter with the project's kernel (``granular-impact``),
 and gets the same data, figures and reports. The engine does shape the executed copies, which
@@ -36,6 +37,8 @@ from granular_impact import params
 
 #: Papermill's per-cell and per-notebook clock readings, dropped from the executed copy.
 _TIMING_KEYS = ("start_time", "end_time", "duration")
+#: Exit status of a stage whose params file is refused, as the command line's refusals.
+REFUSED = 2
 
 
 class _Outputs:
@@ -172,6 +175,7 @@ class InProcessEngine(Engine):
         terminal = sys.stdout, sys.stderr
         cell_streams = _Stream(outputs, "stdout"), _Stream(outputs, "stderr")
         code_cells = 0
+        failure = None
         try:
             for index, cell in enumerate(nb_man.nb.cells):
                 if cell.cell_type != "code":
@@ -197,5 +201,10 @@ class InProcessEngine(Engine):
             shell.history_manager.end_session()
             _Shell.clear_instance()
         name = Path(kwargs.get("input_path") or "notebook").stem
+        if isinstance(failure, params.ParamsError):
+            # A setting to fix, not a bug: its one line, as check-params says it, without the
+            # cell's traceback that papermill would print under its own.
+            print(f"{name}: {' '.join(str(failure).split())}", file=sys.stderr, flush=True)
+            raise SystemExit(REFUSED)
         seconds = time.perf_counter() - start
         print(f"{name}: {code_cells} cells in {seconds:.1f} s", file=sys.stderr, flush=True)
