@@ -43,8 +43,10 @@ MIN_POINTS = 2
 def draw_figure(repo: Path, number: int, out: Path) -> Figure:
     """The figure as its stage notebook draws it, on ``repo``'s data, written under ``out``."""
     notebook = repo / "notebooks" / f"figure_{number}.ipynb"
-    cells = json.loads(notebook.read_text())["cells"]
-    code = ["".join(c["source"]) for c in cells if c["cell_type"] == "code"]
+    cells = [c for c in json.loads(notebook.read_text())["cells"] if c["cell_type"] == "code"]
+    at = next(i for i, c in enumerate(cells) if "parameters" in c["metadata"].get("tags", []))
+    # From the parameters cell on: the cell before it would move this process into notebooks/.
+    code = ["".join(c["source"]) for c in cells[at:]]
     namespace: dict = {}
     exec(code[0], namespace)  # the parameters cell: paths relative to notebooks/
     for name, value in list(namespace.items()):

@@ -239,11 +239,13 @@ def test_notebook_steps_write_the_bytes_of_make(
     module = importlib.import_module(f"granular_impact.manuscript.figures.{MODULES[number]}")
     module.make(*{**values, "output": str(tmp_path / "make.pdf")}.values())
     namespace = {**values, "output": str(tmp_path / "notebook.pdf")}
-    for cell in _cells(number):
-        if "parameters" not in cell["metadata"].get("tags", []):
-            exec("".join(cell["source"]), namespace)
-            # What Jupyter's inline backend does when a cell ends: draw the figures pyplot holds.
-            for num in plt.get_fignums():
-                plt.figure(num).canvas.draw()
+    cells = _cells(number)
+    at = next(i for i, c in enumerate(cells) if "parameters" in c["metadata"].get("tags", []))
+    # Not the cell before the parameters: it would move this process into notebooks/.
+    for cell in cells[at + 1 :]:
+        exec("".join(cell["source"]), namespace)
+        # What Jupyter's inline backend does when a cell ends: draw the figures pyplot holds.
+        for num in plt.get_fignums():
+            plt.figure(num).canvas.draw()
     made, stepped = (tmp_path / "make.pdf").read_bytes(), (tmp_path / "notebook.pdf").read_bytes()
     assert made.startswith(b"%PDF") and made == stepped
