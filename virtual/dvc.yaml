@@ -59,7 +59,7 @@ stages:
       - data/truth
     params: # the chain sweeps its own windows (no smoothing.width_fraction); the runs it replays
       - params.yaml: [constants, drag, smoothing.fit_frames, smoothing.max_gap_frames,
-          smoothing.stop_fit_s]
+          smoothing.resume_tolerance_cm, smoothing.stop_fit_s]
       - virtual/params.yaml: [numerics, physics, beds, intruder.mass_kg, targets, campaigns,
           scatter, synthesize.campaign, synthesize.bed, synthesize.seed, synthesize.fluctuations, synthesize.scatter,
           camera.frame_rate_hz, camera.shutter_s, camera.max_record_s]

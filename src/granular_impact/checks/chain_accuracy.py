@@ -57,9 +57,10 @@ RUN_COLUMNS = ("target", "slope", "width_cm", "mass_kg", "cm_per_px", "frame_rat
 
 
 def load_group(
-    raw_dir: Path, tracks_dir: Path, truth_dir: Path, label: str, max_gap_frames: int
+    raw_dir: Path, tracks_dir: Path, truth_dir: Path, label: str, smoothing: SmoothingConfig
 ) -> Group:
-    """Read what the chain and its scoring need for group ``label`` (``<target>_s<s>_w<w>``)."""
+    """Read what the chain and its scoring need for group ``label`` (``<target>_s<s>_w<w>``),
+    its tracks as ``smoothing`` lets the kinematics read them (gaps bridged, continuity)."""
     runs = read_runs(raw_dir / "runs.csv", RUN_COLUMNS)
     labels = runs.apply(lambda r: f"{r.target}_s{r.slope:g}_w{r.width_cm:g}", axis=1)
     rows = runs[labels == label]
@@ -72,7 +73,12 @@ def load_group(
     truth = truth.set_index("run")
     contacts = read_contacts(tracks_dir / "summary.csv", rows["run"])
     rows = rows.assign(contact_row_px=rows["run"].map(contacts))
-    tracks = [read_track(tracks_dir / f"{run}.csv", max_gap_frames) for run in rows["run"]]
+    tracks = [
+        read_track(
+            tracks_dir / f"{run}.csv", smoothing.max_gap_frames, smoothing.resume_tolerance_cm
+        )
+        for run in rows["run"]
+    ]
     return Group(
         label,
         rows.reset_index(drop=True),
