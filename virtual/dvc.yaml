@@ -59,7 +59,7 @@ stages:
       - data/truth
     params: # the chain sweeps its own windows (no smoothing.width_fraction); the runs it replays
       - params.yaml: [constants, drag, smoothing.fit_frames, smoothing.max_gap_frames,
-          smoothing.stop_fit_s]
+          smoothing.resume_tolerance_cm, smoothing.stop_fit_s]
       - virtual/params.yaml: [numerics, physics, beds, intruder.mass_kg, targets, campaigns,
           scatter, synthesize.campaign, synthesize.bed, synthesize.seed, synthesize.fluctuations, synthesize.scatter,
           camera.frame_rate_hz, camera.shutter_s, camera.max_record_s]
@@ -88,8 +88,8 @@ stages:
       - data/truth
     params: # the cases analyse at the lab's settings
       - params.yaml: [constants, tracking.method, smoothing.width_fraction, smoothing.fit_frames,
-          smoothing.max_gap_frames, smoothing.stop_fit_s, drag.dz_cm, drag.kp_cutoff,
-          drag.min_relative_dk, drag.h_smoothing_cm, drag.taper_cm, drag.min_runs]
+          smoothing.max_gap_frames, smoothing.resume_tolerance_cm, smoothing.stop_fit_s, drag.dz_cm,
+          drag.kp_cutoff, drag.min_relative_dk, drag.h_smoothing_cm, drag.taper_cm, drag.min_runs]
       - virtual/params.yaml: [numerics.runs, intruder.mass_kg, targets, camera.frame_rate_hz,
           synthesize.campaign, synthesize.bed, beds, physics.reference_width_cm,
           physics.reference_density_g_cm3, physics.drag_coefficient, physics.tip_coefficient,

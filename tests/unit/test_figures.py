@@ -1,5 +1,6 @@
 """Figure behaviour on small hand-made tables: where insets go, how a pinned fit is drawn, the
-tip-term inset, and that a figure notebook's steps write the bytes of its module's make()."""
+tip-term inset, the fits of figure 8, and that a figure notebook's steps write the bytes of its
+module's make()."""
 
 from __future__ import annotations
 
@@ -14,8 +15,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from granular_impact.analysis.collapse import z_stop_law
 from granular_impact.io.runs import group_label
-from granular_impact.manuscript.figures import fig4_shape_stops, fig6_shape_drag
+from granular_impact.manuscript.figures import (
+    fig6_shape_drag,
+    fig8_density_stops,
+    fig9_density_drag,
+    stop_fits,
+)
 from granular_impact.manuscript.figures.style import (
     COLUMN_IN,
     clear_inset,
@@ -82,6 +89,35 @@ def test_inset_widens_the_axis_when_no_corner_is_clear() -> None:
     assert ax.get_ylim()[1] > 1.05
 
 
+def test_density_drag_shades_the_depths_past_the_shorter_curve() -> None:
+    """Figure 9 shades from the end of the sand curve to the end of the couscous curve, named
+    there, and shades nothing where both curves end at one depth."""
+    density = {"couscous": 1.2, "sand": 2.1}
+    curves = {"couscous": _curve(7.2, 0.08), "sand": _curve(5.7, 0.14)}
+    ax = fig9_density_drag.draw(fig9_density_drag.Inputs(curves, density, 0.0)).axes[0]
+    (span,) = [patch for patch in ax.patches if patch.get_gid() == "untested"]
+    assert np.isclose(span.get_x(), 5.7) and np.isclose(span.get_x() + span.get_width(), 7.2)
+    assert "couscous\nonly" in [text.get_text() for text in ax.texts]
+    curves["sand"] = _curve(7.2, 0.14)
+    ax = fig9_density_drag.draw(fig9_density_drag.Inputs(curves, density, 0.0)).axes[0]
+    assert not [patch for patch in ax.patches if patch.get_gid() == "untested"]
+
+
+def test_inset_shrinks_before_it_widens_the_axis() -> None:
+    """Over a diagonal the upper left is free but narrow: allowed to shrink, the inset fits
+    there and the y range stays; at full size only, the range widens."""
+    for smallest, widened in ((0.6, False), (1.0, True)):
+        fig, axes = figure(COLUMN_IN, 2.5)
+        ax = axes[0, 0]
+        diagonal = np.linspace(0.0, 1.0, 50)  # the check reads vertices: many of them
+        ax.plot(diagonal, diagonal, color="black")
+        limits = ax.get_ylim()
+        inset = clear_inset(ax, 0.36, 0.36, ["upper left"], smallest=smallest)
+        assert _points_under(data_points(ax), _inset_box(ax, inset)) == 0
+        assert (ax.get_ylim() != limits) is widened
+        assert (inset.get_axes_locator()._bounds[2] < 0.36) is not widened
+
+
 def _fits(unconstrained: bool) -> pd.DataFrame:
     return pd.DataFrame(
         {
@@ -98,10 +134,8 @@ def test_unconstrained_fit_is_dashed_gray_and_says_so() -> None:
     k = np.geomspace(0.05, 2.0, 20)
     for unconstrained, style in ((True, "--"), (False, "-")):
         fig, axes = figure(COLUMN_IN, 2.0)
-        y, loose = fig4_shape_stops.fit_curve(
-            _fits(unconstrained), "sand_s0_w3.8", "eq4", k, 0.1, 9.81
-        )
-        fig4_shape_stops.draw_fit(axes[0, 0], k, y, loose, "eq. (4)", "tab:blue")
+        y, loose = stop_fits.fit_curve(_fits(unconstrained), "sand_s0_w3.8", "eq4", k, 0.1, 9.81)
+        stop_fits.draw_fit(axes[0, 0], k, y, loose, "eq. (4)", "tab:blue")
         line = axes[0, 0].get_lines()[0]
         assert loose is unconstrained and line.get_linestyle() == style
         assert ("unconstrained" in line.get_label()) is unconstrained
@@ -122,8 +156,10 @@ def test_tip_inset_draws_recovered_with_error_bars_beside_true() -> None:
     ax = axes[0, 0]
     for s in (0.0, 2.1):
         ax.plot(*_curve(6.0, 0.01 / (1 + s))[["z_cm", "int_h_kg"]].to_numpy().T)
+    limits = ax.get_ylim()
     inset = fig6_shape_drag.draw_tip_inset(ax, tips)
     assert _points_under(data_points(ax), _inset_box(ax, inset)) == 0
+    assert ax.get_ylim() == limits  # the inset shrinks rather than widen the panel's range
     recovered = [c for c in inset.containers if c.get_label() == "recovered"][0]
     assert np.allclose(recovered.lines[0].get_ydata(), [0.10, 0.12, 0.16])
     bars = recovered.lines[2][0].get_segments()
@@ -168,14 +204,32 @@ def _trajectory(t: np.ndarray, scale: float) -> pd.DataFrame:
     return pd.DataFrame({"t_s": t, "z_cm": z, "v_m_s": v, "a_m_s2": np.gradient(v, t)})
 
 
+#: Fits of the density family: eq. 3 determined in both targets, eq. 4 in sand only.
+DENSITY_FITS = pd.DataFrame(
+    {
+        "group": ["couscous_s0_w3.8", "sand_s0_w3.8"],
+        "eq3_b_kg_m": [2.0, 4.0],
+        "eq3_f_N": [1.5, 1.8],
+        "eq3_rms_rel": [0.05, 0.04],
+        "eq3_unconstrained": [False, False],
+        "eq4_b_kg_m": [1000.0, 3.0],
+        "eq4_f_N": [1.0, 2.0],
+        "eq4_rms_rel": [0.06, 0.05],
+        "eq4_unconstrained": [True, False],
+    }
+)
+
+
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """A hand-made raw folder, kinematics and drag tables with the families params.yaml names:
     the shape family (sand, w = 3.8 cm), the width family (s = 1 in sand), the density family
-    (s = 0, w = 3.8 cm in both targets), a repeatability series and an accelerometer run."""
+    (s = 0, w = 3.8 cm in both targets), a repeatability series and an accelerometer run; and
+    the density family's fits (``DENSITY_FITS``)."""
     root = tmp_path_factory.mktemp("figures")
     raw, kin, drag = root / "raw", root / "kinematics", root / "drag"
-    for folder in (raw / "accel", kin, drag):
+    collapse = root / "collapse"
+    for folder in (raw / "accel", kin, drag, collapse):
         folder.mkdir(parents=True)
     density = {"sand": 2.1, "couscous": 1.2}
     intruders = [("sand", s, 3.8) for s in (0.0, 0.5, 1.0, 2.1)]
@@ -220,11 +274,13 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         scale = density[target] * width**2 / (1.0 + slope**2) / 1000.0
         curve = pd.DataFrame({"z_cm": z, "int_h_kg": scale * z, "int_h_band_kg": 0.1 * scale * z})
         curve.to_csv(drag / f"{group_label(target, slope, width)}.csv", index=False)
+    DENSITY_FITS.to_csv(collapse / "fits.csv", index=False)
     return {
         "params_path": ROOT / "params.yaml",
         "raw_dir": raw,
         "kinematics_dir": kin,
         "drag_dir": drag,
+        "collapse_dir": collapse,
     }
 
 
@@ -239,11 +295,43 @@ def test_notebook_steps_write_the_bytes_of_make(
     module = importlib.import_module(f"granular_impact.manuscript.figures.{MODULES[number]}")
     module.make(*{**values, "output": str(tmp_path / "make.pdf")}.values())
     namespace = {**values, "output": str(tmp_path / "notebook.pdf")}
-    for cell in _cells(number):
-        if "parameters" not in cell["metadata"].get("tags", []):
-            exec("".join(cell["source"]), namespace)
-            # What Jupyter's inline backend does when a cell ends: draw the figures pyplot holds.
-            for num in plt.get_fignums():
-                plt.figure(num).canvas.draw()
+    cells = _cells(number)
+    at = next(i for i, c in enumerate(cells) if "parameters" in c["metadata"].get("tags", []))
+    # Not the cell before the parameters: it would move this process into notebooks/.
+    for cell in cells[at + 1 :]:
+        exec("".join(cell["source"]), namespace)
+        # What Jupyter's inline backend does when a cell ends: draw the figures pyplot holds.
+        for num in plt.get_fignums():
+            plt.figure(num).canvas.draw()
     made, stepped = (tmp_path / "make.pdf").read_bytes(), (tmp_path / "notebook.pdf").read_bytes()
     assert made.startswith(b"%PDF") and made == stepped
+
+
+def test_density_stops_draw_each_targets_fit_scaled_as_its_data(campaign: dict[str, Path]) -> None:
+    """Every panel of figure 8 carries the fit of its quantity's law for each target, scaled
+    by rho_g as the panel's data; the unconstrained eq. 4 of couscous is dashed gray and says
+    so, and the one legend lists each line once."""
+    paths = [campaign[k] for k in ("params_path", "raw_dir", "kinematics_dir", "collapse_dir")]
+    fig = fig8_density_stops.draw(fig8_density_stops.load(*map(str, paths)))
+    density = {"sand": 2.1, "couscous": 1.2}
+    for ax, (letter, (quantity, exponent, _)) in zip(
+        fig.axes, fig8_density_stops.PANELS.items(), strict=True
+    ):
+        fits = {line.get_label(): line for line in ax.get_lines() if "eq." in line.get_label()}
+        law = "eq. (3)" if quantity == "z_stop" else "eq. (4)"
+        expected = {
+            f"{law}, sand",
+            f"{law}, couscous" + (" (unconstrained)" if law == "eq. (4)" else ""),
+        }
+        assert set(fits) == expected, letter
+        if quantity == "z_stop":
+            sand = fits["eq. (3), sand"]
+            k = np.asarray(sand.get_xdata())
+            law_cm = 100.0 * z_stop_law(k, 4.0, 1.8, 0.101, 9.81)
+            assert np.allclose(sand.get_ydata(), law_cm * density["sand"] ** exponent), letter
+        else:
+            loose = fits["eq. (4), couscous (unconstrained)"]
+            assert loose.get_linestyle() == "--" and loose.get_color() == "0.5"
+            assert fits["eq. (4), sand"].get_linestyle() == "-"
+    (legend,) = fig.legends
+    assert len(legend.get_texts()) == 6

@@ -31,11 +31,19 @@ from scipy.optimize import minimize_scalar
 from scipy.special import ndtr, stdtrit
 
 from granular_impact.analysis.config import SmoothingConfig
+from granular_impact.analysis.continuity import resume_offset, runs
 from granular_impact.io.tables import check_numbers, read_table
 from granular_impact.schema import MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
 
 #: Largest |z_cm| of a track: 100 m, far beyond any drop (at most 2 m) and bed (20 cm).
 MAX_TRACK_CM = 1.0e4
+#: Each end of a record is continued by the parabola fitted to this many sigma of its frames
+#: (a longer stretch would bend a decelerating motion's extension)...
+EDGE_FIT_SIGMAS = 3.0
+#: ... but the free fall before the impact is a parabola throughout, and fitted over 3 sigma the
+#: curvature carried the frames' noise into its a (-28 to +41 m/s^2 on the paper campaign's
+#: runs, instead of g): it is fitted over the window's full width.
+FREE_FALL_FIT_SIGMAS = 6.0
 #: The fall before impact must accelerate at g within this fraction of it. The tracker's bias
 #: wanders by ~0.005 px over a fall, which the fit's standard error (frames independent) does
 #: not count: on the paper campaign's 136 runs the 48 slow ones (standard error below 0.03 g)
@@ -101,9 +109,9 @@ def sigma_frames(n_frames: int, width_fraction: float) -> float:
 def smooth_derivatives(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarray, ...]:
     """z, v, a convolved with a Gaussian of ``sigma`` frames.
 
-    The record is extended at each end by the parabola fitted to its last 3 sigma of samples,
-    which continues the motion there (free fall at the start, rest at the end) instead of
-    inventing a stop or a bounce.
+    The record is extended at each end by the parabola fitted to its last ``EDGE_FIT_SIGMAS``
+    of samples, which continues the motion there (free fall at the start, rest at the end)
+    instead of inventing a stop or a bounce.
     """
     if sigma * 6.0 >= z.size:
         raise KinematicsError(
@@ -121,16 +129,23 @@ def smooth_apart(z: np.ndarray, dt: float, sigma: float, split: int) -> tuple[np
     across it mixes the free fall into the first millimetres of the penetration, where v then
     comes out low and K(z) falls too fast (h of the flat intruder at z = 0 twice its value in
     the virtual experiment). Either part may be shorter than the window: its ends are continued
-    by the parabola of its own frames (free fall is one).
+    by the parabola of its own frames (free fall is one, fitted over ``FREE_FALL_FIT_SIGMAS``).
     """
-    parts = [_smooth(part, dt, sigma) for part in (z[:split], z[split:]) if part.size]
+    parts = [
+        _smooth(part, dt, sigma, fit_sigmas)
+        for part, fit_sigmas in ((z[:split], FREE_FALL_FIT_SIGMAS), (z[split:], EDGE_FIT_SIGMAS))
+        if part.size
+    ]
     return tuple(np.concatenate(columns) for columns in zip(*parts, strict=True))
 
 
-def _smooth(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarray, ...]:
-    """z, v, a of ``z`` (at least 3 frames) by the Gaussian kernels, its ends extended."""
+def _smooth(
+    z: np.ndarray, dt: float, sigma: float, fit_sigmas: float = EDGE_FIT_SIGMAS
+) -> tuple[np.ndarray, ...]:
+    """z, v, a of ``z`` (at least 3 frames) by the Gaussian kernels, each end extended by the
+    parabola of its last ``fit_sigmas`` sigma of frames."""
     pad = int(np.ceil(4.0 * sigma)) + 1
-    n = min(max(int(np.ceil(3.0 * sigma)), 3), z.size)
+    n = min(max(int(np.ceil(fit_sigmas * sigma)), 3), z.size)
     ahead = np.arange(-pad, 0)
     behind = np.arange(z.size, z.size + pad)
     head = np.polyval(np.polyfit(np.arange(n), z[:n], 2), ahead)
@@ -398,13 +413,18 @@ def find_events(
     return Events(t_impact, z_impact, v_impact, t_stop, float(coef[0]))
 
 
-def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
+def read_track(
+    path: str | Path,
+    max_gap_frames: int,
+    resume_tolerance_cm: float = SmoothingConfig.resume_tolerance_cm,
+) -> tuple[np.ndarray, ...]:
     """t (s), z (m) and the bridged-frame mask of a checked track CSV.
 
     Frames without a position, and frames missing from the table (a step of t_s of several
     frame intervals), are bridged by linear interpolation only when ``max_gap_frames`` allows,
     and marked; at the record's ends they are cut off. Steps that are not whole frames are
-    refused.
+    refused, and so is a gap after which the track resumes more than ``resume_tolerance_cm``
+    from where its motion leads (``check_continuity``).
     """
     path = Path(path)
     track = read_table(path, ("t_s", "z_cm", "quality"), KinematicsError, "track")
@@ -435,8 +455,31 @@ def read_track(path: str | Path, max_gap_frames: int) -> tuple[np.ndarray, ...]:
                 f"smoothing.max_gap_frames = {max_gap_frames} allows bridging gaps up to that "
                 f"length inside the record"
             )
+        check_continuity(path, z, bad, keep.start, resume_tolerance_cm)
     z[bad] = np.interp(t[bad], t[~bad], z[~bad])
     return t, z, bad
+
+
+def check_continuity(
+    path: Path, z: np.ndarray, bad: np.ndarray, first: int, tolerance_cm: float
+) -> None:
+    """Refuse a gap (``bad`` frames, the record starting at frame ``first``) after which the
+    track (z in m) resumes more than ``tolerance_cm`` from where its motion on both sides
+    leads (``continuity.resume_offset``): a tracker that crossed it onto another feature, whose
+    bridge would join two curves into a plausible drop with the wrong v_i and z_stop."""
+    frames = np.arange(z.size, dtype=float)
+    measured = np.flatnonzero(~bad)
+    for start, stop in runs(bad):
+        before, after = measured[measured < start], measured[measured >= stop]
+        offset_cm = 100.0 * resume_offset(frames, z, before, after)
+        if abs(offset_cm) > tolerance_cm:
+            raise KinematicsError(
+                f"{path}: after the lost frames {start + first}-{stop - 1 + first} the track "
+                f"resumes {offset_cm:+.3g} cm from where its motion leads (allowed: "
+                f"smoothing.resume_tolerance_cm = {tolerance_cm:g}): a splice onto another "
+                f"feature; track the video again (granular-impact track --roi) or cut the track "
+                f"there"
+            )
 
 
 def _frame_grid(path: Path, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -507,11 +550,12 @@ def kinematics(
     Raises
     ------
     KinematicsError
-        The track is unreadable, unevenly spaced or has unbridged gaps, does not move, moves
-        upward at impact, does not fall at g before it (``check_free_fall``), or gives no
-        impact, no stop or non-finite values; the message names the file.
+        The track is unreadable, unevenly spaced, has unbridged gaps or a gap after which it
+        resumes away from its motion (a splice), does not move, moves upward at impact, does
+        not fall at g before it (``check_free_fall``), or gives no impact, no stop or
+        non-finite values; the message names the file.
     """
-    t, z, bridged = read_track(track_path, config.max_gap_frames)
+    t, z, bridged = read_track(track_path, config.max_gap_frames, config.resume_tolerance_cm)
     return track_kinematics(t, z, bridged, mass_kg, slope, config, g, z_contact_cm, track_path)
 
 
