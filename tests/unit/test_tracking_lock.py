@@ -79,6 +79,24 @@ def test_two_moving_bands_are_refused_and_each_roi_picks_one(tmp_path: Path) -> 
         assert top <= speeds[columns][0] - 5 and speeds[columns][0] + 5 <= bottom
 
 
+def test_grains_stirred_beside_the_band_are_no_rival(tmp_path: Path) -> None:
+    """A patch in other columns that flickers to a new texture (grains stirred beside a crater,
+    as in the paper's sand drops) changes rather than passes: the band is locked as before, the
+    patch reported as the runner-up, nothing refused."""
+    rng = np.random.default_rng(3)
+    textures = 400.0 * rng.random((FRAMES, 6, 12))
+
+    def layers(k, rows, cols):
+        patch = np.zeros_like(rows)
+        patch[150:156, 60:72] = textures[k // 20]  # a new look every 20 frames
+        return 800 * band(rows, cols, 20.0 + 2.0 * k, (10, 20), 10) + patch
+
+    tracked = lock_and_track(write_scene(tmp_path / "stirred.cih", layers), 0.04)
+    assert (tracked.track["quality"] == "ok").all()
+    assert _velocity(tracked.track) == pytest.approx(2.0, abs=0.01)
+    assert tracked.lock.runner_up is not None and tracked.lock.runner_up.cols[0] >= 58
+
+
 def test_one_band_is_tracked_and_its_lock_stated(tmp_path: Path) -> None:
     def layers(k, rows, cols):
         return 800 * band(rows, cols, 30.0 + 1.7 * k, (40, 50), 10)

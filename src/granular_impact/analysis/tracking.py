@@ -60,7 +60,9 @@ STATIC_PX = 0.5
 CLEAN_PERCENTILE = 50
 CLEAN_WINDOW = 301
 #: Without a region, a second structure moving in other columns with at least this fraction of
-#: the lock's score leaves the choice to the user: either may be the marker.
+#: the lock's score, and passing as a marker does (found again far away at a good match: see
+#: SHIFTED_PX), leaves the choice to the user: either may be the marker. Grains stirred beside
+#: a crater change rather than pass (the paper's sand drops: match 0.74 at 4 px).
 RIVAL_FRACTION = 0.5
 #: A structure found again in the last frames within this many px of its first place, at this
 #: match or better, has shifted (a bed surface rising or settling), not passed: a falling marker
@@ -651,17 +653,25 @@ def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> tuple[Marke
     return marker_from(first, rows[:2], rows[2], defects), Lock(_shifted(lock, roi), runner_up)
 
 
+def passes(candidate: Candidate) -> bool:
+    """Whether a structure moved as a marker does: found again in the last frames, at
+    SHIFTED_MATCH or better, SHIFTED_PX or more from its first place."""
+    return candidate.match >= SHIFTED_MATCH and abs(candidate.travel_px) >= SHIFTED_PX
+
+
 def check_unambiguous(
     lock: Candidate, others: list[Candidate], ends: tuple[np.ndarray, np.ndarray], where: str
 ) -> None:
     """Refuse an automatic lock (in whole-frame coordinates) that may be on the wrong structure:
     one cut by the frame's edge (not fully in view), one that shifted by a few px (a surface
     rising or settling), or one with a rival: a structure moving in other columns with
-    RIVAL_FRACTION of its score or more. The message lists the candidates and a --roi that
-    picks each."""
+    RIVAL_FRACTION of its score or more that ``passes``. The message lists the candidates and a
+    --roi that picks each."""
     width = ends[0].shape[1]
     rivals = [
-        c for c in others if not c.overlaps(lock, axis=1) and c.score >= RIVAL_FRACTION * lock.score
+        c
+        for c in others
+        if not c.overlaps(lock, axis=1) and c.score >= RIVAL_FRACTION * lock.score and passes(c)
     ]
     if lock.rows[0] == 0 or lock.cols[0] == 0 or lock.cols[1] == width:
         reason = f"the topmost moving structure ({lock}) is cut by the frame's edge (not in view)"
