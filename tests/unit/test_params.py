@@ -37,6 +37,7 @@ def test_repository_params_load(repo_params: CheckParams) -> None:
         "deep_shape",
         "deep_width",
         "deep_target",
+        "cutoff",
     }
 
 

@@ -16,6 +16,7 @@ from granular_impact.manuscript.build import ManuscriptError
 from granular_impact.manuscript.values import (
     VIRTUAL_METRICS,
     QuotedParams,
+    count_clause,
     deep_repeats,
     ensemble_values,
     exponent_values,
@@ -122,6 +123,13 @@ def test_a_switch_name_that_is_not_letters_is_refused(tmp_path: Path) -> None:
 )
 def test_floor_clauses_follow_the_count(floor_runs: int, clause: str, remainder: str) -> None:
     assert floor_clauses(floor_runs) == {"FloorRunsClause": clause, "FloorRemainder": remainder}
+
+
+@pytest.mark.parametrize(
+    ("count", "clause"), [(0, "no group is"), (1, "1 group is"), (4, "4 groups are")]
+)
+def test_count_clause_follows_the_count(count: int, clause: str) -> None:
+    assert count_clause(count, "group") == clause
 
 
 @pytest.mark.parametrize(

@@ -466,7 +466,7 @@ def drag_error_values(validation: dict) -> dict[str, str]:
         "CoverageAll": _percent(validation["drag_coverage_2_sigma_all_groups"]),
         "CoverageMin": _percent(coverage[worst]) if worst else "--",
         "CoverageMinGroup": worst.replace("_", " ") if worst else "none",
-        "GroupsBelowNinety": str(sum(c < 0.9 for c in coverage.values())),
+        "GroupsBelowNinety": count_clause(sum(c < 0.9 for c in coverage.values()), "group"),
         "DragMedianErrorMin": _percent(np.nanmin(errors), 1) if np.isfinite(errors).any() else "--",
         "DragMedianErrorMax": _percent(np.nanmax(errors), 1) if np.isfinite(errors).any() else "--",
     }
@@ -521,6 +521,14 @@ def _scientific(value: float) -> str:
     """``value`` as m\\times 10^{e} for math mode, two significant digits."""
     mantissa, exponent = f"{value:.1e}".split("e")
     return f"{mantissa}\\times 10^{{{int(exponent)}}}"
+
+
+def count_clause(count: int, noun: str) -> str:
+    """``count`` ``noun``s as the subject of "is/are ...": "no group is", "1 group is",
+    "3 groups are"."""
+    if count == 0:
+        return f"no {noun} is"
+    return f"{count} {noun} is" if count == 1 else f"{count} {noun}s are"
 
 
 def floor_clauses(floor_runs: int) -> dict[str, str]:

@@ -42,6 +42,7 @@ _OPTION_BOUNDS: dict[str, tuple[type, str] | None] = {
     "contact_row_px": None,
     "width_fraction": (SmoothingConfig, "width_fraction"),
     "max_gap_frames": (SmoothingConfig, "max_gap_frames"),
+    "resume_tolerance_cm": (SmoothingConfig, "resume_tolerance_cm"),
     "kp_cutoff": (DragConfig, "kp_cutoff"),
     "min_relative_dk": (DragConfig, "min_relative_dk"),
     "min_runs": (DragConfig, "min_runs"),
@@ -205,7 +206,11 @@ def _kinematics(args: argparse.Namespace) -> None:
     from granular_impact.io.outputs import check_outputs, write_csv
 
     check_outputs([args.output, *([args.events] if args.events else [])], [args.track])
-    config = SmoothingConfig(width_fraction=args.width_fraction, max_gap_frames=args.max_gap_frames)
+    config = SmoothingConfig(
+        width_fraction=args.width_fraction,
+        max_gap_frames=args.max_gap_frames,
+        resume_tolerance_cm=args.resume_tolerance_cm,
+    )
     contact_cm = None
     if args.contact_row_px is not None:
         contact_cm = args.contact_row_px * _track_scale(args.track)
@@ -426,6 +431,13 @@ def _add_kinematics(commands: argparse._SubParsersAction[argparse.ArgumentParser
         default=SmoothingConfig.max_gap_frames,
         help="longest run of lost frames bridged by a straight line, smoothing.max_gap_frames "
         "(0: refuse any; default: %(default)s)",
+    )
+    kin.add_argument(
+        "--resume-tolerance-cm",
+        type=float,
+        default=SmoothingConfig.resume_tolerance_cm,
+        help="farthest a bridged gap's first frames may land from where the motion before it "
+        "leads, cm, smoothing.resume_tolerance_cm (default: %(default)s)",
     )
     kin.add_argument(
         "--g",
