@@ -120,7 +120,7 @@ stages:
 # (the `target_slope` column of reports/tables/stops.csv).
 plots:
   - stopping_depth:
-      title: "Stopping depth against impact energy, by target and cone slope"
+      title: "Stopping depth against impact energy, by target, cone slope and width"
       template: depth_scatter_grouped
       x: K_i_J
       x_label: "K_i (J)"
@@ -129,7 +129,7 @@ plots:
         reports/tables/stops.csv: z_stop_cm
   - shape_collapse:
       title: "Plateau drag against cone slope: raw, / (1 + s^2), with the tip term"
-      template: linear
+      template: marked_linear
       x: slope
       x_label: "cone slope s"
       y_label: "h (kg/m)"

@@ -164,13 +164,23 @@ plots:
         ../data/kinematics/sand_s0_w3.8_h90_1.csv: z_cm
   - velocity:
       title: "Velocity of the flat intruder in sand (90 cm drop)"
+      template: marked_linear
       x: t_s
       x_label: "t after impact (s)"
       y_label: "v, downward (m/s)"
       y:
         ../data/kinematics/sand_s0_w3.8_h90_1.csv: v_m_s
+  - acceleration:
+      title: "Acceleration of the flat intruder in sand (90 cm drop)"
+      template: marked_linear
+      x: t_s
+      x_label: "t after impact (s)"
+      y_label: "a, downward (m/s^2)"
+      y:
+        ../data/kinematics/sand_s0_w3.8_h90_1.csv: a_m_s2
   - integral_of_drag:
       title: "Integral of h dz per intruder and target"
+      template: marked_linear
       x: z_cm
       x_label: "z, downward (cm)"
       y_label: "int h dz (kg)"
