@@ -111,3 +111,26 @@ def test_tables_and_wall_time_figure(tmp_path: Path) -> None:
             wp, {"full_model": "full"}, {"full_model": "error"}, default, timings, path
         )
     assert paths[0].read_bytes() == paths[1].read_bytes()
+
+
+def test_group_titles_read_as_words() -> None:
+    assert numerics_report.group_title("sand_s2.1_w3.8") == "sand, s = 2.1, w = 3.8 cm"
+    assert numerics_report.group_title("glass_sphere_s0_w2") == "glass_sphere, s = 0, w = 2 cm"
+
+
+def test_one_value_per_point_is_drawn_without_error_bars(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A frame-rate sweep has one value per rate: no bars and no bar glyphs in the legend; a
+    runs sweep (several random subsets per count) keeps its quartile bars."""
+    calls = []
+    monkeypatch.setattr(numerics_report, "write_pdf", lambda fig, *a: calls.append(fig))
+    errors = {column: 0.1 for column in numerics_report.CHAIN_ERRORS}
+    rates = pd.DataFrame([{"group": "sand_s0_w3.8", "frame_rate_hz": r, **errors} for r in (1, 2)])
+    runs = pd.DataFrame(
+        [{"group": "sand_s0_w3.8", "runs": n, "draw": d, **errors} for n in (2, 3) for d in (0, 1)]
+    )
+    numerics_report.plot_against(rates, "frame_rate_hz", "rate", tmp_path / "a.pdf")
+    numerics_report.plot_against(runs, "runs", "runs", tmp_path / "b.pdf")
+    assert [len(fig.axes[0].containers) for fig in calls] == [0, 1]
+    assert calls[0].axes[0].get_legend().get_texts()[0].get_text() == "sand, s = 0, w = 3.8 cm"

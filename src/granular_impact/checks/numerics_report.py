@@ -240,7 +240,13 @@ def plot_width_sweep(sweep: pd.DataFrame, optima: dict[str, float], path: Path) 
         fig, axes = plt.subplots(1, 3, figsize=(7.0, 2.4), constrained_layout=True)
         for ax, (column, label) in zip(axes, CHAIN_ERRORS.items(), strict=True):
             for group, rows in sweep.groupby("group"):
-                ax.plot(rows["width_fraction"] * 100, rows[column], marker="o", ms=3, label=group)
+                ax.plot(
+                    rows["width_fraction"] * 100,
+                    rows[column],
+                    marker="o",
+                    ms=3,
+                    label=group_title(str(group)),
+                )
             mean = sweep.groupby("width_fraction")[column].mean()
             ax.plot(mean.index * 100, mean.to_numpy(), color="k", lw=1.5, label="mean")
             ax.axvline(optima[column] * 100, color="k", ls=":", lw=1)
@@ -263,22 +269,28 @@ def optimum_title(best: float, scanned: pd.Series) -> str:
     return f"optimum {percent}"
 
 
+def group_title(label: str) -> str:
+    """A group's label as a legend reads it: ``sand_s0_w3.8`` as "sand, s = 0, w = 3.8 cm"."""
+    target, rest = label.rsplit("_s", 1)
+    slope, width = rest.split("_w", 1)
+    return f"{target}, s = {slope}, w = {width} cm"
+
+
 def plot_against(sweep: pd.DataFrame, x: str, xlabel: str, path: Path) -> None:
-    """The three errors against ``x`` (frame rate or runs), median and quartiles per group."""
+    """The three errors against ``x`` (frame rate or runs), median per group, with the
+    quartiles as bars where there are several draws (random subsets of runs); one value per
+    point (each frame rate) is drawn without bars, its legend glyph too."""
     with plt.rc_context({"svg.hashsalt": "numerics", "font.size": 8}):
         fig, axes = plt.subplots(1, 3, figsize=(7.0, 2.4), constrained_layout=True)
         for ax, (column, label) in zip(axes, CHAIN_ERRORS.items(), strict=True):
             for group, rows in sweep.groupby("group"):
                 stats = rows.groupby(x)[column].quantile([0.25, 0.5, 0.75]).unstack()
-                ax.errorbar(
-                    stats.index,
-                    stats[0.5],
-                    yerr=[stats[0.5] - stats[0.25], stats[0.75] - stats[0.5]],
-                    marker="o",
-                    ms=3,
-                    capsize=2,
-                    label=group,
-                )
+                style = {"marker": "o", "ms": 3, "label": group_title(str(group))}
+                if rows.groupby(x).size().max() > 1:
+                    low, high = stats[0.5] - stats[0.25], stats[0.75] - stats[0.5]
+                    ax.errorbar(stats.index, stats[0.5], yerr=[low, high], capsize=2, **style)
+                else:
+                    ax.plot(stats.index, stats[0.5], **style)
             ax.set_yscale("log")
             ax.set_xlabel(xlabel)
             ax.set_ylabel(label)
