@@ -92,11 +92,14 @@ def outcome(args: list[str], inputs: list[Path], output: Path | None) -> None:
 
 @pytest.fixture(scope="module")
 def small_video(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A 60-frame 12-bit recording of a bright band falling 1 px a frame on a dark background."""
+    """A 60-frame 12-bit recording of a bright band falling half a px a frame on a dark
+    background, clear of the frame's sides (a band across the whole width may be cut by them,
+    and the tracker asks for a --roi)."""
     folder = tmp_path_factory.mktemp("video")
     rows = np.arange(48)[None, :, None]
     centre = 8 + np.arange(60)[:, None, None] * 0.5
-    frames = (300 + 3000 * np.exp(-0.5 * ((rows - centre) / 2.0) ** 2)) * np.ones((1, 1, 16))
+    across = (np.abs(np.arange(32) - 15.5) < 5)[None, None, :]
+    frames = 300 + 3000 * np.exp(-0.5 * ((rows - centre) / 2.0) ** 2) * across
     photron.write_video(
         folder / "v.cih",
         [frames.astype(np.uint16)],
