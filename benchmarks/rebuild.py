@@ -84,21 +84,29 @@ def environment(workdir: Path) -> dict[str, str]:
     }
 
 
-def repro(workdir: Path) -> tuple[float, float, dict[str, float]]:
+def repro(
+    workdir: Path,
+    *options: str,
+    python: tuple[str, ...] = (sys.executable,),
+    env: dict[str, str] | None = None,
+    lines: list[str] | None = None,
+) -> tuple[float, float, dict[str, float]]:
     """Wall seconds, peak GiB and the seconds of each stage run by one `dvc repro`.
 
     A stage's time runs from DVC's "Running stage" line to the next one (or to the end), so it
-    includes DVC's own hashing and caching of that stage's outputs.
+    includes DVC's own hashing and caching of that stage's outputs. ``options`` go to `dvc
+    repro`, ``python`` runs DVC (e.g. under cProfile), ``env`` replaces ``environment(workdir)``
+    and ``lines``, when given, receives DVC's output.
     """
     marks: list[tuple[str, float]] = []
-    lines: list[str] = []
+    lines = [] if lines is None else lines
     start = time.perf_counter()
     with (
         PeakMemory() as memory,
         subprocess.Popen(
-            [sys.executable, "-m", "dvc", "repro"],
+            [*python, "-m", "dvc", "repro", *options],
             cwd=workdir,
-            env=environment(workdir),
+            env=environment(workdir) if env is None else env,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
