@@ -445,13 +445,12 @@ def read_track(
     keep = slice(int(measured[0]), int(measured[-1]) + 1)
     t, z, bad = t[keep], z[keep], bad[keep]
     if bad.any():
-        runs = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
-        starts, stops = np.flatnonzero(runs == 1), np.flatnonzero(runs == -1)
-        longest = int(np.max(stops - starts))
+        start, stop = max(runs(bad), key=lambda gap: gap[1] - gap[0])
+        longest = stop - start
         if longest > max_gap_frames:
             raise KinematicsError(
                 f"{path}: {int(bad.sum())} frames without a position (longest gap {longest} "
-                f"frames, from frame {int(starts[np.argmax(stops - starts)]) + keep.start}); "
+                f"frames, from frame {start + keep.start}); "
                 f"smoothing.max_gap_frames = {max_gap_frames} allows bridging gaps up to that "
                 f"length inside the record"
             )
