@@ -13,6 +13,10 @@ import pytest
 from granular_impact.analysis.config import SmoothingConfig
 from granular_impact.analysis.kinematics import (
     KinematicsError,
+    _grid_costs,
+    _grid_minimum,
+    _impact_model,
+    _stop_design,
     kinematics,
     smooth_derivatives,
     track_kinematics,
@@ -154,3 +158,45 @@ def test_the_penetration_starts_with_its_own_deceleration() -> None:
     tau = frame.loc[early, "t_s"].to_numpy()
     a_true = -0.5 * MASS * w**2 / np.cos(w * (t_stop - tau)) ** 2
     assert np.max(np.abs(frame.loc[early, "a_m_s2"].to_numpy() - a_true)) < 50.0
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_batched_change_point_grid_chooses_as_the_one_by_one_scan(seed: int) -> None:
+    """The grid's lower bounds must never hide the join lstsq ranks first, including the
+    windows' ends, where few frames lie on one side and lstsq's rank cut drops columns."""
+    rng = np.random.default_rng(seed)
+    t, z, _ = constant_drag_track(float(rng.uniform(1.0, 6.0)), 0.0)
+    z = z + rng.normal(0.0, rng.choice([1e-9, 4e-8, 4e-6]), z.size)
+    stop = int(np.argmax(np.diff(z) <= 0.0)) or z.size // 2
+    cases = (
+        (slice(max(stop - 300, 0), min(stop + 24, z.size)), _stop_design),
+        (slice(0, min(stop, 400)), _impact_model(G, int(rng.choice([2, 4])))),
+    )
+    for window, design in cases:
+        tw, zw = t[window], z[window]
+        joins = tw[2:-2]
+        costs = []
+        for join in joins:
+            matrix, known = design(tw - join)
+            coef, *_ = np.linalg.lstsq(matrix, zw - known, rcond=None)
+            costs.append(float(np.sum((zw - known - matrix @ coef) ** 2)))
+        by_join = dict(zip(joins.tolist(), costs, strict=True))
+        chosen = _grid_minimum(tw, zw, design, joins, by_join.__getitem__)
+        assert chosen == int(np.argmin(costs))
+
+
+def test_the_grid_ranks_by_the_cost_where_its_bounds_cannot_tell() -> None:
+    """``_grid_minimum`` takes the bounds as bounds only: a candidate whose cost lies far above
+    its bound (as lstsq's rank cut can put it) loses to the next one."""
+    t, z, _ = constant_drag_track(3.0, 0.0)
+    stop = int(np.argmax(np.diff(z) <= 0.0))
+    tw, zw = t[stop - 300 : stop + 24], z[stop - 300 : stop + 24]
+    joins = tw[2:-2]
+    bounds = _grid_costs(tw, zw, _stop_design, joins)[0]
+    first, second = np.argsort(bounds)[:2]
+    raised = {float(joins[first]): bounds[second] * 2.0 + 1.0}
+
+    def cost(join: float) -> float:
+        return raised.get(float(join), float(bounds[int(np.flatnonzero(joins == join)[0])]))
+
+    assert _grid_minimum(tw, zw, _stop_design, joins, cost) == second

@@ -44,6 +44,11 @@ EDGE_FIT_SIGMAS = 3.0
 #: curvature carried the frames' noise into its a (-28 to +41 m/s^2 on the paper campaign's
 #: runs, instead of g): it is fitted over the window's full width.
 FREE_FALL_FIT_SIGMAS = 6.0
+#: A change-point grid's costs are computed together, in blocks of this many design rows ...
+GRID_BLOCK_ELEMENTS = 1 << 16
+#: ... whose rounding is within this fraction of the sum of squares they come from (measured on
+#: the paper campaign's stops: within 2e-18 of lstsq's).
+GRID_COST_ROUNDING = 1e-12
 #: The fall before impact must accelerate at g within this fraction of it. The tracker's bias
 #: wanders by ~0.005 px over a fall, which the fit's standard error (frames independent) does
 #: not count: on the paper campaign's 136 runs the 48 slow ones (standard error below 0.03 g)
@@ -186,15 +191,15 @@ def onset_order(slope: float) -> int:
 def _impact_model(g: float, order: int):
     """Free fall (known g) throughout, plus a departure c1 tau^p + c2 tau^(p+1) after the join."""
 
-    def design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def design(tau: np.ndarray, power=np.power) -> tuple[np.ndarray, np.ndarray]:
         after = np.maximum(tau, 0.0)
-        columns = [np.ones_like(tau), tau, after**order, after ** (order + 1)]
-        return np.column_stack(columns), 0.5 * g * tau**2
+        columns = [np.ones_like(tau), tau, power(after, order), power(after, order + 1)]
+        return np.stack(columns, axis=-1), 0.5 * g * tau**2
 
     return design
 
 
-def _stop_design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _stop_design(tau: np.ndarray, power=np.power) -> tuple[np.ndarray, np.ndarray]:
     """A decelerating quartic reaching v = 0 at the join, then rest.
 
     Over the ~10 ms approach the fit spans, the tau^4 term of the approach to rest is resolved:
@@ -202,8 +207,8 @@ def _stop_design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     (a quartic: 0.013 frames early).
     """
     before = tau < 0.0
-    columns = [np.ones_like(tau)] + [np.where(before, tau**k, 0.0) for k in (2, 3, 4)]
-    return np.column_stack(columns), np.zeros_like(tau)
+    columns = [np.ones_like(tau)] + [np.where(before, power(tau, k), 0.0) for k in (2, 3, 4)]
+    return np.stack(columns, axis=-1), np.zeros_like(tau)
 
 
 def _change_point(
@@ -227,8 +232,7 @@ def _change_point(
         return float(residual @ residual), coef
 
     inner = np.arange(2, tw.size - 2)
-    costs = np.array([fit(tw[i])[0] for i in inner])
-    best = int(inner[np.argmin(costs)])
+    best = inner[_grid_minimum(tw, zw, design, tw[inner], lambda join: fit(join)[0])]
     result = minimize_scalar(
         lambda x: fit(x)[0],
         bounds=(tw[best - 1], tw[best + 1]),
@@ -236,6 +240,61 @@ def _change_point(
         options={"xatol": (tw[1] - tw[0]) * 1e-4},
     )
     return float(result.x), fit(float(result.x))[1]
+
+
+def _grid_costs(
+    tw: np.ndarray, zw: np.ndarray, design, joins: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lower bounds of the residual sums of squares ``_change_point`` finds for the joins, to
+    rounding, and the sums of squares they were taken from (what their rounding scales with).
+
+    All joins of a block at once: the designs' columns are orthonormalised together
+    (Gram-Schmidt, twice), where LAPACK's one small solve per join costs some 30 times more.
+    Every column is kept, so each cost is at most the least-squares one, which is at most
+    lstsq's (its rank cut can only drop columns). The powers come by products: glibc's pow of a
+    negative number costs ~0.7 us.
+    """
+    block = max(1, GRID_BLOCK_ELEMENTS // tw.size)
+    costs, scales = [], []
+    for start in range(0, joins.size, block):
+        matrices, known = design(tw[None, :] - joins[start : start + block, None], _product_power)
+        residual = zw - known
+        scales.append(np.einsum("kn,kn->k", residual, residual))
+        basis: list[np.ndarray] = []
+        for column in np.moveaxis(matrices, -1, 0):
+            for _ in range(2):
+                for q in basis:
+                    column = column - np.einsum("kn,kn->k", q, column)[:, None] * q
+            norm = np.linalg.norm(column, axis=1)
+            q = column / np.where(norm > 0.0, norm, 1.0)[:, None]
+            basis.append(q)
+            residual = residual - np.einsum("kn,kn->k", q, residual)[:, None] * q
+        costs.append(np.einsum("kn,kn->k", residual, residual))
+    return np.concatenate(costs), np.concatenate(scales)
+
+
+def _grid_minimum(tw: np.ndarray, zw: np.ndarray, design, joins: np.ndarray, cost) -> int:
+    """Index of the join of least ``cost`` (the first of equal ones), ``cost`` evaluated only
+    where ``_grid_costs``'s lower bound leaves it a chance: bit for bit the one-by-one scan's
+    choice, at the price of a few fits."""
+    bounds, scales = _grid_costs(tw, zw, design, joins)
+    bounds = bounds - GRID_COST_ROUNDING * scales
+    best, least = -1, np.inf
+    for index in np.argsort(bounds, kind="stable"):
+        if bounds[index] > least:
+            break
+        value = cost(joins[index])
+        if value < least or (value == least and index < best):
+            best, least = int(index), value
+    return best
+
+
+def _product_power(x: np.ndarray, k: int) -> np.ndarray:
+    """``x**k`` for an integer ``k >= 1`` by repeated products (within an ulp or two of it)."""
+    out = x
+    for _ in range(k - 1):
+        out = out * x
+    return out
 
 
 def free_fall(t: np.ndarray, z: np.ndarray, g: float) -> np.ndarray:
