@@ -23,8 +23,19 @@ from granular_impact.analysis.kinematics import track_kinematics
 from granular_impact.experiment import scene as lab
 from granular_impact.experiment.campaign import Run, plan, runs_table
 from granular_impact.experiment.config import Experiment
-from granular_impact.experiment.synthesis import drop, extent, plan_framings, run_streams
+from granular_impact.experiment.forces import Trajectory
+from granular_impact.experiment.synthesis import (
+    Realisation,
+    drop_extent,
+    frame_times,
+    integrated,
+    plan_framings,
+    run_streams,
+)
 from granular_impact.stages.collapse import campaign_collapse
+
+#: One run's scatter and integrated drop, as ``synthesis.integrated`` gives them.
+Drop = tuple[Realisation, Trajectory]
 
 
 @dataclass(frozen=True)
@@ -60,13 +71,15 @@ class Replay:
 
 
 def replay_track(
-    params: Experiment, run: Run, record_s: float, error: TrackerError
+    params: Experiment, run: Run, record_s: float, error: TrackerError, drop: Drop
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """The track the tracker would give of ``run``'s video, recorded ``record_s`` after its
     trigger: frame times after the trigger (s), the band's position (m, down positive, z = 0 at
-    the contact still) and the still's measured contact (cm)."""
+    the contact still) and the still's measured contact (cm). ``drop``: the run's
+    ``integrated`` drop."""
     cam = params.camera
-    real, trajectory, times = drop(params, run, record_s)
+    real, trajectory = drop
+    times = frame_times(params, real, trajectory, record_s)
     # Streams of their own: the run's camera stream draws the video's noise.
     rng = run_streams(params.synthesize.seed, f"replay {run.run_id}")[0]
     shake_phase = float(rng.uniform(0.0, 2.0 * np.pi))
@@ -82,10 +95,16 @@ def replay_track(
 
 
 def replay_run(
-    run: Run, params: Experiment, record_s: float, error: TrackerError, analysis: Analysis
+    run: Run,
+    params: Experiment,
+    record_s: float,
+    error: TrackerError,
+    analysis: Analysis,
+    drop: Drop,
 ) -> tuple:
-    """Kinematics of one replayed run: (run id, kinematics table, events)."""
-    t, z, contact_cm = replay_track(params, run, record_s, error)
+    """Kinematics of one replayed run (its ``integrated`` drop): (run id, kinematics table,
+    events)."""
+    t, z, contact_cm = replay_track(params, run, record_s, error, drop)
     frame, summary = track_kinematics(
         t,
         z,
@@ -105,10 +124,14 @@ def replay_campaign(params: Experiment, error: TrackerError, analysis: Analysis)
     this process (an ensemble spreads its campaigns over processes)."""
     runs = plan(params)
     table = runs_table(runs, params)
-    # The operator's record lengths, one per framing, as the synthesis plans them.
-    framings = plan_framings(params, [extent(run, params) for run in runs], runs)
+    # Each drop is integrated once: for the operator's record lengths, one per framing, as the
+    # synthesis plans them, and for its track.
+    drops = [integrated(params, run) for run in runs]
+    extents = [drop_extent(run, params, *d) for run, d in zip(runs, drops, strict=True)]
+    framings = plan_framings(params, extents, runs)
     done = [
-        replay_run(run, params, framings[run.framing].record_s, error, analysis) for run in runs
+        replay_run(run, params, framings[run.framing].record_s, error, analysis, d)
+        for run, d in zip(runs, drops, strict=True)
     ]
     kinematics = {run_id: frame for run_id, frame, _ in done}
     events = pd.DataFrame([{"run": run_id, **summary} for run_id, _, summary in done])

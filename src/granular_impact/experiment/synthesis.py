@@ -206,7 +206,11 @@ def drop(
 
 def extent(run: Run, params: Experiment) -> Extent:
     """The band's travel in one drop and its stop after the trigger, from its simulation."""
-    real, trajectory = integrated(params, run)
+    return drop_extent(run, params, *integrated(params, run))
+
+
+def drop_extent(run: Run, params: Experiment, real: Realisation, trajectory: Trajectory) -> Extent:
+    """``extent`` of a drop already integrated (``integrated``)."""
     cam = params.camera
     first = frame_times(params, real, trajectory, 0.0)[:1]
     z_open = trajectory.position(first - 0.5 * cam.shutter_s)[0]
