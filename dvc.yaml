@@ -6,7 +6,8 @@
 # (data/code/lab/<notebook>.txt): an edit to a module re-runs exactly the stages that run it.
 vars:
   - papermill: >-
-      mkdir -p reports/notebooks && papermill --engine inprocess --log-level WARNING
+      mkdir -p reports/notebooks && python -m granular_impact.pipeline.warm_start papermill
+      --engine inprocess --log-level WARNING
       --no-progress-bar --cwd notebooks -k granular-impact
 stages:
   code:

@@ -300,7 +300,7 @@ def measure(args: argparse.Namespace, workdir: Path) -> None:
     full, _, _ = repro(repo)
     print(f"full build {full:.1f} s", flush=True)
     write_wrapper(workdir / "bin", prof_dir)
-    env = environment(repo)
+    env = environment(repo, warm=False)  # the cProfile wrapper of papermill must run each stage
     env["PATH"] = f"{workdir / 'bin'}{os.pathsep}{env['PATH']}"
     edit_smoothing(repo, args.width)
     cprofile = (sys.executable, "-m", "cProfile", "-o", str(prof_dir / "dvc.prof"))

@@ -1,21 +1,24 @@
 """Wall time and peak memory of rebuilding the small campaign with DVC, in a fresh copy.
 
-Usage: python benchmarks/rebuild.py [workdir] [--repo PATH] [--set KEY=VALUE ...]
+Usage: python benchmarks/rebuild.py [workdir] [--repo PATH [--repo PATH]] [--set KEY=VALUE ...]
+       [--cold]
 
 Copies the files git tracks in ``--repo`` (default: this repository; what a clean clone has)
 into ``workdir`` (default: a temporary folder, removed at the end), sets
 ``synthesize.campaign: small`` and each ``--set`` (a dotted params key, a YAML value), then
 measures, one after the other:
 
-1. a full `dvc repro` from clean (targets: at most 3 min on the 2-core machine),
-2. `dvc repro` after editing `smoothing.width_fraction` (at most 45 s), three times, to three
+1. a full `dvc repro` from clean (targets: at most 150 s on the 2-core machine),
+2. `dvc repro` after editing `smoothing.width_fraction` (at most 30 s), three times, to three
    values (0.03, 0.035, 0.04) so that the load of the machine at one moment does not decide,
-3. a no-op `dvc repro` (at most 5 s), three times,
+3. a no-op `dvc repro` (at most 2 s), three times,
 
 and prints each with the peak RSS of the process tree and the stages that ran, with seconds.
-Last, the fixed cost of one notebook stage: papermill running a notebook whose one cell imports
-what a figure stage imports, and does nothing else. Times the number of stages the smoothing
-edit ran, it is the part of that rebuild that no change to the analysis code can remove.
+The stages start warm as scripts/rebuild.sh starts them (``pipeline.warm_start``; ``--cold``:
+each stage a fresh interpreter). Two ``--repo`` (old code, new code) are measured side by side:
+each measurement is taken of both in turn, so that they share the machine's load, and the
+edits' ratios are printed. Last, the fixed cost of one cold notebook stage: papermill running
+a notebook whose one cell imports what a figure stage imports, and does nothing else.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ import yaml
 from memory import PeakMemory
 
 ROOT = Path(__file__).resolve().parents[1]
-TARGETS_S = {"full rebuild": 180.0, "smoothing edit": 45.0, "no-op": 5.0}
+TARGETS_S = {"full rebuild": 150.0, "smoothing edit": 30.0, "no-op": 2.0}
 EDIT_WIDTHS = (0.03, 0.035, 0.04)
 
 
@@ -74,13 +77,15 @@ def set_params(workdir: Path, settings: list[str]) -> None:
         path.write_text(yaml.safe_dump(raw, sort_keys=False))
 
 
-def environment(workdir: Path) -> dict[str, str]:
-    """This interpreter's tools first on PATH, the copy's library first on PYTHONPATH."""
+def environment(workdir: Path, warm: bool = True) -> dict[str, str]:
+    """This interpreter's tools first on PATH, the copy's library first on PYTHONPATH, and the
+    stages' warm start as scripts/rebuild.sh sets it (its servers in the copy), or none."""
     return os.environ | {
         "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
         "PYTHONPATH": str(workdir / "src"),
         "SOURCE_DATE_EPOCH": "0",
         "FORCE_SOURCE_DATE": "1",
+        "GI_WARM_START": str(workdir / ".warm") if warm else "",
     }
 
 
@@ -165,43 +170,68 @@ def report(build: str, label: str, wall: float, peak: float, stages: dict[str, f
     print(f"{label:<22}{wall:>8.1f}{TARGETS_S[build]:>9.0f}{peak:>9.2f}  {ran}")
 
 
+def prepare(repo: Path, workdir: Path, settings: list[str]) -> str:
+    """A clean copy of ``repo`` in ``workdir`` on the small campaign; its label."""
+    checkout(repo.resolve(), workdir)
+    set_params(workdir, ["synthesize.campaign=small", *settings])
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=repo, capture_output=True, text=True
+    ).stdout.strip()
+    return f"{repo} at {commit}"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("workdir", nargs="?", type=Path, help="kept after the run when given")
-    parser.add_argument("--repo", type=Path, default=ROOT, help="the checkout to measure")
+    parser.add_argument(
+        "--repo",
+        type=Path,
+        action="append",
+        help="a checkout to measure (default: this one); given twice, both side by side",
+    )
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--cold", action="store_true", help="every stage without a warm start")
     args = parser.parse_args()
-    workdir = args.workdir or Path(tempfile.mkdtemp(prefix="rebuild-"))
-    checkout(args.repo.resolve(), workdir)
-    set_params(workdir, ["synthesize.campaign=small", *args.set])
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], cwd=args.repo, capture_output=True, text=True
-    ).stdout.strip()
+    base = args.workdir or Path(tempfile.mkdtemp(prefix="rebuild-"))
+    repos = args.repo or [ROOT]
+    copies = [base / f"copy{i}" for i in range(len(repos))] if len(repos) > 1 else [base]
+    labels = [prepare(r, c, args.set) for r, c in zip(repos, copies, strict=True)]
+    envs = [environment(c, warm=not args.cold) for c in copies]
     print(
-        f"{args.repo} at {commit}, small campaign, workdir {workdir}, "
+        f"small campaign, workdir {base}, warm start {'off' if args.cold else 'on'}, "
         f"load average {os.getloadavg()[0]:.1f}, {os.cpu_count()} cores"
     )
-    print(f"{'build':<22}{'wall s':>8}{'target':>9}{'peak GiB':>9}  stages run (s)", flush=True)
-    report("full rebuild", "full rebuild", *repro(workdir))
+    for i, label in enumerate(labels):
+        print(f"[{i}] {label}")
+    print(f"{'build':<26}{'wall s':>8}{'target':>9}{'peak GiB':>9}  stages run (s)", flush=True)
+    # Each measurement taken for every copy in turn, so that the machine's load is shared.
+    for i, (copy, env) in enumerate(zip(copies, envs, strict=True)):
+        report("full rebuild", f"[{i}] full rebuild", *repro(copy, env=env))
+    edits: list[list[float]] = [[] for _ in copies]
     # Widths not built before: DVC's run cache would restore a value it has seen.
-    edits = []
     for width in EDIT_WIDTHS:
-        edit_smoothing(workdir, width)
-        edits.append(repro(workdir))
-        report("smoothing edit", f"smoothing edit (-> {width})", *edits[-1])
+        for i, (copy, env) in enumerate(zip(copies, envs, strict=True)):
+            edit_smoothing(copy, width)
+            measured = repro(copy, env=env)
+            edits[i].append(measured[0])
+            report("smoothing edit", f"[{i}] smoothing edit (-> {width})", *measured)
     for _ in range(3):
-        report("no-op", "no-op", *repro(workdir))
-    walls = sorted(wall for wall, _, _ in edits)
-    floor = stage_floor(workdir)
-    ran = len(edits[0][2])
-    print(
-        f"smoothing edit: fastest {walls[0]:.1f} s, median {walls[len(walls) // 2]:.1f} s "
-        f"(target {TARGETS_S['smoothing edit']:.0f} s)\n"
-        f"fixed cost of one notebook stage (papermill, kernel, figure imports): {floor:.1f} s; "
-        f"x {ran} stages of the smoothing edit = {floor * ran:.0f} s"
-    )
+        for i, (copy, env) in enumerate(zip(copies, envs, strict=True)):
+            report("no-op", f"[{i}] no-op", *repro(copy, env=env))
+    for i, walls in enumerate(edits):
+        walls.sort()
+        fastest, median = walls[0], walls[len(walls) // 2]
+        print(
+            f"[{i}] smoothing edit: fastest {fastest:.1f} s, median {median:.1f} s "
+            f"(target {TARGETS_S['smoothing edit']:.0f} s)"
+        )
+    if len(edits) > 1:
+        ratios = [m / n for m, n in zip(edits[1], edits[0], strict=True)]
+        print("edit wall [1] / [0], per width: " + ", ".join(f"{r:.2f}" for r in ratios))
+    floor = stage_floor(copies[-1])
+    print(f"fixed cost of one cold notebook stage (papermill, figure imports): {floor:.1f} s")
     if args.workdir is None:
-        shutil.rmtree(workdir, ignore_errors=True)
+        shutil.rmtree(base, ignore_errors=True)
 
 
 if __name__ == "__main__":

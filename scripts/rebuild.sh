@@ -9,6 +9,9 @@ source scripts/bootstrap.sh
 granular-impact check-params
 scripts/install-tex.sh
 export SOURCE_DATE_EPOCH=0 FORCE_SOURCE_DATE=1
+# Stages start warm, forked from a server that has the libraries imported (pipeline/warm_start;
+# it exits a minute after the last stage). GI_WARM_START= (empty) runs each stage cold.
+export GI_WARM_START="${GI_WARM_START-${TMPDIR:-/tmp}/granular-impact-warm-$(id -u)}"
 dvc repro "$@"
 # DVC copies a stage's new outputs into its cache; linking them back keeps one copy of the
 # ~7 GB of raw videos on disk instead of two.

@@ -4,7 +4,8 @@
 # `params:` keys without a file are the lab's params.yaml, the rest virtual/params.yaml.
 vars:
   - papermill: >-
-      mkdir -p reports/notebooks && papermill --engine inprocess --log-level WARNING
+      mkdir -p reports/notebooks && python -m granular_impact.pipeline.warm_start papermill
+      --engine inprocess --log-level WARNING
       --no-progress-bar --cwd virtual/notebooks -k granular-impact
 stages:
   virtual-code:
