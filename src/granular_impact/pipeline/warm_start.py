@@ -19,6 +19,7 @@ the child, and the child interrupts itself when the command's end of the socket 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -104,14 +105,20 @@ def _on_server(path: Path, argv: list[str]) -> int | None:
         "executable": sys.executable,
     }
     with client, client.makefile("rb") as replies:
-        socket.send_fds(client, [json.dumps(request).encode() + b"\n"], [0, 1, 2])
-        first = replies.readline().decode().split()
-        if not first or first[0] != "pid":
-            return None  # refused: run by itself
+        try:
+            socket.send_fds(client, [json.dumps(request).encode() + b"\n"], [0, 1, 2])
+            first = replies.readline().decode().split()
+        except OSError:
+            first = []
+        if len(first) != 2 or first[0] != "pid":
+            return None  # refused, or the server went away: the stage runs by itself
         child = int(first[1])
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, lambda number, _frame: os.kill(child, number))
-        last = replies.readline().decode().split()
+        try:
+            last = replies.readline().decode().split()
+        except OSError:
+            last = []
     if len(last) == 2 and last[0] == "exit":
         return int(last[1])
     print(f"warm start: the stage's process {child} ended without a status", file=sys.stderr)
@@ -151,7 +158,10 @@ def serve(path: Path, idle_s: float = IDLE_S) -> None:
             except TimeoutError:
                 return
             with connection:
-                request, fds = _receive(connection)
+                try:
+                    request, fds = _receive(connection)
+                except OSError:
+                    continue  # the stage went away before it asked
                 reason = _refusal(request, environment, modules)
                 if reason is None and os.fork() == 0:
                     listener.close()
@@ -159,7 +169,8 @@ def serve(path: Path, idle_s: float = IDLE_S) -> None:
                 for fd in fds:
                     os.close(fd)
                 if reason is not None:
-                    connection.sendall(f"refused {reason}\n".encode())
+                    with contextlib.suppress(OSError):
+                        connection.sendall(f"refused {reason}\n".encode())
                     if reason == "edited":
                         return
     finally:
