@@ -17,12 +17,16 @@ from granular_impact.manuscript.values import (
     VIRTUAL_METRICS,
     QuotedParams,
     count_clause,
+    coverage_clause,
+    deep_repeat_values,
     deep_repeats,
     ensemble_values,
+    eq4_groups_clause,
     exponent_values,
     floor_clauses,
     grid_position,
     is_virtual,
+    no_pair_sentence,
     spread_change,
     stop_scaling_verdict,
     text_switches,
@@ -102,7 +106,9 @@ def test_every_switch_is_declared_in_main_tex(tmp_path: Path) -> None:
     assert switches == {
         "virtual": False,
         "EqFourFlatCouscousDetermined": True,
+        "EqFourFlatCouscousPinned": False,
         "EqFourFlatSandDetermined": False,
+        "EqFourFlatSandPinned": False,
     }
     for name in switches:
         assert f"\\newif\\if{name}\n" in main, name
@@ -227,14 +233,45 @@ def test_the_power_says_whether_the_design_tells_the_alternative(
     assert (values["KpEndFlatMean"], values["KpEndFlatStd"]) == ("0.071", "0.020")
 
 
-def test_deep_repeats_count_the_most_drops_from_one_height() -> None:
+def test_deep_repeats_count_each_ladders_highest_drops() -> None:
+    """The fewest repeats of a ladder's highest drops are quoted, the intruders dropped more
+    often named; a repeatability series or a single drop from one height is no ladder."""
     runs = pd.DataFrame(
         {
-            "target": ["sand"] * 6,
-            "slope": [0.0] * 6,
-            "width_cm": [3.8] * 6,
-            "release_height_cm": [10, 200, 200, 200, 40, 40],
-            "series": ["shape", "shape", "deep", "deep", "repeatability", "repeatability"],
+            "target": ["sand"] * 9 + ["couscous"] * 3,
+            "slope": [0.0] * 6 + [1.0] * 3 + [2.1, 1.0, 1.0],
+            "width_cm": [3.8] * 12,
+            "release_height_cm": [10, 200, 200, 200, 40, 40, 10, 200, 200, 60, 40, 40],
+            "series": ["shape", "shape", "deep", "deep", "repeatability", "repeatability"]
+            + ["shape", "shape", "deep", "accelerometer", "repeatability", "repeatability"],
         }
     )
-    assert deep_repeats(runs) == 3
+    assert deep_repeats(runs).to_dict() == {("sand", 0.0, 3.8): 3, ("sand", 1.0, 3.8): 2}
+    assert deep_repeat_values(runs) == {
+        "NDeepRepeats": "2",
+        "DeepRepeatsMoreClause": ", the $s=0$, $w=3.8$~cm intruder in sand 3 times",
+    }
+
+
+def test_coverage_clause_names_a_worst_group_only_below_full_coverage() -> None:
+    assert coverage_clause(1.0, 0.999, "sand s0 w3.8") == "at every depth of every group"
+    assert coverage_clause(0.97, 0.9, "sand s0 w3.8") == (
+        "at 97\\,\\% of all depths and at 90\\,\\% in the least well covered group (sand s0 w3.8)"
+    )
+
+
+def test_eq4_groups_clause_leaves_out_an_empty_reason() -> None:
+    assert eq4_groups_clause(["sand_s0_w3.8"], ["sand_s0_w3.8", "sand_s1_w3"]) == (
+        "$b$ at the upper bound of its range in 1 (sand s0 w3.8); "
+        "a standard error above half a value in 1 (sand s1 w3)"
+    )
+    assert (
+        eq4_groups_clause([], ["sand_s1_w3"])
+        == "a standard error above half a value in 1 (sand s1 w3)"
+    )
+
+
+def test_no_pair_sentence_is_left_out_when_every_group_has_pairs() -> None:
+    drag = pd.DataFrame({"group": ["sand_s0_w3.8", "couscous_s1_w3.8"], "pairs_used": [10, 0]})
+    assert no_pair_sentence(drag).startswith(" In 1 group (couscous s1 w3.8) no pair was possible")
+    assert no_pair_sentence(drag.assign(pairs_used=[10, 3])) == ""

@@ -129,7 +129,6 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
         "NRepeats": str(
             int(runs["series"].str.split("+").apply(lambda s: "repeatability" in s).sum())
         ),
-        "NDeepRepeats": str(deep_repeats(runs)),
         "SlopeList": _list(sorted(runs["slope"].unique())),
         "WidthList": _list(sorted(runs["width_cm"].unique())),
         "HeightMin": f"{runs['release_height_cm'].min():g}",
@@ -156,12 +155,32 @@ def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[s
     }
 
 
-def deep_repeats(runs: pd.DataFrame) -> int:
-    """The most drops of one intruder into one target from one height, outside the repeatability
-    series (the repeats of a campaign's highest drops)."""
+def deep_repeats(runs: pd.DataFrame) -> pd.Series:
+    """The most drops from one height of each intruder dropped into a target from a ladder of
+    heights (the repeats of its highest drops), indexed by target, slope and width; the
+    repeatability series and single drops from one height are no ladder."""
     repeatability = runs["series"].str.split("+").apply(lambda s: "repeatability" in s)
-    keys = ["target", "slope", "width_cm", "release_height_cm"]
-    return int(runs[~repeatability].groupby(keys).size().max()) if (~repeatability).any() else 0
+    intruder = ["target", "slope", "width_cm"]
+    per_height = runs[~repeatability].groupby([*intruder, "release_height_cm"]).size()
+    ladders = per_height.groupby(level=intruder)
+    return ladders.max()[ladders.size() > 1]
+
+
+def deep_repeat_values(runs: pd.DataFrame) -> dict[str, str]:
+    """How often the intruders are dropped from their highest heights: the fewest repeats, and
+    the intruders dropped more often than that (in words, as the text lists them)."""
+    repeats = deep_repeats(runs)
+    if repeats.empty:
+        return {"NDeepRepeats": "0", "DeepRepeatsMoreClause": ""}
+    fewest = int(repeats.min())
+    more = [
+        f"the $s={slope:g}$, $w={width:g}$~cm intruder in {target} {n} times"
+        for (target, slope, width), n in repeats[repeats > fewest].items()
+    ]
+    return {
+        "NDeepRepeats": str(fewest),
+        "DeepRepeatsMoreClause": "".join(f", {m}" for m in more),
+    }
 
 
 def target_values(runs: pd.DataFrame) -> dict[str, str]:
@@ -172,6 +191,21 @@ def target_values(runs: pd.DataFrame) -> dict[str, str]:
         out[f"Rho{label}"] = f"{target['grain_density_g_cm3'].iloc[0]:g}"
         out[f"Grain{label}Mm"] = f"{target['grain_diameter_mm'].iloc[0]:g}"
     return out
+
+
+def no_pair_sentence(drag_summary: pd.DataFrame) -> str:
+    """The sentence on the groups in which no pair was possible, led by a space; none when every
+    group had pairs."""
+    groups = drag_summary.loc[drag_summary["pairs_used"] == 0, "group"]
+    if groups.empty:
+        return ""
+    names = ", ".join(g.replace("_", " ") for g in groups)
+    which = "group" if len(groups) == 1 else "groups"
+    return (
+        f" In {len(groups)} {which} ({names}) no pair was possible: no two runs differ enough "
+        "in impact energy, so $K_p$ is undefined there, and the paper reports no drag curve for "
+        f"{'it' if len(groups) == 1 else 'them'}."
+    )
 
 
 def drag_values(drag_summary: pd.DataFrame) -> dict[str, str]:
@@ -186,6 +220,7 @@ def drag_values(drag_summary: pd.DataFrame) -> dict[str, str]:
         "PairsUsed": str(int(used["pairs_used"].sum())),
         "PairsDropped": str(int(used["pairs_dropped_ill_conditioned"].sum())),
         "NoPairGroups": str(int((drag_summary["pairs_used"] == 0).sum())),
+        "NoPairSentence": no_pair_sentence(drag_summary),
     }
 
 
@@ -351,14 +386,33 @@ def stopping_law_values(fits: pd.DataFrame, runs: pd.DataFrame, config) -> dict[
         "EqFourPinnedGroups": ", ".join(g.replace("_", " ") for g in pinned) or "none",
         "EqFourUnconstrained": str(len(loose)),
         "EqFourUnconstrainedGroups": ", ".join(g.replace("_", " ") for g in loose) or "none",
+        "EqFourGroupsClause": eq4_groups_clause(list(pinned), list(loose)),
     }
+
+
+def eq4_groups_clause(pinned: list[str], loose: list[str]) -> str:
+    """Why each unconstrained eq. 4 fit is so, by group: ``pinned`` ran to the upper bound of
+    b, the other ``loose`` ones have a standard error above half a value; a part with no
+    group is left out."""
+    others = [g for g in loose if g not in pinned]
+    parts = [
+        (f"{why} in {len(groups)} ({', '.join(g.replace('_', ' ') for g in groups)})")
+        for why, groups in (
+            ("$b$ at the upper bound of its range", pinned),
+            ("a standard error above half a value", others),
+        )
+        if groups
+    ]
+    return "; ".join(parts)
 
 
 def repeat_values(runs: pd.DataFrame, collapse: dict) -> dict[str, str]:
     """Mean and standard deviation of t_stop (ms) over the repeatability series (figure 2)."""
     repeats = collapse["repeat_series"]
     heights = runs.loc[runs["series"].str.contains("repeatability"), "release_height_cm"]
+    late = 1000 * repeats["t_stop_mean_s"] > REFERENCE_REPEAT_TSTOP_MS
     return {
+        "TstopRepeatVersusReference": "later than" if late else "within",
         "TstopRepeatMs": _number(1000 * repeats["t_stop_mean_s"], 1),
         "TstopRepeatStdMs": _number(1000 * repeats["t_stop_std_s"], 1),
         "RepeatHeightCm": f"{heights.iloc[0]:g}" if len(heights) else "--",
@@ -407,6 +461,8 @@ def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[st
 
 #: The reference's stopping time above 0.5 J in sand, for every slope: 40 +- 5 ms.
 REFERENCE_TSTOP_MS = (40.0, 5.0)
+#: The reference's repeated drops of the s = 1 cone into couscous come to rest within 50 ms.
+REFERENCE_REPEAT_TSTOP_MS = 50.0
 
 
 def settings_values(settings: dict) -> dict[str, str]:
@@ -467,6 +523,11 @@ def drag_error_values(validation: dict) -> dict[str, str]:
         "CoverageMin": _percent(coverage[worst]) if worst else "--",
         "CoverageMinGroup": worst.replace("_", " ") if worst else "none",
         "GroupsBelowNinety": count_clause(sum(c < 0.9 for c in coverage.values()), "group"),
+        "CoverageClause": coverage_clause(
+            validation["drag_coverage_2_sigma_all_groups"],
+            coverage[worst] if worst else None,
+            worst.replace("_", " ") if worst else "none",
+        ),
         "DragMedianErrorMin": _percent(np.nanmin(errors), 1) if np.isfinite(errors).any() else "--",
         "DragMedianErrorMax": _percent(np.nanmax(errors), 1) if np.isfinite(errors).any() else "--",
     }
@@ -521,6 +582,17 @@ def _scientific(value: float) -> str:
     """``value`` as m\\times 10^{e} for math mode, two significant digits."""
     mantissa, exponent = f"{value:.1e}".split("e")
     return f"{mantissa}\\times 10^{{{int(exponent)}}}"
+
+
+def coverage_clause(everywhere: float, worst: float | None, group: str) -> str:
+    """Where the true drag curve lies within its band, in words: at every depth of every group,
+    or the fraction of all depths and that of the least well covered ``group``."""
+    if worst is not None and _percent(worst) == "100":
+        return "at every depth of every group"
+    return (
+        f"at {_percent(everywhere)}\\,\\% of all depths and at {_percent(worst)}\\,\\% in "
+        f"the least well covered group ({group})"
+    )
 
 
 def count_clause(count: int, noun: str) -> str:
@@ -616,7 +688,8 @@ def text_switches(
 ) -> dict[str, bool]:
     """The text's switches (main.tex declares each with ``\\newif``): ``virtual``, whether the
     virtual experiment's reports exist; ``EqFourFlat<Target>Determined``, whether eq. 4 fitted
-    to the flat cylinder in that target determines b and f (fits.csv ``eq4_unconstrained``)."""
+    to the flat cylinder in that target determines b and f (fits.csv ``eq4_unconstrained``), and
+    ``EqFourFlat<Target>Pinned``, whether its b ran to its upper bound (``eq4_at_bound``)."""
     runs = _table(Path(raw_dir) / "runs.csv", ("target",), "runs table")
     fits = _table(Path(collapse_dir) / "fits.csv", ("group",), "fits table")
     c = config.collapse
@@ -625,7 +698,9 @@ def text_switches(
         row = _group_fit(fits, target, c.density_slope, c.density_width_cm)
         fitted = np.isfinite(row.get("eq4_b_kg_m", np.nan))
         determined = fitted and not bool(row.get("eq4_unconstrained", True))
+        at_bound = row.get("eq4_at_bound", False)
         switches[f"EqFourFlat{target.capitalize()}Determined"] = determined
+        switches[f"EqFourFlat{target.capitalize()}Pinned"] = bool(pd.notna(at_bound) and at_bound)
     return switches
 
 
@@ -682,6 +757,7 @@ def collect_values(
     out = (
         campaign_values(runs, summary, config)
         | target_values(runs)
+        | deep_repeat_values(runs)
         | drag_values(drag)
         | curve_end_values(drag, config)
         | collapse_values(collapse, fits)
@@ -762,6 +838,7 @@ ENSEMBLE_ERRORS = {
     "DensitySpreadScaledErr": "density_spread_rho",
     "ShapeHSpreadScaledErr": "shape_h_spread_1_plus_s2",
     "ShapeHSpreadTipErr": "shape_h_spread_with_tip",
+    "ShapeSpreadScaledErr": "shape_spread_1_plus_s2",
     "ShapeVolumeSpreadErr": "shape_spread_1_plus_s2_volume",
     "ShapeVolumeSpreadTipErr": "shape_spread_with_tip_volume",
     "ZstopSpreadRhoErr": "z_stop_spread_rho",
