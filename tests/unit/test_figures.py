@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
+from matplotlib.colors import to_rgb
 
 from granular_impact.analysis.collapse import z_stop_law
 from granular_impact.io.runs import group_label
@@ -130,7 +131,7 @@ def _fits(unconstrained: bool) -> pd.DataFrame:
     )
 
 
-def test_unconstrained_fit_is_dashed_gray_and_says_so() -> None:
+def test_unconstrained_fit_is_dashed_pale_and_says_so() -> None:
     k = np.geomspace(0.05, 2.0, 20)
     for unconstrained, style in ((True, "--"), (False, "-")):
         fig, axes = figure(COLUMN_IN, 2.0)
@@ -139,6 +140,8 @@ def test_unconstrained_fit_is_dashed_gray_and_says_so() -> None:
         line = axes[0, 0].get_lines()[0]
         assert loose is unconstrained and line.get_linestyle() == style
         assert ("unconstrained" in line.get_label()) is unconstrained
+        # Paled towards white when unconstrained, darkened when not: never the colour itself.
+        assert (min(line.get_color()) > min(to_rgb("tab:blue"))) is unconstrained
         assert np.isfinite(line.get_ydata()).all()
 
 
@@ -309,8 +312,8 @@ def test_notebook_steps_write_the_bytes_of_make(
 
 def test_density_stops_draw_each_targets_fit_scaled_as_its_data(campaign: dict[str, Path]) -> None:
     """Every panel of figure 8 carries the fit of its quantity's law for each target, scaled
-    by rho_g as the panel's data; the unconstrained eq. 4 of couscous is dashed gray and says
-    so, and the one legend lists each line once."""
+    by rho_g as the panel's data; the unconstrained eq. 4 of couscous is dashed and paled and
+    says so, and the one legend lists each line once."""
     paths = [campaign[k] for k in ("params_path", "raw_dir", "kinematics_dir", "collapse_dir")]
     fig = fig8_density_stops.draw(fig8_density_stops.load(*map(str, paths)))
     density = {"sand": 2.1, "couscous": 1.2}
@@ -331,7 +334,10 @@ def test_density_stops_draw_each_targets_fit_scaled_as_its_data(campaign: dict[s
             assert np.allclose(sand.get_ydata(), law_cm * density["sand"] ** exponent), letter
         else:
             loose = fits["eq. (4), couscous (unconstrained)"]
-            assert loose.get_linestyle() == "--" and loose.get_color() == "0.5"
-            assert fits["eq. (4), sand"].get_linestyle() == "-"
+            sand_line = fits["eq. (4), sand"]
+            # Paler than the determined line of the other target: a colour apart from it.
+            assert loose.get_linestyle() == "--" and loose.get_color() != sand_line.get_color()
+            assert min(loose.get_color()) > 0.4
+            assert sand_line.get_linestyle() == "-"
     (legend,) = fig.legends
     assert len(legend.get_texts()) == 6

@@ -3,8 +3,8 @@ z_stop(K_i) with eq. 3 fits and t_stop(K_i) with the eq. 4 fit.
 
 Error bars: one standard deviation of z_stop and t_stop of each cone's own repeated drops (the
 relative scatter at the heights it was dropped from more than once), as a fraction of each
-value. A fit that does not determine its parameters is drawn dashed in gray and labelled
-"unconstrained" (``stop_fits``): it is no measurement of b and f.
+value. A fit that does not determine its parameters is drawn dashed in its cone's colour paled
+and labelled "unconstrained" (``stop_fits``): it is no measurement of b and f.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from granular_impact import params
 from granular_impact.analysis.config import CollapseConfig
@@ -133,6 +134,8 @@ def draw_stops(ax: Axes, inputs: Inputs, column: str) -> None:
         )
     ax.set_xscale("log")
     ax.set(xlabel="$K_i$ (J)", ylabel=ylabel)
+    # Whole cm and ms: the default steps of 2.5 ms print a decimal the data do not carry.
+    ax.yaxis.set_major_locator(MaxNLocator(steps=[1, 2, 5, 10], integer=True))
 
 
 def draw_fits(ax_zs: Axes, ax_ts: Axes, inputs: Inputs) -> None:

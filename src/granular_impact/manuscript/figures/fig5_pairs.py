@@ -124,10 +124,16 @@ def draw_energies_inset(ax: Axes, inputs: Inputs) -> Axes:
         inset.plot(inputs.pairs["z_cm"], energy, color=slope_color(np.log(k), norm), lw=0.7)
     inset.set_xlabel("$z$ (cm)", fontsize=6, labelpad=1)
     inset.set_ylabel("$K$ (J)", fontsize=6, labelpad=1)
-    inset.set_title(
-        f"colour: $K_i$, {k_i.min():.2g} (dark) to {k_i.max():.2g} J",
+    # Inside, top right, where every K(z) has fallen: above the inset it would meet the panel's
+    # frame. The precision is the one the text gives the campaign's energies.
+    inset.text(
+        0.97,
+        0.95,
+        f"colour: $K_i$,\n{k_i.min():.2f} (dark) to {k_i.max():.1f} J",
+        transform=inset.transAxes,
+        ha="right",
+        va="top",
         fontsize=5,
-        pad=2,
     )
     inset.tick_params(labelsize=5, pad=1.5)
     return inset

@@ -5,8 +5,8 @@ data.
 
 Error bars: one standard deviation of z_stop and t_stop of each target's own repeated drops (the
 relative scatter at the heights dropped from more than once), as a fraction of each value,
-scaled as the value. A fit that does not determine b and f is drawn dashed in gray and labelled
-"unconstrained" (``stop_fits``).
+scaled as the value. A fit that does not determine b and f is drawn dashed in its target's colour
+paled and labelled "unconstrained" (``stop_fits``).
 """
 
 from __future__ import annotations
@@ -163,8 +163,8 @@ def draw_stops(ax: Axes, stops: pd.DataFrame, letter: str) -> None:
 
 
 def draw_fits(ax: Axes, lines: pd.DataFrame, letter: str) -> None:
-    """One panel's fitted law of every target (``fit_lines``), in the target's colour, or
-    dashed gray where the fit is unconstrained."""
+    """One panel's fitted law of every target (``fit_lines``), in the target's colour, dashed
+    and paled where the fit is unconstrained."""
     quantity = PANELS[letter][0]
     for target, rows in lines.groupby("target", sort=True):
         draw_fit(
