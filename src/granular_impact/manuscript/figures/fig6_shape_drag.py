@@ -105,6 +105,11 @@ def scale_factors(inputs: Inputs) -> pd.DataFrame:
     )
 
 
+#: Seven bands share each panel: each is drawn only while its half width stays below this
+#: fraction of its curve (figs. 7 and 9, with two or three, keep ``READABLE_BAND``).
+SHAPE_READABLE_BAND = 0.3
+
+
 def layout(inputs: Inputs) -> tuple[Figure, np.ndarray]:
     fig, axes = figure(COLUMN_IN, 6.0, nrows=3, sharex=True)
     slope_colorbar(fig, axes, inputs.curves)
@@ -121,7 +126,7 @@ def draw_scaled(ax: Axes, inputs: Inputs, factors: dict[float, float], ylabel: s
         y = k * curve["int_h_kg"].to_numpy()
         half = k * curve["int_h_band_kg"].to_numpy()
         z = curve["z_cm"].to_numpy()
-        shown = readable_depths(y, half)
+        shown = readable_depths(y, half, SHAPE_READABLE_BAND)
         ax.fill_between(
             z[:shown], (y - half)[:shown], (y + half)[:shown], color=color, alpha=0.2, lw=0
         )

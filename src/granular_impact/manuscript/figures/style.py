@@ -204,16 +204,16 @@ def scaled_layout() -> tuple[Figure, Axes]:
 READABLE_BAND = 0.5
 
 
-def readable_depths(value: np.ndarray, half: np.ndarray) -> int:
+def readable_depths(value: np.ndarray, half: np.ndarray, limit: float = READABLE_BAND) -> int:
     """How many depths of a band to draw: up to where, past its narrowest relative width, it
-    first exceeds READABLE_BAND of the value. Beyond, where few runs remain, seven such bands
+    first exceeds ``limit`` of the value. Beyond, where few runs remain, seven such bands
     overlap into one gray area and hide the curves they belong to."""
     with np.errstate(invalid="ignore", divide="ignore"):
         relative = np.where(value > 0, half / value, np.nan)
     if not np.isfinite(relative).any():
         return 0
     past = np.arange(value.size) >= np.nanargmin(relative)
-    wide = past & ~(relative <= READABLE_BAND)
+    wide = past & ~(relative <= limit)
     return int(np.argmax(wide)) if wide.any() else value.size
 
 
