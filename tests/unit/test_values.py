@@ -28,6 +28,7 @@ from granular_impact.manuscript.values import (
     is_virtual,
     no_pair_sentence,
     spread_change,
+    spread_verb,
     stop_scaling_verdict,
     text_switches,
     virtual_metrics,
@@ -275,3 +276,8 @@ def test_no_pair_sentence_is_left_out_when_every_group_has_pairs() -> None:
     drag = pd.DataFrame({"group": ["sand_s0_w3.8", "couscous_s1_w3.8"], "pairs_used": [10, 0]})
     assert no_pair_sentence(drag).startswith(" In 1 group (couscous s1 w3.8) no pair was possible")
     assert no_pair_sentence(drag.assign(pairs_used=[10, 3])) == ""
+
+
+def test_spread_verb_follows_the_spreads() -> None:
+    assert spread_verb(0.5, 0.1) == "falls"
+    assert spread_verb(0.1, 0.5, "falling", "rising") == "rising"

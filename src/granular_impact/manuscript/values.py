@@ -270,6 +270,11 @@ def spread_change(stops: dict, scaled: str) -> str:
     return "does not bring the two targets closer, the spread rising"
 
 
+def spread_verb(before: float, after: float, falls: str = "falls", rises: str = "rises") -> str:
+    """Which way a collapse's spread went from ``before`` to ``after``, as the text's verb."""
+    return falls if after < before else rises
+
+
 def stop_scaling_verdict(plateau: dict) -> str:
     """Which of rho_g^(1/2) t_stop and rho_g t_stop collapses the targets' plateaus better, in
     words, with both spreads."""
@@ -299,6 +304,17 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
         "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
         "TstopSpreadRho": _percent(stops["t_stop_plateau"]["spread_rho"]),
         "TstopRhoHalfEffect": spread_change(stops["t_stop_plateau"], "spread_rho_half"),
+        "ZstopRhoEffect": spread_change(stops["z_stop"], "spread_rho"),
+        "ShapeHSpreadChange": spread_verb(shape["h_spread_unscaled"], shape["h_spread_1_plus_s2"]),
+        "ShapeHTipSpreadChange": spread_verb(
+            shape["h_spread_1_plus_s2"], shape["h_spread_with_tip"]
+        ),
+        "WidthSpreadChange": spread_verb(
+            width["spread_unscaled"], width["spread_scaled"], "falling", "rising"
+        ),
+        "DensitySpreadChange": spread_verb(
+            rho["spread_unscaled"], rho["spread_scaled"], "drops", "rises"
+        ),
         "TstopScalingVerdict": stop_scaling_verdict(stops["t_stop_plateau"]),
         "ShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
         "ShapeVolumeSpreadScaled": _percent(shape["spread_1_plus_s2_volume"]),
