@@ -27,6 +27,7 @@ from granular_impact.manuscript.values import (
     grid_position,
     is_virtual,
     no_pair_sentence,
+    percent_short_of_one,
     spread_change,
     spread_verb,
     stop_scaling_verdict,
@@ -281,3 +282,9 @@ def test_no_pair_sentence_is_left_out_when_every_group_has_pairs() -> None:
 def test_spread_verb_follows_the_spreads() -> None:
     assert spread_verb(0.5, 0.1) == "falls"
     assert spread_verb(0.1, 0.5, "falling", "rising") == "rising"
+
+
+def test_a_fraction_short_of_one_never_prints_as_100_per_cent() -> None:
+    assert percent_short_of_one(0.9999935, 2) == "99.999"
+    assert percent_short_of_one(1.0, 2) == "100.00"
+    assert percent_short_of_one(0.9876, 2) == "98.76"

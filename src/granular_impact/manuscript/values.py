@@ -115,6 +115,16 @@ def _percent(fraction: float | None, digits: int = 0) -> str:
     return _number(None if fraction is None else 100.0 * fraction, digits)
 
 
+def percent_short_of_one(fraction: float, digits: int) -> str:
+    """``fraction`` in per cent with at least ``digits`` decimals, and as many more as it takes
+    not to print a fraction short of one as 100 (a few frames lost of millions are not none)."""
+    text = _percent(fraction, digits)
+    while fraction < 1.0 and text.startswith("100") and digits < 6:
+        digits += 1
+        text = _percent(fraction, digits)
+    return text
+
+
 def _list(values: list[float]) -> str:
     return ", ".join(f"{v:g}" for v in values)
 
@@ -559,7 +569,7 @@ def validation_values(validation: dict) -> dict[str, str]:
         "TrackRmsMedianPx": _number(track["rms_px_median"], 3),
         "TrackRmsMaxPx": _number(track["rms_px_max"], 3),
         "TrackBiasMaxPx": _number(track["abs_bias_px_max"], 2),
-        "TrackKeptPct": _percent(track["frames_kept_fraction"], 2),
+        "TrackKeptPct": percent_short_of_one(track["frames_kept_fraction"], 2),
         "ContactErrorRmsPx": _number(contact["error_px_rms"], 2),
         "ContactErrorMaxPx": _number(contact["error_px_max_abs"], 2),
         "ContactStillErrorMaxPx": _number(contact["still_error_px_max_abs"], 3),
