@@ -211,7 +211,7 @@ def draw(inputs: Inputs) -> Figure:
         axes[2],
         inputs,
         factors["with_tip"].to_dict(),
-        r"$\frac{1+s^2}{1+h_{tip}/h_{side}}\int h\,dz$ (kg)",
+        r"$\dfrac{1+s^2}{1+h_{tip}/h_{side}}\int h\,dz$ (kg)",
     )
     draw_tip_inset(axes[2], inputs.tips)
     label_panels(axes, inputs)
