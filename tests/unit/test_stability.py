@@ -145,7 +145,30 @@ def test_table_has_every_case_and_escapes_latex() -> None:
     tex = stability.table_tex(rows)
     assert tex.startswith(r"\begin{tabular}") and tex.rstrip().endswith(r"\end{tabular}")
     assert r"\toprule" in tex and r"\bottomrule" in tex
-    assert r"K\_p 5\%" in tex and r"a\_b" in tex and r"no pair \& \#1" in tex
+    assert r"$K_p$ 5\%" in tex and r"a\_b" in tex and r"no pair \& \#1" in tex
     assert r"$1.5\times 10^{-7}$" in tex
     assert "nan" not in tex.lower()
     assert len(stability.CASES) >= 12
+
+
+def test_table_sets_symbols_and_powers_of_ten_as_math() -> None:
+    """Subscripts and e-notation of a set-up are typeset, not printed as underscores and
+    "1e+07"; a refusal's message (a file or setting name) is only escaped; agreeing outcomes
+    of several runs are said once."""
+    rows = pd.DataFrame(
+        [
+            stability.CaseResult(
+                "K_i near 0",
+                "v_i = 0.001 m/s, k = 9.69e+05 N/m, floor 1e+07",
+                "stopped / stopped",
+                2e-9,
+                "rel. z_stop, t_stop",
+            ),
+            stability.CaseResult("lost", "x", "refused", float("nan"), "", "max_gap_frames = 40"),
+        ]
+    )
+    tex = stability.table_tex(rows)
+    assert r"$K_i$ near 0" in tex and r"$v_i$ = 0.001 m/s" in tex
+    assert r"$9.69\times 10^{5}$ N/m" in tex and r"floor $10^{7}$" in tex
+    assert r"$z_{\mathrm{stop}}$, $t_{\mathrm{stop}}$" in tex and "stopped (both)" in tex
+    assert r"max\_gap\_frames = 40" in tex

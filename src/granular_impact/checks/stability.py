@@ -9,6 +9,7 @@ default integrator and analysis settings unless the case is about a setting.
 from __future__ import annotations
 
 import dataclasses
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -417,6 +418,43 @@ def _latex(text: str) -> str:
     return "".join(table.get(c, c) for c in text)
 
 
+#: The symbols a case's set-up and error label write in plain text (after ``_latex``), and how
+#: the table sets them: subscripts as math, not as underscores.
+SYMBOLS = {
+    r"\bv\\_i\b": r"$v_i$",
+    r"\bK\\_i\b": r"$K_i$",
+    r"\bK\\_p\b": r"$K_p$",
+    r"\bz\\_stop\b": r"$z_{\mathrm{stop}}$",
+    r"\bt\\_stop\b": r"$t_{\mathrm{stop}}$",
+    r"\bint h dz\b": r"$\int h\,\mathrm{d}z$",
+}
+#: A number in e-notation (1e+07, 9.69e+05), set as a power of ten.
+E_NOTATION = re.compile(r"\b(\d+(?:\.\d+)?)e([+-]?)0*(\d+)\b")
+
+
+def _power_of_ten(match: re.Match) -> str:
+    power = f"10^{{{'-' if match[2] == '-' else ''}{match[3]}}}"
+    return f"${power}$" if match[1] == "1" else f"${match[1]}\\times {power}$"
+
+
+def _typeset(text: str) -> str:
+    """A case's plain set-up or error label as the table prints it: made safe for LaTeX, with
+    its symbols and powers of ten set as math."""
+    out = _latex(text)
+    for pattern, symbol in SYMBOLS.items():
+        out = re.sub(pattern, lambda _, symbol=symbol: symbol, out)
+    return E_NOTATION.sub(_power_of_ten, out)
+
+
+def _outcome(text: str) -> str:
+    """A case's outcome; the outcomes of several runs that all agree, said once ("stopped
+    (both)")."""
+    parts = [p.strip() for p in text.split("/")]
+    if len(parts) > 1 and len(set(parts)) == 1:
+        return _latex(f"{parts[0]} ({'both' if len(parts) == 2 else 'all'})")
+    return _latex(", ".join(parts))
+
+
 def _number(x: float) -> str:
     """A measured error as LaTeX, two significant digits."""
     mantissa, exponent = f"{x:.1e}".split("e")
@@ -436,8 +474,8 @@ def table_tex(cases: pd.DataFrame) -> str:
         if row.outcome == "refused":
             result = r"\emph{" + _latex(row.message) + "}"
         else:
-            result = f"{_number(row.error)} ({_latex(row.error_label)})"
-        cells = [_latex(row.case), _latex(row.setup), _latex(row.outcome), result]
+            result = f"{_number(row.error)} ({_typeset(row.error_label)})"
+        cells = [_typeset(row.case), _typeset(row.setup), _outcome(row.outcome), result]
         lines.append(" & ".join(cells) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
