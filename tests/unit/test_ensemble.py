@@ -58,7 +58,7 @@ def test_verdicts_and_power_of_known_ensembles() -> None:
     needed = power["width"]["alternatives"]["width_w1.5"]["drops_per_intruder_3_sigma"]
     assert needed == pytest.approx(13 * (0.3 / 0.5) ** 2, rel=0.2)
     tex = ensemble.beds_table_tex(verdicts, "default")
-    assert tex.count(r"\\") >= 5 and r"width\_w1.5" in tex and "1.50" in tex
+    assert tex.count(r"\\") >= 5 and "& $w^{1.5}$ &" in tex and "1.50" in tex
     undetermined = verdicts.assign(exponent_mean=np.nan)
     assert "nan" not in ensemble.beds_table_tex(undetermined, "default").lower()
 
@@ -77,3 +77,9 @@ def test_ensemble_params_are_checked(tmp_path: Path, beds: dict, message: str) -
     path = write_params(tmp_path / "params.yaml", ensemble={"campaigns": campaigns})
     with pytest.raises(ParamsError, match=message.replace("(", r"\(").replace("[", r"\[")):
         load_params(path)
+
+
+def test_a_breaking_bed_is_named_by_its_law() -> None:
+    assert ensemble.bed_law_tex("width", 1.5) == "$w^{1.5}$"
+    assert ensemble.bed_law_tex("shape", 1.0) == "$1/(1+s)$"
+    assert ensemble.bed_law_tex("density", 1.5) == "$\\rho_g^{1.5}$"

@@ -239,6 +239,17 @@ FAMILY_TEX = {
 }
 
 
+#: The quantity each family's exponent raises (the shape family's sits in 1/(1 + s^q)).
+FAMILY_BASE = {"width": "w", "shape": "s", "density": "\\rho_g"}
+
+
+def bed_law_tex(family: str, exponent: float) -> str:
+    """How the table names a bed that breaks ``family``'s scaling: its law, in math."""
+    base = FAMILY_BASE[family]
+    power = base if exponent == 1.0 else f"{base}^{{{exponent:g}}}"
+    return f"$1/(1+{power})$" if family == "shape" else f"${power}$"
+
+
 def beds_table_tex(verdicts: pd.DataFrame, reference: str) -> str:
     """The manuscript's table of what the analysis tells apart: per family, the reference bed
     and each bed that breaks that family's scaling, with the recovered exponent (ensemble mean
@@ -255,7 +266,7 @@ def beds_table_tex(verdicts: pd.DataFrame, reference: str) -> str:
         hypothesis = float(rows["hypothesis"].iloc[0])
         for i, row in enumerate(shown.itertuples()):
             label = f"{name}, ${law}$ (${symbol}={hypothesis:g}$)" if i == 0 else ""
-            bed = str(row.bed).replace("_", r"\_")
+            bed = "default" if row.bed == reference else bed_law_tex(family, row.true_exponent)
             recovered = (
                 f"${row.exponent_mean:.2f}\\pm{row.exponent_std:.2f}$"
                 if np.isfinite(row.exponent_mean) and np.isfinite(row.exponent_std)
