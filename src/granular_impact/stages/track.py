@@ -12,24 +12,27 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from granular_impact.analysis import surface
 from granular_impact.analysis.config import TrackerConfig
 from granular_impact.analysis.tracking import (
     Lock,
+    Tracked,
     TrackingError,
     lock_and_track,
     measure_still,
 )
 from granular_impact.io.outputs import staged_directory, write_csv
+from granular_impact.io.photron import Video
 from granular_impact.io.runs import read_runs
 from granular_impact.workers import SchedulerError, map_runs
 
 
 def _track_run(
-    job: tuple[str, Path, float, Path | None], settings: TrackerConfig, out_dir: Path
+    job: tuple[str, Path, float, Path | None, bool], settings: TrackerConfig, out_dir: Path
 ) -> dict:
-    """Track one run's video into ``out_dir/<run>.csv``; return its quality counts and the
-    marker's row in the run's contact still (empty without one)."""
-    run_id, video, cm_per_px, still = job
+    """Track one run's video into ``out_dir/<run>.csv``; return its quality counts and its
+    contact row (``_contact_columns``)."""
+    run_id, video, cm_per_px, still, flat = job
     tracked = lock_and_track(video, cm_per_px, settings=settings)
     track = tracked.track
     write_csv(track, out_dir / f"{run_id}.csv")
@@ -45,7 +48,39 @@ def _track_run(
         "col_stop_px": tracked.columns[1],
         "travel_px": tracked.travel_px,
         **_lock_columns(tracked.lock),
-        "contact_row_px": measure_still(still, tracked, settings) if still else np.nan,
+        **_contact_columns(video, tracked, still, flat, settings),
+    }
+
+
+def _contact_columns(
+    video: Path, tracked: Tracked, still: Path | None, flat: bool, settings: TrackerConfig
+) -> dict:
+    """The run's contact row from its own opening frames (``surface.contact_row``), the bed
+    surface it used and how it was found, the marker's row in the still and the difference
+    (the cross-check); the contact row is empty where neither a still nor a flat face gives it.
+    """
+    still_row = measure_still(still, tracked, settings) if still else np.nan
+    n = surface.OPENING_FRAMES
+    z = tracked.track["z_px"].to_numpy()[:n]
+    with Video(video) as recording:
+        opening = recording.read(slice(0, n)).astype(float)
+    reference = None
+    if still:
+        with Video(still) as recording:
+            reference = (recording.read(slice(None)).astype(float).mean(axis=0), still_row)
+    try:
+        if not np.isfinite(z).all():
+            raise surface.SurfaceError(f"the marker is lost in the first {n} frames")
+        contact = surface.contact_row(opening, z, flat, reference)
+    except surface.SurfaceError:
+        # No bed or face to measure (a lab's own scene): the still alone, or the departure.
+        contact = surface.Contact(still_row, np.nan, "still" if still else "")
+    return {
+        "contact_row_px": contact.row_px,
+        "contact_source": contact.source,
+        "surface_row_px": contact.surface_row_px,
+        "still_contact_row_px": still_row,
+        "contact_shift_px": contact.row_px - still_row,
     }
 
 
@@ -76,11 +111,12 @@ def track_campaign(
     Parameters
     ----------
     raw_dir
-        Folder with ``runs.csv`` (columns ``run, video, cm_per_px``) and the videos it lists.
+        Folder with ``runs.csv`` (columns ``run, video, cm_per_px``; ``contact_video`` and
+        ``slope`` where known) and the videos it lists.
     tracks_dir
-        Output folder: ``<run>.csv`` per run and ``summary.csv`` (with the contact row measured
-        from each run's ``contact_video``, where runs.csv names one); it appears complete or not
-        at all.
+        Output folder: ``<run>.csv`` per run and ``summary.csv`` (with each run's contact row,
+        measured from its own opening frames and its ``contact_video``); it appears complete or
+        not at all.
     settings
         The tracker's knobs.
     workers
@@ -95,17 +131,26 @@ def track_campaign(
         One row per run: frames, the counts of ``ok``, ``lost`` and ``edge`` frames, the ok
         frames flagged lost for resuming away from the motion (``spliced``), the marker's
         window and columns, its ``travel_px``, the score of its moving edges (``lock_score``)
-        and where the runner-up's were and their score (``runner_up_*``), and
-        ``contact_row_px``.
+        and where the runner-up's were and their score (``runner_up_*``), and the contact:
+        ``contact_row_px`` (the run's own, ``surface.contact_row``), ``contact_source``,
+        ``surface_row_px`` (its bed surface), ``still_contact_row_px`` (the marker's row in the
+        still) and ``contact_shift_px`` (the run's contact row minus the still's).
     """
     raw_dir = Path(raw_dir)
     runs = read_runs(raw_dir / "runs.csv", ("video", "cm_per_px"))
     stills = runs["contact_video"] if "contact_video" in runs.columns else [None] * len(runs)
+    slopes = pd.to_numeric(runs["slope"]) if "slope" in runs.columns else [np.nan] * len(runs)
     jobs = [
-        (r.run, raw_dir / r.video, float(r.cm_per_px), raw_dir / s if isinstance(s, str) else None)
-        for r, s in zip(runs.itertuples(), stills, strict=True)
+        (
+            r.run,
+            raw_dir / r.video,
+            float(r.cm_per_px),
+            raw_dir / s if isinstance(s, str) else None,
+            bool(slope == 0.0),
+        )
+        for r, s, slope in zip(runs.itertuples(), stills, slopes, strict=True)
     ]
-    for run_id, video, _, still in jobs:
+    for run_id, video, _, still, _ in jobs:
         for path in (video, still):
             if path is not None and not path.exists():
                 raise TrackingError(

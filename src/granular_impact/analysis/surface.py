@@ -1,0 +1,144 @@
+"""Where each run touches the bed, from its own frames: the bed surface and the intruder's face.
+
+A contact still calibrates the marker's row with the tip on the bed, but the bed is levelled
+anew for every drop: its surface moves by a fraction of a pixel from drop to drop, and at 1 m/s
+a tenth of a pixel is a frame of the impact time. So each run's contact row is measured from
+the run's opening frames, where the intruder is still well above the bed:
+
+- the bed surface: the lowest edge of the view, from the bright background above to the bed
+  below, located where the column-averaged profile crosses halfway between the two levels;
+- the band's height above the contact point, from the still (its marker row against its own
+  surface) where the still shows the surface against the backlight, else, for a flat face,
+  from the run's frames (the face's bottom edge against the marker's row).
+
+Rows grow downward like z; a row is the centre of a pixel.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Rows of a step: an edge is a change of level over this many rows (covers the optics' blur).
+STEP_ROWS = 4
+#: A step counts as an edge when it spans at least this fraction of the profile's range.
+EDGE_FRACTION = 0.25
+#: Rows each side of an edge that its levels are read from.
+HALF_ROWS = 4
+#: Opening frames averaged for the surface, and those the face's bottom edge is read in.
+OPENING_FRAMES = 16
+
+
+class SurfaceError(ValueError):
+    """No bed surface (or no face edge) where one is expected; the message says what is seen."""
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A run's contact row (px) and how it was found, beside the still's own (cross-check)."""
+
+    row_px: float
+    surface_row_px: float
+    source: str  # "still+surface", "face+surface" or "still"
+
+
+def _lowest_step(profile: np.ndarray, sign: int, below: int | None = None) -> int:
+    """Row of the strongest step of the lowest run of large steps of ``sign`` (-1: bright
+    above, dark below) above row ``below``."""
+    step = sign * (profile[STEP_ROWS:] - profile[:-STEP_ROWS])
+    big = step > EDGE_FRACTION * float(np.ptp(profile))
+    if below is not None:
+        big[max(below - STEP_ROWS - HALF_ROWS, 0) :] = False
+    found = np.flatnonzero(big)
+    if found.size == 0:
+        raise SurfaceError("no edge across the view")
+    last = first = int(found[-1])
+    while first > 0 and big[first - 1]:
+        first -= 1
+    return first + int(np.argmax(step[first : last + 1])) + STEP_ROWS // 2
+
+
+def _halfway(profile: np.ndarray, row: int, sign: int) -> float:
+    """Sub-pixel row where ``profile`` crosses halfway between its extreme level within
+    HALF_ROWS above ``row`` and its mean level just below; linear between rows."""
+    top = max(row - HALF_ROWS, 0)
+    # From the extreme row above, not from a neighbouring edge inside the window.
+    top += int(np.argmax(sign * -profile[top : row + 1]))
+    below = profile[row + 2 : row + HALF_ROWS + 1]
+    if below.size == 0:
+        raise SurfaceError("the edge is at the bottom of the view: no bed rows below it")
+    mid = 0.5 * (profile[top] + float(below.mean()))
+    y = sign * (profile[top : row + HALF_ROWS + 1] - mid)
+    past = np.flatnonzero(y > 0.0)
+    if past.size == 0 or past[0] == 0:
+        raise SurfaceError("the edge does not cross its halfway level")
+    i = int(past[0])
+    return float(top + i - 1 + y[i - 1] / (y[i - 1] - y[i]))
+
+
+def surface_row(image: np.ndarray, near: float | None = None) -> float:
+    """Bed surface row of a static image (rows, cols): the lowest bright-to-dark edge, in the
+    mean over the columns where it shows (not a wall or an intruder in front of it).
+
+    ``near``: the surface must lie within HALF_ROWS of this row (a still against its run);
+    ``SurfaceError`` where it is hidden there, or there is none.
+    """
+    image = np.asarray(image, dtype=float)
+    median = np.median(image, axis=1)
+    row = _lowest_step(median, -1)
+    if near is not None:
+        row = int(round(near))
+    lo, hi = max(row - HALF_ROWS, 0), min(row + HALF_ROWS + 1, image.shape[0])
+    contrast = image[lo:hi].max(axis=0) - image[lo:hi].min(axis=0)
+    drop = image[lo : row - 1].mean(axis=0) - image[row + 2 : hi].mean(axis=0)
+    seen = drop > 0.5 * float(np.median(contrast))
+    if near is not None and drop.max() < EDGE_FRACTION * float(np.ptp(median)):
+        raise SurfaceError(f"no bed surface seen against the backlight near row {near:.1f}")
+    if not seen.any():
+        raise SurfaceError("no column shows the bed surface against the backlight")
+    return _halfway(image[:, seen].mean(axis=1), row, -1)
+
+
+def face_offset(frames: np.ndarray, marker_rows: np.ndarray, surface: float) -> float:
+    """Rows from the marker down to a flat face's bottom edge (the lowest dark-to-bright edge
+    above the bed surface), averaged over ``frames`` (n, rows, cols) at ``marker_rows``.
+
+    The motion blur is symmetric about the mid-exposure position, where the marker is also
+    tracked, so the edge's halfway crossing sits at the face in every frame."""
+    offsets = []
+    for frame, marker in zip(frames, marker_rows, strict=True):
+        profile = np.median(np.asarray(frame, dtype=float), axis=1)
+        row = _lowest_step(profile, 1, below=int(np.floor(surface)))
+        offsets.append(_halfway(profile, row, 1) - marker)
+    return float(np.mean(offsets))
+
+
+def contact_row(
+    opening: np.ndarray,
+    marker_rows: np.ndarray,
+    flat: bool,
+    still: tuple[np.ndarray, float] | None,
+) -> Contact:
+    """The run's contact row from its ``opening`` frames (n, rows, cols) and their tracked
+    ``marker_rows``.
+
+    The band's height above the contact point comes from ``still`` (its mean image and its
+    marker row) where the still shows the bed surface near the run's, else from a ``flat``
+    face's bottom edge in the opening frames; with neither, the still's marker row is kept
+    (the bed's scatter uncorrected). ``SurfaceError`` with neither a still nor a flat face.
+    """
+    surface = surface_row(opening.mean(axis=0))
+    if still is not None:
+        image, still_row = still
+        try:
+            height = surface_row(image, near=surface) - still_row
+            return Contact(surface - height, surface, "still+surface")
+        except SurfaceError:
+            if not flat:
+                return Contact(still_row, surface, "still")
+    if flat:
+        return Contact(
+            surface - face_offset(opening, marker_rows, surface), surface, "face+surface"
+        )
+    raise SurfaceError("a cone's contact needs a still: its tip is no edge to measure")
