@@ -195,14 +195,17 @@ def _impact_model(g: float, order: int):
 
 
 def _stop_design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A decelerating quartic reaching v = 0 at the join, then rest.
+    """A decelerating approach to rest, z_stop + c2 tau^2 + c4 tau^4 with v = 0 at the join,
+    then rest.
 
-    Over the ~10 ms approach the fit spans, the tau^4 term of the approach to rest is resolved:
-    a cubic leaves it to the join, which then came out 0.47-0.58 frames late on exact tracks
-    (a quartic: 0.013 frames early).
+    Over the ~10 ms approach the fit spans, the tau^4 term is resolved: a parabola leaves it to
+    the join (a cubic came out 0.47-0.58 frames late on exact tracks). No tau^3 term: the jerk
+    vanishes at rest, since the drag h v^2 and the change of f(z) both fade with v; left free,
+    it traded against the join and put the paper campaign's stops 0.63 frames (rms) from the
+    truth, without it 0.36.
     """
     before = tau < 0.0
-    columns = [np.ones_like(tau)] + [np.where(before, tau**k, 0.0) for k in (2, 3, 4)]
+    columns = [np.ones_like(tau)] + [np.where(before, tau**k, 0.0) for k in (2, 4)]
     return np.column_stack(columns), np.zeros_like(tau)
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import trim_mean
 
 #: Rows of a step: an edge is a change of level over this many rows (covers the optics' blur).
 STEP_ROWS = 4
@@ -26,6 +27,10 @@ STEP_ROWS = 4
 EDGE_FRACTION = 0.25
 #: Rows each side of an edge that its levels are read from.
 HALF_ROWS = 4
+#: A column shows the backlight above the surface when it is this fraction of the brightest.
+BACKLIT = 0.95
+#: Fraction of the columns cut from each end of every row's values before averaging.
+TRIM = 0.1
 #: Opening frames averaged for the surface, and those the face's bottom edge is read in.
 OPENING_FRAMES = 16
 
@@ -90,14 +95,19 @@ def surface_row(image: np.ndarray, near: float | None = None) -> float:
     if near is not None:
         row = int(round(near))
     lo, hi = max(row - HALF_ROWS, 0), min(row + HALF_ROWS + 1, image.shape[0])
-    contrast = image[lo:hi].max(axis=0) - image[lo:hi].min(axis=0)
-    drop = image[lo : row - 1].mean(axis=0) - image[row + 2 : hi].mean(axis=0)
-    seen = drop > 0.5 * float(np.median(contrast))
+    above = image[lo : row - 1].mean(axis=0)
+    drop = above - image[row + 2 : hi].mean(axis=0)
+    # Columns with the backlight just above the surface, at full step: beside an intruder's
+    # face or a wall the blurred edge of either would pull the crossing up.
+    seen = (drop > 0.5 * float(np.median(np.abs(drop)))) & (
+        above > BACKLIT * float(np.percentile(above, 90))
+    )
     if near is not None and drop.max() < EDGE_FRACTION * float(np.ptp(median)):
         raise SurfaceError(f"no bed surface seen against the backlight near row {near:.1f}")
     if not seen.any():
         raise SurfaceError("no column shows the bed surface against the backlight")
-    return _halfway(image[:, seen].mean(axis=1), row, -1)
+    # Trimmed: a hot pixel or a grain thrown up in one column does not move the mean profile.
+    return _halfway(trim_mean(image[:, seen], TRIM, axis=1), row, -1)
 
 
 def face_offset(frames: np.ndarray, marker_rows: np.ndarray, surface: float) -> float:
