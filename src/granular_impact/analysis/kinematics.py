@@ -64,6 +64,9 @@ FALL_SIGMAS = 5.0
 #: +0.13 g on the small campaign. Half of g still tells mm from cm (10 g), a frame rate off by 2
 #: (4 g) and a cm_per_px off by 2 (2 g).
 RING_TOLERANCE = 0.5
+#: The change-point fit of an impact without a contact row reaches this many fit_frames past
+#: the detected departure from free fall (``_impact_from_departure``).
+AFTER_FRAMES = 4
 #: What makes a track fall at another rate than g, with the factor each gives.
 FALL_CAUSES = (
     "Likely: z_cm in m (0.01 g) or mm (10 g) instead of cm, t_s in ms (1e-6 g), a frame rate "
@@ -184,11 +187,13 @@ def onset_order(slope: float) -> int:
 
 
 def _impact_model(g: float, order: int):
-    """Free fall (known g) throughout, plus a departure c1 tau^p + c2 tau^(p+1) after the join."""
+    """Free fall (known g) throughout, plus a departure c1 tau^p + c2 tau^(p+1) + c3 tau^(p+2)
+    after the join: the third term keeps the model exact enough over the AFTER_FRAMES window
+    (two left 0.14 frames of model error on an exact flat drop)."""
 
     def design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         after = np.maximum(tau, 0.0)
-        columns = [np.ones_like(tau), tau, after**order, after ** (order + 1)]
+        columns = [np.ones_like(tau), tau, *(after ** (order + k) for k in range(3))]
         return np.column_stack(columns), 0.5 * g * tau**2
 
     return design
@@ -324,21 +329,46 @@ def _check_stretch(
 
 
 def _departure_from_free_fall(t: np.ndarray, z: np.ndarray, g: float, first: int) -> int:
-    """First frame where the track falls behind the free fall fitted to its opening frames.
+    """First frame where the track falls behind the free fall fitted to the frames before it.
 
     The reference takes the impact at the peak of v(t); a sharp cone at low speed keeps
     accelerating after touching the bed (its drag grows from zero), so its velocity peaks long
-    after impact. Leaving free fall marks the impact for every shape.
+    after impact. Leaving free fall marks the impact for every shape. The fit starts on the
+    opening frames and grows to all but the last ``first`` frames before the departure it
+    finds, until that departure holds: fitted to the opening frames alone, its velocity error
+    carried over a long fall put an exact flat drop's departure up to 260 frames early in a
+    quarter of the noise draws, and the change-point window then ended before the impact.
     """
     n = opening_frames(first, t.size)
-    coef = free_fall(t[:n], z[:n], g)
-    residual = z - (np.polyval(coef, t) + 0.5 * g * t**2)
-    noise = max(float(np.std(residual[:n])), 1e-12)
-    behind = residual < -6.0 * noise
-    lasting = behind[:-2] & behind[1:-1] & behind[2:]
-    if not lasting.any():
-        raise KinematicsError("the track never leaves free fall: no impact in the record")
-    return int(np.argmax(lasting))
+    while True:
+        coef = free_fall(t[:n], z[:n], g)
+        residual = z - (np.polyval(coef, t) + 0.5 * g * t**2)
+        noise = max(float(np.std(residual[:n])), 1e-12)
+        behind = residual < -6.0 * noise
+        lasting = behind[:-2] & behind[1:-1] & behind[2:]
+        if not lasting.any():
+            raise KinematicsError("the track never leaves free fall: no impact in the record")
+        departure = int(np.argmax(lasting))
+        if departure - first <= n:
+            return departure
+        n = departure - first
+
+
+def _impact_from_departure(
+    t: np.ndarray, z: np.ndarray, measured: np.ndarray, g: float, order: int, fit_frames: int
+) -> tuple[float, float, float]:
+    """Time, position and speed of the impact where the track leaves free fall: the
+    change-point fit of ``_impact_model`` from the record's start (a cone's departure grows
+    like tau^4 and is detected late) to AFTER_FRAMES fit_frames past the detected departure.
+
+    The departure shows frames after the impact (as many as the noise takes to exceed), so a
+    window ending one fit_frames after it held too little penetration: 2 of 16 noisy exact
+    flat drops (1 m/s, 0.007 px) put the impact 30 frames early.
+    """
+    guess = _departure_from_free_fall(t, z, g, fit_frames)
+    window = slice(0, min(guess + AFTER_FRAMES * fit_frames, t.size))
+    t_impact, coef = _change_point(t, z, measured, window, _impact_model(g, order))
+    return t_impact, float(coef[0]), float(coef[1])
 
 
 def impact_at_contact(
@@ -387,12 +417,7 @@ def find_events(
         t_impact, v_impact = impact_at_contact(t, z, measured, z_contact, g, fit_frames)
         z_impact = z_contact
     else:
-        guess = _departure_from_free_fall(t, z, g, fit_frames)
-        # A cone's departure grows like tau^4 and is detected late: the fit reaches back to
-        # the start of the record.
-        window = slice(0, min(guess + fit_frames, t.size))
-        t_impact, coef = _change_point(t, z, measured, window, _impact_model(g, order))
-        z_impact, v_impact = float(coef[0]), float(coef[1])
+        t_impact, z_impact, v_impact = _impact_from_departure(t, z, measured, g, order, fit_frames)
     # The smoothed ramp to rest stays above zero by about a sigma / sqrt(2 pi); a tenth of a
     # per cent of the impact speed is crossed within a sigma or two of the stop.
     slow = np.flatnonzero((t > t_impact) & (v_smooth <= 1e-3 * v_impact))
