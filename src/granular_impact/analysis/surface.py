@@ -92,6 +92,10 @@ def surface_row(image: np.ndarray, near: float | None = None) -> float:
     image = np.asarray(image, dtype=float)
     median = np.median(image, axis=1)
     row = _lowest_step(median, -1)
+    # The bed fills the view below its surface: a dark bar with background below is no bed.
+    halfway = 0.5 * (median[: row - 1].max() + median[row + 2 : row + HALF_ROWS + 1].mean())
+    if median[row + 2 :].max() > halfway:
+        raise SurfaceError(f"the lowest dark edge (row {row}) has bright rows below: no bed")
     if near is not None:
         row = int(round(near))
     lo, hi = max(row - HALF_ROWS, 0), min(row + HALF_ROWS + 1, image.shape[0])
