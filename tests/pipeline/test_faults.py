@@ -211,19 +211,24 @@ def test_bad_option_on_the_command_line(
 def test_contact_row_on_the_command_line_is_the_track_stage_s(
     small_campaign, tmp_path: Path
 ) -> None:
-    """track --contact-video measures contact_row_px as the track stage does; kinematics takes
-    it in px, the unit of data/tracks/summary.csv, and places z = 0 there."""
+    """track --contact-video --flat measures contact_row_px as the track stage does for a flat
+    intruder; kinematics takes it in px, the unit of data/tracks/summary.csv, and places z = 0
+    there."""
     from granular_impact.analysis.config import TrackerConfig
-    from granular_impact.analysis.tracking import lock_and_track, measure_still
+    from granular_impact.analysis.surface import measure_contact
+    from granular_impact.analysis.tracking import lock_and_track
 
     raw = small_campaign["raw"]
     run = pd.read_csv(raw / "runs.csv").set_index("run").loc[RUN]
     video, still, scale = raw / run["video"], raw / run["contact_video"], float(run["cm_per_px"])
     track = tmp_path / "track.csv"
-    done = run_cli("track", video, "--cm-per-px", scale, "--contact-video", still, "-o", track)
+    done = run_cli(
+        "track", video, "--cm-per-px", scale, "--contact-video", still, "--flat", "-o", track
+    )
     assert done.returncode == 0, done.stderr
     row = float(re.search(r"contact_row_px ([0-9.]+)", done.stdout).group(1))
-    expected = measure_still(still, lock_and_track(video, scale), TrackerConfig())
+    tracked = lock_and_track(video, scale)
+    expected = measure_contact(video, tracked, still, True, TrackerConfig())["contact_row_px"]
     assert row == pytest.approx(expected, abs=1e-4)
     kin = tmp_path / "kin.csv"
     done = run_cli("kinematics", track, "--mass-kg", run["mass_kg"], "--contact-row-px", row,

@@ -17,9 +17,14 @@ Rows grow downward like z; a row is the centre of a pixel.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.stats import trim_mean
+
+from granular_impact.analysis.config import TrackerConfig
+from granular_impact.analysis.tracking import Tracked, measure_still
+from granular_impact.io.photron import Video
 
 #: Rows of a step: an edge is a change of level over this many rows (covers the optics' blur).
 STEP_ROWS = 4
@@ -156,3 +161,37 @@ def contact_row(
             surface - face_offset(opening, marker_rows, surface), surface, "face+surface"
         )
     raise SurfaceError("a cone's contact needs a still: its tip is no edge to measure")
+
+
+def measure_contact(
+    video: Path, tracked: Tracked, still: Path | None, flat: bool, settings: TrackerConfig
+) -> dict:
+    """A tracked run's contact columns: ``contact_row_px`` from its own opening frames
+    (``contact_row``), ``contact_source``, its bed ``surface_row_px``, the marker's row in the
+    still, ``still_contact_row_px``, and the difference, ``contact_shift_px`` (the cross-check).
+
+    Where the view shows no bed or face to measure (a lab's own scene), the still's row is kept
+    (``contact_source`` "still"), or none without a still (the impact is then found where the
+    track leaves free fall).
+    """
+    still_row = measure_still(still, tracked, settings) if still else np.nan
+    z = tracked.track["z_px"].to_numpy()[:OPENING_FRAMES]
+    with Video(video) as recording:
+        opening = recording.read(slice(0, OPENING_FRAMES)).astype(float)
+    reference = None
+    if still:
+        with Video(still) as recording:
+            reference = (recording.read().astype(float).mean(axis=0), still_row)
+    try:
+        if not np.isfinite(z).all():
+            raise SurfaceError(f"the marker is lost in the first {OPENING_FRAMES} frames")
+        contact = contact_row(opening, z, flat, reference)
+    except SurfaceError:
+        contact = Contact(still_row, np.nan, "still" if still else "")
+    return {
+        "contact_row_px": contact.row_px,
+        "contact_source": contact.source,
+        "surface_row_px": contact.surface_row_px,
+        "still_contact_row_px": still_row,
+        "contact_shift_px": contact.row_px - still_row,
+    }

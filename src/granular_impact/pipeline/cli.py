@@ -178,11 +178,16 @@ def _track(args: argparse.Namespace) -> None:
     tracked = lock_and_track(args.video, args.cm_per_px, roi=roi, settings=settings)
     track = tracked.track
     contact = ""
-    if args.contact_video:
-        from granular_impact.analysis.tracking import measure_still
+    if args.contact_video or args.flat:
+        from granular_impact.analysis.surface import measure_contact
 
-        row = measure_still(args.contact_video, tracked, settings)
-        contact = f", contact_row_px {row:.4f} (kinematics --contact-row-px)"
+        still = Path(args.contact_video) if args.contact_video else None
+        found = measure_contact(Path(args.video), tracked, still, args.flat, settings)
+        contact = (
+            f", contact_row_px {found['contact_row_px']:.4f} (kinematics --contact-row-px; "
+            f"from {found['contact_source'] or 'nothing'}, the still's "
+            f"{found['still_contact_row_px']:.4f})"
+        )
     write_csv(track, args.output)
     if args.preview:
         from granular_impact.analysis.preview import save_preview
@@ -380,7 +385,15 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--contact-video",
         metavar="STILL",
         help="header of a still of the intruder resting with its tip on the bed, in the same "
-        "framing (runs.csv's contact_video): prints the marker's row in it, contact_row_px",
+        "framing (runs.csv's contact_video): prints the run's contact row, contact_row_px "
+        "(the still's band height above contact, moved to this run's bed surface)",
+    )
+    track.add_argument(
+        "--flat",
+        action="store_true",
+        help="the intruder has a flat face (slope 0): where the still does not show the bed "
+        "surface, or without one, the face's bottom edge in the opening frames gives the band's "
+        "height above contact",
     )
     track.add_argument("-o", "--output", required=True, help="output CSV")
     track.add_argument(

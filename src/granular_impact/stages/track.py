@@ -16,13 +16,10 @@ from granular_impact.analysis import surface
 from granular_impact.analysis.config import TrackerConfig
 from granular_impact.analysis.tracking import (
     Lock,
-    Tracked,
     TrackingError,
     lock_and_track,
-    measure_still,
 )
 from granular_impact.io.outputs import staged_directory, write_csv
-from granular_impact.io.photron import Video
 from granular_impact.io.runs import read_runs
 from granular_impact.workers import SchedulerError, map_runs
 
@@ -31,7 +28,7 @@ def _track_run(
     job: tuple[str, Path, float, Path | None, bool], settings: TrackerConfig, out_dir: Path
 ) -> dict:
     """Track one run's video into ``out_dir/<run>.csv``; return its quality counts and its
-    contact row (``_contact_columns``)."""
+    contact row (``surface.measure_contact``)."""
     run_id, video, cm_per_px, still, flat = job
     tracked = lock_and_track(video, cm_per_px, settings=settings)
     track = tracked.track
@@ -48,39 +45,7 @@ def _track_run(
         "col_stop_px": tracked.columns[1],
         "travel_px": tracked.travel_px,
         **_lock_columns(tracked.lock),
-        **_contact_columns(video, tracked, still, flat, settings),
-    }
-
-
-def _contact_columns(
-    video: Path, tracked: Tracked, still: Path | None, flat: bool, settings: TrackerConfig
-) -> dict:
-    """The run's contact row from its own opening frames (``surface.contact_row``), the bed
-    surface it used and how it was found, the marker's row in the still and the difference
-    (the cross-check); the contact row is empty where neither a still nor a flat face gives it.
-    """
-    still_row = measure_still(still, tracked, settings) if still else np.nan
-    n = surface.OPENING_FRAMES
-    z = tracked.track["z_px"].to_numpy()[:n]
-    with Video(video) as recording:
-        opening = recording.read(slice(0, n)).astype(float)
-    reference = None
-    if still:
-        with Video(still) as recording:
-            reference = (recording.read(slice(None)).astype(float).mean(axis=0), still_row)
-    try:
-        if not np.isfinite(z).all():
-            raise surface.SurfaceError(f"the marker is lost in the first {n} frames")
-        contact = surface.contact_row(opening, z, flat, reference)
-    except surface.SurfaceError:
-        # No bed or face to measure (a lab's own scene): the still alone, or the departure.
-        contact = surface.Contact(still_row, np.nan, "still" if still else "")
-    return {
-        "contact_row_px": contact.row_px,
-        "contact_source": contact.source,
-        "surface_row_px": contact.surface_row_px,
-        "still_contact_row_px": still_row,
-        "contact_shift_px": contact.row_px - still_row,
+        **surface.measure_contact(video, tracked, still, flat, settings),
     }
 
 
