@@ -61,10 +61,13 @@ def track_errors(tracks_dir: Path, truth_dir: Path, runs: pd.Series) -> pd.DataF
 
 
 def contact_errors(tracks_dir: Path, truth_dir: Path) -> pd.DataFrame:
-    """Contact row measured from each run's still against the run's true contact row (which
-    differs by the bed's level from drop to drop) and against the still's own truth (px)."""
-    columns = ["run", "contact_row_px"]
-    measured = read_input(tracks_dir / "summary.csv", tuple(columns), "track summary")[columns]
+    """Each run's contact row (from its own frames) against its true contact row (which differs
+    by the bed's level from drop to drop), the still's marker row against the still's own
+    truth, and the run's measured shift from its still against the true one (px). A summary
+    from before the run's own contact (no ``still_contact_row_px``) is its still's."""
+    summary = read_input(tracks_dir / "summary.csv", ("run", "contact_row_px"), "track summary")
+    still_rows = summary.get("still_contact_row_px", summary["contact_row_px"])
+    measured = summary[["run", "contact_row_px"]].assign(still_contact_row_px=still_rows)
     columns = ["run", "framing", "marker_row_at_impact_px"]
     truth = read_input(truth_dir / "runs.csv", tuple(columns), "true runs table")[columns]
     stills = read_input(truth_dir / "contact.csv", ("framing", "contact_row_px"), "true contacts")
@@ -75,7 +78,9 @@ def contact_errors(tracks_dir: Path, truth_dir: Path) -> pd.DataFrame:
         {
             "run": both["run"],
             "error_px": both["contact_row_px"] - both["marker_row_at_impact_px"],
-            "still_error_px": both["contact_row_px"] - both["still_row_px"],
+            "still_error_px": both["still_contact_row_px"] - both["still_row_px"],
+            "shift_error_px": (both["contact_row_px"] - both["still_contact_row_px"])
+            - (both["marker_row_at_impact_px"] - both["still_row_px"]),
         }
     )
 
@@ -262,6 +267,9 @@ def validate(
             "error_px_rms": float(np.sqrt(np.mean(contact["error_px"] ** 2))),
             "error_px_max_abs": float(contact["error_px"].abs().max()),
             "still_error_px_max_abs": float(contact["still_error_px"].abs().max()),
+            # The cross-check: how far each run's contact row moved from its still's, against
+            # how far its bed truly lies from the still's.
+            "shift_error_px_max_abs": float(contact["shift_error_px"].abs().max()),
         },
         "stops": {
             "runs": len(stops),
