@@ -46,11 +46,11 @@ class SurfaceError(ValueError):
 
 @dataclass(frozen=True)
 class Contact:
-    """A run's contact row (px) and how it was found, beside the still's own (cross-check)."""
+    """A run's contact row (px), the bed surface row it was moved to, and how it was found."""
 
     row_px: float
     surface_row_px: float
-    source: str  # "still+surface", "face+surface" or "still"
+    source: str  # "still+surface", "face+surface", "still" (not moved) or "" (none)
 
 
 def _lowest_step(profile: np.ndarray, sign: int, below: int | None = None) -> int:
