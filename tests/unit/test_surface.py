@@ -80,7 +80,7 @@ def test_the_impact_follows_the_runs_bed_not_the_still(
 def test_an_exact_flat_drop_without_a_still_keeps_its_impact() -> None:
     """A 1 m/s flat drop with 10 ms of free fall in view and the tracker's noise (0.007 px),
     16 draws, no contact row: the impact from the departure from free fall (achieved: within
-    1.9 frames; the opening frames' fit alone put 4 of them 30-170 frames early)."""
+    2.2 frames; the opening frames' fit alone put 4 of them 30-170 frames early)."""
     rng = np.random.default_rng(26)
     t_i = 0.007
     t, z, _ = constant_drag_track(1.0, t_i)

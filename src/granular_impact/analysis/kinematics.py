@@ -65,8 +65,10 @@ FALL_SIGMAS = 5.0
 #: (4 g) and a cm_per_px off by 2 (2 g).
 RING_TOLERANCE = 0.5
 #: The change-point fit of an impact without a contact row reaches this many fit_frames past
-#: the detected departure from free fall (``_impact_from_departure``).
-AFTER_FRAMES = 4
+#: the detected departure from free fall (``_impact_from_departure``). On the paper campaign's
+#: flat runs (camera ringing from the impact, a fluctuating drag) 2-4 all leave some impacts
+#: tens of frames off: there the contact row from the run's own frames is what times them.
+AFTER_FRAMES = 3
 #: What makes a track fall at another rate than g, with the factor each gives.
 FALL_CAUSES = (
     "Likely: z_cm in m (0.01 g) or mm (10 g) instead of cm, t_s in ms (1e-6 g), a frame rate "
@@ -363,7 +365,8 @@ def _impact_from_departure(
 
     The departure shows frames after the impact (as many as the noise takes to exceed), so a
     window ending one fit_frames after it held too little penetration: 2 of 16 noisy exact
-    flat drops (1 m/s, 0.007 px) put the impact 30 frames early.
+    flat drops (1 m/s, 0.007 px) put the impact 30 frames early; within 3 fit_frames all 16
+    land within 2.2 frames.
     """
     guess = _departure_from_free_fall(t, z, g, fit_frames)
     window = slice(0, min(guess + AFTER_FRAMES * fit_frames, t.size))
