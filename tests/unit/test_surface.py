@@ -77,6 +77,24 @@ def test_the_impact_follows_the_runs_bed_not_the_still(
     assert summary["contact_shift_px"] == pytest.approx(shift, abs=0.15)
 
 
+def test_a_flat_drop_without_a_still_is_timed_from_its_face(tmp_path: Path) -> None:
+    """No still in runs.csv: the flat face's bottom edge in the opening frames gives the band's
+    height above contact, so the track stage still gives a contact row and the impact keeps to
+    the truth (achieved: 0.10 px, 0.64 frames)."""
+    raw, truth, true = _film(tmp_path, "sand_s0_w3.8_h16_1", 1)
+    runs = pd.read_csv(raw / "runs.csv").drop(columns="contact_video")
+    runs.to_csv(raw / "runs.csv", index=False)
+    tracks = tmp_path / "tracks"
+    summary = track_campaign(raw, tracks, TrackerConfig(), workers=1).iloc[0]
+    kin = kinematics_campaign(raw, tracks, tmp_path / "kin", SmoothingConfig(workers=1), G)
+    error = summary["contact_row_px"] - true["marker_row_at_impact_px"]
+    frames = _impact_frames(tracks, truth, float(kin["t_impact_s"].iloc[0]), "sand_s0_w3.8_h16_1")
+    print(f"{summary['contact_source']}: contact {error:+.4f} px, impact {frames:+.3f} frames")
+    assert summary["contact_source"] == "face+surface"
+    assert abs(error) < 0.15
+    assert abs(frames) < 1.0
+
+
 def test_an_exact_flat_drop_without_a_still_keeps_its_impact() -> None:
     """A 1 m/s flat drop with 10 ms of free fall in view and the tracker's noise (0.007 px),
     16 draws, no contact row: the impact from the departure from free fall (achieved: within

@@ -191,7 +191,7 @@ def onset_order(slope: float) -> int:
 def _impact_model(g: float, order: int):
     """Free fall (known g) throughout, plus a departure c1 tau^p + c2 tau^(p+1) + c3 tau^(p+2)
     after the join: the third term keeps the model exact enough over the AFTER_FRAMES window
-    (two left 0.14 frames of model error on an exact flat drop)."""
+    (over 4 fit_frames two left 0.14 frames of model error on an exact flat drop)."""
 
     def design(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         after = np.maximum(tau, 0.0)
