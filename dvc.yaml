@@ -10,7 +10,10 @@ vars:
       --no-progress-bar --cwd notebooks -k granular-impact
 stages:
   code:
-    cmd: python -m granular_impact.pipeline.code_deps notebooks data/code/lab
+    # granular_impact.manuscript.site: the stage `site` runs that module, not a notebook.
+    cmd: >-
+      python -m granular_impact.pipeline.code_deps notebooks data/code/lab
+      granular_impact.manuscript.site
     deps: [src/granular_impact, notebooks]
     outs: [data/code/lab]
   track:
@@ -114,6 +117,16 @@ stages:
     outs: [paper/values.tex, paper/provenance.tex, paper/main.pdf, reports/notebooks/manuscript.ipynb]
     metrics:
       - metrics/summary.json: {cache: false}
+  # The reviewer's edition (granular_impact.manuscript.site): a page per figure of the text, every
+  # executed notebook as HTML, the metrics and the plots. reports/notebooks and paper/figures are
+  # folders, as for the manuscript, so that the virtual stages' notebooks and figures are
+  # dependencies where they exist; the plots' data are those of both plots sections below.
+  site:
+    cmd: python -m granular_impact.manuscript.site --out site
+    deps: [data/code/lab/site.txt, paper/main.pdf, paper/main.tex, paper/values.tex,
+      paper/figures, reports/notebooks, metrics/summary.json, reports/tables/stops.csv,
+      data/collapse/tip.csv, data/kinematics, data/drag, .dvc/plots]
+    outs: [site]
 
 # `dvc plots show` / `dvc plots diff` between experiments; the templates in .dvc/plots/ are DVC's
 # own `scatter` with the y scale reversed (a depth points down) and coloured by target and slope

@@ -1,11 +1,14 @@
 """Which library modules each stage runs, read from the source: one manifest per notebook.
 
-``python -m granular_impact.pipeline.code_deps NOTEBOOKS OUT`` writes ``OUT/<notebook>.txt``
-for every notebook in the folder NOTEBOOKS: the sha256 and path of every module of the package
-that the notebook's code cells import, transitively (imports inside functions included), and of
-the notebook engine that runs it. A stage lists its manifest as a dependency, so an edit to a
-module re-runs exactly the stages whose notebooks reach it, and nothing is listed by hand. The
-imports are read with ``ast``: nothing is imported, and code paths a run may not take count.
+``python -m granular_impact.pipeline.code_deps NOTEBOOKS OUT [MODULE ...]`` writes
+``OUT/<notebook>.txt`` for every notebook in the folder NOTEBOOKS: the sha256 and path of every
+module of the package that the notebook's code cells import, transitively (imports inside
+functions included), and of the notebook engine that runs it. A stage that runs a module rather
+than a notebook (``python -m granular_impact.manuscript.site``) gets ``OUT/<module's last
+name>.txt``, the same for the module and what it imports, without the engine. A stage lists
+its manifest as a dependency, so an edit to a module re-runs exactly the stages whose code
+reaches it, and nothing is listed by hand. The imports are read with ``ast``: nothing is
+imported, and code paths a run may not take count.
 Package ``__init__`` files are left out: the subpackages' hold only a docstring, and the
 top-level one only the lazy public API, which no notebook uses (``tests/code/test_layout.py``).
 """
@@ -82,24 +85,49 @@ def manifest(notebook: Path, src: Path = SRC) -> str:
     return "".join(f"{hashlib.sha256((root / f).read_bytes()).hexdigest()}  {f}\n" for f in files)
 
 
-def write_manifests(notebooks: Path, out: Path, src: Path = SRC) -> list[Path]:
-    """A manifest per notebook of ``notebooks``, written into ``out``; their paths."""
+def module_manifest(module: str, src: Path = SRC) -> str:
+    """``<sha256>  <path>`` of ``module`` and every package module it imports, sorted."""
+    if module.split(".")[0] != PACKAGE or module_file(module, src) is None:
+        raise ValueError(f"{module}: not a module of {PACKAGE} under {src}")
+    root = src.parent
+    return "".join(
+        f"{hashlib.sha256((root / f).read_bytes()).hexdigest()}  {f}\n"
+        for f in sorted(closure({module}, src))
+    )
+
+
+def write_manifests(
+    notebooks: Path, out: Path, src: Path = SRC, modules: tuple[str, ...] = ()
+) -> list[Path]:
+    """A manifest per notebook of ``notebooks`` and per module of ``modules``, written into
+    ``out``; their paths."""
     from granular_impact.io.outputs import write_text  # numpy and pandas only to write
 
+    texts = {
+        **{f"{n.stem}.txt": manifest(n, src) for n in sorted(notebooks.glob("*.ipynb"))},
+        **{f"{m.rpartition('.')[2]}.txt": module_manifest(m, src) for m in modules},
+    }
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for notebook in sorted(notebooks.glob("*.ipynb")):
-        paths.append(out / f"{notebook.stem}.txt")
-        write_text(manifest(notebook, src), paths[-1])
+    for name, text in texts.items():
+        paths.append(out / name)
+        write_text(text, paths[-1])
     return paths
 
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
-    if len(args) != 2:
-        print("usage: python -m granular_impact.pipeline.code_deps NOTEBOOKS OUT", file=sys.stderr)
+    if len(args) < 2:
+        print(
+            "usage: python -m granular_impact.pipeline.code_deps NOTEBOOKS OUT [MODULE ...]",
+            file=sys.stderr,
+        )
         return 2
-    write_manifests(Path(args[0]), Path(args[1]))
+    try:
+        write_manifests(Path(args[0]), Path(args[1]), modules=tuple(args[2:]))
+    except ValueError as err:
+        print(f"code_deps: {err}", file=sys.stderr)
+        return 2
     return 0
 
 
