@@ -17,8 +17,10 @@ from pathlib import Path
 
 #: Debian's package (``chromium``), or another build under a usual name.
 NAMES = ("chromium", "chromium-browser", "google-chrome")
-#: After the load event, how long a page may still log (the plots page draws with Vega).
-SETTLE_S = 1.5
+#: After the load event, how long a page may still log: a static page, one that draws with
+#: scripts (the plots page's Vega).
+SETTLE_S = 0.2
+SCRIPTED_SETTLE_S = 2.0
 
 
 def executable() -> str | None:
@@ -113,8 +115,8 @@ class Browser:
             self.events.append(message)
         raise TimeoutError(f"{method}: no answer in {self.timeout_s} s")
 
-    def load(self, url: str) -> list[str]:
-        """Open ``url``, wait for its load event and ``SETTLE_S`` more; its errors, one line
+    def load(self, url: str, settle_s: float = SETTLE_S) -> list[str]:
+        """Open ``url``, wait for its load event and ``settle_s`` more; its errors, one line
         each."""
         self.events.clear()
         self.call("Page.navigate", session=True, url=url)
@@ -124,7 +126,7 @@ class Browser:
             if message is None:
                 raise TimeoutError(f"{url}: not loaded in {self.timeout_s} s")
             self.events.append(message)
-        settle = time.monotonic() + SETTLE_S
+        settle = time.monotonic() + settle_s
         while (message := self._next(settle)) is not None:
             self.events.append(message)
         return [line for event in self.events if (line := _error(event))]
