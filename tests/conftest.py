@@ -121,7 +121,7 @@ def _once(factory: pytest.TempPathFactory, name: str, build: Callable[[], None])
 
 
 #: Outputs of the session's build that tests read.
-BUILT_OUTPUTS = ("data", "reports", "paper", "metrics")
+BUILT_OUTPUTS = ("data", "reports", "paper", "metrics", "site")
 
 
 @pytest.fixture(scope="session")

@@ -53,8 +53,8 @@ def test_repro_prints_a_few_lines_per_stage_and_no_warning(built_repo: Path) -> 
     stages = [stage.name for stage in notebook_stages(built_repo)]
     # DVC's "Running stage", the command, "Updating lock file", a blank line; the stage's time,
     # a progress bar; and DVC's closing advice, once per step. The two `code` stages print
-    # DVC's lines only.
-    limit = 6 * len(stages) + 4 * 2 + 6 * len(logs)
+    # DVC's lines only, `site` one line more.
+    limit = 6 * len(stages) + 4 * 3 + 6 * len(logs)
     assert len([line for line in log if line.strip()]) <= limit, "\n".join(log)
     for name in stages:
         assert any(re.fullmatch(rf"{name}: \d+ cells in [0-9.]+ s", line) for line in log), name

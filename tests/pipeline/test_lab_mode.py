@@ -15,6 +15,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+import yaml
 
 from tests.helpers import copy_repository, dvc, linked_copy, outputs_digest
 
@@ -115,6 +116,19 @@ def test_lab_build_reproduces_the_analysis_bytes(lab_repo: dict, built_repo: Pat
     ]
     assert len(analysis) > 40
     assert {p: lab[p] for p in analysis} == {p: virtual[p] for p in analysis}
+
+
+def test_lab_site_has_the_lab_pages_and_no_virtual_one(lab_repo: dict) -> None:
+    """The edition of a lab's build: its nine figures and its own stages' notebooks."""
+    site = lab_repo["repo"] / "site"
+    figures = sorted(p.stem for p in (site / "figures").glob("*.html"))
+    assert figures == sorted(f"figure-{n}" for n in range(1, 10))
+    stages = yaml.safe_load((lab_repo["repo"] / "dvc.lock").read_text())["stages"]
+    notebooks = {p.stem for p in (site / "notebooks").glob("*.html")}
+    assert notebooks == {name for name in stages if name not in ("code", "site")}
+    pages = "".join(p.read_text() for p in site.rglob("*.html") if p.parent.name != "notebooks")
+    assert "numerics" not in pages and "virtual/dvc.lock" not in pages
+    assert "on a virtual experiment" not in (site / "index.html").read_text()
 
 
 def test_lab_repro_after_the_build_does_nothing(lab_repo: dict) -> None:

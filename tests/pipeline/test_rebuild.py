@@ -100,10 +100,16 @@ def by_hand(
     for outputs in TAKEN_FROM_A.values():
         for out in outputs:
             linked_copy(built_repo / out, repo / out)
-    # What the `code` stages write (no notebook): the manifests the stages depend on.
-    for folder in ("notebooks", "virtual/notebooks"):
+    # What the `code` stages write (no notebook): the manifests the stages depend on, the
+    # site's module's among them (the modules its command names after the two folders).
+    for folder, stage, yaml_file in (
+        ("notebooks", "code", "dvc.yaml"),
+        ("virtual/notebooks", "virtual-code", "virtual/dvc.yaml"),
+    ):
         out = repo / "data" / "code" / ("lab" if folder == "notebooks" else "virtual")
-        write_manifests(repo / folder, out, repo / "src")
+        cmd = yaml.safe_load((repo / yaml_file).read_text())["stages"][stage]["cmd"]
+        modules = tuple(cmd.split("code_deps", 1)[1].split()[2:])
+        write_manifests(repo / folder, out, repo / "src", modules)
     logs = base / "params-reads"
     logs.mkdir()
     reads = {
@@ -133,7 +139,9 @@ def by_hand(
 
 
 def test_hand_run_notebooks_rebuild_the_same_bytes(built_repo: Path, by_hand) -> None:
-    executed = "reports/notebooks/"  # papermill and a kernel stamp them differently
+    # Papermill and a kernel stamp the executed notebooks differently; the site (no notebook,
+    # not run by hand) renders them.
+    executed = ("reports/notebooks/", "site/")
     built = {k: v for k, v in outputs_digest(built_repo).items() if not k.startswith(executed)}
     hand = {k: v for k, v in outputs_digest(by_hand[0]).items() if not k.startswith(executed)}
     assert built.keys() == hand.keys()

@@ -224,11 +224,44 @@ def equation_numbers(main_tex: str) -> dict[str, str]:
     return numbers
 
 
+def heading_numbers(main_tex: str) -> dict[str, str]:
+    """The labels of sections and subsections -> their numbers as RevTeX prints a reference:
+    sections I, II, ... and subsections "V A"; after ``\\appendix``, A, B, ... and "A 1"."""
+    numbers: dict[str, str] = {}
+    appendix, section, subsection = False, 0, 0
+    pattern = re.compile(r"\\(appendix)\b|\\(section|subsection)\*?(?=[{\[])|\\label\{([^}]+)\}")
+    current = ""
+    for found in pattern.finditer(strip_comments(main_tex)):
+        if found.group(1):
+            appendix, section = True, 0
+        elif found.group(2) == "section":
+            section, subsection = section + 1, 0
+            current = chr(ord("A") + section - 1) if appendix else _roman(section)
+        elif found.group(2) == "subsection":
+            subsection += 1
+            sub = str(subsection) if appendix else chr(ord("A") + subsection - 1)
+            current = f"{current.split()[0]} {sub}"
+        elif found.group(3).startswith(("sec:", "app:")):
+            numbers[found.group(3)] = current
+    return numbers
+
+
+def _roman(number: int) -> str:
+    digits = ((10, "X"), (9, "IX"), (5, "V"), (4, "IV"), (1, "I"))
+    out = ""
+    for value, letters in digits:
+        while number >= value:
+            out, number = out + letters, number - value
+    return out
+
+
 def paper_text(paper_dir: Path) -> PaperText:
-    """The paper's macros, its build (``values.tex`` sets ``\\virtualtrue`` or not) and its
-    equations' numbers (figures are numbered by whoever knows which the build has)."""
+    """The paper's macros, its build (``values.tex`` sets ``\\virtualtrue`` or not) and the
+    numbers of its equations and sections (figures are numbered by whoever knows which the
+    build has)."""
     values = (paper_dir / "values.tex").read_text()
     main = (paper_dir / "main.tex").read_text()
     macros = simple_macros(strip_comments(main))
     macros.update(simple_macros(values))
-    return PaperText(macros, "\\virtualtrue" in values, equation_numbers(main))
+    labels = {**equation_numbers(main), **heading_numbers(main)}
+    return PaperText(macros, "\\virtualtrue" in values, labels)
