@@ -21,7 +21,13 @@ from pathlib import Path
 import pytest
 import yaml
 
-from granular_impact.pipeline.code_deps import closure, imported, manifest, write_manifests
+from granular_impact.pipeline.code_deps import (
+    closure,
+    imported,
+    manifest,
+    module_manifest,
+    write_manifests,
+)
 from tests.helpers import ROOT, notebook_stages
 
 STAGES = notebook_stages()
@@ -64,6 +70,20 @@ def test_the_code_stage_writes_every_manifest_from_the_source(folder: str) -> No
     assert stage["deps"] == ["src/granular_impact", folder]
     assert stage["outs"] == [manifests]
     assert f"code_deps {folder} {manifests}" in stage["cmd"]
+
+
+def test_the_site_stage_depends_on_its_module_manifest() -> None:
+    """The one stage that runs a module, not a notebook: its manifest holds that module and
+    what it imports (not the notebook engine), and the code stage writes it."""
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    module = "granular_impact.manuscript.site"
+    assert stages["site"]["cmd"].startswith(f"python -m {module} ")
+    assert "data/code/lab/site.txt" in stages["site"]["deps"]
+    assert not [d for d in stages["site"]["deps"] if d.startswith("src/")]
+    assert stages["code"]["cmd"].split()[-1] == module
+    text = module_manifest(module)
+    assert "src/granular_impact/manuscript/tex_html.py" in text
+    assert "notebook_engine" not in text
 
 
 def test_a_manifest_lists_exactly_what_the_notebook_runs(tmp_path: Path) -> None:
