@@ -120,10 +120,13 @@ stages:
   # The reviewer's edition (granular_impact.manuscript.site): a page per figure of the text, every
   # executed notebook as HTML, the metrics and the plots. reports/notebooks and paper/figures are
   # folders, as for the manuscript, so that the virtual stages' notebooks and figures are
-  # dependencies where they exist; the plots' data are those of both plots sections below.
+  # dependencies where they exist; the plots' data are those of both plots sections below. The
+  # pages quote the locks' input hashes, the code manifests' too: hence all of data/code (the
+  # site's own manifest, data/code/lab/site.txt, among them), which a manifest edit that leaves
+  # a figure's bytes unchanged still reaches.
   site:
     cmd: python -m granular_impact.manuscript.site --out site
-    deps: [data/code/lab/site.txt, paper/main.pdf, paper/main.tex, paper/values.tex,
+    deps: [data/code, paper/main.pdf, paper/main.tex, paper/values.tex,
       paper/figures, reports/notebooks, metrics/summary.json, reports/tables/stops.csv,
       data/collapse/tip.csv, data/kinematics, data/drag, .dvc/plots]
     outs: [site]

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Install the LaTeX toolchain the manuscript stage needs (latexmk, revtex4-1) and poppler's
-# pdftotext and pdftoppm (the tests read the built PDF's text; a reviewer renders its pages) from
+# pdftotext and pdftoppm (the tests read the built PDF's text; the site renders the figures) from
 # Debian's packages, unless they are already there.
 set -euo pipefail
 if command -v latexmk >/dev/null && kpsewhich revtex4-1.cls >/dev/null 2>&1 \

@@ -78,7 +78,7 @@ def test_the_site_stage_depends_on_its_module_manifest() -> None:
     stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
     module = "granular_impact.manuscript.site"
     assert stages["site"]["cmd"].startswith(f"python -m {module} ")
-    assert "data/code/lab/site.txt" in stages["site"]["deps"]
+    assert "data/code" in stages["site"]["deps"]  # data/code/lab/site.txt, and the hashes it quotes
     assert not [d for d in stages["site"]["deps"] if d.startswith("src/")]
     assert stages["code"]["cmd"].split()[-1] == module
     text = module_manifest(module)
