@@ -1,0 +1,198 @@
+"""The reviewer's loop: a knob's values against their own baseline, as DVC experiments.
+
+``scripts/review.sh KEY=V1[,V2...] [--campaign small] [--jobs N] [--name review]`` (this
+module's ``main``) runs, from the repository's root:
+
+1. the baseline, ``<name>-base``: the campaign (``synthesize.campaign``) with the params as
+   committed, as a named experiment in a temporary folder (``dvc exp run --temp``);
+2. one queued experiment per value, ``<name>-<i>``, the campaign and ``KEY`` set
+   (``dvc exp run --queue -S``), run ``--jobs`` at a time (``dvc exp run --run-all``);
+3. one table: a row per experiment with the knob's value, every headline metric that moves in
+   any of them (``dvc metrics diff`` against the baseline) and the figures whose PDFs differ
+   from the baseline's (``dvc diff``).
+
+Experiments run in DVC's temporary folders, so no committed file is modified; their outputs are
+in the cache (``dvc exp apply <name>`` brings one into the workspace). ``KEY`` is a params key as
+``dvc exp run -S`` takes it (``virtual/params.yaml:`` for the virtual experiment's file). A bad
+argument is one line and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+#: The key that chooses the campaign of the virtual experiment.
+CAMPAIGN_KEY = "virtual/params.yaml:synthesize.campaign"
+#: The figures of the paper, by the outputs ``dvc diff`` names.
+FIGURES = "paper/figures/"
+REFUSED = 2
+
+
+class ReviewError(RuntimeError):
+    """A DVC command failed; the message holds the command and its last line."""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A params key and the values to try."""
+
+    key: str
+    values: tuple[str, ...]
+
+    @classmethod
+    def parse(cls, text: str) -> Sweep:
+        """``key=v1,v2`` (at least one value; no value may be empty)."""
+        key, sep, values = text.partition("=")
+        parts = tuple(v.strip() for v in values.split(","))
+        if not sep or not key.strip() or not all(parts):
+            raise ValueError(f"{text!r}: expected KEY=VALUE[,VALUE...]")
+        return cls(key.strip(), parts)
+
+
+@dataclass(frozen=True)
+class Row:
+    """One experiment against the baseline."""
+
+    name: str
+    value: str
+    metrics: dict[str, float]  # every headline metric, as the experiment has it
+    figures: tuple[str, ...]  # the figures' PDFs that differ from the baseline's
+
+
+def dvc(root: Path, *args: str) -> str:
+    """``dvc ARGS`` in ``root``; its stdout."""
+    done = subprocess.run(
+        [sys.executable, "-m", "dvc", *args], cwd=root, capture_output=True, text=True
+    )
+    if done.returncode != 0:
+        last = (done.stderr.strip() or done.stdout.strip()).splitlines()[-1:]
+        raise ReviewError(f"dvc {' '.join(args)}: {' '.join(last) or 'failed'}")
+    return done.stdout
+
+
+def experiment_commit(root: Path, name: str) -> str:
+    """The commit of the experiment ``name`` (its ref, ``refs/exps/.../<name>``)."""
+    refs = subprocess.run(
+        ["git", "for-each-ref", "--format=%(refname) %(objectname)", "refs/exps"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.splitlines()
+    found = [sha for ref, sha in (line.split() for line in refs) if ref.rsplit("/", 1)[1] == name]
+    if len(found) != 1:
+        raise ReviewError(f"experiment {name}: {len(found)} refs found, expected one")
+    return found[0]
+
+
+def metrics_of(root: Path, base: str, commit: str) -> dict[str, float]:
+    """Every headline metric of ``commit`` (``dvc metrics diff --all`` against ``base``)."""
+    diff = json.loads(dvc(root, "metrics", "diff", "--all", "--json", base, commit))
+    return {
+        key: entry["new"]
+        for file in sorted(diff)
+        for key, entry in sorted(diff[file].items())
+        if isinstance(entry.get("new"), int | float)
+    }
+
+
+def figures_changed(root: Path, base: str, commit: str) -> tuple[str, ...]:
+    """The figures' PDFs (``paper/figures/...``) that differ between ``base`` and ``commit``."""
+    diff = json.loads(dvc(root, "diff", "--json", base, commit) or "{}")
+    paths = {entry["path"] for kind in ("modified", "added") for entry in diff.get(kind, [])}
+    return tuple(sorted(p for p in paths if p.startswith(FIGURES) and p.endswith(".pdf")))
+
+
+def moved(rows: Sequence[Row], base: dict[str, float]) -> list[str]:
+    """The metrics that differ from the baseline's in at least one row, sorted."""
+    return sorted(k for k in base if any(row.metrics.get(k) != base[k] for row in rows))
+
+
+def table(key: str, base: dict[str, float], rows: Sequence[Row]) -> str:
+    """A plain-text table: the knob, the metrics that move (the baseline's first) and the
+    figures that changed, a row per experiment."""
+    metrics = moved(rows, base)
+    header = ["experiment", key, *metrics, "figures changed"]
+    lines = [["baseline", "(committed)", *(_number(base[m]) for m in metrics), "-"]]
+    for row in rows:
+        figures = ", ".join(Path(f).stem for f in row.figures) or "none"
+        lines.append(
+            [row.name, row.value, *(_number(row.metrics.get(m)) for m in metrics), figures]
+        )
+    widths = [max(len(str(cell)) for cell in column) for column in zip(header, *lines, strict=True)]
+    return "\n".join(
+        "  ".join(str(cell).ljust(width) for cell, width in zip(line, widths, strict=True)).rstrip()
+        for line in [header, *lines]
+    )
+
+
+def _number(value: float | None) -> str:
+    return "-" if value is None else f"{value:.4g}"
+
+
+def run(root: Path, sweep: Sweep, campaign: str, jobs: int, name: str) -> str:
+    """The baseline and the sweep as experiments, then their table."""
+    campaign_set = f"{CAMPAIGN_KEY}={campaign}"
+    base_name = f"{name}-base"
+    names = [f"{name}-{i + 1}" for i in range(len(sweep.values))]
+    # A name is kept by one experiment: a previous loop's go first (absent ones are no error).
+    for exp in (base_name, *names):
+        subprocess.run(
+            [sys.executable, "-m", "dvc", "exp", "remove", exp], cwd=root, capture_output=True
+        )
+    dvc(root, "exp", "run", "--temp", "-n", base_name, "-S", campaign_set)
+    for exp, value in zip(names, sweep.values, strict=True):
+        dvc(
+            root,
+            "exp",
+            "run",
+            "--queue",
+            "-n",
+            exp,
+            "-S",
+            campaign_set,
+            "-S",
+            f"{sweep.key}={value}",
+        )
+    dvc(root, "exp", "run", "--run-all", "-j", str(jobs))
+    base = experiment_commit(root, base_name)
+    base_metrics = metrics_of(root, base, base)
+    rows = []
+    for exp, value in zip(names, sweep.values, strict=True):
+        commit = experiment_commit(root, exp)
+        rows.append(
+            Row(exp, value, metrics_of(root, base, commit), figures_changed(root, base, commit))
+        )
+    return table(sweep.key, base_metrics, rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="scripts/review.sh", description=__doc__.splitlines()[0])
+    parser.add_argument("sweep", help="KEY=V1[,V2...], e.g. smoothing.width_fraction=0.02,0.03")
+    parser.add_argument("--campaign", default="small", help="synthesize.campaign (small)")
+    parser.add_argument("--jobs", type=int, default=1, help="experiments at a time (1)")
+    parser.add_argument("--name", default="review", help="the experiments' prefix (review)")
+    args = parser.parse_args(argv)
+    try:
+        sweep = Sweep.parse(args.sweep)
+        if args.jobs < 1:
+            raise ValueError(f"--jobs {args.jobs}: must be at least 1")
+    except ValueError as err:
+        print(f"review: {err}", file=sys.stderr)
+        return REFUSED
+    try:
+        print(run(Path.cwd(), sweep, args.campaign, args.jobs, args.name))
+    except ReviewError as err:
+        print(f"review: {err}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

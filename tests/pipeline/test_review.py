@@ -1,0 +1,51 @@
+"""The reviewer's loop end to end (``scripts/review.sh``'s module): on a copy of the session's
+small build, committed, a baseline and a two-value sweep of the smoothing window as named DVC
+experiments, and the table; no committed file is left modified."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from granular_impact.pipeline import review
+from tests.helpers import REBUILD_ENV, linked_repository
+
+pytestmark = [
+    pytest.mark.full,
+    pytest.mark.skipif(
+        shutil.which("latexmk") is None, reason="needs TeX (scripts/install-tex.sh)"
+    ),
+]
+
+
+def _git(repo: Path, *args: str) -> str:
+    identity = ["-c", "user.name=review", "-c", "user.email=review@example.org"]
+    return subprocess.run(
+        ["git", *identity, *args], cwd=repo, check=True, capture_output=True, text=True
+    ).stdout
+
+
+def test_a_two_value_sweep_against_its_own_baseline(
+    built_repo: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    repo = linked_repository(built_repo, tmp_path / "repo")
+    _git(repo, "add", "-A")
+    _git(repo, "commit", "-q", "-m", "the small campaign, built")
+    before = _git(repo, "status", "--porcelain")
+    for name, value in REBUILD_ENV.items():
+        monkeypatch.setenv(name, value)
+    monkeypatch.chdir(repo)
+    assert review.main(["smoothing.width_fraction=0.02,0.03", "--jobs", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[:2] == ["experiment", "smoothing.width_fraction"]
+    assert [line.split()[:2] for line in lines[1:]] == [
+        ["baseline", "(committed)"],
+        ["review-1", "0.02"],
+        ["review-2", "0.03"],
+    ]
+    assert len(lines[0].split()) > 4  # a headline metric at least moves with the window
+    assert all(line.split()[-1] != "none" for line in lines[2:])  # and redraws figures
+    assert _git(repo, "status", "--porcelain") == before
