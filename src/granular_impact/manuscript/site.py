@@ -30,9 +30,12 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import jinja2
+import nbformat
 import yaml
+from nbconvert import HTMLExporter
 
-from granular_impact.io.outputs import OutputError, atomic_path, staged_directory, write_text
+from granular_impact.io.outputs import OutputError, atomic_path, staged_directory
 from granular_impact.manuscript import tex_html
 
 #: The lock files of the two stage files, from the repository's root (the second is virtual).
@@ -109,7 +112,9 @@ def read_locks(root: Path) -> dict[str, dict]:
     stages = {}
     for name in LOCKS:
         if (root / name).is_file():
-            for stage, entry in yaml.safe_load((root / name).read_text())["stages"].items():
+            for stage, entry in yaml.safe_load((root / name).read_text(encoding="utf-8"))[
+                "stages"
+            ].items():
                 stages[stage] = {**entry, "_lock": name}
     return stages
 
@@ -135,7 +140,7 @@ def flat(mapping: dict, prefix: str = "") -> dict[str, object]:
 
 def params_read(notebook: Path) -> dict[str, object]:
     """``file:key`` -> value of every params key the executed notebook's stage read."""
-    meta = json.loads(notebook.read_text())["metadata"].get("granular_impact", {})
+    meta = json.loads(notebook.read_text(encoding="utf-8"))["metadata"].get("granular_impact", {})
     read = meta.get("params_read", {})
     return {f"{file}:{k}": v for file in sorted(read) for k, v in flat(read[file]).items()}
 
@@ -146,7 +151,7 @@ def figure_pages(root: Path, stages: dict[str, dict]) -> list[FigurePage]:
     paper = root / "paper"
     found = [
         figure
-        for figure in tex_html.figures((paper / "main.tex").read_text())
+        for figure in tex_html.figures((paper / "main.tex").read_text(encoding="utf-8"))
         if all((paper / g).is_file() for g in figure.graphics)
     ]
     text = paper_text(root, found)
@@ -177,6 +182,12 @@ def paper_text(root: Path, figures: list[tex_html.Figure]) -> tex_html.PaperText
     text = tex_html.paper_text(root / "paper")
     numbers = {f.label: str(n) for n, f in enumerate(figures, 1) if f.label}
     return dataclasses.replace(text, labels={**text.labels, **numbers})
+
+
+def write_page(text: str, path: Path) -> None:
+    """A page in UTF-8 (as its meta tag says, whatever the locale), written atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(text.encode("utf-8"))
 
 
 def render_png(pdf: Path, png: Path) -> None:
@@ -226,10 +237,6 @@ def render_notebook(notebook: Path) -> str:
     """An executed notebook as one offline HTML page: nbconvert's lab template (code, outputs
     and images inline) without the scripts it would load from a CDN (require.js, MathJax,
     mermaid, widgets): a formula in a markdown cell stays as its TeX source."""
-    import jinja2
-    import nbformat
-    from nbconvert import HTMLExporter
-
     offline = (
         "{%- extends 'lab/index.html.j2' -%}\n"
         "{% block html_head_js %}{% endblock html_head_js %}\n"
@@ -248,8 +255,8 @@ def render_notebook(notebook: Path) -> str:
 
 
 def metrics_html(summary: Path) -> str:
-    """``metrics/summary.json`` as a table (one folder up from nothing: the site's root)."""
-    metrics = json.loads(summary.read_text())
+    """``metrics/summary.json`` as a table (a page at the site's root)."""
+    metrics = json.loads(summary.read_text(encoding="utf-8"))
     rows = [
         (f"<code>{html.escape(k)}</code>", html.escape(json.dumps(metrics[k])))
         for k in sorted(metrics)
@@ -270,7 +277,8 @@ def plots_page(root: Path, out: Path) -> None:
         text=True,
     )
     if done.returncode != 0 or not (out / "index.html").is_file():
-        raise SiteError(f"dvc plots show failed: {done.stderr.strip().splitlines()[-1:]}")
+        last = " ".join(done.stderr.strip().splitlines()[-1:])
+        raise SiteError(f"dvc plots show failed: {last or 'no index.html'}")
 
 
 def index_html(
@@ -315,15 +323,15 @@ def build(root: Path, out: Path) -> Path:
         for fig in figures:
             for index, pdf in enumerate(fig.pdfs):
                 render_png(pdf, stage / "figures" / fig.png(index))
-            write_text(figure_html(fig), stage / "figures" / f"{fig.name}.html")
+            write_page(figure_html(fig), stage / "figures" / f"{fig.name}.html")
         for name in notebooks:
             notebook = root / "reports" / "notebooks" / f"{name}.ipynb"
-            write_text(render_notebook(notebook), stage / "notebooks" / f"{name}.html")
-        write_text(metrics_html(root / "metrics" / "summary.json"), stage / "metrics.html")
+            write_page(render_notebook(notebook), stage / "notebooks" / f"{name}.html")
+        write_page(metrics_html(root / "metrics" / "summary.json"), stage / "metrics.html")
         plots_page(root, stage / "plots")
-        tex = (root / "paper" / "main.tex").read_text()
+        tex = (root / "paper" / "main.tex").read_text(encoding="utf-8")
         front = index_html(paper_text(root, []), tex, figures, notebooks)
-        write_text(front, stage / "index.html")
+        write_page(front, stage / "index.html")
     return out / "index.html"
 
 

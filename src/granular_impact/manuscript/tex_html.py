@@ -259,8 +259,8 @@ def paper_text(paper_dir: Path) -> PaperText:
     """The paper's macros, its build (``values.tex`` sets ``\\virtualtrue`` or not) and the
     numbers of its equations and sections (figures are numbered by whoever knows which the
     build has)."""
-    values = (paper_dir / "values.tex").read_text()
-    main = (paper_dir / "main.tex").read_text()
+    values = (paper_dir / "values.tex").read_text(encoding="utf-8")
+    main = (paper_dir / "main.tex").read_text(encoding="utf-8")
     macros = simple_macros(strip_comments(main))
     macros.update(simple_macros(values))
     labels = {**equation_numbers(main), **heading_numbers(main)}
