@@ -39,13 +39,9 @@ def test_a_two_value_sweep_against_its_own_baseline(
         monkeypatch.setenv(name, value)
     monkeypatch.chdir(repo)
     assert review.main(["smoothing.width_fraction=0.02,0.03", "--jobs", "2"]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    assert lines[0].split()[:2] == ["experiment", "smoothing.width_fraction"]
-    assert [line.split()[:2] for line in lines[1:]] == [
-        ["baseline", "(committed)"],
-        ["review-1", "0.02"],
-        ["review-2", "0.03"],
-    ]
-    assert len(lines[0].split()) > 4  # a headline metric at least moves with the window
-    assert all(line.split()[-1] != "none" for line in lines[2:])  # and redraws figures
+    lines = [line.split() for line in capsys.readouterr().out.splitlines()]
+    assert lines[0] == ["experiment", "baseline", "review-1", "review-2"]
+    assert lines[1] == ["smoothing.width_fraction", "(committed)", "0.02", "0.03"]
+    assert len(lines) > 3  # a headline metric at least moves with the window
+    assert lines[-1][:2] == ["figures", "changed"] and "fig2" in lines[-1]  # z(t), v(t), a(t)
     assert _git(repo, "status", "--porcelain") == before

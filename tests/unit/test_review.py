@@ -25,17 +25,12 @@ def test_the_table_puts_the_knob_beside_the_metrics_it_moves() -> None:
         review.Row("review-2", "0.03", {"moved_pct": 6.9, "still_mm": 1.0}, ()),
     ]
     lines = review.table("smoothing.width_fraction", base, rows).splitlines()
-    assert lines[0].split() == [
-        "experiment",
-        "smoothing.width_fraction",
-        "moved_pct",
-        "figures",
-        "changed",
+    assert [line.split() for line in lines] == [
+        ["experiment", "baseline", "review-1", "review-2"],
+        ["smoothing.width_fraction", "(committed)", "0.02", "0.03"],
+        ["moved_pct", "6.839", "6.721", "6.9"],
+        ["figures", "changed", "-", "fig7", "none"],
     ]
-    assert lines[1].split() == ["baseline", "(committed)", "6.839", "-"]
-    assert lines[2].split() == ["review-1", "0.02", "6.721", "fig7"]
-    assert lines[3].split() == ["review-2", "0.03", "6.9", "none"]
-    assert "still_mm" not in "\n".join(lines)
 
 
 @pytest.mark.parametrize(

@@ -7,8 +7,8 @@ module's ``main``) runs, from the repository's root:
    committed, as a named experiment in a temporary folder (``dvc exp run --temp``);
 2. one queued experiment per value, ``<name>-<i>``, the campaign and ``KEY`` set
    (``dvc exp run --queue -S``), run ``--jobs`` at a time (``dvc exp run --run-all``);
-3. one table: a row per experiment with the knob's value, every headline metric that moves in
-   any of them (``dvc metrics diff`` against the baseline) and the figures whose PDFs differ
+3. one table: a column per experiment with the knob's value, every headline metric that moves
+   in any of them (``dvc metrics diff`` against the baseline) and the figures whose PDFs differ
    from the baseline's (``dvc diff``).
 
 Experiments run in DVC's temporary folders, so no committed file is modified; their outputs are
@@ -115,20 +115,28 @@ def moved(rows: Sequence[Row], base: dict[str, float]) -> list[str]:
 
 
 def table(key: str, base: dict[str, float], rows: Sequence[Row]) -> str:
-    """A plain-text table: the knob, the metrics that move (the baseline's first) and the
-    figures that changed, a row per experiment."""
+    """A plain-text table, a column per experiment (the baseline's first): the knob's value,
+    then every metric that moves, then the figures that changed. Experiments are few and the
+    metrics many, so they go across and down."""
     metrics = moved(rows, base)
-    header = ["experiment", key, *metrics, "figures changed"]
-    lines = [["baseline", "(committed)", *(_number(base[m]) for m in metrics), "-"]]
-    for row in rows:
-        figures = ", ".join(Path(f).stem for f in row.figures) or "none"
-        lines.append(
-            [row.name, row.value, *(_number(row.metrics.get(m)) for m in metrics), figures]
-        )
-    widths = [max(len(str(cell)) for cell in column) for column in zip(header, *lines, strict=True)]
+    columns = [
+        ["baseline", "(committed)", *(_number(base[m]) for m in metrics), "-"],
+        *(
+            [
+                row.name,
+                row.value,
+                *(_number(row.metrics.get(m)) for m in metrics),
+                " ".join(Path(f).stem for f in row.figures) or "none",
+            ]
+            for row in rows
+        ),
+    ]
+    names = ["experiment", key, *metrics, "figures changed"]
+    lines = zip(names, *columns, strict=True)
+    widths = [max(len(cell) for cell in column) for column in (names, *columns)]
     return "\n".join(
-        "  ".join(str(cell).ljust(width) for cell, width in zip(line, widths, strict=True)).rstrip()
-        for line in [header, *lines]
+        "  ".join(cell.ljust(width) for cell, width in zip(line, widths, strict=True)).rstrip()
+        for line in lines
     )
 
 
