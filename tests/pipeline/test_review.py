@@ -43,5 +43,10 @@ def test_a_two_value_sweep_against_its_own_baseline(
     assert lines[0] == ["experiment", "baseline", "review-1", "review-2"]
     assert lines[1] == ["smoothing.width_fraction", "(committed)", "0.02", "0.03"]
     assert len(lines) > 3  # a headline metric at least moves with the window
-    assert lines[-1][:2] == ["figures", "changed"] and "fig2" in lines[-1]  # z(t), v(t), a(t)
+    figures = next(line for line in lines if line[:2] == ["figures", "changed"])
+    assert "fig2" in figures  # z(t), v(t), a(t)
+    assert lines[-1] == ["before", "and", "after:", str(repo / "scratch/review/review/index.html")]
+    page = (repo / "scratch/review/review/index.html").read_text()
+    assert 'src="baseline/figure-2.png"' in page and 'src="review-1/figure-2.png"' in page
+    assert (repo / "scratch/review/review/review-2/figure-2.png").is_file()
     assert _git(repo, "status", "--porcelain") == before

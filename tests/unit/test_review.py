@@ -34,7 +34,12 @@ def test_the_table_puts_the_knob_beside_the_metrics_it_moves() -> None:
 
 
 @pytest.mark.parametrize(
-    "argv", [["width=0.02,"], ["smoothing.width_fraction=0.02", "--jobs", "0"]]
+    "argv",
+    [
+        ["width=0.02,"],
+        ["smoothing.width_fraction=0.02", "--jobs", "0"],
+        ["smoothing.width_fraction=0.02", "--name", "../x"],
+    ],
 )
 def test_bad_arguments_are_one_line_and_status_2(argv, capsys: pytest.CaptureFixture) -> None:
     assert review.main(argv) == 2

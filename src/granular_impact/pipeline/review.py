@@ -9,7 +9,8 @@ module's ``main``) runs, from the repository's root:
    (``dvc exp run --queue -S``), run ``--jobs`` at a time (``dvc exp run --run-all``);
 3. one table: a column per experiment with the knob's value, every headline metric that moves
    in any of them (``dvc metrics diff`` against the baseline) and the figures whose PDFs differ
-   from the baseline's (``dvc diff``).
+   from the baseline's (``dvc diff``); and a page, ``scratch/review/<name>/index.html``, of
+   each figure an experiment changed beside the baseline's (the PNGs of their editions).
 
 Experiments run in DVC's temporary folders, so no committed file is modified; their outputs are
 in the cache (``dvc exp apply <name>`` brings one into the workspace). ``KEY`` is a params key as
@@ -20,18 +21,27 @@ argument is one line and exit status 2.
 from __future__ import annotations
 
 import argparse
+import html
 import json
+import re
+import shutil
 import subprocess
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import yaml
+
+from granular_impact.io.outputs import staged_directory
+
 #: The key that chooses the campaign of the virtual experiment.
 CAMPAIGN_KEY = "virtual/params.yaml:synthesize.campaign"
 #: The figures of the paper, by the outputs ``dvc diff`` names.
 FIGURES = "paper/figures/"
 REFUSED = 2
+#: Where the before-and-after pages go, from the repository's root (git-ignored).
+BEFORE_AFTER = Path("scratch") / "review"
 
 
 class ReviewError(RuntimeError):
@@ -144,6 +154,62 @@ def _number(value: float | None) -> str:
     return "-" if value is None else f"{value:.4g}"
 
 
+def site_figures(root: Path, commit: str) -> dict[str, Path]:
+    """The figures' PNGs of ``commit``'s edition (``site/figures/*.png``), by file name, as
+    files of the DVC cache (the lock of ``commit`` names the folder's listing)."""
+    lock = yaml.safe_load(
+        subprocess.run(
+            ["git", "show", f"{commit}:dvc.lock"], cwd=root, capture_output=True, check=True
+        ).stdout
+    )
+    (listing,) = (o["md5"] for o in lock["stages"]["site"]["outs"] if o["path"] == "site")
+    cache = Path(dvc(root, "cache", "dir").strip()) / "files" / "md5"
+    entries = json.loads((cache / listing[:2] / listing[2:]).read_text())
+    return {
+        Path(e["relpath"]).name: cache / e["md5"][:2] / e["md5"][2:]
+        for e in entries
+        if e["relpath"].startswith("figures/") and e["relpath"].endswith(".png")
+    }
+
+
+def write_before_after(root: Path, base: str, commits: dict[str, str], out: Path) -> Path:
+    """``out/index.html``: for each experiment of ``commits`` (name -> commit), every figure
+    whose PNG in its edition differs from the baseline's, the baseline's beside it (the PNGs
+    copied into ``out``: the page is offline and stands alone)."""
+    before = site_figures(root, base)
+    sections = []
+    with staged_directory(out) as stage:
+        for name, commit in commits.items():
+            after = site_figures(root, commit)
+            # A cache file is named by its hash: another path is other bytes.
+            changed = sorted(f for f in after if f in before and after[f] != before[f])
+            cells = []
+            for figure in changed:
+                for side, source in (("baseline", before[figure]), (name, after[figure])):
+                    (stage / side).mkdir(exist_ok=True)
+                    shutil.copyfile(source, stage / side / figure)
+                cells.append(
+                    f"<h3>{html.escape(figure)}</h3>\n<table><tr><th>baseline</th>"
+                    f"<th>{html.escape(name)}</th></tr>\n<tr>"
+                    f'<td><img src="baseline/{figure}" alt="baseline {figure}"></td>'
+                    f'<td><img src="{name}/{figure}" alt="{name} {figure}"></td></tr></table>'
+                )
+            sections.append(
+                f"<h2>{html.escape(name)}</h2>\n"
+                + ("\n".join(cells) or "<p>No figure changed.</p>")
+            )
+        page = (
+            '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+            "<title>Before and after</title>\n<style>img { max-width: 100%; } "
+            "td { vertical-align: top; width: 50%; }</style>\n</head>\n<body>\n"
+            "<h1>The figures each experiment changed, beside the baseline's</h1>\n"
+            + "\n".join(sections)
+            + "\n</body>\n</html>\n"
+        )
+        (stage / "index.html").write_bytes(page.encode("utf-8"))
+    return out / "index.html"
+
+
 def run(root: Path, sweep: Sweep, campaign: str, jobs: int, name: str) -> str:
     """The baseline and the sweep as experiments, then their table."""
     campaign_set = f"{CAMPAIGN_KEY}={campaign}"
@@ -177,7 +243,9 @@ def run(root: Path, sweep: Sweep, campaign: str, jobs: int, name: str) -> str:
         rows.append(
             Row(exp, value, metrics_of(root, base, commit), figures_changed(root, base, commit))
         )
-    return table(sweep.key, base_metrics, rows)
+    commits = {exp: experiment_commit(root, exp) for exp in names}
+    page = write_before_after(root, base, commits, root / BEFORE_AFTER / name)
+    return f"{table(sweep.key, base_metrics, rows)}\n\nbefore and after: {page}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -191,6 +259,9 @@ def main(argv: list[str] | None = None) -> int:
         sweep = Sweep.parse(args.sweep)
         if args.jobs < 1:
             raise ValueError(f"--jobs {args.jobs}: must be at least 1")
+        # The name prefixes the experiments' refs and the before-and-after folders.
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", args.name):
+            raise ValueError(f"--name {args.name!r}: letters, digits, _ and - only")
     except ValueError as err:
         print(f"review: {err}", file=sys.stderr)
         return REFUSED
