@@ -18,13 +18,14 @@ in ``quality`` and their position is left empty, never filled in.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy import fft as sp_fft
-from scipy import ndimage
+from scipy import interpolate, ndimage
 
 from granular_impact.analysis.config import TrackerConfig
 from granular_impact.analysis.continuity import resume_offset, runs
@@ -59,6 +60,9 @@ STATIC_PX = 0.5
 #: Running percentile (the median) of the residuals over this many frames: a clean frame's.
 CLEAN_PERCENTILE = 50
 CLEAN_WINDOW = 301
+#: Sub-pixel phases given their own residual baseline, and the clean frames one needs for it.
+PHASE_BINS = 16
+MIN_PHASE_FRAMES = 15
 #: Without a region, a second structure moving in other columns with at least this fraction of
 #: the lock's score, and passing as a marker does (found again far away at a good match: see
 #: SHIFTED_PX), leaves the choice to the user: either may be the marker. Grains stirred beside
@@ -69,6 +73,15 @@ RIVAL_FRACTION = 0.5
 #: moves tens of px over a record (the real ball 32, the virtual bands 116 and more).
 SHIFTED_PX = 8
 SHIFTED_MATCH = 0.9
+#: Columns read beyond the marker's on each side to follow it sideways (a release a few degrees
+#: off vertical drifts 6-11 px over a record), and the grid of its column signature's fit.
+FOLLOW_PX = 24
+LATERAL_STEP_PX = 1.0 / 16.0
+#: A marker drifting less than this (px) sideways over the record is read in fixed columns:
+#: with 3 degree tilted edges that moves the row by under 0.005 px.
+FOLLOW_MIN_PX = 0.1
+#: Frames sampled over the record to tell whether the marker drifts sideways.
+DRIFT_SAMPLES = 9
 #: Candidates a refusal lists at most, and the rows and columns kept around each in its --roi.
 LISTED = 4
 ROI_PAD_PX = 8
@@ -349,30 +362,134 @@ def _patched(image: np.ndarray, defects: tuple[np.ndarray, np.ndarray]) -> np.nd
     return out
 
 
-def row_profiles(video: Video, roi: Roi, marker: Marker, chunk: int) -> np.ndarray:
-    """(frames, rows) matched-filter profiles, reading only the marker's columns.
-
-    The column range is widened to even bounds (zero weight) so that 12-bit packed pairs are
-    unpacked whole, straight into floats, with no copy to select columns.
-    """
+def _read_span(roi: Roi, marker: Marker, margin: int) -> tuple[int, int]:
+    """Frame columns (half-open) holding the marker's and ``margin`` more on each side, widened
+    to even bounds so that 12-bit packed pairs are unpacked whole, straight into floats."""
     first = roi.col_start + marker.col_start
-    start = first - first % 2
-    stop = min(first + marker.weights.size + (first + marker.weights.size) % 2, roi.col_stop)
-    weights = np.zeros(stop - start, dtype=np.float32)
-    weights[first - start : first - start + marker.weights.size] = marker.weights
-    rows = slice(roi.row_start, roi.row_stop)
+    start = max(first - margin, roi.col_start)
+    start -= start % 2
+    stop = min(first + marker.weights.size + margin, roi.col_stop)
+    return start, min(stop + stop % 2, roi.col_stop)
+
+
+def _blocks(
+    video: Video,
+    roi: Roi,
+    marker: Marker,
+    span: tuple[int, int],
+    chunk: int,
+    frames: np.ndarray | None = None,
+) -> Iterator[tuple[int, np.ndarray]]:
+    """(index of its first frame, float32 block of frames x region rows x ``span`` columns),
+    defects patched: every frame in chunks, or one by one the ``frames`` given."""
+    start, stop = span
     bad_rows, bad_cols = marker.defects
     bad_cols = bad_cols + roi.col_start - start
     inside = (bad_cols >= 0) & (bad_cols < stop - start)
     bad_rows, bad_cols = bad_rows[inside], bad_cols[inside]
     left = np.clip(bad_cols - 1, 0, stop - start - 1)
     right = np.clip(bad_cols + 1, 0, stop - start - 1)
-    out = np.empty((len(video), roi.row_stop - roi.row_start))
-    for at, block in video.iter_chunks(chunk, rows=rows, cols=slice(start, stop), dtype=np.float32):
+    rows, cols = slice(roi.row_start, roi.row_stop), slice(start, stop)
+    if frames is None:
+        blocks = video.iter_chunks(chunk, rows=rows, cols=cols, dtype=np.float32)
+    else:
+        blocks = (
+            (i, video.read(slice(k, k + 1), rows, cols, np.float32)) for i, k in enumerate(frames)
+        )
+    for at, block in blocks:
         # Defects take their row neighbours' mean: the marker's edges run along the rows.
         block[:, bad_rows, bad_cols] = 0.5 * (block[:, bad_rows, left] + block[:, bad_rows, right])
-        out[at : at + len(block)] = block @ weights
+        yield at, block
+
+
+def _shifted_weights(
+    roi: Roi, marker: Marker, span: tuple[int, int], lateral: np.ndarray
+) -> np.ndarray:
+    """(frames, span columns) the marker's column weights moved ``lateral`` px sideways."""
+    first = roi.col_start + marker.col_start - span[0]
+    cols = np.arange(span[1] - span[0], dtype=float)
+    own = first + np.arange(marker.weights.size, dtype=float)
+    out = np.empty((lateral.size, cols.size), dtype=np.float32)
+    for k, dx in enumerate(lateral):
+        out[k] = np.interp(cols - dx, own, marker.weights, left=0.0, right=0.0)
     return out
+
+
+def row_profiles(
+    video: Video, roi: Roi, marker: Marker, chunk: int, lateral: np.ndarray | None = None
+) -> np.ndarray:
+    """(frames, rows) matched-filter profiles, reading only the marker's columns, moved
+    ``lateral`` px sideways in each frame (``lateral_positions``) when given."""
+    margin = 0 if lateral is None else int(np.ceil(np.abs(lateral).max())) + 1
+    span = _read_span(roi, marker, margin)
+    fixed = _shifted_weights(roi, marker, span, np.zeros(1))[0]
+    out = np.empty((len(video), roi.row_stop - roi.row_start))
+    for at, block in _blocks(video, roi, marker, span, chunk):
+        if lateral is None:
+            out[at : at + len(block)] = block @ fixed
+        else:
+            weights = _shifted_weights(roi, marker, span, lateral[at : at + len(block)])
+            out[at : at + len(block)] = np.matmul(block, weights[:, :, None])[..., 0]
+    return out
+
+
+def lateral_positions(
+    video: Video,
+    roi: Roi,
+    marker: Marker,
+    shift: np.ndarray,
+    chunk: int,
+    frames: np.ndarray | None = None,
+) -> np.ndarray:
+    """Sideways shift (px, right positive) of the marker from its first-frame columns in each
+    frame (every one, or the ``frames`` given, the first of them frame 0), from its column
+    signature at its rows (``shift``, per frame measured, from the fixed-column profiles).
+
+    A release a little off vertical moves the marker sideways by several px over a record; in
+    fixed columns its look then changes, and with it (through tilted edges, or the columns it
+    leaves) the measured row.
+    """
+    span = _read_span(roi, marker, FOLLOW_PX)
+    inner = roi.col_start + marker.col_start - span[0]
+    window = (
+        max(inner - EDGE_PAD_PX, 0),
+        min(inner + marker.weights.size + EDGE_PAD_PX, span[1] - span[0]),
+    )
+    top, bottom = marker.window
+    offsets = np.arange(top, bottom)
+    out = np.zeros(len(shift))
+    reference: np.ndarray | None = None
+    for at, block in _blocks(video, roi, marker, span, chunk, frames):
+        rows = np.rint(shift[at : at + len(block)])[:, None].astype(np.intp) + offsets
+        rows = np.clip(rows, 0, block.shape[1] - 1)
+        if reference is None:
+            look = block[0, top:bottom] @ _shifted_weights(roi, marker, span, np.zeros(1))[0]
+            reference = _column_signatures(block[:1], rows[:1], look)[0].astype(float)
+        signature = _column_signatures(block, rows, look).astype(float)
+        out[at : at + len(block)] = _fit_lateral(signature, reference, window)
+    return np.clip(out, -FOLLOW_PX, FOLLOW_PX)
+
+
+def _column_signatures(block: np.ndarray, rows: np.ndarray, look: np.ndarray) -> np.ndarray:
+    """(frames, columns): each column's projection onto the marker's zero-mean row profile
+    ``look``, over each frame's marker ``rows`` (frames, window): how much marker it holds."""
+    window = np.take_along_axis(block, rows[:, :, None], axis=1)
+    return np.einsum("nwc,w->nc", window, (look - look.mean()).astype(np.float32))
+
+
+def _fit_lateral(
+    signature: np.ndarray, reference: np.ndarray, window: tuple[int, int]
+) -> np.ndarray:
+    """Sideways shift of each frame's column ``signature`` against the first frame's
+    ``reference`` over the marker's columns ``window``: the best whole shift of their
+    normalised correlation, refined by least squares against a cubic interpolant."""
+    cols = np.arange(reference.size, dtype=float)
+    grid = np.arange(0.0, reference.size - 1 + 1e-9, LATERAL_STEP_PX)
+    values = interpolate.CubicSpline(cols, reference)(grid)
+    template = Template(0.0, LATERAL_STEP_PX, values, np.gradient(values, LATERAL_STEP_PX))
+    _, ncc = _normalised(signature, reference[window[0] : window[1]])
+    coarse = (np.argmax(ncc, axis=1) - window[0]).astype(float)
+    return refine_positions(signature, coarse, template, window)[0]
 
 
 def _correlate(profiles: np.ndarray, template: np.ndarray) -> np.ndarray:
@@ -591,6 +708,7 @@ class Tracked:
     template: Template
     lock: Lock
     spliced: int  # ok frames flagged lost for resuming away from the motion (``continuing``)
+    lateral: np.ndarray  # px per frame the columns moved sideways with the marker (``following``)
 
     @property
     def travel_px(self) -> float:
@@ -606,7 +724,8 @@ class Tracked:
 
     @property
     def columns(self) -> tuple[int, int]:
-        """Columns the profiles are read from, in frame coordinates."""
+        """Columns the profiles are read from in the first frame, in frame coordinates; in
+        later frames they are moved by ``lateral``."""
         first = self.roi.col_start + self.marker.col_start
         return first, first + self.marker.weights.size
 
@@ -732,20 +851,36 @@ def _locks_on(roi: Roi, candidate: Candidate, ends: tuple[np.ndarray, np.ndarray
     return top + roi.row_start < candidate.rows[1] and candidate.rows[0] < bottom + roi.row_start
 
 
-def _flag_crossings(rms: np.ndarray, good: np.ndarray, ratio: float) -> np.ndarray:
-    """Frames whose fit residual is far above that of the frames around them: something (a
-    thrown-up grain) crossed the marker.
+def _flag_crossings(rms: np.ndarray, good: np.ndarray, ratio: float, d: np.ndarray) -> np.ndarray:
+    """Frames whose fit residual is far above that of the frames around them at the same
+    sub-pixel phase of their shift ``d``: something (a thrown-up grain) crossed the marker.
 
-    The baseline is the running median of the residuals over a long window: the noise, and the
-    fixed pattern of the pixels under the marker at that point of its travel, which changes
-    only as the marker moves. A crossing lasts a few tens of frames, far fewer than half the
-    window; motion blur or clipping change the residual by less than the ratio, and slowly.
+    A clean frame's residual is the noise plus the template's misfit, and the misfit depends on
+    the phase: a sharp edge (pixel-wide, as anti-aliasing draws it) has detail above the
+    template's band limit, so a frame with the edge mid-pixel fits it 3 times worse than one
+    with the edge on a pixel boundary. Each phase (PHASE_BINS of them) has its own baseline:
+    the running median of its frames' residuals over about CLEAN_WINDOW frames, which also
+    follows the fixed pattern of the pixels under the marker as it moves. A crossing lasts a
+    few tens of frames, far fewer than half the window; motion blur or clipping change the
+    residual by less than the ratio, and slowly.
     """
     level = np.where(good, rms, np.nan)
-    filled = pd.Series(level).interpolate(limit_direction="both").to_numpy()
-    window = min(CLEAN_WINDOW, 2 * (rms.size // 2) + 1)
-    baseline = ndimage.percentile_filter(filled, CLEAN_PERCENTILE, size=window, mode="nearest")
+    baseline = _running_median(level, CLEAN_WINDOW)
+    phase = np.floor(np.mod(d, 1.0) * PHASE_BINS).astype(np.intp) % PHASE_BINS
+    for b in range(PHASE_BINS):
+        members = phase == b
+        if np.count_nonzero(good & members) >= MIN_PHASE_FRAMES:
+            window = CLEAN_WINDOW * np.count_nonzero(members) / rms.size
+            baseline[members] = _running_median(level[members], int(window))
     return rms > ratio * baseline
+
+
+def _running_median(level: np.ndarray, window: int) -> np.ndarray:
+    """Running median of ``level`` over an odd window of at most ``window`` values, its gaps
+    (NaN) filled from their neighbours first."""
+    filled = pd.Series(level).interpolate(limit_direction="both").to_numpy()
+    size = max(1, min(window, level.size) // 2 * 2 + 1)
+    return ndimage.percentile_filter(filled, CLEAN_PERCENTILE, size=size, mode="nearest")
 
 
 def continuing(d: np.ndarray, ok: np.ndarray, tolerance: float) -> np.ndarray:
@@ -761,6 +896,23 @@ def continuing(d: np.ndarray, ok: np.ndarray, tolerance: float) -> np.ndarray:
         if abs(offset) > tolerance:
             keep[start:stop] = False
     return keep
+
+
+def following(
+    video: Video, roi: Roi, marker: Marker, shift: np.ndarray, found: np.ndarray, chunk: int
+) -> np.ndarray:
+    """How far (px) the marker's columns must move sideways in each frame to follow it: zeros
+    when, in DRIFT_SAMPLES frames found over the record, it drifts less than FOLLOW_MIN_PX.
+    Frames not ``found`` take their neighbours' value."""
+    frames = np.flatnonzero(found)
+    if frames.size < 2 or frames[0] != 0:
+        return np.zeros(len(video))
+    sample = frames[np.unique(np.linspace(0, frames.size - 1, DRIFT_SAMPLES).round().astype(int))]
+    drift = lateral_positions(video, roi, marker, shift[sample], chunk, sample)
+    if np.abs(drift).max() < FOLLOW_MIN_PX:
+        return np.zeros(len(video))
+    measured = lateral_positions(video, roi, marker, shift, chunk)
+    return np.interp(np.arange(len(video)), frames, measured[frames])
 
 
 def lock_and_track(
@@ -782,6 +934,11 @@ def lock_and_track(
     profiles = row_profiles(video, roi, marker, settings.chunk_frames)
     shift, match, at_edge = coarse_positions(profiles, marker.window, settings.max_step_px)
     found = (match >= settings.lost_correlation) & ~at_edge
+    lateral = following(video, roi, marker, shift, found, settings.chunk_frames)
+    if lateral.any():
+        profiles = row_profiles(video, roi, marker, settings.chunk_frames, lateral)
+        shift, match, at_edge = coarse_positions(profiles, marker.window, settings.max_step_px)
+        found = (match >= settings.lost_correlation) & ~at_edge
     if found.sum() < 2:
         raise TrackingError(f"{where}: the marker matches in fewer than two frames")
     d = shift
@@ -798,7 +955,7 @@ def lock_and_track(
     quality = np.full(len(d), "ok", dtype=object)
     # A true match reproduces the template at about its own contrast; a noise peak does not.
     quality[(gain < 0.5) | (gain > 2.0) | (last_step > 0.05)] = "lost"
-    quality[~found | _flag_crossings(rms, found, settings.max_residual_ratio)] = "lost"
+    quality[~found | _flag_crossings(rms, found, settings.max_residual_ratio, d)] = "lost"
     quality[clipped | at_edge] = "edge"
     ok = quality == "ok"
     spliced = ok & ~continuing(d, ok, settings.resume_tolerance_px)
@@ -817,7 +974,7 @@ def lock_and_track(
     columns = (frames, t_s, z_px, z_px * cm_per_px, quality, match, rms)
     track = pd.DataFrame(dict(zip(TRACK_COLUMNS, columns, strict=True)))
     frame_shape = (header.height, header.width)
-    return Tracked(track, frame_shape, roi, marker, template, lock, int(spliced.sum()))
+    return Tracked(track, frame_shape, roi, marker, template, lock, int(spliced.sum()), lateral)
 
 
 def track_video(

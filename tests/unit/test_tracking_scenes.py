@@ -1,0 +1,109 @@
+"""Virtual-camera scenes of a lab's hard cases, scored against their truth: a drop drifting
+sideways (tilted release), a clean anti-aliased edge at every sub-pixel phase."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.special import ndtr
+
+from granular_impact.analysis.tracking import lock_and_track
+from granular_impact.io import photron
+
+BACKDROP, ROD, BAND = 1800.0, 700.0, 2000.0  # levels of a backlit 12-bit scene
+
+
+def write_video(
+    path: Path,
+    layers: Callable[[int, np.ndarray, np.ndarray], np.ndarray],
+    shape: tuple[int, int, int],
+    noise: float,
+    seed: int = 0,
+) -> Path:
+    """A 12-bit video of ``shape`` (frames, rows, cols): ``layers(k, rows, cols)`` (levels) of
+    frame k with white noise of ``noise`` levels."""
+    rng = np.random.default_rng(seed)
+    frames, height, width = shape
+    rows, cols = np.mgrid[0:height, 0:width].astype(float)
+    video = np.stack(
+        [layers(k, rows, cols) + rng.normal(0, noise, rows.shape) for k in range(frames)]
+    )
+    photron.write_video(
+        path,
+        [np.clip(np.rint(video), 0, 4095).astype(np.uint16)],
+        color_bit=12,
+        frame_rate=30000.0,
+        shutter_s=2e-5,
+    )
+    return path
+
+
+def rod_and_band(
+    rows: np.ndarray, cols: np.ndarray, centre: tuple[float, float], tilt_deg: float
+) -> np.ndarray:
+    """A dark rod 14 px wide with a bright band 10 px tall centred at (row, col) ``centre``,
+    both tilted by ``tilt_deg`` from vertical, edges blurred by the optics (1 px)."""
+    tan = np.tan(np.radians(tilt_deg))
+    cos, sin = 1.0 / np.hypot(1.0, tan), tan / np.hypot(1.0, tan)
+    along = (rows - centre[0]) * cos + (cols - centre[1]) * sin
+    across = (cols - centre[1]) * cos - (rows - centre[0]) * sin
+    rod = ndtr(across + 7.0) - ndtr(across - 7.0)
+    level = ROD + (BAND - ROD) * (ndtr(along + 5.0) - ndtr(along - 5.0))
+    return BACKDROP - (BACKDROP - level) * rod
+
+
+def ok_within(track: pd.DataFrame, truth: np.ndarray, tolerance: float) -> float:
+    """Fraction of all frames flagged ok and within ``tolerance`` px of the truth."""
+    ok = (track["quality"] == "ok").to_numpy()
+    return float(np.mean(ok & (np.abs(track["z_px"].to_numpy() - truth) <= tolerance)))
+
+
+FRAMES, SPEED = 300, 0.7  # px/frame down
+
+
+@pytest.mark.parametrize(
+    ("drift_px", "tilt_deg"),
+    [(9.0, 0.0), (-11.0, 0.0), (0.0, 2.5)],
+    ids=["sideways", "sideways-left", "tilted-release"],
+)
+def test_a_drop_drifting_sideways_is_followed(
+    tmp_path: Path, drift_px: float, tilt_deg: float
+) -> None:
+    """A band drifting ``drift_px`` sideways over the record, or falling along a rod tilted by
+    ``tilt_deg`` (2.5 degrees: 9 px over its 209 px): the columns follow it, and 95 % of the
+    frames stay within 0.02 px of the truth (fixed columns kept 0-70 %)."""
+    tan = np.tan(np.radians(tilt_deg))
+
+    def layers(k, rows, cols):
+        row = 30.0 + SPEED * k
+        return rod_and_band(
+            rows, cols, (row, 44.0 + drift_px * k / (FRAMES - 1) + tan * (row - 30.0)), tilt_deg
+        )
+
+    video = write_video(tmp_path / "drift.cih", layers, (FRAMES, 260, 96), noise=8.0)
+    tracked = lock_and_track(video, 0.04)
+    truth = 30.0 + SPEED * np.arange(FRAMES)
+    assert ok_within(tracked.track, truth, 0.02) >= 0.95
+    assert tracked.lateral[-1] == pytest.approx(drift_px + tan * SPEED * (FRAMES - 1), abs=0.1)
+
+
+def test_a_clean_anti_aliased_edge_is_never_lost(tmp_path: Path) -> None:
+    """One sharp edge (each pixel's coverage of it, no optical blur) moving 0.137 px/frame
+    through every sub-pixel phase, white noise only: at most 1 % of the frames flagged (the
+    residual baseline blind to the phase flagged 6 %, every frame with the edge mid-pixel)."""
+    frames, speed = 900, 0.137
+
+    def layers(k, rows, cols):
+        across = ndtr(cols - 20.0) - ndtr(cols - 76.0)
+        return 600.0 + 1500.0 * np.clip(rows + 0.5 - (40.0 + speed * k), 0.0, 1.0) * across
+
+    tracked = lock_and_track(
+        write_video(tmp_path / "edge.cih", layers, (frames, 220, 96), 6.0), 0.04
+    )
+    lost = (tracked.track["quality"] != "ok").mean()
+    assert lost <= 0.01
+    assert ok_within(tracked.track, 40.0 + speed * np.arange(frames), 0.02) >= 0.99 - lost
