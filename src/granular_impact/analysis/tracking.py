@@ -40,6 +40,9 @@ MIN_WEIGHT = 0.15
 MOTION_SNR = 8.0
 #: ... and by at least this fraction of the strongest moving edge (noise blobs stay out).
 MOTION_FRACTION = 0.25
+#: Columns a dim marker's moving edges are averaged over when no pixel stands out (an 8-bit band
+#: 30 levels above its background does not): a band or rod is wider than this.
+DIM_COLUMNS = 15
 #: Moving edges closer than this (px) belong to one marker: the two edges of a band, a ball.
 MERGE_GAP_PX = 12
 #: Window variance floor, as a fraction of the template's, in the normalised correlation.
@@ -200,14 +203,16 @@ def _vertical_gradient(image: np.ndarray) -> np.ndarray:
     return np.diff(image.astype(float), axis=0)
 
 
-def moving_structure(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, float]:
+def moving_structure(
+    first: np.ndarray, last: np.ndarray, columns: int = 3
+) -> tuple[np.ndarray, float]:
     """Vertical structure of the first frame that is gone from the same place at the end.
 
     ``last`` (a median of the last frames, so that passing ejecta vanish) is matched to the first
     frame's overall brightness first: flickering lights change the gain of the whole picture.
     What stays in place (a bed surface, a container rim, a ruler, text, fixed-pattern noise,
     vignetting) cancels; a moving marker leaves its edges at their first position. Returns the
-    map (rows - 1, cols) and the noise level of the gradient difference.
+    map (rows - 1, cols), averaged over ``columns``, and its noise level.
     """
     gain = np.median(first) / max(float(np.median(last)), 1e-12)
     g_first = np.abs(_vertical_gradient(first))
@@ -215,8 +220,9 @@ def moving_structure(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, f
     difference = g_first - g_last
     noise = 1.4826 * float(np.median(np.abs(difference - np.median(difference))))
     span = float(np.percentile(first, 99) - np.percentile(first, 1))
-    smooth = ndimage.uniform_filter1d(np.clip(difference, 0.0, None), 3, axis=1)
-    return smooth, max(noise, 1e-3 * span, 1e-12)
+    smooth = ndimage.uniform_filter1d(np.clip(difference, 0.0, None), columns, axis=1)
+    # The mean over more columns than 3 has proportionally less noise: the same false alarms.
+    return smooth, max(noise, 1e-3 * span, 1e-12) * np.sqrt(3.0 / columns)
 
 
 def _clusters(mask: np.ndarray, gap: int) -> list[tuple[int, int]]:
@@ -241,8 +247,10 @@ def locate_moving(moved: np.ndarray, noise: float, where: str) -> tuple[int, int
     peak = float(moved.max())
     if not peak > MOTION_SNR * noise:
         raise TrackingError(
-            f"{where}: nothing in view moves between the first and the last frames; "
-            f"give the marker's region with --roi"
+            f"{where}: nothing in view moves above the noise between the first and the last "
+            f"frames: the strongest change is {peak / noise:.1f} noise levels ({MOTION_SNR:g} "
+            f"needed); a marker there needs more contrast (light, exposure) or less noise, "
+            f"or its region given with --roi"
         )
     strong = moved > max(MOTION_SNR * noise, MOTION_FRACTION * peak)
     # A moving edge blurred by the optics covers a few pixels; a lone one is a defect or noise.
@@ -251,8 +259,9 @@ def locate_moving(moved: np.ndarray, noise: float, where: str) -> tuple[int, int
     ]
     if not found:
         raise TrackingError(
-            f"{where}: nothing in view moves between the first and the last frames; "
-            f"give the marker's region with --roi"
+            f"{where}: only isolated pixels change between the first and the last frames (at "
+            f"most {peak / noise:.1f} noise levels, {MOTION_SNR:g} needed over 4 or more): "
+            f"noise or defects, no marker's edge; give the marker's region with --roi"
         )
     top, bottom = found[0]
     columns = ndimage.binary_dilation(strong[top:bottom].any(axis=0), iterations=2)
@@ -756,6 +765,9 @@ def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> tuple[Marke
     defects = defective_pixels(first, last)
     first, last = _patched(first, defects), _patched(last, defects)
     moved, noise = moving_structure(first, last)
+    if not moved.max() > MOTION_SNR * noise:
+        # A dim marker: its edges stand out of the noise only averaged over its width.
+        moved, noise = moving_structure(first, last, DIM_COLUMNS)
     try:
         rows = locate_moving(moved, noise, where)
     except TrackingError:
