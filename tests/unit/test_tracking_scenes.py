@@ -1,5 +1,6 @@
 """Virtual-camera scenes of a lab's hard cases, scored against their truth: a drop drifting
-sideways (tilted release), a clean anti-aliased edge at every sub-pixel phase."""
+sideways (tilted release), a clean anti-aliased edge at every sub-pixel phase, a dim 8-bit
+band."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import pandas as pd
 import pytest
 from scipy.special import ndtr
 
-from granular_impact.analysis.tracking import lock_and_track
+from granular_impact.analysis.tracking import TrackingError, lock_and_track
 from granular_impact.io import photron
 
 BACKDROP, ROD, BAND = 1800.0, 700.0, 2000.0  # levels of a backlit 12-bit scene
@@ -107,3 +108,42 @@ def test_a_clean_anti_aliased_edge_is_never_lost(tmp_path: Path) -> None:
     lost = (tracked.track["quality"] != "ok").mean()
     assert lost <= 0.01
     assert ok_within(tracked.track, 40.0 + speed * np.arange(frames), 0.02) >= 0.99 - lost
+
+
+def _dim_video(path: Path, noise: float) -> Path:
+    """An 8-bit video: a band 10 px tall and 14 wide, 30 levels above a background of 60,
+    falling 133 px over 300 frames, with white noise of ``noise`` levels."""
+    rng = np.random.default_rng(1)
+    rows, cols = np.mgrid[0:200, 0:96].astype(float)
+    across = ndtr(cols - 40.0) - ndtr(cols - 54.0)
+    frames = []
+    for k in range(FRAMES):
+        centre = 30.0 + 133.0 * k / (FRAMES - 1)
+        down = ndtr(rows - (centre - 5.0)) - ndtr(rows - (centre + 5.0))
+        frames.append(60.0 + 30.0 * down * across + rng.normal(0.0, noise, rows.shape))
+    video = np.clip(np.rint(np.stack(frames)), 0, 255).astype(np.uint8)
+    photron.write_video(path, [video], color_bit=8, frame_rate=30000.0, shutter_s=2e-5)
+    return path
+
+
+def test_a_dim_8_bit_band_is_tracked(tmp_path: Path) -> None:
+    """30 levels of contrast in noise of 2: no single pixel's change stands out, the mean over
+    the band's width does (it was refused: "nothing in view moves")."""
+    tracked = lock_and_track(_dim_video(tmp_path / "dim.cih", 2.0), 0.04)
+    truth = 30.0 + 133.0 * np.arange(FRAMES) / (FRAMES - 1)
+    error = tracked.track["z_px"].to_numpy() - truth
+    assert (tracked.track["quality"] == "ok").mean() >= 0.95
+    assert np.sqrt(np.nanmean(error**2)) < 0.1
+
+
+def test_a_band_lost_in_noise_is_refused_with_its_signal_to_noise(tmp_path: Path) -> None:
+    """In noise of 6 levels the band's change is refused, saying how far it stands out of the
+    noise and what would help."""
+    video = _dim_video(tmp_path / "noisy.cih", 6.0)
+    with pytest.raises(
+        TrackingError,
+        match=r"noisy.cih: nothing in view moves above the noise .*\(the strongest "
+        r"change is \d\.\d noise levels, 8 needed .*more contrast \(light, exposure\) or less "
+        r"noise",
+    ):
+        lock_and_track(video, 0.04)

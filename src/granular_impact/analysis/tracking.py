@@ -236,6 +236,20 @@ def _clusters(mask: np.ndarray, gap: int) -> list[tuple[int, int]]:
     return list(zip(starts.tolist(), stops.tolist(), strict=True))
 
 
+def moving_edges(moved: np.ndarray, noise: float) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Pixels of the ``moved`` map (``moving_structure``) on a moving edge, and the row spans
+    (half-open, topmost first) of the structures they form; none where nothing stands out."""
+    peak = float(moved.max())
+    if not peak > MOTION_SNR * noise:
+        return np.zeros(moved.shape, dtype=bool), []
+    strong = moved > max(MOTION_SNR * noise, MOTION_FRACTION * peak)
+    # A moving edge blurred by the optics covers a few pixels; a lone one is a defect or noise.
+    found = [
+        (a, b) for a, b in _clusters(strong.any(axis=1), MERGE_GAP_PX) if strong[a:b].sum() >= 4
+    ]
+    return strong, found
+
+
 def locate_moving(moved: np.ndarray, noise: float, where: str) -> tuple[int, int, np.ndarray]:
     """Rows (half-open) and columns (bool mask) of the topmost structure of the ``moved`` map
     (``moving_structure``).
@@ -244,24 +258,14 @@ def locate_moving(moved: np.ndarray, noise: float, where: str) -> tuple[int, int
     intruder's top) keeps its highest part in view longest. Moving edges at those rows in
     disjoint columns belong to two objects, and which one is meant cannot be told.
     """
-    peak = float(moved.max())
-    if not peak > MOTION_SNR * noise:
-        raise TrackingError(
-            f"{where}: nothing in view moves above the noise between the first and the last "
-            f"frames: the strongest change is {peak / noise:.1f} noise levels ({MOTION_SNR:g} "
-            f"needed); a marker there needs more contrast (light, exposure) or less noise, "
-            f"or its region given with --roi"
-        )
-    strong = moved > max(MOTION_SNR * noise, MOTION_FRACTION * peak)
-    # A moving edge blurred by the optics covers a few pixels; a lone one is a defect or noise.
-    found = [
-        (a, b) for a, b in _clusters(strong.any(axis=1), MERGE_GAP_PX) if strong[a:b].sum() >= 4
-    ]
+    strong, found = moving_edges(moved, noise)
     if not found:
         raise TrackingError(
-            f"{where}: only isolated pixels change between the first and the last frames (at "
-            f"most {peak / noise:.1f} noise levels, {MOTION_SNR:g} needed over 4 or more): "
-            f"noise or defects, no marker's edge; give the marker's region with --roi"
+            f"{where}: nothing in view moves above the noise between the first and the last "
+            f"frames (the strongest change is {moved.max() / noise:.1f} noise levels, "
+            f"{MOTION_SNR:g} needed over 4 pixels or more, averaged over up to {DIM_COLUMNS} "
+            f"columns); a marker there needs more contrast (light, exposure) or less noise, "
+            f"or its region given with --roi"
         )
     top, bottom = found[0]
     columns = ndimage.binary_dilation(strong[top:bottom].any(axis=0), iterations=2)
@@ -726,6 +730,11 @@ class Tracked:
         return float(np.ptp(z[np.isfinite(z)])) if np.isfinite(z).any() else 0.0
 
     @property
+    def drift_px(self) -> float:
+        """The largest sideways move of the columns with the marker (px, right positive)."""
+        return float(self.lateral[np.argmax(np.abs(self.lateral))])
+
+    @property
     def window(self) -> tuple[int, int]:
         """Rows of the marker's template in the first frame, in frame coordinates."""
         top, bottom = self.marker.window
@@ -765,7 +774,7 @@ def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> tuple[Marke
     defects = defective_pixels(first, last)
     first, last = _patched(first, defects), _patched(last, defects)
     moved, noise = moving_structure(first, last)
-    if not moved.max() > MOTION_SNR * noise:
+    if not moving_edges(moved, noise)[1]:
         # A dim marker: its edges stand out of the noise only averaged over its width.
         moved, noise = moving_structure(first, last, DIM_COLUMNS)
     try:

@@ -193,9 +193,12 @@ def _track(args: argparse.Namespace) -> None:
     if tracked.spliced:
         frames += f", {tracked.spliced} of them resuming away from the motion after a gap"
     z = track["z_cm"]
+    drift = (
+        f", columns following it {tracked.drift_px:+.1f} px sideways" if tracked.drift_px else ""
+    )
     print(
         f"{args.video}: {len(track)} frames ({frames}), z {z.min():.3f} to {z.max():.3f} cm, "
-        f"travel {tracked.travel_px:.1f} px; {tracked.lock}{contact} -> {args.output}"
+        f"travel {tracked.travel_px:.1f} px{drift}; {tracked.lock}{contact} -> {args.output}"
     )
 
 
@@ -351,7 +354,8 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "vertically. Writes frame, t_s (from the trigger frame), z_px, z_cm (down) and quality "
         "(ok | lost | edge), match (normalised correlation) and residual (fit residual) per "
         "frame; positions of flagged frames are left empty. Prints one line: frames ok, lost "
-        "and edge, the z range and travel, and where it locked: the rows and columns of the "
+        "and edge, the z range and travel, how far the columns read followed a marker "
+        "drifting sideways, and where it locked: the rows and columns of the "
         "moving edges it chose, their score (in noise levels) and the runner-up's. Without "
         "--roi, an ambiguous choice (another structure moving in other columns, one cut by the "
         "frame's edge, a surface that only shifted) is refused, listing the candidates and the "

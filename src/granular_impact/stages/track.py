@@ -44,6 +44,7 @@ def _track_run(
         "col_start_px": tracked.columns[0],
         "col_stop_px": tracked.columns[1],
         "travel_px": tracked.travel_px,
+        "drift_px": tracked.drift_px,
         **_lock_columns(tracked.lock),
         "contact_row_px": measure_still(still, tracked, settings) if still else np.nan,
     }
@@ -94,7 +95,8 @@ def track_campaign(
     pandas.DataFrame
         One row per run: frames, the counts of ``ok``, ``lost`` and ``edge`` frames, the ok
         frames flagged lost for resuming away from the motion (``spliced``), the marker's
-        window and columns, its ``travel_px``, the score of its moving edges (``lock_score``)
+        window and columns, its ``travel_px``, how far its columns followed it sideways
+        (``drift_px``, largest in magnitude, signed), the score of its moving edges (``lock_score``)
         and where the runner-up's were and their score (``runner_up_*``), and
         ``contact_row_px``.
     """
