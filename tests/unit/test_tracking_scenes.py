@@ -147,3 +147,31 @@ def test_a_band_lost_in_noise_is_refused_with_its_signal_to_noise(tmp_path: Path
         r"noise",
     ):
         lock_and_track(video, 0.04)
+
+
+def test_camera_shake_is_measured_on_the_static_bed_and_taken_out(tmp_path: Path) -> None:
+    """The whole picture (bed surface, a rim, the band) rings by up to 2.2 px after frame 150
+    and settles before the end: z is corrected by the shake of the bed's edge, which the
+    marker never crosses (it went into z: 161 of 300 frames within 0.02 px)."""
+    frames = np.arange(FRAMES)
+    after = np.clip(frames - 150.0, 0.0, None)
+    shake = np.where(
+        frames > 150, 2.5 * np.sin(2 * np.pi * after / 23.0) * np.exp(-after / 40.0), 0.0
+    )
+
+    def layers(k, rows, cols):
+        r = rows - shake[k]
+        rim = 600.0 * ndtr(r - 12.0) * (ndtr(cols - 66.0) - ndtr(cols - 90.0))
+        falling = ndtr(r - 35.0 - 0.5 * k) - ndtr(r - 45.0 - 0.5 * k)
+        return (
+            600.0
+            + 1200.0 * ndtr(r - 230.0)
+            + rim
+            + 800.0 * falling * (ndtr(cols - 40.0) - ndtr(cols - 54.0))
+        )
+
+    tracked = lock_and_track(
+        write_video(tmp_path / "shake.cih", layers, (FRAMES, 260, 96), 6.0), 0.04
+    )
+    assert ok_within(tracked.track, 40.0 + 0.5 * frames, 0.02) >= 0.95
+    assert np.abs(tracked.shake - shake).max() < 0.05

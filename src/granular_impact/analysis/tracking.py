@@ -85,6 +85,15 @@ LATERAL_STEP_PX = 1.0 / 16.0
 FOLLOW_MIN_PX = 0.1
 #: Frames sampled over the record to tell whether the marker drifts sideways.
 DRIFT_SAMPLES = 9
+#: Camera shake below this (px) is left in z; above it z is corrected by the shake of the
+#: strongest static edge (found again SHAKE_PAD_PX or less from its place, clear of the
+#: marker's path by as much) across at least MIN_STATIC_COLUMNS columns.
+SHAKE_MIN_PX = 0.25
+SHAKE_PAD_PX = 6
+MIN_STATIC_COLUMNS = 8
+#: A static edge's fit misfit above this fraction of its contrast (and far above the frames
+#: around it) means something hides it: that frame's shake is unknown, the frame lost.
+HIDDEN_FRACTION = 0.02
 #: Candidates a refusal lists at most, and the rows and columns kept around each in its --roi.
 LISTED = 4
 ROI_PAD_PX = 8
@@ -479,7 +488,7 @@ def lateral_positions(
             look = block[0, top:bottom] @ _shifted_weights(roi, marker, span, np.zeros(1))[0]
             reference = _column_signatures(block[:1], rows[:1], look)[0].astype(float)
         signature = _column_signatures(block, rows, look).astype(float)
-        out[at : at + len(block)] = _fit_lateral(signature, reference, window)
+        out[at : at + len(block)] = _fit_shift(signature, reference, window)[0]
     return np.clip(out, -FOLLOW_PX, FOLLOW_PX)
 
 
@@ -490,19 +499,21 @@ def _column_signatures(block: np.ndarray, rows: np.ndarray, look: np.ndarray) ->
     return np.einsum("nwc,w->nc", window, (look - look.mean()).astype(np.float32))
 
 
-def _fit_lateral(
+def _fit_shift(
     signature: np.ndarray, reference: np.ndarray, window: tuple[int, int]
-) -> np.ndarray:
-    """Sideways shift of each frame's column ``signature`` against the first frame's
-    ``reference`` over the marker's columns ``window``: the best whole shift of their
-    normalised correlation, refined by least squares against a cubic interpolant."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """Shift of each frame's ``signature`` (frames, samples) against the first frame's
+    ``reference`` over its samples ``window``: the best whole shift of their normalised
+    correlation, refined by least squares against a cubic interpolant; and the fit's RMS
+    residual."""
     cols = np.arange(reference.size, dtype=float)
     grid = np.arange(0.0, reference.size - 1 + 1e-9, LATERAL_STEP_PX)
     values = interpolate.CubicSpline(cols, reference)(grid)
     template = Template(0.0, LATERAL_STEP_PX, values, np.gradient(values, LATERAL_STEP_PX))
     _, ncc = _normalised(signature, reference[window[0] : window[1]])
     coarse = (np.argmax(ncc, axis=1) - window[0]).astype(float)
-    return refine_positions(signature, coarse, template, window)[0]
+    d, _, _, rms, _ = refine_positions(signature, coarse, template, window)
+    return d, rms
 
 
 def _correlate(profiles: np.ndarray, template: np.ndarray) -> np.ndarray:
@@ -722,6 +733,9 @@ class Tracked:
     lock: Lock
     spliced: int  # ok frames flagged lost for resuming away from the motion (``continuing``)
     lateral: np.ndarray  # px per frame the columns moved sideways with the marker (``following``)
+    shake: (
+        np.ndarray
+    )  # px per frame taken out of z: the camera's shake on a static edge (``_shake``)
 
     @property
     def travel_px(self) -> float:
@@ -936,6 +950,80 @@ def following(
     return np.interp(np.arange(len(video)), frames, measured[frames])
 
 
+def static_edge(
+    first: np.ndarray, last: np.ndarray, path: tuple[int, int]
+) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    """Rows and columns (half-open, region coordinates) of the strongest horizontal edge that
+    is the same in the first frame and at the end, outside the rows ``path`` the marker's
+    window swept (a bed surface, a container rim, a ruler): what shows the camera shaking.
+    None when there is none above the noise."""
+    gain = np.median(first) / max(float(np.median(last)), 1e-12)
+    g_first = np.abs(_vertical_gradient(first))
+    g_last = np.abs(_vertical_gradient(last * gain))
+    _, noise = moving_structure(first, last)
+    # Strong at both ends and unchanged: not an edge that moved, nor one a crater reshaped.
+    steady = np.minimum(g_first, g_last) - np.abs(g_first - g_last)
+    steady[max(path[0] - SHAKE_PAD_PX, 0) : path[1] + SHAKE_PAD_PX] = 0.0
+    steady[: SHAKE_PAD_PX + EDGE_PAD_PX] = steady[-(SHAKE_PAD_PX + EDGE_PAD_PX + 2) :] = 0.0
+    columns = steady > MOTION_SNR * noise
+    row = int(np.argmax(columns.sum(axis=1)))
+    if columns[row].sum() < MIN_STATIC_COLUMNS:
+        return None
+    on = np.flatnonzero(columns[row])
+    return (row - EDGE_PAD_PX, row + EDGE_PAD_PX + 2), (int(on[0]), int(on[-1]) + 1)
+
+
+def measure_shake(
+    video: Video, roi: Roi, edge: tuple[tuple[int, int], tuple[int, int]], chunk: int
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Vertical shift (px, down positive) of the static ``edge`` (``static_edge``) in each
+    frame from its place in the first frames, the RMS residual of each frame's fit, and the
+    edge's contrast (levels)."""
+    (top, bottom), (c0, c1) = edge
+    rows = slice(roi.row_start + top - SHAKE_PAD_PX, roi.row_start + bottom + SHAKE_PAD_PX)
+    cols = slice(roi.col_start + c0, roi.col_start + c1)
+    profiles = np.concatenate(
+        [
+            b.mean(axis=2)
+            for _, b in video.iter_chunks(chunk, rows=rows, cols=cols, dtype=np.float32)
+        ]
+    ).astype(float)
+    window = (SHAKE_PAD_PX, SHAKE_PAD_PX + bottom - top)
+    # The camera rings after the impact: the first frames are still, and their mean is quieter.
+    reference = profiles[:LAST_FRAMES].mean(axis=0)
+    return *_fit_shift(profiles, reference, window), float(np.ptp(reference[slice(*window)]))
+
+
+def _shake(
+    video: Video,
+    roi: Roi,
+    marker: Marker,
+    d: np.ndarray,
+    found: np.ndarray,
+    settings: TrackerConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The camera's shake in each frame, measured on a static edge, and the frames whose edge
+    is hidden (ejecta over it): zeros and none when no static edge is in view or the shake
+    stays below SHAKE_MIN_PX (its correction would add the edge's own noise for nothing). The
+    marker's path is where it was ``found`` at shifts ``d``."""
+    none = np.zeros(d.size), np.zeros(d.size, dtype=bool)
+    path = (
+        marker.window[0] + int(np.floor(d[found].min())),
+        marker.window[1] + int(np.ceil(d[found].max())),
+    )
+    edge = static_edge(*_ends(video, roi), path)
+    if edge is None:
+        return none
+    shake, rms, contrast = measure_shake(video, roi, edge, settings.chunk_frames)
+    # Interpolating the edge misfits it by tenths of a percent at some sub-pixel phases; ejecta
+    # in front of it by far more than HIDDEN_FRACTION of its contrast.
+    crossed = _flag_crossings(rms, np.ones(d.size, dtype=bool), settings.max_residual_ratio, shake)
+    hidden = crossed & (rms > HIDDEN_FRACTION * contrast)
+    if np.abs(shake[~hidden]).max(initial=0.0) < SHAKE_MIN_PX:
+        return none
+    return np.where(hidden, 0.0, shake), hidden
+
+
 def lock_and_track(
     path: str | Path,
     cm_per_px: float,
@@ -973,11 +1061,15 @@ def lock_and_track(
             settings.cutoff_cycles_per_px,
         )
         d, gain, last_step, rms, clipped = refine_positions(profiles, d, template, marker.window)
+    shake, hidden = _shake(video, roi, marker, d, found, settings)
     quality = np.full(len(d), "ok", dtype=object)
     # A true match reproduces the template at about its own contrast; a noise peak does not.
     quality[(gain < 0.5) | (gain > 2.0) | (last_step > 0.05)] = "lost"
     quality[~found | _flag_crossings(rms, found, settings.max_residual_ratio, d)] = "lost"
+    # A shaken frame whose static edge is hidden cannot be put back in place.
+    quality[hidden] = "lost"
     quality[clipped | at_edge] = "edge"
+    d = d - shake
     ok = quality == "ok"
     spliced = ok & ~continuing(d, ok, settings.resume_tolerance_px)
     quality[spliced] = "lost"
@@ -995,7 +1087,8 @@ def lock_and_track(
     columns = (frames, t_s, z_px, z_px * cm_per_px, quality, match, rms)
     track = pd.DataFrame(dict(zip(TRACK_COLUMNS, columns, strict=True)))
     frame_shape = (header.height, header.width)
-    return Tracked(track, frame_shape, roi, marker, template, lock, int(spliced.sum()), lateral)
+    spliced_count = int(spliced.sum())
+    return Tracked(track, frame_shape, roi, marker, template, lock, spliced_count, lateral, shake)
 
 
 def track_video(
