@@ -175,3 +175,30 @@ def test_camera_shake_is_measured_on_the_static_bed_and_taken_out(tmp_path: Path
     )
     assert ok_within(tracked.track, 40.0 + 0.5 * frames, 0.02) >= 0.95
     assert np.abs(tracked.shake - shake).max() < 0.05
+
+
+def test_a_band_half_above_the_frame_is_found_where_it_is_in_view(tmp_path: Path) -> None:
+    """A band 10 px tall centred on the frame's top row in frame 0, falling 1 px/frame: its
+    lower edge alone is not the marker (it was tracked as one, 5 px off in every frame). It is
+    looked for again 1/8 into the record, found whole, and tracked from there; the frames with
+    it cut by the top are flagged, never 5 px off."""
+
+    def layers(k, rows, cols):
+        down = ndtr(rows - (k - 5.0)) - ndtr(rows - (k + 5.0))
+        return 600.0 + 800.0 * down * (ndtr(cols - 40.0) - ndtr(cols - 54.0))
+
+    video = write_video(tmp_path / "late.cih", layers, (120, 200, 96), 4.0)
+    tracked = lock_and_track(video, 0.04)
+    assert tracked.lock.frame == 14 and str(tracked.lock).startswith("locked in frame 14 on")
+    assert ok_within(tracked.track, np.arange(120.0), 0.02) >= 0.9
+    ok = tracked.track["quality"] == "ok"
+    assert (np.abs(tracked.track["z_px"][ok] - np.arange(120.0)[ok]) < 0.02).all()
+
+
+def test_a_reference_frame_out_of_the_record_is_refused(tmp_path: Path) -> None:
+    def layers(k, rows, cols):
+        return 600.0 + 800.0 * (ndtr(rows - 20.0 - k) - ndtr(rows - 30.0 - k))
+
+    video = write_video(tmp_path / "r.cih", layers, (20, 80, 32), 4.0)
+    with pytest.raises(TrackingError, match=r"r.cih: --reference-frame 20 is not one of its 20"):
+        lock_and_track(video, 0.04, reference=20)

@@ -94,6 +94,9 @@ MIN_STATIC_COLUMNS = 8
 #: A static edge's fit misfit above this fraction of its contrast (and far above the frames
 #: around it) means something hides it: that frame's shake is unknown, the frame lost.
 HIDDEN_FRACTION = 0.02
+#: Frames (fractions of the record) the marker is looked for in, in turn, while it is not all
+#: in view: a marker entering the frame late, or half above its top at first.
+REFERENCE_TRIES = (0.0, 0.125, 0.25, 0.375)
 #: Candidates a refusal lists at most, and the rows and columns kept around each in its --roi.
 LISTED = 4
 ROI_PAD_PX = 8
@@ -101,6 +104,10 @@ ROI_PAD_PX = 8
 
 class TrackingError(ValueError):
     """A video in which no marker can be tracked; the message names the file."""
+
+
+class NotInViewError(TrackingError):
+    """The marker is cut by the frame's edge in the frame it was looked for in."""
 
 
 @dataclass(frozen=True)
@@ -176,12 +183,14 @@ class Lock:
 
     chosen: Candidate
     runner_up: Candidate | None
+    frame: int = 0  # the reference frame it locked in
 
     def __str__(self) -> str:
+        at = f" in frame {self.frame}" if self.frame else ""
         if self.runner_up is None:
-            return f"locked on {self.chosen}, no runner-up"
+            return f"locked{at} on {self.chosen}, no runner-up"
         ratio = self.runner_up.score / max(self.chosen.score, 1e-12)
-        return f"locked on {self.chosen}; runner-up {self.runner_up}, {ratio:.2f} of its score"
+        return f"locked{at} on {self.chosen}; runner-up {self.runner_up}, {ratio:.2f} of its score"
 
 
 def defective_pixels(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -565,18 +574,20 @@ def continuous_path(score: np.ndarray, start: int, max_step: int) -> np.ndarray:
 
 
 def coarse_positions(
-    profiles: np.ndarray, window: tuple[int, int], max_step: int
+    profiles: np.ndarray, window: tuple[int, int], max_step: int, reference: int = 0
 ) -> tuple[np.ndarray, ...]:
-    """Shift of the reference window in each frame (px), its match, and an edge flag.
+    """Shift of the ``reference`` frame's window in each frame (px), its match, and an edge
+    flag.
 
-    The frames' best shifts form one continuous path of normalised correlation; on it, the peak
-    of the plain correlation (a zero-mean template ignores the background level) is refined by
-    a parabola.
+    The frames' best shifts form one continuous path of normalised correlation through the
+    window in the reference frame, forward and backward from it; on it, the peak of the plain
+    correlation (a zero-mean template ignores the background level) is refined by a parabola.
     """
     top, bottom = window
-    template = profiles[0, top:bottom]
+    template = profiles[reference, top:bottom]
     corr, ncc = _normalised(profiles, template)
-    best = continuous_path(ncc, top, max_step)
+    before = continuous_path(ncc[reference::-1], top, max_step)[::-1]
+    best = np.concatenate([before[:-1], continuous_path(ncc[reference:], top, max_step)])
     rows = np.arange(len(profiles))
     inner = (best > 0) & (best < corr.shape[1] - 1)
     peak = corr[rows, best]
@@ -762,13 +773,15 @@ class Tracked:
         return first, first + self.marker.weights.size
 
 
-def _ends(video: Video, roi: Roi) -> tuple[np.ndarray, np.ndarray]:
-    """The first frame and the median of the last frames, inside the region of interest."""
+def _ends(video: Video, roi: Roi, reference: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The ``reference`` frame (default the first) and the median of the last frames, inside
+    the region of interest."""
     n = len(video)
     count = max(1, min(LAST_FRAMES, n // 3))
     rows = slice(roi.row_start, roi.row_stop)
     cols = slice(roi.col_start, roi.col_stop)
-    first = video.read(frames=slice(0, 1), rows=rows, cols=cols)[0].astype(float)
+    first = video.read(frames=slice(reference, reference + 1), rows=rows, cols=cols)[0]
+    first = first.astype(float)
     last = np.median(video.read(frames=slice(n - count, n), rows=rows, cols=cols), axis=0)
     return first, last
 
@@ -780,11 +793,39 @@ def _shifted(offset: Candidate, roi: Roi) -> Candidate:
     return Candidate(rows, cols, offset.score, offset.travel_px, offset.match)
 
 
-def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> tuple[Marker, Lock]:
-    """The moving marker in the region, and where it locked; in a region the user chose where
-    nothing moves (a still) or several things do, its strongest vertical structure. Without a
-    chosen region an ambiguous choice is refused (``check_unambiguous``)."""
-    first, last = _ends(video, roi)
+def lock_marker(
+    video: Video, roi: Roi, chosen: bool, where: str, reference: int | None = None
+) -> tuple[Marker, Lock]:
+    """The moving marker in the region and where it locked, in the ``reference`` frame; by
+    default the first of the REFERENCE_TRIES frames (fractions of the record) in which it is
+    in view, the others tried only while it is not (``NotInViewError``), the refusal naming them."""
+    if reference is not None:
+        return lock_in_frame(video, roi, chosen, where, reference)
+    tries = sorted({int(f * (len(video) - 1)) for f in REFERENCE_TRIES})
+    try:
+        return lock_in_frame(video, roi, chosen, where, tries[0])
+    except NotInViewError as err:
+        refusal = err
+    for frame in tries[1:]:
+        try:
+            return lock_in_frame(video, roi, chosen, where, frame)
+        except TrackingError:
+            continue
+    searched = ", ".join(map(str, tries))
+    raise TrackingError(
+        f"{refusal}; frames {searched} searched, none with a marker all in view "
+        f"(--reference-frame picks one)"
+    )
+
+
+def lock_in_frame(
+    video: Video, roi: Roi, chosen: bool, where: str, reference: int
+) -> tuple[Marker, Lock]:
+    """The moving marker in the region, and where it locked, as it is in frame ``reference``;
+    in a region the user chose where nothing moves (a still) or several things do, its
+    strongest vertical structure. Without a chosen region an ambiguous choice is refused
+    (``check_unambiguous``)."""
+    first, last = _ends(video, roi, reference)
     defects = defective_pixels(first, last)
     first, last = _patched(first, defects), _patched(last, defects)
     moved, noise = moving_structure(first, last)
@@ -804,7 +845,8 @@ def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> tuple[Marke
     if not chosen:
         check_unambiguous(lock, others, (first, last), where)
     runner_up = _shifted(others[0], roi) if others else None
-    return marker_from(first, rows[:2], rows[2], defects), Lock(_shifted(lock, roi), runner_up)
+    marker = marker_from(first, rows[:2], rows[2], defects)
+    return marker, Lock(_shifted(lock, roi), runner_up, reference)
 
 
 def passes(candidate: Candidate) -> bool:
@@ -827,7 +869,8 @@ def check_unambiguous(
         for c in others
         if not c.overlaps(lock, axis=1) and c.score >= RIVAL_FRACTION * lock.score and passes(c)
     ]
-    if lock.rows[0] == 0 or lock.cols[0] == 0 or lock.cols[1] == width:
+    cut = lock.cols[0] == 0 or lock.cols[1] == width or reaches_top(lock, *ends)
+    if cut:
         reason = f"the topmost moving structure ({lock}) is cut by the frame's edge (not in view)"
     elif abs(lock.travel_px) < SHIFTED_PX and lock.match >= SHIFTED_MATCH:
         reason = (
@@ -840,7 +883,29 @@ def check_unambiguous(
         return
     listed = sorted([lock, *(rivals or others)], key=lambda c: -c.score)[:LISTED]
     choices = "; ".join(f"{c}: {suggest_roi(c, listed, others + [lock], ends)}" for c in listed)
-    raise TrackingError(f"{where}: {reason}; candidates: {choices}")
+    raise (NotInViewError if cut else TrackingError)(f"{where}: {reason}; candidates: {choices}")
+
+
+def reaches_top(lock: Candidate, first: np.ndarray, last: np.ndarray) -> bool:
+    """Whether what moved at ``lock`` (region coordinates) extends to the frame's top: its
+    edges within the optics' blur of it, or every row above them changed between the reference
+    frame and the end (a band whose upper edge is above the frame: its visible half did)."""
+    if lock.rows[0] <= EDGE_PAD_PX:
+        return True
+    above = slice(0, lock.rows[0] - EDGE_PAD_PX)
+    beside = np.ones(first.shape[1], dtype=bool)
+    beside[slice(*lock.cols)] = False
+    # Flicker scales the whole picture; the columns beside show by how much. (The whole
+    # frame's median would not: a large bright marker moving away changes it.)
+    gain = 1.0
+    if beside.any():
+        gain = np.median(first[above, beside]) / max(float(np.median(last[above, beside])), 1e-12)
+    change = (first - last * gain)[above, slice(*lock.cols)]
+    # The change's noise, from the rows' spread along the columns (the marker is one level).
+    noise = 1.4826 * float(np.median(np.abs(change - np.median(change, axis=1)[:, None])))
+    level = np.abs(change.mean(axis=1))
+    # Every row from the top down to the edges: the marker's own part, not something passing.
+    return bool(level.min() > MOTION_SNR * noise / np.sqrt(change.shape[1]))
 
 
 def suggest_roi(
@@ -1029,8 +1094,10 @@ def lock_and_track(
     cm_per_px: float,
     roi: Roi | None = None,
     settings: TrackerConfig = TrackerConfig(),
+    reference: int | None = None,
 ) -> Tracked:
-    """``track_video``, also returning the region, the locked marker and its template."""
+    """``track_video``, also returning the region, the locked marker and its template; the
+    marker is looked for in frame ``reference`` (default: ``lock_marker``'s search)."""
     video = Video(path)
     header = video.header
     where = str(header.header_path)
@@ -1039,14 +1106,22 @@ def lock_and_track(
     roi.check(header.height, header.width, where)
     rows = roi.row_stop - roi.row_start
     memory.check(PEAK_PER_PROFILE_BYTE * 8 * len(video) * rows, f"{where}: tracking", TrackingError)
-    marker, lock = lock_marker(video, roi, chosen, where)
+    if reference is not None and not 0 <= reference < len(video):
+        raise TrackingError(
+            f"{where}: --reference-frame {reference} is not one of its {len(video)} frames"
+        )
+    marker, lock = lock_marker(video, roi, chosen, where, reference)
     profiles = row_profiles(video, roi, marker, settings.chunk_frames)
-    shift, match, at_edge = coarse_positions(profiles, marker.window, settings.max_step_px)
+    window, step = marker.window, settings.max_step_px
+    shift, match, at_edge = coarse_positions(profiles, window, step, lock.frame)
     found = (match >= settings.lost_correlation) & ~at_edge
-    lateral = following(video, roi, marker, shift, found, settings.chunk_frames)
+    # Following sideways measures from frame 0's columns: only for a lock made there.
+    lateral = np.zeros(len(video))
+    if lock.frame == 0:
+        lateral = following(video, roi, marker, shift, found, settings.chunk_frames)
     if lateral.any():
         profiles = row_profiles(video, roi, marker, settings.chunk_frames, lateral)
-        shift, match, at_edge = coarse_positions(profiles, marker.window, settings.max_step_px)
+        shift, match, at_edge = coarse_positions(profiles, window, step)
         found = (match >= settings.lost_correlation) & ~at_edge
     if found.sum() < 2:
         raise TrackingError(f"{where}: the marker matches in fewer than two frames")

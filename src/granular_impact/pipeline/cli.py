@@ -175,7 +175,9 @@ def _track(args: argparse.Namespace) -> None:
     check_outputs(outputs, inputs)
     roi = Roi.parse(args.roi) if args.roi else None
     settings = TrackerConfig(lost_correlation=args.lost_correlation)
-    tracked = lock_and_track(args.video, args.cm_per_px, roi=roi, settings=settings)
+    tracked = lock_and_track(
+        args.video, args.cm_per_px, roi=roi, settings=settings, reference=args.reference_frame
+    )
     track = tracked.track
     contact = ""
     if args.contact_video:
@@ -372,6 +374,12 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--roi",
         help="region to analyse, 'row0:row1,col0:col1' (default: the "
         "whole frame; the marker is found automatically)",
+    )
+    track.add_argument(
+        "--reference-frame",
+        type=int,
+        help="frame to find the marker in, all in view (default: the first of frames 0, 1/8, "
+        "1/4 and 3/8 into the record in which it is)",
     )
     track.add_argument(
         "--lost-correlation",
