@@ -474,7 +474,7 @@ def lateral_positions(
 ) -> np.ndarray:
     """Sideways shift (px, right positive) of the marker from its first-frame columns in each
     frame (every one, or the ``frames`` given, the first of them frame 0), from its column
-    signature at its rows (``shift``, per frame measured, from the fixed-column profiles).
+    signature at its rows in that frame (``shift``, from the fixed-column profiles).
 
     A release a little off vertical moves the marker sideways by several px over a record; in
     fixed columns its look then changes, and with it (through tilted edges, or the columns it
@@ -744,9 +744,7 @@ class Tracked:
     lock: Lock
     spliced: int  # ok frames flagged lost for resuming away from the motion (``continuing``)
     lateral: np.ndarray  # px per frame the columns moved sideways with the marker (``following``)
-    shake: (
-        np.ndarray
-    )  # px per frame taken out of z: the camera's shake on a static edge (``_shake``)
+    shake: np.ndarray  # px per frame taken out of z: the camera's shake (``_shake``)
 
     @property
     def travel_px(self) -> float:
@@ -760,8 +758,14 @@ class Tracked:
         return float(self.lateral[np.argmax(np.abs(self.lateral))])
 
     @property
+    def shake_px(self) -> float:
+        """The camera's largest shake taken out of z (px): 0 where none was."""
+        return float(np.abs(self.shake).max(initial=0.0))
+
+    @property
     def window(self) -> tuple[int, int]:
-        """Rows of the marker's template in the first frame, in frame coordinates."""
+        """Rows of the marker's template in the reference frame (``lock.frame``), in frame
+        coordinates."""
         top, bottom = self.marker.window
         return self.roi.row_start + top, self.roi.row_start + bottom
 

@@ -198,6 +198,8 @@ def _track(args: argparse.Namespace) -> None:
     drift = (
         f", columns following it {tracked.drift_px:+.1f} px sideways" if tracked.drift_px else ""
     )
+    if tracked.shake_px:
+        drift += f", camera shake up to {tracked.shake_px:.2f} px taken out of z"
     print(
         f"{args.video}: {len(track)} frames ({frames}), z {z.min():.3f} to {z.max():.3f} cm, "
         f"travel {tracked.travel_px:.1f} px{drift}; {tracked.lock}{contact} -> {args.output}"
@@ -357,7 +359,8 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "(ok | lost | edge), match (normalised correlation) and residual (fit residual) per "
         "frame; positions of flagged frames are left empty. Prints one line: frames ok, lost "
         "and edge, the z range and travel, how far the columns read followed a marker "
-        "drifting sideways, and where it locked: the rows and columns of the "
+        "drifting sideways, the camera shake taken out of z (measured on a static edge), and "
+        "where it locked (in which frame): the rows and columns of the "
         "moving edges it chose, their score (in noise levels) and the runner-up's. Without "
         "--roi, an ambiguous choice (another structure moving in other columns, one cut by the "
         "frame's edge, a surface that only shifted) is refused, listing the candidates and the "

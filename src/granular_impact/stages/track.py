@@ -45,6 +45,7 @@ def _track_run(
         "col_stop_px": tracked.columns[1],
         "travel_px": tracked.travel_px,
         "drift_px": tracked.drift_px,
+        "shake_px": tracked.shake_px,
         **_lock_columns(tracked.lock),
         "contact_row_px": measure_still(still, tracked, settings) if still else np.nan,
     }
@@ -96,7 +97,8 @@ def track_campaign(
         One row per run: frames, the counts of ``ok``, ``lost`` and ``edge`` frames, the ok
         frames flagged lost for resuming away from the motion (``spliced``), the marker's
         window and columns, its ``travel_px``, how far its columns followed it sideways
-        (``drift_px``, largest in magnitude, signed), the score of its moving edges (``lock_score``)
+        (``drift_px``, largest in magnitude, signed), the camera's largest shake taken out
+        of z (``shake_px``), the score of its moving edges (``lock_score``)
         and where the runner-up's were and their score (``runner_up_*``), and
         ``contact_row_px``.
     """
