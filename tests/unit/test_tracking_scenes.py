@@ -14,6 +14,7 @@ from scipy.special import ndtr
 
 from granular_impact.analysis.tracking import TrackingError, lock_and_track
 from granular_impact.io import photron
+from tests.helpers import run_cli
 
 BACKDROP, ROD, BAND = 1800.0, 700.0, 2000.0  # levels of a backlit 12-bit scene
 
@@ -195,10 +196,22 @@ def test_a_band_half_above_the_frame_is_found_where_it_is_in_view(tmp_path: Path
     assert (np.abs(tracked.track["z_px"][ok] - np.arange(120.0)[ok]) < 0.02).all()
 
 
-def test_a_reference_frame_out_of_the_record_is_refused(tmp_path: Path) -> None:
-    def layers(k, rows, cols):
-        return 600.0 + 800.0 * (ndtr(rows - 20.0 - k) - ndtr(rows - 30.0 - k))
+def test_the_reference_frame_chosen_on_the_command_line(tmp_path: Path) -> None:
+    """``--reference-frame`` locks where it is told, and the summary line says so; a frame
+    outside the record is refused in one line, exit 2."""
 
-    video = write_video(tmp_path / "r.cih", layers, (20, 80, 32), 4.0)
-    with pytest.raises(TrackingError, match=r"r.cih: --reference-frame 20 is not one of its 20"):
-        lock_and_track(video, 0.04, reference=20)
+    def layers(k, rows, cols):
+        down = ndtr(rows - (k - 5.0)) - ndtr(rows - (k + 5.0))
+        return 600.0 + 800.0 * down * (ndtr(cols - 20.0) - ndtr(cols - 34.0))
+
+    video = write_video(tmp_path / "r.cih", layers, (60, 100, 56), 4.0)
+    out = tmp_path / "r.csv"
+    done = run_cli(
+        "track", str(video), "--cm-per-px", "0.04", "--reference-frame", "30", "-o", str(out)
+    )
+    assert done.returncode == 0 and "; locked in frame 30 on rows 2" in done.stdout, done.stderr
+    refused = run_cli(
+        "track", str(video), "--cm-per-px", "0.04", "--reference-frame", "60", "-o", str(out)
+    )
+    assert refused.returncode == 2 and refused.stderr.count("\n") == 1, refused.stderr
+    assert "r.cih: --reference-frame 60 is not one of its 60 frames" in refused.stderr
