@@ -5,12 +5,15 @@ intruder) keeps its look while it moves mostly vertically:
 
 1. In a reference frame, find the rows where the image has vertical structure (the marker's
    edges) and the columns that carry it; weight the columns by their contrast (a matched
-   filter) so each frame becomes one row profile, reading only those columns.
+   filter) so each frame becomes one row profile, reading only those columns; a marker that
+   drifts sideways is followed, its columns moved with it frame by frame.
 2. Locate the marker's profile in every frame by normalised cross-correlation: an integer peak
    with a parabolic refinement. The correlation also says whether the marker is there at all.
 3. Build a super-resolved template by stacking the frames' profiles at their estimated
    sub-pixel positions, then refine every position by Gauss-Newton least squares against it,
    with a free offset and gain per frame (flicker does not bias the position). Repeat once.
+4. Where the camera shakes (by more than SHAKE_MIN_PX), take out of every position the shift
+   of a static edge the marker never crosses (a bed surface, a rim).
 
 Frames where the match is poor, or where the marker leaves the region of interest, are flagged
 in ``quality`` and their position is left empty, never filled in.
