@@ -5,12 +5,15 @@ intruder) keeps its look while it moves mostly vertically:
 
 1. In a reference frame, find the rows where the image has vertical structure (the marker's
    edges) and the columns that carry it; weight the columns by their contrast (a matched
-   filter) so each frame becomes one row profile, reading only those columns.
+   filter) so each frame becomes one row profile, reading only those columns; a marker that
+   drifts sideways is followed, its columns moved with it frame by frame.
 2. Locate the marker's profile in every frame by normalised cross-correlation: an integer peak
    with a parabolic refinement. The correlation also says whether the marker is there at all.
 3. Build a super-resolved template by stacking the frames' profiles at their estimated
    sub-pixel positions, then refine every position by Gauss-Newton least squares against it,
    with a free offset and gain per frame (flicker does not bias the position). Repeat once.
+4. Where the camera shakes (by more than SHAKE_MIN_PX), take out of every position the shift
+   of a static edge the marker never crosses (a bed surface, a rim).
 
 Frames where the match is poor, or where the marker leaves the region of interest, are flagged
 in ``quality`` and their position is left empty, never filled in.
@@ -18,13 +21,14 @@ in ``quality`` and their position is left empty, never filled in.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy import fft as sp_fft
-from scipy import ndimage
+from scipy import interpolate, ndimage
 
 from granular_impact.analysis.config import TrackerConfig
 from granular_impact.analysis.continuity import resume_offset, runs
@@ -39,6 +43,9 @@ MIN_WEIGHT = 0.15
 MOTION_SNR = 8.0
 #: ... and by at least this fraction of the strongest moving edge (noise blobs stay out).
 MOTION_FRACTION = 0.25
+#: Columns a dim marker's moving edges are averaged over when no pixel stands out (an 8-bit band
+#: 30 levels above its background does not): a band or rod is wider than this.
+DIM_COLUMNS = 15
 #: Moving edges closer than this (px) belong to one marker: the two edges of a band, a ball.
 MERGE_GAP_PX = 12
 #: Window variance floor, as a fraction of the template's, in the normalised correlation.
@@ -59,6 +66,9 @@ STATIC_PX = 0.5
 #: Running percentile (the median) of the residuals over this many frames: a clean frame's.
 CLEAN_PERCENTILE = 50
 CLEAN_WINDOW = 301
+#: Sub-pixel phases given their own residual baseline, and the clean frames one needs for it.
+PHASE_BINS = 16
+MIN_PHASE_FRAMES = 15
 #: Without a region, a second structure moving in other columns with at least this fraction of
 #: the lock's score, and passing as a marker does (found again far away at a good match: see
 #: SHIFTED_PX), leaves the choice to the user: either may be the marker. Grains stirred beside
@@ -69,6 +79,27 @@ RIVAL_FRACTION = 0.5
 #: moves tens of px over a record (the real ball 32, the virtual bands 116 and more).
 SHIFTED_PX = 8
 SHIFTED_MATCH = 0.9
+#: Columns read beyond the marker's on each side to follow it sideways (a release a few degrees
+#: off vertical drifts 6-11 px over a record), and the grid of its column signature's fit.
+FOLLOW_PX = 24
+LATERAL_STEP_PX = 1.0 / 16.0
+#: A marker drifting less than this (px) sideways over the record is read in fixed columns:
+#: with 3 degree tilted edges that moves the row by under 0.005 px.
+FOLLOW_MIN_PX = 0.1
+#: Frames sampled over the record to tell whether the marker drifts sideways.
+DRIFT_SAMPLES = 9
+#: Camera shake below this (px) is left in z; above it z is corrected by the shake of the
+#: strongest static edge (found again SHAKE_PAD_PX or less from its place, clear of the
+#: marker's path by as much) across at least MIN_STATIC_COLUMNS columns.
+SHAKE_MIN_PX = 0.25
+SHAKE_PAD_PX = 6
+MIN_STATIC_COLUMNS = 8
+#: A static edge's fit misfit above this fraction of its contrast (and far above the frames
+#: around it) means something hides it: that frame's shake is unknown, the frame lost.
+HIDDEN_FRACTION = 0.02
+#: Frames (fractions of the record) the marker is looked for in, in turn, while it is not all
+#: in view: a marker entering the frame late, or half above its top at first.
+REFERENCE_TRIES = (0.0, 0.125, 0.25, 0.375)
 #: Candidates a refusal lists at most, and the rows and columns kept around each in its --roi.
 LISTED = 4
 ROI_PAD_PX = 8
@@ -76,6 +107,10 @@ ROI_PAD_PX = 8
 
 class TrackingError(ValueError):
     """A video in which no marker can be tracked; the message names the file."""
+
+
+class NotInViewError(TrackingError):
+    """The marker is cut by the frame's edge in the frame it was looked for in."""
 
 
 @dataclass(frozen=True)
@@ -151,12 +186,14 @@ class Lock:
 
     chosen: Candidate
     runner_up: Candidate | None
+    frame: int = 0  # the reference frame it locked in
 
     def __str__(self) -> str:
+        at = f" in frame {self.frame}" if self.frame else ""
         if self.runner_up is None:
-            return f"locked on {self.chosen}, no runner-up"
+            return f"locked{at} on {self.chosen}, no runner-up"
         ratio = self.runner_up.score / max(self.chosen.score, 1e-12)
-        return f"locked on {self.chosen}; runner-up {self.runner_up}, {ratio:.2f} of its score"
+        return f"locked{at} on {self.chosen}; runner-up {self.runner_up}, {ratio:.2f} of its score"
 
 
 def defective_pixels(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -187,14 +224,16 @@ def _vertical_gradient(image: np.ndarray) -> np.ndarray:
     return np.diff(image.astype(float), axis=0)
 
 
-def moving_structure(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, float]:
+def moving_structure(
+    first: np.ndarray, last: np.ndarray, columns: int = 3
+) -> tuple[np.ndarray, float]:
     """Vertical structure of the first frame that is gone from the same place at the end.
 
     ``last`` (a median of the last frames, so that passing ejecta vanish) is matched to the first
     frame's overall brightness first: flickering lights change the gain of the whole picture.
     What stays in place (a bed surface, a container rim, a ruler, text, fixed-pattern noise,
     vignetting) cancels; a moving marker leaves its edges at their first position. Returns the
-    map (rows - 1, cols) and the noise level of the gradient difference.
+    map (rows - 1, cols), averaged over ``columns``, and its noise level.
     """
     gain = np.median(first) / max(float(np.median(last)), 1e-12)
     g_first = np.abs(_vertical_gradient(first))
@@ -202,8 +241,9 @@ def moving_structure(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, f
     difference = g_first - g_last
     noise = 1.4826 * float(np.median(np.abs(difference - np.median(difference))))
     span = float(np.percentile(first, 99) - np.percentile(first, 1))
-    smooth = ndimage.uniform_filter1d(np.clip(difference, 0.0, None), 3, axis=1)
-    return smooth, max(noise, 1e-3 * span, 1e-12)
+    smooth = ndimage.uniform_filter1d(np.clip(difference, 0.0, None), columns, axis=1)
+    # The mean over more columns than 3 has proportionally less noise: the same false alarms.
+    return smooth, max(noise, 1e-3 * span, 1e-12) * np.sqrt(3.0 / columns)
 
 
 def _clusters(mask: np.ndarray, gap: int) -> list[tuple[int, int]]:
@@ -217,6 +257,20 @@ def _clusters(mask: np.ndarray, gap: int) -> list[tuple[int, int]]:
     return list(zip(starts.tolist(), stops.tolist(), strict=True))
 
 
+def moving_edges(moved: np.ndarray, noise: float) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Pixels of the ``moved`` map (``moving_structure``) on a moving edge, and the row spans
+    (half-open, topmost first) of the structures they form; none where nothing stands out."""
+    peak = float(moved.max())
+    if not peak > MOTION_SNR * noise:
+        return np.zeros(moved.shape, dtype=bool), []
+    strong = moved > max(MOTION_SNR * noise, MOTION_FRACTION * peak)
+    # A moving edge blurred by the optics covers a few pixels; a lone one is a defect or noise.
+    found = [
+        (a, b) for a, b in _clusters(strong.any(axis=1), MERGE_GAP_PX) if strong[a:b].sum() >= 4
+    ]
+    return strong, found
+
+
 def locate_moving(moved: np.ndarray, noise: float, where: str) -> tuple[int, int, np.ndarray]:
     """Rows (half-open) and columns (bool mask) of the topmost structure of the ``moved`` map
     (``moving_structure``).
@@ -225,21 +279,14 @@ def locate_moving(moved: np.ndarray, noise: float, where: str) -> tuple[int, int
     intruder's top) keeps its highest part in view longest. Moving edges at those rows in
     disjoint columns belong to two objects, and which one is meant cannot be told.
     """
-    peak = float(moved.max())
-    if not peak > MOTION_SNR * noise:
-        raise TrackingError(
-            f"{where}: nothing in view moves between the first and the last frames; "
-            f"give the marker's region with --roi"
-        )
-    strong = moved > max(MOTION_SNR * noise, MOTION_FRACTION * peak)
-    # A moving edge blurred by the optics covers a few pixels; a lone one is a defect or noise.
-    found = [
-        (a, b) for a, b in _clusters(strong.any(axis=1), MERGE_GAP_PX) if strong[a:b].sum() >= 4
-    ]
+    strong, found = moving_edges(moved, noise)
     if not found:
         raise TrackingError(
-            f"{where}: nothing in view moves between the first and the last frames; "
-            f"give the marker's region with --roi"
+            f"{where}: nothing in view moves above the noise between the first and the last "
+            f"frames (the strongest change is {moved.max() / noise:.1f} noise levels, "
+            f"{MOTION_SNR:g} needed over 4 pixels or more, averaged over up to {DIM_COLUMNS} "
+            f"columns); a marker there needs more contrast (light, exposure) or less noise, "
+            f"or its region given with --roi"
         )
     top, bottom = found[0]
     columns = ndimage.binary_dilation(strong[top:bottom].any(axis=0), iterations=2)
@@ -349,30 +396,136 @@ def _patched(image: np.ndarray, defects: tuple[np.ndarray, np.ndarray]) -> np.nd
     return out
 
 
-def row_profiles(video: Video, roi: Roi, marker: Marker, chunk: int) -> np.ndarray:
-    """(frames, rows) matched-filter profiles, reading only the marker's columns.
-
-    The column range is widened to even bounds (zero weight) so that 12-bit packed pairs are
-    unpacked whole, straight into floats, with no copy to select columns.
-    """
+def _read_span(roi: Roi, marker: Marker, margin: int) -> tuple[int, int]:
+    """Frame columns (half-open) holding the marker's and ``margin`` more on each side, widened
+    to even bounds so that 12-bit packed pairs are unpacked whole, straight into floats."""
     first = roi.col_start + marker.col_start
-    start = first - first % 2
-    stop = min(first + marker.weights.size + (first + marker.weights.size) % 2, roi.col_stop)
-    weights = np.zeros(stop - start, dtype=np.float32)
-    weights[first - start : first - start + marker.weights.size] = marker.weights
-    rows = slice(roi.row_start, roi.row_stop)
+    start = max(first - margin, roi.col_start)
+    start -= start % 2
+    stop = min(first + marker.weights.size + margin, roi.col_stop)
+    return start, min(stop + stop % 2, roi.col_stop)
+
+
+def _blocks(
+    video: Video,
+    roi: Roi,
+    marker: Marker,
+    span: tuple[int, int],
+    chunk: int,
+    frames: np.ndarray | None = None,
+) -> Iterator[tuple[int, np.ndarray]]:
+    """(index of its first frame, float32 block of frames x region rows x ``span`` columns),
+    defects patched: every frame in chunks, or one by one the ``frames`` given."""
+    start, stop = span
     bad_rows, bad_cols = marker.defects
     bad_cols = bad_cols + roi.col_start - start
     inside = (bad_cols >= 0) & (bad_cols < stop - start)
     bad_rows, bad_cols = bad_rows[inside], bad_cols[inside]
     left = np.clip(bad_cols - 1, 0, stop - start - 1)
     right = np.clip(bad_cols + 1, 0, stop - start - 1)
-    out = np.empty((len(video), roi.row_stop - roi.row_start))
-    for at, block in video.iter_chunks(chunk, rows=rows, cols=slice(start, stop), dtype=np.float32):
+    rows, cols = slice(roi.row_start, roi.row_stop), slice(start, stop)
+    if frames is None:
+        blocks = video.iter_chunks(chunk, rows=rows, cols=cols, dtype=np.float32)
+    else:
+        blocks = (
+            (i, video.read(slice(k, k + 1), rows, cols, np.float32)) for i, k in enumerate(frames)
+        )
+    for at, block in blocks:
         # Defects take their row neighbours' mean: the marker's edges run along the rows.
         block[:, bad_rows, bad_cols] = 0.5 * (block[:, bad_rows, left] + block[:, bad_rows, right])
-        out[at : at + len(block)] = block @ weights
+        yield at, block
+
+
+def _shifted_weights(
+    roi: Roi, marker: Marker, span: tuple[int, int], lateral: np.ndarray
+) -> np.ndarray:
+    """(frames, span columns) the marker's column weights moved ``lateral`` px sideways."""
+    first = roi.col_start + marker.col_start - span[0]
+    cols = np.arange(span[1] - span[0], dtype=float)
+    own = first + np.arange(marker.weights.size, dtype=float)
+    out = np.empty((lateral.size, cols.size), dtype=np.float32)
+    for k, dx in enumerate(lateral):
+        out[k] = np.interp(cols - dx, own, marker.weights, left=0.0, right=0.0)
     return out
+
+
+def row_profiles(
+    video: Video, roi: Roi, marker: Marker, chunk: int, lateral: np.ndarray | None = None
+) -> np.ndarray:
+    """(frames, rows) matched-filter profiles, reading only the marker's columns, moved
+    ``lateral`` px sideways in each frame (``lateral_positions``) when given."""
+    margin = 0 if lateral is None else int(np.ceil(np.abs(lateral).max())) + 1
+    span = _read_span(roi, marker, margin)
+    fixed = _shifted_weights(roi, marker, span, np.zeros(1))[0]
+    out = np.empty((len(video), roi.row_stop - roi.row_start))
+    for at, block in _blocks(video, roi, marker, span, chunk):
+        if lateral is None:
+            out[at : at + len(block)] = block @ fixed
+        else:
+            weights = _shifted_weights(roi, marker, span, lateral[at : at + len(block)])
+            out[at : at + len(block)] = np.matmul(block, weights[:, :, None])[..., 0]
+    return out
+
+
+def lateral_positions(
+    video: Video,
+    roi: Roi,
+    marker: Marker,
+    shift: np.ndarray,
+    chunk: int,
+    frames: np.ndarray | None = None,
+) -> np.ndarray:
+    """Sideways shift (px, right positive) of the marker from its first-frame columns in each
+    frame (every one, or the ``frames`` given, the first of them frame 0), from its column
+    signature at its rows in that frame (``shift``, from the fixed-column profiles).
+
+    A release a little off vertical moves the marker sideways by several px over a record; in
+    fixed columns its look then changes, and with it (through tilted edges, or the columns it
+    leaves) the measured row.
+    """
+    span = _read_span(roi, marker, FOLLOW_PX)
+    inner = roi.col_start + marker.col_start - span[0]
+    window = (
+        max(inner - EDGE_PAD_PX, 0),
+        min(inner + marker.weights.size + EDGE_PAD_PX, span[1] - span[0]),
+    )
+    top, bottom = marker.window
+    offsets = np.arange(top, bottom)
+    out = np.zeros(len(shift))
+    reference: np.ndarray | None = None
+    for at, block in _blocks(video, roi, marker, span, chunk, frames):
+        rows = np.rint(shift[at : at + len(block)])[:, None].astype(np.intp) + offsets
+        rows = np.clip(rows, 0, block.shape[1] - 1)
+        if reference is None:
+            look = block[0, top:bottom] @ _shifted_weights(roi, marker, span, np.zeros(1))[0]
+            reference = _column_signatures(block[:1], rows[:1], look)[0].astype(float)
+        signature = _column_signatures(block, rows, look).astype(float)
+        out[at : at + len(block)] = _fit_shift(signature, reference, window)[0]
+    return np.clip(out, -FOLLOW_PX, FOLLOW_PX)
+
+
+def _column_signatures(block: np.ndarray, rows: np.ndarray, look: np.ndarray) -> np.ndarray:
+    """(frames, columns): each column's projection onto the marker's zero-mean row profile
+    ``look``, over each frame's marker ``rows`` (frames, window): how much marker it holds."""
+    window = np.take_along_axis(block, rows[:, :, None], axis=1)
+    return np.einsum("nwc,w->nc", window, (look - look.mean()).astype(np.float32))
+
+
+def _fit_shift(
+    signature: np.ndarray, reference: np.ndarray, window: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Shift of each frame's ``signature`` (frames, samples) against the first frame's
+    ``reference`` over its samples ``window``: the best whole shift of their normalised
+    correlation, refined by least squares against a cubic interpolant; and the fit's RMS
+    residual."""
+    cols = np.arange(reference.size, dtype=float)
+    grid = np.arange(0.0, reference.size - 1 + 1e-9, LATERAL_STEP_PX)
+    values = interpolate.CubicSpline(cols, reference)(grid)
+    template = Template(0.0, LATERAL_STEP_PX, values, np.gradient(values, LATERAL_STEP_PX))
+    _, ncc = _normalised(signature, reference[window[0] : window[1]])
+    coarse = (np.argmax(ncc, axis=1) - window[0]).astype(float)
+    d, _, _, rms, _ = refine_positions(signature, coarse, template, window)
+    return d, rms
 
 
 def _correlate(profiles: np.ndarray, template: np.ndarray) -> np.ndarray:
@@ -424,18 +577,20 @@ def continuous_path(score: np.ndarray, start: int, max_step: int) -> np.ndarray:
 
 
 def coarse_positions(
-    profiles: np.ndarray, window: tuple[int, int], max_step: int
+    profiles: np.ndarray, window: tuple[int, int], max_step: int, reference: int = 0
 ) -> tuple[np.ndarray, ...]:
-    """Shift of the reference window in each frame (px), its match, and an edge flag.
+    """Shift of the ``reference`` frame's window in each frame (px), its match, and an edge
+    flag.
 
-    The frames' best shifts form one continuous path of normalised correlation; on it, the peak
-    of the plain correlation (a zero-mean template ignores the background level) is refined by
-    a parabola.
+    The frames' best shifts form one continuous path of normalised correlation through the
+    window in the reference frame, forward and backward from it; on it, the peak of the plain
+    correlation (a zero-mean template ignores the background level) is refined by a parabola.
     """
     top, bottom = window
-    template = profiles[0, top:bottom]
+    template = profiles[reference, top:bottom]
     corr, ncc = _normalised(profiles, template)
-    best = continuous_path(ncc, top, max_step)
+    before = continuous_path(ncc[reference::-1], top, max_step)[::-1]
+    best = np.concatenate([before[:-1], continuous_path(ncc[reference:], top, max_step)])
     rows = np.arange(len(profiles))
     inner = (best > 0) & (best < corr.shape[1] - 1)
     peak = corr[rows, best]
@@ -591,6 +746,8 @@ class Tracked:
     template: Template
     lock: Lock
     spliced: int  # ok frames flagged lost for resuming away from the motion (``continuing``)
+    lateral: np.ndarray  # px per frame the columns moved sideways with the marker (``following``)
+    shake: np.ndarray  # px per frame taken out of z: the camera's shake (``_shake``)
 
     @property
     def travel_px(self) -> float:
@@ -599,25 +756,39 @@ class Tracked:
         return float(np.ptp(z[np.isfinite(z)])) if np.isfinite(z).any() else 0.0
 
     @property
+    def drift_px(self) -> float:
+        """The largest sideways move of the columns with the marker (px, right positive)."""
+        return float(self.lateral[np.argmax(np.abs(self.lateral))])
+
+    @property
+    def shake_px(self) -> float:
+        """The camera's largest shake taken out of z (px): 0 where none was."""
+        return float(np.abs(self.shake).max(initial=0.0))
+
+    @property
     def window(self) -> tuple[int, int]:
-        """Rows of the marker's template in the first frame, in frame coordinates."""
+        """Rows of the marker's template in the reference frame (``lock.frame``), in frame
+        coordinates."""
         top, bottom = self.marker.window
         return self.roi.row_start + top, self.roi.row_start + bottom
 
     @property
     def columns(self) -> tuple[int, int]:
-        """Columns the profiles are read from, in frame coordinates."""
+        """Columns the profiles are read from in the first frame, in frame coordinates; in
+        later frames they are moved by ``lateral``."""
         first = self.roi.col_start + self.marker.col_start
         return first, first + self.marker.weights.size
 
 
-def _ends(video: Video, roi: Roi) -> tuple[np.ndarray, np.ndarray]:
-    """The first frame and the median of the last frames, inside the region of interest."""
+def _ends(video: Video, roi: Roi, reference: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The ``reference`` frame (default the first) and the median of the last frames, inside
+    the region of interest."""
     n = len(video)
     count = max(1, min(LAST_FRAMES, n // 3))
     rows = slice(roi.row_start, roi.row_stop)
     cols = slice(roi.col_start, roi.col_stop)
-    first = video.read(frames=slice(0, 1), rows=rows, cols=cols)[0].astype(float)
+    first = video.read(frames=slice(reference, reference + 1), rows=rows, cols=cols)[0]
+    first = first.astype(float)
     last = np.median(video.read(frames=slice(n - count, n), rows=rows, cols=cols), axis=0)
     return first, last
 
@@ -629,14 +800,45 @@ def _shifted(offset: Candidate, roi: Roi) -> Candidate:
     return Candidate(rows, cols, offset.score, offset.travel_px, offset.match)
 
 
-def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> tuple[Marker, Lock]:
-    """The moving marker in the region, and where it locked; in a region the user chose where
-    nothing moves (a still) or several things do, its strongest vertical structure. Without a
-    chosen region an ambiguous choice is refused (``check_unambiguous``)."""
-    first, last = _ends(video, roi)
+def lock_marker(
+    video: Video, roi: Roi, chosen: bool, where: str, reference: int | None = None
+) -> tuple[Marker, Lock]:
+    """The moving marker in the region and where it locked, in the ``reference`` frame; by
+    default the first of the REFERENCE_TRIES frames (fractions of the record) in which it is
+    in view, the others tried only while it is not (``NotInViewError``), the refusal naming them."""
+    if reference is not None:
+        return lock_in_frame(video, roi, chosen, where, reference)
+    tries = sorted({int(f * (len(video) - 1)) for f in REFERENCE_TRIES})
+    try:
+        return lock_in_frame(video, roi, chosen, where, tries[0])
+    except NotInViewError as err:
+        refusal = err
+    for frame in tries[1:]:
+        try:
+            return lock_in_frame(video, roi, chosen, where, frame)
+        except TrackingError:
+            continue
+    searched = ", ".join(map(str, tries))
+    raise TrackingError(
+        f"{refusal}; frames {searched} searched, none with a marker all in view "
+        f"(--reference-frame picks one)"
+    )
+
+
+def lock_in_frame(
+    video: Video, roi: Roi, chosen: bool, where: str, reference: int
+) -> tuple[Marker, Lock]:
+    """The moving marker in the region, and where it locked, as it is in frame ``reference``;
+    in a region the user chose where nothing moves (a still) or several things do, its
+    strongest vertical structure. Without a chosen region an ambiguous choice is refused
+    (``check_unambiguous``)."""
+    first, last = _ends(video, roi, reference)
     defects = defective_pixels(first, last)
     first, last = _patched(first, defects), _patched(last, defects)
     moved, noise = moving_structure(first, last)
+    if not moving_edges(moved, noise)[1]:
+        # A dim marker: its edges stand out of the noise only averaged over its width.
+        moved, noise = moving_structure(first, last, DIM_COLUMNS)
     try:
         rows = locate_moving(moved, noise, where)
     except TrackingError:
@@ -650,7 +852,8 @@ def lock_marker(video: Video, roi: Roi, chosen: bool, where: str) -> tuple[Marke
     if not chosen:
         check_unambiguous(lock, others, (first, last), where)
     runner_up = _shifted(others[0], roi) if others else None
-    return marker_from(first, rows[:2], rows[2], defects), Lock(_shifted(lock, roi), runner_up)
+    marker = marker_from(first, rows[:2], rows[2], defects)
+    return marker, Lock(_shifted(lock, roi), runner_up, reference)
 
 
 def passes(candidate: Candidate) -> bool:
@@ -673,7 +876,8 @@ def check_unambiguous(
         for c in others
         if not c.overlaps(lock, axis=1) and c.score >= RIVAL_FRACTION * lock.score and passes(c)
     ]
-    if lock.rows[0] == 0 or lock.cols[0] == 0 or lock.cols[1] == width:
+    cut = lock.cols[0] == 0 or lock.cols[1] == width or reaches_top(lock, *ends)
+    if cut:
         reason = f"the topmost moving structure ({lock}) is cut by the frame's edge (not in view)"
     elif abs(lock.travel_px) < SHIFTED_PX and lock.match >= SHIFTED_MATCH:
         reason = (
@@ -686,7 +890,29 @@ def check_unambiguous(
         return
     listed = sorted([lock, *(rivals or others)], key=lambda c: -c.score)[:LISTED]
     choices = "; ".join(f"{c}: {suggest_roi(c, listed, others + [lock], ends)}" for c in listed)
-    raise TrackingError(f"{where}: {reason}; candidates: {choices}")
+    raise (NotInViewError if cut else TrackingError)(f"{where}: {reason}; candidates: {choices}")
+
+
+def reaches_top(lock: Candidate, first: np.ndarray, last: np.ndarray) -> bool:
+    """Whether what moved at ``lock`` (region coordinates) extends to the frame's top: its
+    edges within the optics' blur of it, or every row above them changed between the reference
+    frame and the end (a band whose upper edge is above the frame: its visible half did)."""
+    if lock.rows[0] <= EDGE_PAD_PX:
+        return True
+    above = slice(0, lock.rows[0] - EDGE_PAD_PX)
+    beside = np.ones(first.shape[1], dtype=bool)
+    beside[slice(*lock.cols)] = False
+    # Flicker scales the whole picture; the columns beside show by how much. (The whole
+    # frame's median would not: a large bright marker moving away changes it.)
+    gain = 1.0
+    if beside.any():
+        gain = np.median(first[above, beside]) / max(float(np.median(last[above, beside])), 1e-12)
+    change = (first - last * gain)[above, slice(*lock.cols)]
+    # The change's noise, from the rows' spread along the columns (the marker is one level).
+    noise = 1.4826 * float(np.median(np.abs(change - np.median(change, axis=1)[:, None])))
+    level = np.abs(change.mean(axis=1))
+    # Every row from the top down to the edges: the marker's own part, not something passing.
+    return bool(level.min() > MOTION_SNR * noise / np.sqrt(change.shape[1]))
 
 
 def suggest_roi(
@@ -732,20 +958,36 @@ def _locks_on(roi: Roi, candidate: Candidate, ends: tuple[np.ndarray, np.ndarray
     return top + roi.row_start < candidate.rows[1] and candidate.rows[0] < bottom + roi.row_start
 
 
-def _flag_crossings(rms: np.ndarray, good: np.ndarray, ratio: float) -> np.ndarray:
-    """Frames whose fit residual is far above that of the frames around them: something (a
-    thrown-up grain) crossed the marker.
+def _flag_crossings(rms: np.ndarray, good: np.ndarray, ratio: float, d: np.ndarray) -> np.ndarray:
+    """Frames whose fit residual is far above that of the frames around them at the same
+    sub-pixel phase of their shift ``d``: something (a thrown-up grain) crossed the marker.
 
-    The baseline is the running median of the residuals over a long window: the noise, and the
-    fixed pattern of the pixels under the marker at that point of its travel, which changes
-    only as the marker moves. A crossing lasts a few tens of frames, far fewer than half the
-    window; motion blur or clipping change the residual by less than the ratio, and slowly.
+    A clean frame's residual is the noise plus the template's misfit, and the misfit depends on
+    the phase: a sharp edge (pixel-wide, as anti-aliasing draws it) has detail above the
+    template's band limit, so a frame with the edge mid-pixel fits it 3 times worse than one
+    with the edge on a pixel boundary. Each phase (PHASE_BINS of them) has its own baseline:
+    the running median of its frames' residuals over about CLEAN_WINDOW frames, which also
+    follows the fixed pattern of the pixels under the marker as it moves. A crossing lasts a
+    few tens of frames, far fewer than half the window; motion blur or clipping change the
+    residual by less than the ratio, and slowly.
     """
     level = np.where(good, rms, np.nan)
-    filled = pd.Series(level).interpolate(limit_direction="both").to_numpy()
-    window = min(CLEAN_WINDOW, 2 * (rms.size // 2) + 1)
-    baseline = ndimage.percentile_filter(filled, CLEAN_PERCENTILE, size=window, mode="nearest")
+    baseline = _running_median(level, CLEAN_WINDOW)
+    phase = np.floor(np.mod(d, 1.0) * PHASE_BINS).astype(np.intp) % PHASE_BINS
+    for b in range(PHASE_BINS):
+        members = phase == b
+        if np.count_nonzero(good & members) >= MIN_PHASE_FRAMES:
+            window = CLEAN_WINDOW * np.count_nonzero(members) / rms.size
+            baseline[members] = _running_median(level[members], int(window))
     return rms > ratio * baseline
+
+
+def _running_median(level: np.ndarray, window: int) -> np.ndarray:
+    """Running median of ``level`` over an odd window of at most ``window`` values, its gaps
+    (NaN) filled from their neighbours first."""
+    filled = pd.Series(level).interpolate(limit_direction="both").to_numpy()
+    size = max(1, min(window, level.size) // 2 * 2 + 1)
+    return ndimage.percentile_filter(filled, CLEAN_PERCENTILE, size=size, mode="nearest")
 
 
 def continuing(d: np.ndarray, ok: np.ndarray, tolerance: float) -> np.ndarray:
@@ -763,13 +1005,106 @@ def continuing(d: np.ndarray, ok: np.ndarray, tolerance: float) -> np.ndarray:
     return keep
 
 
+def following(
+    video: Video, roi: Roi, marker: Marker, shift: np.ndarray, found: np.ndarray, chunk: int
+) -> np.ndarray:
+    """How far (px) the marker's columns must move sideways in each frame to follow it: zeros
+    when, in DRIFT_SAMPLES frames found over the record, it drifts less than FOLLOW_MIN_PX.
+    Frames not ``found`` take their neighbours' value."""
+    frames = np.flatnonzero(found)
+    if frames.size < 2 or frames[0] != 0:
+        return np.zeros(len(video))
+    sample = frames[np.unique(np.linspace(0, frames.size - 1, DRIFT_SAMPLES).round().astype(int))]
+    drift = lateral_positions(video, roi, marker, shift[sample], chunk, sample)
+    if np.abs(drift).max() < FOLLOW_MIN_PX:
+        return np.zeros(len(video))
+    measured = lateral_positions(video, roi, marker, shift, chunk)
+    return np.interp(np.arange(len(video)), frames, measured[frames])
+
+
+def static_edge(
+    first: np.ndarray, last: np.ndarray, path: tuple[int, int]
+) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    """Rows and columns (half-open, region coordinates) of the strongest horizontal edge that
+    is the same in the first frame and at the end, outside the rows ``path`` the marker's
+    window swept (a bed surface, a container rim, a ruler): what shows the camera shaking.
+    None when there is none above the noise."""
+    gain = np.median(first) / max(float(np.median(last)), 1e-12)
+    g_first = np.abs(_vertical_gradient(first))
+    g_last = np.abs(_vertical_gradient(last * gain))
+    _, noise = moving_structure(first, last)
+    # Strong at both ends and unchanged: not an edge that moved, nor one a crater reshaped.
+    steady = np.minimum(g_first, g_last) - np.abs(g_first - g_last)
+    steady[max(path[0] - SHAKE_PAD_PX, 0) : path[1] + SHAKE_PAD_PX] = 0.0
+    steady[: SHAKE_PAD_PX + EDGE_PAD_PX] = steady[-(SHAKE_PAD_PX + EDGE_PAD_PX + 2) :] = 0.0
+    columns = steady > MOTION_SNR * noise
+    row = int(np.argmax(columns.sum(axis=1)))
+    if columns[row].sum() < MIN_STATIC_COLUMNS:
+        return None
+    on = np.flatnonzero(columns[row])
+    return (row - EDGE_PAD_PX, row + EDGE_PAD_PX + 2), (int(on[0]), int(on[-1]) + 1)
+
+
+def measure_shake(
+    video: Video, roi: Roi, edge: tuple[tuple[int, int], tuple[int, int]], chunk: int
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Vertical shift (px, down positive) of the static ``edge`` (``static_edge``) in each
+    frame from its place in the first frames, the RMS residual of each frame's fit, and the
+    edge's contrast (levels)."""
+    (top, bottom), (c0, c1) = edge
+    rows = slice(roi.row_start + top - SHAKE_PAD_PX, roi.row_start + bottom + SHAKE_PAD_PX)
+    cols = slice(roi.col_start + c0, roi.col_start + c1)
+    profiles = np.concatenate(
+        [
+            b.mean(axis=2)
+            for _, b in video.iter_chunks(chunk, rows=rows, cols=cols, dtype=np.float32)
+        ]
+    ).astype(float)
+    window = (SHAKE_PAD_PX, SHAKE_PAD_PX + bottom - top)
+    # The camera rings after the impact: the first frames are still, and their mean is quieter.
+    reference = profiles[:LAST_FRAMES].mean(axis=0)
+    return *_fit_shift(profiles, reference, window), float(np.ptp(reference[slice(*window)]))
+
+
+def _shake(
+    video: Video,
+    roi: Roi,
+    marker: Marker,
+    d: np.ndarray,
+    found: np.ndarray,
+    settings: TrackerConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The camera's shake in each frame, measured on a static edge, and the frames whose edge
+    is hidden (ejecta over it): zeros and none when no static edge is in view or the shake
+    stays below SHAKE_MIN_PX (its correction would add the edge's own noise for nothing). The
+    marker's path is where it was ``found`` at shifts ``d``."""
+    none = np.zeros(d.size), np.zeros(d.size, dtype=bool)
+    path = (
+        marker.window[0] + int(np.floor(d[found].min())),
+        marker.window[1] + int(np.ceil(d[found].max())),
+    )
+    edge = static_edge(*_ends(video, roi), path)
+    if edge is None:
+        return none
+    shake, rms, contrast = measure_shake(video, roi, edge, settings.chunk_frames)
+    # Interpolating the edge misfits it by tenths of a percent at some sub-pixel phases; ejecta
+    # in front of it by far more than HIDDEN_FRACTION of its contrast.
+    crossed = _flag_crossings(rms, np.ones(d.size, dtype=bool), settings.max_residual_ratio, shake)
+    hidden = crossed & (rms > HIDDEN_FRACTION * contrast)
+    if np.abs(shake[~hidden]).max(initial=0.0) < SHAKE_MIN_PX:
+        return none
+    return np.where(hidden, 0.0, shake), hidden
+
+
 def lock_and_track(
     path: str | Path,
     cm_per_px: float,
     roi: Roi | None = None,
     settings: TrackerConfig = TrackerConfig(),
+    reference: int | None = None,
 ) -> Tracked:
-    """``track_video``, also returning the region, the locked marker and its template."""
+    """``track_video``, also returning the region, the locked marker and its template; the
+    marker is looked for in frame ``reference`` (default: ``lock_marker``'s search)."""
     video = Video(path)
     header = video.header
     where = str(header.header_path)
@@ -778,10 +1113,23 @@ def lock_and_track(
     roi.check(header.height, header.width, where)
     rows = roi.row_stop - roi.row_start
     memory.check(PEAK_PER_PROFILE_BYTE * 8 * len(video) * rows, f"{where}: tracking", TrackingError)
-    marker, lock = lock_marker(video, roi, chosen, where)
+    if reference is not None and not 0 <= reference < len(video):
+        raise TrackingError(
+            f"{where}: --reference-frame {reference} is not one of its {len(video)} frames"
+        )
+    marker, lock = lock_marker(video, roi, chosen, where, reference)
     profiles = row_profiles(video, roi, marker, settings.chunk_frames)
-    shift, match, at_edge = coarse_positions(profiles, marker.window, settings.max_step_px)
+    window, step = marker.window, settings.max_step_px
+    shift, match, at_edge = coarse_positions(profiles, window, step, lock.frame)
     found = (match >= settings.lost_correlation) & ~at_edge
+    # Following sideways measures from frame 0's columns: only for a lock made there.
+    lateral = np.zeros(len(video))
+    if lock.frame == 0:
+        lateral = following(video, roi, marker, shift, found, settings.chunk_frames)
+    if lateral.any():
+        profiles = row_profiles(video, roi, marker, settings.chunk_frames, lateral)
+        shift, match, at_edge = coarse_positions(profiles, window, step)
+        found = (match >= settings.lost_correlation) & ~at_edge
     if found.sum() < 2:
         raise TrackingError(f"{where}: the marker matches in fewer than two frames")
     d = shift
@@ -795,11 +1143,15 @@ def lock_and_track(
             settings.cutoff_cycles_per_px,
         )
         d, gain, last_step, rms, clipped = refine_positions(profiles, d, template, marker.window)
+    shake, hidden = _shake(video, roi, marker, d, found, settings)
     quality = np.full(len(d), "ok", dtype=object)
     # A true match reproduces the template at about its own contrast; a noise peak does not.
     quality[(gain < 0.5) | (gain > 2.0) | (last_step > 0.05)] = "lost"
-    quality[~found | _flag_crossings(rms, found, settings.max_residual_ratio)] = "lost"
+    quality[~found | _flag_crossings(rms, found, settings.max_residual_ratio, d)] = "lost"
+    # A shaken frame whose static edge is hidden cannot be put back in place.
+    quality[hidden] = "lost"
     quality[clipped | at_edge] = "edge"
+    d = d - shake
     ok = quality == "ok"
     spliced = ok & ~continuing(d, ok, settings.resume_tolerance_px)
     quality[spliced] = "lost"
@@ -817,7 +1169,8 @@ def lock_and_track(
     columns = (frames, t_s, z_px, z_px * cm_per_px, quality, match, rms)
     track = pd.DataFrame(dict(zip(TRACK_COLUMNS, columns, strict=True)))
     frame_shape = (header.height, header.width)
-    return Tracked(track, frame_shape, roi, marker, template, lock, int(spliced.sum()))
+    spliced_count = int(spliced.sum())
+    return Tracked(track, frame_shape, roi, marker, template, lock, spliced_count, lateral, shake)
 
 
 def track_video(

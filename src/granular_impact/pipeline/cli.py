@@ -175,7 +175,9 @@ def _track(args: argparse.Namespace) -> None:
     check_outputs(outputs, inputs)
     roi = Roi.parse(args.roi) if args.roi else None
     settings = TrackerConfig(lost_correlation=args.lost_correlation)
-    tracked = lock_and_track(args.video, args.cm_per_px, roi=roi, settings=settings)
+    tracked = lock_and_track(
+        args.video, args.cm_per_px, roi=roi, settings=settings, reference=args.reference_frame
+    )
     track = tracked.track
     contact = ""
     if args.contact_video or args.flat:
@@ -198,9 +200,14 @@ def _track(args: argparse.Namespace) -> None:
     if tracked.spliced:
         frames += f", {tracked.spliced} of them resuming away from the motion after a gap"
     z = track["z_cm"]
+    drift = (
+        f", columns following it {tracked.drift_px:+.1f} px sideways" if tracked.drift_px else ""
+    )
+    if tracked.shake_px:
+        drift += f", camera shake up to {tracked.shake_px:.2f} px taken out of z"
     print(
         f"{args.video}: {len(track)} frames ({frames}), z {z.min():.3f} to {z.max():.3f} cm, "
-        f"travel {tracked.travel_px:.1f} px; {tracked.lock}{contact} -> {args.output}"
+        f"travel {tracked.travel_px:.1f} px{drift}; {tracked.lock}{contact} -> {args.output}"
     )
 
 
@@ -356,7 +363,9 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "vertically. Writes frame, t_s (from the trigger frame), z_px, z_cm (down) and quality "
         "(ok | lost | edge), match (normalised correlation) and residual (fit residual) per "
         "frame; positions of flagged frames are left empty. Prints one line: frames ok, lost "
-        "and edge, the z range and travel, and where it locked: the rows and columns of the "
+        "and edge, the z range and travel, how far the columns read followed a marker "
+        "drifting sideways, the camera shake taken out of z (measured on a static edge), and "
+        "where it locked (in which frame): the rows and columns of the "
         "moving edges it chose, their score (in noise levels) and the runner-up's. Without "
         "--roi, an ambiguous choice (another structure moving in other columns, one cut by the "
         "frame's edge, a surface that only shifted) is refused, listing the candidates and the "
@@ -373,6 +382,12 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--roi",
         help="region to analyse, 'row0:row1,col0:col1' (default: the "
         "whole frame; the marker is found automatically)",
+    )
+    track.add_argument(
+        "--reference-frame",
+        type=int,
+        help="frame to find the marker in, all in view (default: the first of frames 0, 1/8, "
+        "1/4 and 3/8 into the record in which it is)",
     )
     track.add_argument(
         "--lost-correlation",

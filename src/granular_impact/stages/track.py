@@ -44,6 +44,8 @@ def _track_run(
         "col_start_px": tracked.columns[0],
         "col_stop_px": tracked.columns[1],
         "travel_px": tracked.travel_px,
+        "drift_px": tracked.drift_px,
+        "shake_px": tracked.shake_px,
         **_lock_columns(tracked.lock),
         **surface.measure_contact(video, tracked, still, flat, settings),
     }
@@ -95,8 +97,10 @@ def track_campaign(
     pandas.DataFrame
         One row per run: frames, the counts of ``ok``, ``lost`` and ``edge`` frames, the ok
         frames flagged lost for resuming away from the motion (``spliced``), the marker's
-        window and columns, its ``travel_px``, the score of its moving edges (``lock_score``)
-        and where the runner-up's were and their score (``runner_up_*``), and the contact:
+        window and columns, its ``travel_px``, how far its columns followed it sideways
+        (``drift_px``, largest in magnitude, signed), the camera's largest shake taken out
+        of z (``shake_px``), the score of its moving edges (``lock_score``) and where the
+        runner-up's were and their score (``runner_up_*``), and the contact:
         ``contact_row_px`` (the run's own, ``surface.contact_row``), ``contact_source``,
         ``surface_row_px`` (its bed surface), ``still_contact_row_px`` (the marker's row in the
         still) and ``contact_shift_px`` (the run's contact row minus the still's).
