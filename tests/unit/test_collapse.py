@@ -68,6 +68,38 @@ def test_spread_is_the_population_std_over_the_mean() -> None:
     assert spread([(x, np.ones_like(x)), (x, 3 * np.ones_like(x))], 0, 5) == pytest.approx(0.5)
 
 
+def test_spread_leaves_out_depths_where_the_mean_is_noise_about_zero() -> None:
+    """Two targets whose int h dz scale exactly with rho_g but start at z = 0 with noise of
+    opposite signs: there the scaled mean nearly cancels and std / |mean| is ~200, one depth
+    that alone made the spread ~1. Their bands show the mean unresolved there; the spread is
+    then the curves' (0), and without bands it is as before."""
+    z = np.linspace(0, 5, 251)
+    band = 3e-5 + 1e-4 * z / 5
+    density = {"sand": 2.1, "couscous": 1.2}
+    start = {"sand": 1e-5, "couscous": -0.99e-5}
+    curves = {
+        t: pd.DataFrame(
+            {
+                "z_cm": z,
+                "int_h_kg": rho * (0.03 * z / 100 + np.where(z == 0, start[t], 0.0)),
+                "int_h_std_kg": rho * band,
+            }
+        )
+        for t, rho in density.items()
+    }
+    assert scaled_spread(curves, density, 0.0)["spread_scaled"] < 1e-12
+    unbanded = {t: c.drop(columns="int_h_std_kg") for t, c in curves.items()}
+    assert scaled_spread(unbanded, density, 0.0)["spread_scaled"] > 0.5
+
+
+def test_spread_keeps_depths_whose_mean_is_resolved() -> None:
+    x = np.linspace(0, 5, 50)
+    curves = [(x, x + 1), (x, 2 * x + 1)]
+    small = [np.full_like(x, 1e-3)] * 2
+    assert spread(curves, 0, 5, errors=small) == pytest.approx(spread(curves, 0, 5))
+    assert np.isnan(spread(curves, 0, 5, errors=[np.full_like(x, 1e3)] * 2))
+
+
 def test_exact_scalings_collapse_exactly() -> None:
     z = np.linspace(0, 8, 401)
     curves = {

@@ -125,16 +125,38 @@ def plateau_trend(k_i: np.ndarray, t_stop: np.ndarray, from_j: float) -> dict:
     }
 
 
+#: Where the curves' mean lies within this many of its standard errors of zero, it is not
+#: resolved from zero and their spread relative to it is undefined.
+UNRESOLVED_SIGMA = 2.0
+
+
 def spread(
-    curves: list[tuple[np.ndarray, np.ndarray]], lo: float, hi: float, points: int = 200
+    curves: list[tuple[np.ndarray, np.ndarray]],
+    lo: float,
+    hi: float,
+    points: int = 200,
+    errors: list[np.ndarray] | None = None,
 ) -> float:
-    """Mean over [lo, hi] of std / |mean| across curves (x, y) interpolated on a common grid."""
+    """Mean over [lo, hi] of std / |mean| across curves (x, y) interpolated on a common grid.
+
+    ``errors`` are the curves' standard errors on their own x (NaN where unknown): the depths
+    where the mean of the curves is within ``UNRESOLVED_SIGMA`` standard errors of zero are left
+    out. Every int h dz starts at 0: there its measured values are noise about zero, and their
+    std over their nearly cancelling mean, a ratio of two noises, is heavy-tailed (one depth out
+    of 200 gave a campaign a spread of 138 % instead of 2 %).
+    """
     if len(curves) < 2 or not hi > lo:
         return float("nan")
     x = np.linspace(lo, hi, points)
     values = np.array([np.interp(x, cx, cy) for cx, cy in curves])
     mean = np.abs(values.mean(axis=0))
-    inside = mean > 1e-12 * mean.max()  # every int h dz starts at 0: relative spread undefined
+    inside = mean > 1e-12 * mean.max()  # exactly 0 without noise (a true model)
+    if errors is not None:
+        sigma = np.array([np.interp(x, cx, e) for (cx, _), e in zip(curves, errors, strict=True)])
+        standard_error = np.sqrt(np.sum(sigma**2, axis=0)) / len(curves)
+        inside &= ~(mean <= UNRESOLVED_SIGMA * standard_error)  # NaN errors keep the depth
+    if not inside.any():
+        return float("nan")
     return float(np.mean(values.std(axis=0)[inside] / mean[inside]))
 
 
@@ -308,7 +330,8 @@ def scaled_spread(curves: dict[float, pd.DataFrame], scale: dict[float, float], 
     scale
         The divisor of each curve under the same key (w^2, rho_g).
     lo
-        Depth (cm) from which the curves are compared.
+        Depth (cm) from which the curves are compared; depths where their mean is not resolved
+        from zero by their bands (``int_h_std_kg``, if given) are left out (``spread``).
 
     Returns
     -------
@@ -317,11 +340,15 @@ def scaled_spread(curves: dict[float, pd.DataFrame], scale: dict[float, float], 
     """
     raw = [(c["z_cm"].to_numpy(), c["int_h_kg"].to_numpy()) for c in curves.values()]
     scaled = [(x, y / scale[k]) for (x, y), k in zip(raw, curves, strict=True)]
+    errors = [
+        c.get("int_h_std_kg", pd.Series(np.nan, index=c.index)).to_numpy() for c in curves.values()
+    ]
+    scaled_errors = [e / scale[k] for e, k in zip(errors, curves, strict=True)]
     low, high = _common_range(raw, lo)
     return {
         "range_cm": [low, high],
-        "spread_unscaled": spread(raw, low, high),
-        "spread_scaled": spread(scaled, low, high),
+        "spread_unscaled": spread(raw, low, high, errors=errors),
+        "spread_scaled": spread(scaled, low, high, errors=scaled_errors),
     }
 
 
