@@ -63,6 +63,17 @@ def test_verdicts_and_power_of_known_ensembles() -> None:
     assert "nan" not in ensemble.beds_table_tex(undetermined, "default").lower()
 
 
+def test_ensemble_stats_count_the_campaigns_that_make_the_std() -> None:
+    """49 campaigns between 2 and 14 % and one at 138 %: the standard deviation is the outlier's,
+    the bulk's is the 49's; a NaN campaign is left out."""
+    bulk = np.linspace(0.02, 0.14, 49)
+    stats = ensemble.ensemble_stats(np.concatenate([bulk, [1.38, np.nan]]))
+    assert stats["outliers"] == 1 and stats["median"] == pytest.approx(np.median(bulk), rel=0.03)
+    assert stats["std_bulk"] == pytest.approx(np.std(bulk, ddof=1))
+    assert stats["std"] > 5 * stats["std_bulk"]
+    assert ensemble.ensemble_stats(bulk)["outliers"] == 0
+
+
 @pytest.mark.parametrize(
     ("beds", "message"),
     [

@@ -211,6 +211,30 @@ def drops_per_intruder(runs: pd.DataFrame, collapse: CollapseConfig) -> int:
     return int(widths.groupby("width_cm").size().min()) if len(widths) else 0
 
 
+#: A campaign whose number lies beyond this many median absolute deviations of the ensemble's
+#: median is outlying: one such campaign can make the standard deviation, the error quoted, many
+#: times the bulk's. For a normal number that is 3.4 standard deviations, passed by a campaign
+#: with a chance of 0.08 %.
+OUTLIER_MADS = 5.0
+
+
+def ensemble_stats(values: np.ndarray) -> dict:
+    """One headline number over the reference bed's campaigns (NaN left out): mean, standard
+    deviation, median, the count of outlying campaigns (``OUTLIER_MADS``) and the standard
+    deviation without them (``std_bulk``)."""
+    values = values[np.isfinite(values)]
+    median = float(np.median(values))
+    mad = float(np.median(np.abs(values - median)))
+    bulk = np.abs(values - median) <= OUTLIER_MADS * mad
+    return {
+        "mean": float(np.mean(values)),
+        "std": float(np.std(values, ddof=1)),
+        "median": median,
+        "outliers": int(values.size - bulk.sum()),
+        "std_bulk": float(np.std(values[bulk], ddof=1)) if bulk.sum() >= 2 else float("nan"),
+    }
+
+
 def committed_pulls(table: pd.DataFrame, reference_bed: str, committed: dict) -> dict:
     """How far each headline number of the committed campaign (its collapse metrics, flattened
     as ``headline`` does) lies from its ensemble mean, in ensemble standard deviations."""
@@ -318,7 +342,7 @@ def ensemble_report(
             for row in verdicts.itertuples()
         },
         "headline": {
-            key: {"mean": float(np.nanmean(col)), "std": float(np.nanstd(col, ddof=1))}
+            key: ensemble_stats(col.to_numpy(dtype=float))
             for key, col in numeric.items()
             if np.isfinite(col).sum() >= 2
         },
