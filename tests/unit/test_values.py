@@ -14,10 +14,13 @@ from granular_impact import params
 from granular_impact.io.runs import group_label
 from granular_impact.manuscript.build import ManuscriptError
 from granular_impact.manuscript.values import (
+    ENSEMBLE_ERROR_NAMES,
+    ENSEMBLE_ERRORS,
     VIRTUAL_METRICS,
     QuotedParams,
     count_clause,
     deep_repeats,
+    ensemble_outlier_values,
     ensemble_values,
     exponent_values,
     floor_clauses,
@@ -225,6 +228,23 @@ def test_the_power_says_whether_the_design_tells_the_alternative(
     assert values["WidthSpreadScaledErr"] == "2.2"
     assert (values["CommittedNumbers"], values["CommittedInsideTwoSigma"]) == ("3", "2")
     assert (values["KpEndFlatMean"], values["KpEndFlatStd"]) == ("0.071", "0.020")
+
+
+def test_the_text_names_the_errors_that_include_outlying_campaigns() -> None:
+    """One campaign far out makes the density collapse's error 19 points, the bulk's 2.7: the
+    sentence names it with its count and the bulk's error; a report without counts says nothing."""
+    bulk = {"mean": 0.05, "std": 0.02, "median": 0.05, "outliers": 0, "std_bulk": 0.02}
+    headline = {key: bulk for key in ENSEMBLE_ERRORS.values()}
+    headline["density_spread_rho"] = bulk | {"std": 0.19, "outliers": 1, "std_bulk": 0.027}
+    sentence = ensemble_outlier_values({"outlier_mads": 5.0, "headline": headline})
+    assert sentence["EnsembleOutliers"] == (
+        "The errors of some numbers include campaigns beyond 5 median absolute deviations of "
+        "the median: the density collapse (1 campaign; 2.7 points without it)."
+    )
+    clean = ensemble_outlier_values({"outlier_mads": 5.0, "headline": {"x": bulk}})
+    assert clean["EnsembleOutliers"].startswith("No quoted error")
+    assert ensemble_outlier_values({"headline": headline}) == {"EnsembleOutliers": ""}
+    assert set(ENSEMBLE_ERRORS.values()) <= set(ENSEMBLE_ERROR_NAMES)
 
 
 def test_deep_repeats_count_the_most_drops_from_one_height() -> None:

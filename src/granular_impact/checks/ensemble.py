@@ -341,6 +341,7 @@ def ensemble_report(
             }
             for row in verdicts.itertuples()
         },
+        "outlier_mads": OUTLIER_MADS,
         "headline": {
             key: ensemble_stats(col.to_numpy(dtype=float))
             for key, col in numeric.items()

@@ -707,6 +707,7 @@ def collect_values(
                 virtual["ensemble"],
                 group_label(config.collapse.shape_target, 0.0, config.collapse.shape_width_cm),
             )
+            | ensemble_outlier_values(virtual["ensemble"])
             | shape_trend_values(
                 virtual["ensemble"],
                 [
@@ -768,6 +769,49 @@ ENSEMBLE_ERRORS = {
     "TstopSpreadRhoHalfErr": "t_stop_spread_rho_half",
     "TstopSpreadRhoErr": "t_stop_spread_rho",
 }
+
+
+#: What the text calls each number of ``ENSEMBLE_ERRORS`` where it names the campaigns that
+#: make its error.
+ENSEMBLE_ERROR_NAMES = {
+    "width_spread_w2": "the width collapse",
+    "density_spread_rho": "the density collapse",
+    "shape_h_spread_1_plus_s2": "the spread of $h$ across cones",
+    "shape_h_spread_with_tip": "the spread of $h$ across cones with the tip term",
+    "shape_spread_1_plus_s2": "the shape collapse beyond the longest tip",
+    "shape_spread_1_plus_s2_volume": "the shape collapse at equal displaced volume",
+    "shape_spread_with_tip_volume": "the shape collapse at equal volume with the tip term",
+    "z_stop_spread_rho": "the spread of $\\rho_g\\zstop$",
+    "t_stop_spread_rho_half": "the spread of $\\rho_g^{1/2}\\tstop$",
+    "t_stop_spread_rho": "the spread of $\\rho_g\\tstop$",
+}
+
+
+def ensemble_outlier_values(ensemble: dict) -> dict[str, str]:
+    """``EnsembleOutliers``: the sentence that names the quoted ensemble errors that include
+    campaigns far out (beyond the report's ``outlier_mads`` of the median), each with their count
+    and its error without them; that none does, if none does. A report without the counts (from
+    before they were kept) gives no sentence."""
+    if "outlier_mads" not in ensemble:
+        return {"EnsembleOutliers": ""}
+    headline = ensemble["headline"]
+    outlying = []
+    for key in ENSEMBLE_ERRORS.values():
+        count = headline.get(key, {}).get("outliers", 0)
+        if count:
+            them = "it" if count == 1 else "them"
+            campaigns = "campaign" if count == 1 else "campaigns"
+            bulk = _percent(headline[key]["std_bulk"], 1)
+            outlying.append(
+                f"{ENSEMBLE_ERROR_NAMES[key]} ({count} {campaigns}; {bulk} points without {them})"
+            )
+    beyond = f"beyond {ensemble['outlier_mads']:g} median absolute deviations of the median"
+    if not outlying:
+        return {"EnsembleOutliers": f"No quoted error includes a campaign {beyond}."}
+    return {
+        "EnsembleOutliers": f"The errors of some numbers include campaigns {beyond}: "
+        f"{'; '.join(outlying)}."
+    }
 
 
 def shape_trend_values(ensemble: dict, groups: list[str]) -> dict[str, str]:
