@@ -11,4 +11,6 @@ source scripts/bootstrap.sh
 granular-impact check-params
 scripts/install-tex.sh
 export SOURCE_DATE_EPOCH=0 FORCE_SOURCE_DATE=1
+# Stages start warm, as in scripts/rebuild.sh (docs/pipeline.md, "Warm starts").
+export GI_WARM_START="${GI_WARM_START-${TMPDIR:-/tmp}/granular-impact-warm-$(id -u)}"
 exec python -m granular_impact.pipeline.review "$@"
