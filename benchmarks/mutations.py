@@ -87,8 +87,8 @@ MUTATIONS = (
     Mutation(
         "the impact split of the smoothing moved one frame later",
         "src/granular_impact/analysis/kinematics.py",
-        'smooth_apart(z, dt, sigma, int(np.searchsorted(t, events.t_impact, "right")))',
-        'smooth_apart(z, dt, sigma, int(np.searchsorted(t, events.t_impact, "right")) + 1)',
+        '    split = int(np.searchsorted(t, t_impact, "right"))\n',
+        '    split = int(np.searchsorted(t, t_impact, "right")) + 1\n',
         ("tests/unit/test_kinematics.py",),
     ),
     Mutation(

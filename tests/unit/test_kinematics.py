@@ -14,6 +14,8 @@ from granular_impact.analysis.config import SmoothingConfig
 from granular_impact.analysis.kinematics import (
     KinematicsError,
     kinematics,
+    sigma_frames,
+    smooth_apart,
     smooth_derivatives,
     track_kinematics,
 )
@@ -108,7 +110,8 @@ def _first_2_ms(frame: pd.DataFrame) -> pd.Series:
 def test_velocity_after_impact_is_not_smoothed_into_the_free_fall() -> None:
     """v in the first millimetres of the penetration, on an exact track of constant f and b.
     A window across the impact mixed the free fall in: v came out 1.3 % low in the first 0.5 ms
-    (achieved now: 0.13 %), and h(z) of the flat intruder nearly twice its value at z = 0."""
+    (achieved now: 0.074 %; a free parabola at the penetration's start, 0.13 %), and h(z) of the
+    flat intruder nearly twice its value at z = 0."""
     frame, w, t_stop = _exact_flat_drop()
     early = _first_2_ms(frame)
     tau = frame.loc[early, "t_s"].to_numpy()
@@ -147,10 +150,57 @@ def test_the_free_fall_keeps_g_up_to_its_ends_under_noise() -> None:
 
 def test_the_penetration_starts_with_its_own_deceleration() -> None:
     """a(t) in the first 2 ms after impact, on the same exact track, against the closed form
-    dv/dt = -(m/2) w^2 / cos^2(w (t_stop - t)): within 50 m/s^2 (achieved 16, the smoothing's
+    dv/dt = -(m/2) w^2 / cos^2(w (t_stop - t)): within 25 m/s^2 (achieved 9.0, the smoothing's
     edge; a split one frame late mixes the fall in and gives 238)."""
     frame, w, t_stop = _exact_flat_drop()
     early = _first_2_ms(frame)
     tau = frame.loc[early, "t_s"].to_numpy()
     a_true = -0.5 * MASS * w**2 / np.cos(w * (t_stop - tau)) ** 2
-    assert np.max(np.abs(frame.loc[early, "a_m_s2"].to_numpy() - a_true)) < 50.0
+    assert np.max(np.abs(frame.loc[early, "a_m_s2"].to_numpy() - a_true)) < 25.0
+
+
+def _onset_track(v_i: float, a_drag: float, rise_s: float, t_i: float) -> tuple[np.ndarray, ...]:
+    """Exact track of a cone-like onset at 30 kHz: free fall, then a = g - a_drag (1 -
+    exp(-tau / rise_s)) from the impact at ``t_i`` (z, v, a continuous): t, z, true a."""
+    t = np.arange(-0.003, 0.03, 1 / 30000)
+    tau = np.maximum(t - t_i, 0.0)
+    ramp = tau**2 / 2 - rise_s * tau + rise_s**2 * (1 - np.exp(-tau / rise_s))
+    z = v_i * (t - t_i) + 0.5 * G * (t - t_i) ** 2 - a_drag * ramp
+    return t, z, np.where(t > t_i, G - a_drag * (1 - np.exp(-tau / rise_s)), G)
+
+
+def test_a_cone_starts_its_penetration_at_g() -> None:
+    """A drag rising from zero over 0.3 ms (the s = 0.2 cone's tip at 6 m/s): in the first
+    millisecond a(t) follows the truth's a averaged by the same Gaussian over the penetration
+    within 40 m/s^2 (achieved 16.5). A free parabola continuing the penetration's start took the
+    mean deceleration of its first 3 sigma for a's start: off by 154, a spike at the impact."""
+    sigma, t_i = 12.5, 1.1e-5
+    t, z, a_true = _onset_track(5.0, 600.0, 3e-4, t_i)
+    a = smooth_apart(t, z, sigma, t_i, 0.0, 5.0)[2]
+    after = t > t_i
+    lag = (t[after][:, None] - t[after][None, :]) * 30000 / sigma
+    weights = np.exp(-0.5 * lag**2)
+    averaged = weights @ a_true[after] / weights.sum(axis=1)
+    first_ms = t[after] - t_i < 1e-3
+    assert np.max(np.abs(a[after] - averaged)[first_ms]) < 40.0
+
+
+def test_the_penetration_starts_no_noisier_than_it_goes_on() -> None:
+    """With 0.01 px of white tracking noise (30 draws) on the exact constant-drag track, the
+    largest a - a_true of the penetration's first three frames is 8.7 m/s^2 rms (the middle's
+    error: 3.0): only the deceleration is fitted there, z and v come from the impact. A free
+    parabola gave 19.6."""
+    rng = np.random.default_rng(2)
+    t_i = 1.1e-5
+    t, z, truth = constant_drag_track(3.0, t_i)
+    c = (6.0 - MASS * G) / 2.0  # f and b of constant_drag_track
+    w = 2.0 * np.sqrt(c) / MASS
+    first = np.flatnonzero(t > t_i)[:3]
+    a_true = -0.5 * MASS * w**2 / np.cos(w * (truth["t_stop"] - (t[first] - t_i))) ** 2
+    sigma = sigma_frames(t.size, SmoothingConfig().width_fraction)
+    errors = []
+    for _ in range(30):
+        noisy = z + 0.01 * 4e-4 * rng.standard_normal(t.size)
+        a = smooth_apart(t, noisy, sigma, t_i, 0.0, 3.0)[2]
+        errors.append(np.max(np.abs(a[first] - a_true)))
+    assert np.sqrt(np.mean(np.square(errors))) < 13.0

@@ -11,7 +11,8 @@ fits of the raw track around the smoothed estimates:
   after it, z stays at z_stop.
 
 The reported z, v and a are then smoothed on each side of the impact apart (``smooth_apart``),
-so that the jump of the acceleration there is not blurred into the free fall.
+so that the jump of the acceleration there is not blurred into the free fall; the penetration's
+start is continued back from the impact's z and v.
 
 Before any result, the frames before the impact are fitted with the free fall's acceleration
 left free, which must be g (``check_free_fall``): a track in m or mm instead of cm, with t in
@@ -37,8 +38,9 @@ from granular_impact.schema import MAX_FRAME_RATE, MAX_FRAMES, MIN_FRAME_RATE
 
 #: Largest |z_cm| of a track: 100 m, far beyond any drop (at most 2 m) and bed (20 cm).
 MAX_TRACK_CM = 1.0e4
-#: Each end of a record is continued by the parabola fitted to this many sigma of its frames
-#: (a longer stretch would bend a decelerating motion's extension)...
+#: Each end of a record, and the penetration's start, is continued by the parabola fitted to
+#: this many sigma of its frames (a longer stretch would bend a decelerating motion's
+#: extension)...
 EDGE_FIT_SIGMAS = 3.0
 #: ... but the free fall before the impact is a parabola throughout, and fitted over 3 sigma the
 #: curvature carried the frames' noise into its a (-28 to +41 m/s^2 on the paper campaign's
@@ -118,38 +120,88 @@ def smooth_derivatives(z: np.ndarray, dt: float, sigma: float) -> tuple[np.ndarr
             f"the smoothing window ({6 * sigma:.0f} frames) is not shorter than the record "
             f"({z.size} frames): lower smoothing.width_fraction"
         )
-    return _smooth(z, dt, sigma)
+    pad = _pad_frames(sigma)
+    return _smooth(z, dt, sigma, *_parabola_edges(z, sigma, EDGE_FIT_SIGMAS, pad))
 
 
-def smooth_apart(z: np.ndarray, dt: float, sigma: float, split: int) -> tuple[np.ndarray, ...]:
-    """``smooth_derivatives`` of the frames before ``split`` and of those from it on, each part
-    extended at the cut as the record is at its ends.
+def smooth_apart(
+    t: np.ndarray, z: np.ndarray, sigma: float, t_impact: float, z_impact: float, v_impact: float
+) -> tuple[np.ndarray, ...]:
+    """``smooth_derivatives`` of the frames up to ``t_impact`` and of those after it, each part
+    extended at the cut as the record is at its ends, except the penetration's first frames:
+    they are continued back from the impact (``_head_from_impact``).
 
     The impact is a kink of v(t): a jumps from free fall to the bed's deceleration. A window
     across it mixes the free fall into the first millimetres of the penetration, where v then
     comes out low and K(z) falls too fast (h of the flat intruder at z = 0 twice its value in
-    the virtual experiment). Either part may be shorter than the window: its ends are continued
-    by the parabola of its own frames (free fall is one, fitted over ``FREE_FALL_FIT_SIGMAS``).
+    the virtual experiment). Either part may be shorter than the window: the free fall's ends
+    are continued by its parabola (fitted over ``FREE_FALL_FIT_SIGMAS``), the record's end by
+    the parabola of its last ``EDGE_FIT_SIGMAS``.
     """
-    parts = [
-        _smooth(part, dt, sigma, fit_sigmas)
-        for part, fit_sigmas in ((z[:split], FREE_FALL_FIT_SIGMAS), (z[split:], EDGE_FIT_SIGMAS))
-        if part.size
-    ]
+    dt = float(np.median(np.diff(t)))
+    split = int(np.searchsorted(t, t_impact, "right"))
+    pad = _pad_frames(sigma)
+    fall, bed = z[:split], z[split:]
+    parts = []
+    if fall.size:
+        parts.append(
+            _smooth(fall, dt, sigma, *_parabola_edges(fall, sigma, FREE_FALL_FIT_SIGMAS, pad))
+        )
+    if bed.size:
+        lag = (t[split] - t_impact) / dt
+        head = _head_from_impact(bed, sigma, pad, lag, z_impact, v_impact * dt)
+        tail = _parabola_edges(bed, sigma, EDGE_FIT_SIGMAS, pad)[1]
+        parts.append(_smooth(bed, dt, sigma, head, tail))
     return tuple(np.concatenate(columns) for columns in zip(*parts, strict=True))
 
 
-def _smooth(
-    z: np.ndarray, dt: float, sigma: float, fit_sigmas: float = EDGE_FIT_SIGMAS
-) -> tuple[np.ndarray, ...]:
-    """z, v, a of ``z`` (at least 3 frames) by the Gaussian kernels, each end extended by the
-    parabola of its last ``fit_sigmas`` sigma of frames."""
-    pad = int(np.ceil(4.0 * sigma)) + 1
+def _head_from_impact(
+    z: np.ndarray, sigma: float, pad: int, lag: float, z_impact: float, step: float
+) -> np.ndarray:
+    """``pad`` frames before the penetration ``z`` continuing it back from the impact, ``lag``
+    frames before its first frame: z_impact + step u + c u^2 (u in frames since the impact),
+    c fitted to its first ``EDGE_FIT_SIGMAS`` of frames.
+
+    The intruder's z and v are continuous at the impact, and the impact fit gives both; only the
+    deceleration is left to the frames. A free parabola there fitted three coefficients to a
+    few sigma of frames: on exact tracks its a missed a cone's onset by 150 m/s^2 (the paper
+    campaign's s = 0.2 cone from 2 m started at -500 m/s^2 instead of g) and with 0.01 px of
+    noise its first frames scattered by 20 m/s^2 rms (this parabola: 9). The price: a camera
+    shaken by the impact moves the image's v there (the virtual one's by up to 0.015 m/s), and
+    the continuity turns that into up to ~30 m/s^2 over the first millisecond.
+    """
+    n = min(max(int(np.ceil(EDGE_FIT_SIGMAS * sigma)), 1), z.size)
+    u = lag + np.arange(n)
+    known = z_impact + step * u
+    c = float(np.dot(u**2, z[:n] - known) / np.dot(u**2, u**2))
+    ahead = lag + np.arange(-pad, 0)
+    return z_impact + step * ahead + c * ahead**2
+
+
+def _pad_frames(sigma: float) -> int:
+    """Frames added at each end of a part: the kernels' reach (4 sigma) and one."""
+    return int(np.ceil(4.0 * sigma)) + 1
+
+
+def _parabola_edges(
+    z: np.ndarray, sigma: float, fit_sigmas: float, pad: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``pad`` frames before and after ``z`` from the parabola of its first and last
+    ``fit_sigmas`` sigma of frames (at least 3)."""
     n = min(max(int(np.ceil(fit_sigmas * sigma)), 3), z.size)
-    ahead = np.arange(-pad, 0)
-    behind = np.arange(z.size, z.size + pad)
-    head = np.polyval(np.polyfit(np.arange(n), z[:n], 2), ahead)
-    tail = np.polyval(np.polyfit(np.arange(z.size - n, z.size), z[-n:], 2), behind)
+    head = np.polyval(np.polyfit(np.arange(n), z[:n], 2), np.arange(-pad, 0))
+    tail = np.polyval(
+        np.polyfit(np.arange(z.size - n, z.size), z[-n:], 2), np.arange(z.size, z.size + pad)
+    )
+    return head, tail
+
+
+def _smooth(
+    z: np.ndarray, dt: float, sigma: float, head: np.ndarray, tail: np.ndarray
+) -> tuple[np.ndarray, ...]:
+    """z, v, a of ``z`` by the Gaussian kernels, the record extended by ``head`` and ``tail``
+    (``_pad_frames`` each)."""
+    pad = head.size
     padded = np.concatenate([head, z, tail])
     out = [
         correlate1d(padded, kernel, mode="nearest")[pad:-pad]
@@ -602,7 +654,7 @@ def track_kinematics(
         check_free_fall(t, z, ~bridged, v, events.t_impact, g, opening)
         # The events are found on the whole record's smoothing; what is reported is smoothed
         # on each side of the impact apart.
-        z_s, v, a = smooth_apart(z, dt, sigma, int(np.searchsorted(t, events.t_impact, "right")))
+        z_s, v, a = smooth_apart(t, z, sigma, events.t_impact, events.z_impact, events.v_impact)
         finite = [
             events.t_impact,
             events.z_impact,
