@@ -27,7 +27,7 @@ from granular_impact.analysis.drag import (
     usable_pairs,
     whole_curve_factor,
 )
-from granular_impact.analysis.kinematics import kinematics
+from granular_impact.analysis.kinematics import kinematics, track_kinematics
 from tests.helpers import MASS, G, constant_drag_track, run_cli, write_track
 
 
@@ -283,6 +283,23 @@ def test_flat_intruder_h_does_not_dip_at_the_surface() -> None:
     energies = (k_i[:, None] + phi) * np.exp(-2.0 * 2.0 * z / MASS) - phi
     table, _ = integral_of_drag(energies, k_i, MASS, DragConfig())
     assert np.allclose(table["h_kg_m"], 2.0, rtol=1e-3)
+
+
+def test_h_at_the_surface_from_exact_flat_drops() -> None:
+    """h(z = 0) through kinematics and drag, from four exact drops of constant b = 2 kg/m (the
+    impact between frames): within 0.5 kg/m of b (achieved 2.26; a window across the impact, or
+    a free parabola at the penetration's start, gave 2.93)."""
+    tables, rows = [], []
+    for v_i in (1.5, 3.0, 4.5, 6.0):
+        t, z, _ = constant_drag_track(v_i, 1.1e-5)
+        frame, summary = track_kinematics(
+            t, z, np.zeros(t.size, dtype=bool), MASS, 0.0, SmoothingConfig(), G, 0.0, "exact"
+        )
+        tables.append(frame)
+        rows.append(summary)
+    table, _ = group_drag(tables, pd.DataFrame(rows), MASS, DragConfig())
+    assert table["z_cm"].iloc[0] == 0.0
+    assert table["h_kg_m"].iloc[0] == pytest.approx(2.0, abs=0.5)
 
 
 def test_pair_table_holds_every_run_and_every_usable_pair(tmp_path: Path) -> None:

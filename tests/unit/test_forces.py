@@ -402,6 +402,19 @@ def test_cone_drag_below_tip(slope: float, width_cm: float) -> None:
     assert np.all(law.drag(np.linspace(0.01, 0.99, 9) * l_tip) < expected)
 
 
+@pytest.mark.parametrize("slope", [0.0, 0.2, 1.0, 2.1])
+def test_drag_at_the_surface_and_while_the_tip_enters(slope: float) -> None:
+    """h(z) from z = 0 to the tip's length against its closed form rho w_eff^2 (C / (1 + s^2) +
+    tip term), w_eff = 2 z / s: zero at z = 0 for a cone, C rho w^2 for the flat cylinder."""
+    law = force_law(slope)
+    tip = PHYS.tip_coefficient * (1.0 - np.exp(-2.0 * slope)) if slope > PHYS.tip_min_slope else 0
+    shape = PHYS.drag_coefficient / (1.0 + slope**2) + tip
+    z = np.linspace(0.0, 1.0, 11) * law.intruder.tip_length_cm / 100.0
+    w_eff = 2.0 * z / slope if slope else np.full(z.size, 0.038)
+    np.testing.assert_allclose(law.drag(z), RHO_SAND * w_eff**2 * shape, rtol=1e-12, atol=0)
+    assert law.drag(0.0) == (0.0 if slope else RHO_SAND * 0.038**2 * PHYS.drag_coefficient)
+
+
 @pytest.mark.parametrize("slope", [0.0, 1.0, 1.4, 2.1])
 def test_tip_term_only_beyond_the_tip_slope(slope: float) -> None:
     """Below the tip, h / (rho w^2) is the face term, plus the tip term for s > tip_min_slope."""
