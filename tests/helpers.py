@@ -5,6 +5,7 @@ the repository run by DVC."""
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import re
 import resource
@@ -324,3 +325,30 @@ def run_stage_refused(
         )
     assert "\n" not in info.value.evalue, "the refusal must be one line"
     return info.value
+
+
+#: A values.tex comment naming the metric key of the macro below it (``values.Key.describe``).
+KEY_COMMENT = re.compile(
+    r"^% (\w+): (\w+)\.json (\S+) times (\S+), (\d+) decimals\n\\newcommand\{\\(\w+)\}\{(.*)\}$",
+    re.MULTILINE,
+)
+
+
+def keyed_macros_off_their_keys(values_tex: str, reports: dict[str, dict]) -> list[str]:
+    """The macros of ``values_tex`` whose text is not their named key's value (in ``reports``,
+    by report name) times its factor, rounded to its decimals ("--" where the key holds null or
+    NaN), each with what it printed and what the key holds; also a comment naming another macro
+    than the one below it. Empty: every keyed macro prints exactly its key."""
+    wrong = []
+    for named, report, path, factor, digits, macro, text in KEY_COMMENT.findall(values_tex):
+        value = reports[report]
+        for part in path.split("."):
+            value = value[int(part)] if isinstance(value, list) else value[part]
+        if named != macro:
+            wrong.append(f"{named}: its key's comment sits above {macro}")
+        elif value is None or not math.isfinite(value):
+            if text != "--":
+                wrong.append(f"{macro}: printed {text}, its key {path} holds {value}")
+        elif text != f"{float(factor) * value:.{int(digits)}f}":
+            wrong.append(f"{macro}: printed {text}, {report}.json {path} = {value} x {factor}")
+    return wrong

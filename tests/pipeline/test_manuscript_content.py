@@ -10,7 +10,8 @@
 - Every number in ``values.tex`` is one of the numbers of what the manuscript stage depends on
   (the metrics, the tables it lists, the params.yaml keys it lists), at the precision printed
   (up to a unit: per cent, milli), a count of rows or of distinct values of those tables, or a
-  rate's period in microseconds.
+  rate's period in microseconds; and each macro that names its metric key prints exactly that
+  key's value at its precision.
 - ``provenance.tex`` quotes, for each figure, the hashes dvc.lock records for its data, which
   are those of the outputs of the stages that wrote them.
 """
@@ -33,6 +34,7 @@ from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
 
 from granular_impact.manuscript.build import CODE_DEPS
+from tests.helpers import KEY_COMMENT, keyed_macros_off_their_keys
 
 #: Unit factors between a stage output's column and what a figure plots (cm, ms, per cent).
 SCALES = (1.0, 100.0, 0.01, 1000.0, 1e-3)
@@ -255,6 +257,21 @@ def test_every_number_in_values_tex_is_traced(built_repo: Path) -> None:
     assert len(quoted) > 20, "values.tex quotes the campaign, the fits and the checks"
     untraced = [(name, number) for name, number in quoted if not _traced(number, sources)]
     assert not untraced, f"values.tex numbers found in no metric, output or param: {untraced}"
+
+
+def test_each_keyed_macro_prints_exactly_its_own_key(built_repo: Path) -> None:
+    """The macros that quote one number of a stage report name its key above them in
+    values.tex, and each prints that key's value at its precision: not any value of the
+    reports that happens to round alike."""
+    values_tex = (built_repo / "paper" / "values.tex").read_text()
+    folder = built_repo / "reports" / "stages"
+    reports = {path.stem: json.loads(path.read_text()) for path in sorted(folder.glob("*.json"))}
+    named = {m.group(1) for m in KEY_COMMENT.finditer(values_tex)}
+    # The collapse's spreads and exponents, the validation's errors, the numerics' chain errors
+    # and the ensemble's errors of the headline numbers.
+    assert {"WidthExponent", "TrackRmsMedianPx", "IntHErrorFullRatePct"} <= named
+    assert {"WidthSpreadScaledErr", "TstopRepeatMs", "CoverageAll"} <= named
+    assert keyed_macros_off_their_keys(values_tex, reports) == []
 
 
 def test_provenance_quotes_the_hashes_of_the_data_drawn(built_repo: Path) -> None:

@@ -15,7 +15,9 @@ from granular_impact.io.runs import group_label
 from granular_impact.manuscript.build import ManuscriptError
 from granular_impact.manuscript.values import (
     VIRTUAL_METRICS,
+    Quoted,
     QuotedParams,
+    collapse_values,
     count_clause,
     deep_repeats,
     ensemble_values,
@@ -29,7 +31,7 @@ from granular_impact.manuscript.values import (
     virtual_metrics,
     write_values,
 )
-from tests.helpers import LAB_PARAMS, ROOT
+from tests.helpers import LAB_PARAMS, ROOT, keyed_macros_off_their_keys
 
 
 def _metrics(folder: Path, names: tuple[str, ...]) -> Path:
@@ -238,3 +240,24 @@ def test_deep_repeats_count_the_most_drops_from_one_height() -> None:
         }
     )
     assert deep_repeats(runs) == 3
+
+
+def test_each_collapse_macro_prints_exactly_its_own_key(tmp_path: Path) -> None:
+    """On the committed collapse report, every spread, exponent, error and pull the text quotes
+    names its key in values.tex, and prints that key's value at its precision (not merely some
+    value of the report that rounds alike); a macro off its key is reported."""
+    collapse = json.loads((ROOT / "reports" / "stages" / "collapse.json").read_text())
+    fits = pd.read_csv(ROOT / "reports" / "tables" / "fits.csv")
+    macros = collapse_values(collapse, fits) | exponent_values(collapse)
+    keyed = {name for name, text in macros.items() if isinstance(text, Quoted)}
+    assert {"WidthExponent", "ShapeExponentErr", "DensityExponentPull", "ZstopSpreadRho"} <= keyed
+    assert len(keyed) == 16 + 3 * len(collapse["exponents"])
+    path = tmp_path / "values.tex"
+    write_values(macros, path, {})
+    assert keyed_macros_off_their_keys(path.read_text(), {"collapse": collapse}) == []
+    macros["WidthExponent"] = Quoted("0.00", macros["WidthExponent"].key)
+    write_values(macros, path, {})
+    assert keyed_macros_off_their_keys(path.read_text(), {"collapse": collapse}) == [
+        f"WidthExponent: printed 0.00, collapse.json exponents.width.value = "
+        f"{collapse['exponents']['width']['value']} x 1"
+    ]

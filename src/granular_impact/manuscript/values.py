@@ -9,6 +9,10 @@ added where the virtual experiment's stages wrote them (a lab's build has none),
 then sets ``\\virtualtrue``, which puts in the text the sentences that quote them and the
 validation appendix. Other switches (``text_switches``) choose between sentences whose claim
 depends on the data, such as whether a fit determines its constants.
+
+A macro that prints one number of a report is a ``Quoted`` text carrying its ``Key`` (report,
+dotted path, factor, decimals), and values.tex names that key in a comment above the macro, so
+that a reader, and the tests, can trace the number to exactly its source.
 """
 
 from __future__ import annotations
@@ -117,6 +121,45 @@ def _percent(fraction: float | None, digits: int = 0) -> str:
 
 def _list(values: list[float]) -> str:
     return ", ".join(f"{v:g}" for v in values)
+
+
+@dataclass(frozen=True)
+class Key:
+    """The metric key a macro prints: report ``reports/stages/<report>.json``, dotted ``path``
+    in it (a list's items by index), printed times ``factor`` with ``digits`` decimals."""
+
+    report: str
+    path: str
+    factor: float = 1.0
+    digits: int = 0
+
+    def lookup(self, data: dict) -> float | None:
+        """The key's value in the report ``data`` (None where nothing was measured)."""
+        for part in self.path.split("."):
+            data = data[int(part)] if isinstance(data, list) else data[part]
+        return data
+
+    def describe(self) -> str:
+        """The key as values.tex names it above its macro."""
+        return f"{self.report}.json {self.path} times {self.factor:g}, {self.digits} decimals"
+
+
+class Quoted(str):
+    """A macro's text that prints one metric key's value (``key``)."""
+
+    key: Key
+
+    def __new__(cls, text: str, key: Key) -> Quoted:
+        quoted = super().__new__(cls, text)
+        quoted.key = key
+        return quoted
+
+
+def _quote(data: dict, report: str, path: str, factor: float = 1.0, digits: int = 0) -> Quoted:
+    """The value of ``path`` in the report ``data`` (named ``report``) as its macro prints it."""
+    key = Key(report, path, factor, digits)
+    value = key.lookup(data)
+    return Quoted(_number(None if value is None else factor * value, digits), key)
 
 
 def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
@@ -247,27 +290,31 @@ def stop_scaling_verdict(plateau: dict) -> str:
 
 def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
     """Collapse spreads of the recovered curves, and the fits of eqs. 3 and 4."""
-    shape, width, rho = collapse["shape_1_plus_s2"], collapse["width_w2"], collapse["density_rho"]
+    direct = {
+        "ShapeHSpreadRaw": "shape_1_plus_s2.h_spread_unscaled",
+        "ShapeHSpreadScaled": "shape_1_plus_s2.h_spread_1_plus_s2",
+        "ShapeHSpreadTip": "shape_1_plus_s2.h_spread_with_tip",
+        "WidthSpreadRaw": "width_w2.spread_unscaled",
+        "WidthSpreadScaled": "width_w2.spread_scaled",
+        "DensitySpreadRaw": "density_rho.spread_unscaled",
+        "DensitySpreadScaled": "density_rho.spread_scaled",
+        "ZstopSpreadRaw": "density_stops.z_stop.spread_unscaled",
+        "ZstopSpreadRho": "density_stops.z_stop.spread_rho",
+        "TstopSpreadRaw": "density_stops.t_stop_plateau.spread_unscaled",
+        "TstopSpreadRhoHalf": "density_stops.t_stop_plateau.spread_rho_half",
+        "TstopSpreadRho": "density_stops.t_stop_plateau.spread_rho",
+        "ShapeSpreadScaled": "shape_1_plus_s2.spread_1_plus_s2",
+        "ShapeVolumeSpreadScaled": "shape_1_plus_s2.spread_1_plus_s2_volume",
+        "ShapeVolumeSpreadTip": "shape_1_plus_s2.spread_with_tip_volume",
+    }
     stops = collapse["density_stops"]
-    out = {
-        "ShapeHSpreadRaw": _percent(shape["h_spread_unscaled"]),
-        "ShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
-        "ShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
-        "LongestTipCm": _number(shape["range_cm"][0], 1),
-        "WidthSpreadRaw": _percent(width["spread_unscaled"]),
-        "WidthSpreadScaled": _percent(width["spread_scaled"]),
-        "DensitySpreadRaw": _percent(rho["spread_unscaled"]),
-        "DensitySpreadScaled": _percent(rho["spread_scaled"]),
-        "ZstopSpreadRaw": _percent(stops["z_stop"]["spread_unscaled"]),
-        "ZstopSpreadRho": _percent(stops["z_stop"]["spread_rho"]),
-        "TstopSpreadRaw": _percent(stops["t_stop_plateau"]["spread_unscaled"]),
-        "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
-        "TstopSpreadRho": _percent(stops["t_stop_plateau"]["spread_rho"]),
+    out: dict[str, str] = {
+        name: _quote(collapse, "collapse", path, 100.0) for name, path in direct.items()
+    }
+    out |= {
+        "LongestTipCm": _quote(collapse, "collapse", "shape_1_plus_s2.range_cm.0", 1.0, 1),
         "TstopRhoHalfEffect": spread_change(stops["t_stop_plateau"], "spread_rho_half"),
         "TstopScalingVerdict": stop_scaling_verdict(stops["t_stop_plateau"]),
-        "ShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
-        "ShapeVolumeSpreadScaled": _percent(shape["spread_1_plus_s2_volume"]),
-        "ShapeVolumeSpreadTip": _percent(shape["spread_with_tip_volume"]),
     }
     fitted = fits[fits["eq3_b_kg_m"].notna()]
     out["NFitGroups"] = str(len(fitted))
@@ -356,11 +403,10 @@ def stopping_law_values(fits: pd.DataFrame, runs: pd.DataFrame, config) -> dict[
 
 def repeat_values(runs: pd.DataFrame, collapse: dict) -> dict[str, str]:
     """Mean and standard deviation of t_stop (ms) over the repeatability series (figure 2)."""
-    repeats = collapse["repeat_series"]
     heights = runs.loc[runs["series"].str.contains("repeatability"), "release_height_cm"]
     return {
-        "TstopRepeatMs": _number(1000 * repeats["t_stop_mean_s"], 1),
-        "TstopRepeatStdMs": _number(1000 * repeats["t_stop_std_s"], 1),
+        "TstopRepeatMs": _quote(collapse, "collapse", "repeat_series.t_stop_mean_s", 1000.0, 1),
+        "TstopRepeatStdMs": _quote(collapse, "collapse", "repeat_series.t_stop_std_s", 1000.0, 1),
         "RepeatHeightCm": f"{heights.iloc[0]:g}" if len(heights) else "--",
     }
 
@@ -463,7 +509,6 @@ def drag_error_values(validation: dict) -> dict[str, str]:
     # A campaign of two-drop groups has no error band anywhere: its coverage is not defined.
     worst = min(coverage, key=coverage.get) if coverage else None
     return {
-        "CoverageAll": _percent(validation["drag_coverage_2_sigma_all_groups"]),
         "CoverageMin": _percent(coverage[worst]) if worst else "--",
         "CoverageMinGroup": worst.replace("_", " ") if worst else "none",
         "GroupsBelowNinety": count_clause(sum(c < 0.9 for c in coverage.values()), "group"),
@@ -472,48 +517,39 @@ def drag_error_values(validation: dict) -> dict[str, str]:
     }
 
 
+#: The validation report's numbers the text quotes: macro, (path, factor, decimals).
+VALIDATION_KEYS: dict[str, tuple[str, float, int]] = {
+    "TrackRmsMedianPx": ("tracking.rms_px_median", 1.0, 3),
+    "TrackRmsMaxPx": ("tracking.rms_px_max", 1.0, 3),
+    "TrackBiasMaxPx": ("tracking.abs_bias_px_max", 1.0, 2),
+    "TrackKeptPct": ("tracking.frames_kept_fraction", 100.0, 2),
+    "ContactErrorRmsPx": ("contact.error_px_rms", 1.0, 2),
+    "ContactErrorMaxPx": ("contact.error_px_max_abs", 1.0, 2),
+    "ContactStillErrorMaxPx": ("contact.still_error_px_max_abs", 1.0, 3),
+    "TstopWithinFramePct": ("stops.t_stop_within_1_frame", 100.0, 0),
+    "TstopMaxErrorFrames": ("stops.t_stop_max_abs_error_frames", 1.0, 1),
+    "ZstopMaxErrorCm": ("stops.z_stop_max_abs_error_cm", 1.0, 3),
+    "ViMaxErrorPct": ("stops.v_i_max_abs_error_rel", 100.0, 2),
+    "CoverageAll": ("drag_coverage_2_sigma_all_groups", 100.0, 0),
+    "TipErrorMaxPct": ("tip.max_abs_rel_error", 100.0, 0),
+    "TipErrorMaxSigma": ("tip.max_abs_error_in_sigma", 1.0, 1),
+    "TrueShapeHSpreadScaled": ("collapse.shape_1_plus_s2.true.h_spread_1_plus_s2", 100.0, 0),
+    "TrueShapeHSpreadTip": ("collapse.shape_1_plus_s2.true.h_spread_with_tip", 100.0, 0),
+    "TrueWidthSpreadScaled": ("collapse.width_w2.true.spread_scaled", 100.0, 0),
+    "TrueDensitySpreadScaled": ("collapse.density_rho.true.spread_scaled", 100.0, 0),
+}
+
+
 def validation_values(validation: dict) -> dict[str, str]:
     """Tracking and stop errors against the truth of the virtual experiment."""
-    track, stops, contact = validation["tracking"], validation["stops"], validation["contact"]
+    track, stops = validation["tracking"], validation["stops"]
     # The depth from which int h dz was scored; the validation stage records it with every group.
     from_cm = {group["from_cm"] for group in validation["drag"].values()}
     return {
         "ValidationFromCm": f"{from_cm.pop():g}" if len(from_cm) == 1 else "--",
-        "TrackRmsMedianPx": _number(track["rms_px_median"], 3),
-        "TrackRmsMaxPx": _number(track["rms_px_max"], 3),
-        "TrackBiasMaxPx": _number(track["abs_bias_px_max"], 2),
-        "TrackKeptPct": _percent(track["frames_kept_fraction"], 2),
-        "ContactErrorRmsPx": _number(contact["error_px_rms"], 2),
-        "ContactErrorMaxPx": _number(contact["error_px_max_abs"], 2),
-        "ContactStillErrorMaxPx": _number(contact["still_error_px_max_abs"], 3),
+        **{name: _quote(validation, "validation", *key) for name, key in VALIDATION_KEYS.items()},
         "NStopRuns": str(stops["runs"]),
         **floor_clauses(track["runs"] - stops["runs"]),
-        "TstopWithinFramePct": _percent(stops["t_stop_within_1_frame"]),
-        "TstopMaxErrorFrames": _number(stops["t_stop_max_abs_error_frames"], 1),
-        "ZstopMaxErrorCm": _number(stops["z_stop_max_abs_error_cm"], 3),
-        "ViMaxErrorPct": _percent(stops["v_i_max_abs_error_rel"], 2),
-    }
-
-
-def true_tip_values(validation: dict) -> dict[str, str]:
-    """The largest relative error of the recovered tip terms against the true model's, and
-    the largest error in units of each term's standard error."""
-    tip = validation["tip"]
-    return {
-        "TipErrorMaxPct": _percent(tip["max_abs_rel_error"]),
-        "TipErrorMaxSigma": _number(tip.get("max_abs_error_in_sigma"), 1),
-    }
-
-
-def true_collapse_values(validation: dict) -> dict[str, str]:
-    """The collapse spreads of the true model over the ranges of the recovered curves."""
-    true = validation["collapse"]
-    shape = true["shape_1_plus_s2"]["true"]
-    return {
-        "TrueShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
-        "TrueShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
-        "TrueWidthSpreadScaled": _percent(true["width_w2"]["true"]["spread_scaled"]),
-        "TrueDensitySpreadScaled": _percent(true["density_rho"]["true"]["spread_scaled"]),
     }
 
 
@@ -572,8 +608,9 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
     widths = chain["at_width_fraction"]
     grid = sorted(float(w) for w in widths)
     optimum = chain["optimal_width_fraction"]
-    rates = chain["frame_rate_hz"]
     runs = chain["runs_per_group_median"]
+    rate, per_group = "chain.frame_rate_hz", "chain.runs_per_group_median"
+    int_h, t_stop = "int_h_max_rel_error", "t_stop_rms_frames"
     fewest, most = min(runs, key=int), max(runs, key=int)
     return {
         "DefaultMethod": full["method"],
@@ -596,16 +633,18 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
             grid_position(grid, width_fraction, optimum[key], what)
             for key, what in (("int_h_max_rel_error", "$\\inth$"), ("a_rms_rel_error", "$a(t)$"))
         ),
-        "IntHErrorFullRatePct": _percent(rates["30000"]["int_h_max_rel_error"]),
-        "IntHErrorHalfRatePct": _percent(rates["15000"]["int_h_max_rel_error"]),
-        "IntHErrorQuarterRatePct": _percent(rates["7500"]["int_h_max_rel_error"]),
-        "TstopErrorFullRateFrames": _number(rates["30000"]["t_stop_rms_frames"], 2),
-        "TstopErrorQuarterRateFrames": _number(rates["7500"]["t_stop_rms_frames"], 2),
+        "IntHErrorFullRatePct": _quote(numerics, "numerics", f"{rate}.30000.{int_h}", 100.0),
+        "IntHErrorHalfRatePct": _quote(numerics, "numerics", f"{rate}.15000.{int_h}", 100.0),
+        "IntHErrorQuarterRatePct": _quote(numerics, "numerics", f"{rate}.7500.{int_h}", 100.0),
+        "TstopErrorFullRateFrames": _quote(numerics, "numerics", f"{rate}.30000.{t_stop}", 1, 2),
+        "TstopErrorQuarterRateFrames": _quote(numerics, "numerics", f"{rate}.7500.{t_stop}", 1, 2),
         "ChainGroups": ", ".join(g.replace("_", " ") for g in chain["groups"]),
         "FewestRuns": fewest,
         "MostRuns": most,
-        "IntHErrorFewestRunsPct": _percent(runs[fewest]["int_h_max_rel_error"]),
-        "IntHErrorMostRunsPct": _percent(runs[most]["int_h_max_rel_error"]),
+        "IntHErrorFewestRunsPct": _quote(
+            numerics, "numerics", f"{per_group}.{fewest}.{int_h}", 100
+        ),
+        "IntHErrorMostRunsPct": _quote(numerics, "numerics", f"{per_group}.{most}.{int_h}", 100),
         "NStabilityCases": str(len(stability)),
         "NStabilityRefused": str(sum(c["outcome"] == "refused" for c in stability.values())),
     }
@@ -631,13 +670,17 @@ def text_switches(
 
 def write_values(values: dict[str, str], path: str | Path, switches: dict[str, bool]) -> None:
     """The text's switches (``\\virtualtrue``, ``\\virtualfalse`` ...), then one ``\\newcommand``
-    per value, sorted by name."""
+    per value, sorted by name; a value that prints a metric key (``Quoted``) is preceded by a
+    comment naming that key (``Key.describe``)."""
     for name in [*values, *switches]:
         if not re.fullmatch(r"[A-Za-z]+", name):
             raise ManuscriptError(f"{path}: macro name {name!r} must be letters only")
     lines = ["% Generated by granular_impact.manuscript: every number the text quotes."]
     lines += [f"\\{k}{'true' if switches[k] else 'false'}" for k in sorted(switches)]
-    lines += [f"\\newcommand{{\\{k}}}{{{values[k]}}}" for k in sorted(values)]
+    for k in sorted(values):
+        if isinstance(values[k], Quoted):
+            lines.append(f"% {k}: {values[k].key.describe()}")
+        lines.append(f"\\newcommand{{\\{k}}}{{{values[k]}}}")
     with atomic_path(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
 
@@ -698,8 +741,6 @@ def collect_values(
             settings_values(virtual["virtual_experiment"])
             | drag_error_values(virtual["validation"])
             | validation_values(virtual["validation"])
-            | true_collapse_values(virtual["validation"])
-            | true_tip_values(virtual["validation"])
             | numerics_values(
                 virtual["numerics"], virtual["stability"], config.smoothing.width_fraction
             )
@@ -749,9 +790,10 @@ def exponent_values(collapse: dict) -> dict[str, str]:
     out = {}
     for family, test in collapse["exponents"].items():
         name = family.capitalize()
-        out[f"{name}Exponent"] = _number(test["value"], 2)
-        out[f"{name}ExponentErr"] = _number(test["err"], 2)
-        out[f"{name}ExponentPull"] = _number(test["pull"], 1)
+        path = f"exponents.{family}"
+        out[f"{name}Exponent"] = _quote(collapse, "collapse", f"{path}.value", 1.0, 2)
+        out[f"{name}ExponentErr"] = _quote(collapse, "collapse", f"{path}.err", 1.0, 2)
+        out[f"{name}ExponentPull"] = _quote(collapse, "collapse", f"{path}.pull", 1.0, 1)
         out[f"{name}ExponentVerdict"] = VERDICT_WORDS[test["verdict"]]
     return out
 
@@ -846,7 +888,11 @@ def ensemble_values(ensemble: dict, flat_group: str) -> dict[str, str]:
             out[f"AltLaw{name}"] = ALTERNATIVE_LAWS[family](alt["true_exponent"])
     headline = ensemble["headline"]
     for macro, key in ENSEMBLE_ERRORS.items():
-        out[macro] = _percent(headline.get(key, {}).get("std"), 1)
+        # A headline the ensemble did not measure (its group missing) prints a dash.
+        measured = key in headline
+        out[macro] = (
+            _quote(ensemble, "ensemble", f"headline.{key}.std", 100.0, 1) if measured else "--"
+        )
     kp_end = headline.get(f"kp_end_{flat_group}", {})
     out["KpEndFlatMean"] = _number(kp_end.get("mean"), 3)
     out["KpEndFlatStd"] = _number(kp_end.get("std"), 3)
