@@ -329,26 +329,29 @@ def run_stage_refused(
 
 #: A values.tex comment naming the metric key of the macro below it (``values.Key.describe``).
 KEY_COMMENT = re.compile(
-    r"^% (\w+): (\w+)\.json (\S+) times (\S+), (\d+) decimals\n\\newcommand\{\\(\w+)\}\{(.*)\}$",
+    r"^% (\w+): (\w+)\.json (\S+) times (\S+), (\d+ decimals|general format)\n"
+    r"\\newcommand\{\\(\w+)\}\{(.*)\}$",
     re.MULTILINE,
 )
 
 
 def keyed_macros_off_their_keys(values_tex: str, reports: dict[str, dict]) -> list[str]:
     """The macros of ``values_tex`` whose text is not their named key's value (in ``reports``,
-    by report name) times its factor, rounded to its decimals ("--" where the key holds null or
-    NaN), each with what it printed and what the key holds; also a comment naming another macro
-    than the one below it. Empty: every keyed macro prints exactly its key."""
+    by report name) times its factor, rounded to its decimals or in Python's general format
+    ("--" where the key holds null or NaN), each with what it printed and what the key holds;
+    also a comment naming another macro than the one below it. Empty: every keyed macro prints
+    exactly its key."""
     wrong = []
-    for named, report, path, factor, digits, macro, text in KEY_COMMENT.findall(values_tex):
+    for named, report, path, factor, form, macro, text in KEY_COMMENT.findall(values_tex):
         value = reports[report]
         for part in path.split("."):
             value = value[int(part)] if isinstance(value, list) else value[part]
+        spec = "g" if form == "general format" else f".{form.split()[0]}f"
         if named != macro:
             wrong.append(f"{named}: its key's comment sits above {macro}")
         elif value is None or not math.isfinite(value):
             if text != "--":
                 wrong.append(f"{macro}: printed {text}, its key {path} holds {value}")
-        elif text != f"{float(factor) * value:.{int(digits)}f}":
+        elif text != f"{float(factor) * value:{spec}}":
             wrong.append(f"{macro}: printed {text}, {report}.json {path} = {value} x {factor}")
     return wrong

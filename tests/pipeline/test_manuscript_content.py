@@ -268,9 +268,9 @@ def test_each_keyed_macro_prints_exactly_its_own_key(built_repo: Path) -> None:
     reports = {path.stem: json.loads(path.read_text()) for path in sorted(folder.glob("*.json"))}
     named = {m.group(1) for m in KEY_COMMENT.finditer(values_tex)}
     # The collapse's spreads and exponents, the validation's errors, the numerics' chain errors
-    # and the ensemble's errors of the headline numbers.
+    # the ensemble's errors of the headline numbers and the virtual experiment's settings.
     assert {"WidthExponent", "TrackRmsMedianPx", "IntHErrorFullRatePct"} <= named
-    assert {"WidthSpreadScaledErr", "TstopRepeatMs", "CoverageAll"} <= named
+    assert {"WidthSpreadScaledErr", "TstopRepeatMs", "CoverageAll", "ShakeHz"} <= named
     assert keyed_macros_off_their_keys(values_tex, reports) == []
 
 

@@ -126,12 +126,13 @@ def _list(values: list[float]) -> str:
 @dataclass(frozen=True)
 class Key:
     """The metric key a macro prints: report ``reports/stages/<report>.json``, dotted ``path``
-    in it (a list's items by index), printed times ``factor`` with ``digits`` decimals."""
+    in it (a list's items by index), printed times ``factor`` with ``digits`` decimals (None:
+    Python's general format, ``:g``)."""
 
     report: str
     path: str
     factor: float = 1.0
-    digits: int = 0
+    digits: int | None = 0
 
     def lookup(self, data: dict) -> float | None:
         """The key's value in the report ``data`` (None where nothing was measured)."""
@@ -141,7 +142,8 @@ class Key:
 
     def describe(self) -> str:
         """The key as values.tex names it above its macro."""
-        return f"{self.report}.json {self.path} times {self.factor:g}, {self.digits} decimals"
+        form = "general format" if self.digits is None else f"{self.digits} decimals"
+        return f"{self.report}.json {self.path} times {self.factor:g}, {form}"
 
 
 class Quoted(str):
@@ -155,10 +157,14 @@ class Quoted(str):
         return quoted
 
 
-def _quote(data: dict, report: str, path: str, factor: float = 1.0, digits: int = 0) -> Quoted:
+def _quote(
+    data: dict, report: str, path: str, factor: float = 1.0, digits: int | None = 0
+) -> Quoted:
     """The value of ``path`` in the report ``data`` (named ``report``) as its macro prints it."""
     key = Key(report, path, factor, digits)
     value = key.lookup(data)
+    if digits is None:
+        return Quoted(f"{factor * value:g}", key)
     return Quoted(_number(None if value is None else factor * value, digits), key)
 
 
@@ -455,50 +461,53 @@ def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[st
 REFERENCE_TSTOP_MS = (40.0, 5.0)
 
 
+#: The virtual experiment's settings the text quotes: macro, (path in its report, factor).
+SETTING_KEYS: dict[str, tuple[str, float]] = {
+    "BitDepth": ("camera.bit_depth", 1),
+    "RoiWidthPx": ("camera.roi_width_px", 1),
+    "FlickerPct": ("camera.flicker_rel", 100),
+    "FlickerHz": ("camera.flicker_hz", 1),
+    "VignettingPct": ("camera.vignetting", 100),
+    "PrnuPct": ("camera.prnu_rel", 100),
+    "HotPixels": ("camera.hot_pixels", 1),
+    "EjectaCount": ("scene.ejecta_count", 1),
+    "ShakePx": ("scene.shake_px", 1),
+    "ShakeHz": ("scene.shake_hz", 1),
+    "SurfaceScatterMm": ("scatter.surface_cm", 10),
+    "ContainerDepthCm": ("physics.container_depth_cm", 1),
+    "DragCoefficient": ("physics.drag_coefficient", 1),
+    "TipCoefficient": ("physics.tip_coefficient", 1),
+    "TipMinSlope": ("physics.tip_min_slope", 1),
+    "StaticSaturationCm": ("physics.static_saturation_cm", 1),
+    "ConeFriction": ("physics.cone_friction", 1),
+    "FluctuationPct": ("physics.fluctuation_amplitude", 100),
+    "CorrelationGrains": ("physics.correlation_grains", 1),
+    "PackingPct": ("scatter.packing_rel", 100),
+    "TiltDeg": ("scatter.tilt_deg", 1),
+    "AccelRangeG": ("accelerometer.full_scale_g", 1),
+    "AccelBandwidthHz": ("accelerometer.bandwidth_hz", 1),
+    "AccelRateHz": ("accelerometer.sample_rate_hz", 1),
+    "TriggerGateCm": ("trigger_gate_cm", 1),
+    "ReferenceWidthCm": ("physics.reference_width_cm", 1),
+    "ReferenceDensity": ("physics.reference_density_g_cm3", 1),
+}
+
+
 def settings_values(settings: dict) -> dict[str, str]:
     """The virtual experiment's force law, scatter, camera and accelerometer settings, and the
-    mean h its model gives the flat intruder (e.g. ``\\TrueHFlatSand``, kg/m)."""
-    physics, scatter = settings["physics"], settings["scatter"]
-    accelerometer, cam, scene = settings["accelerometer"], settings["camera"], settings["scene"]
-    return (
-        {
-            "BitDepth": str(cam["bit_depth"]),
-            "RoiWidthPx": str(cam["roi_width_px"]),
-            "FlickerPct": f"{100 * cam['flicker_rel']:g}",
-            "FlickerHz": f"{cam['flicker_hz']:g}",
-            "VignettingPct": f"{100 * cam['vignetting']:g}",
-            "PrnuPct": f"{100 * cam['prnu_rel']:g}",
-            "HotPixels": str(cam["hot_pixels"]),
-            "EjectaCount": str(scene["ejecta_count"]),
-            "ShakePx": f"{scene['shake_px']:g}",
-            "ShakeHz": f"{scene['shake_hz']:g}",
-            "SurfaceScatterMm": f"{10 * scatter['surface_cm']:g}",
-            "ContainerDepthCm": f"{physics['container_depth_cm']:g}",
-            "DragCoefficient": f"{physics['drag_coefficient']:g}",
-            "TipCoefficient": f"{physics['tip_coefficient']:g}",
-            "TipMinSlope": f"{physics['tip_min_slope']:g}",
-            "StaticSaturationCm": f"{physics['static_saturation_cm']:g}",
-            "ConeFriction": f"{physics['cone_friction']:g}",
-            "FluctuationPct": f"{100 * physics['fluctuation_amplitude']:g}",
-            "CorrelationGrains": f"{physics['correlation_grains']:g}",
-            "PackingPct": f"{100 * scatter['packing_rel']:g}",
-            "TiltDeg": f"{scatter['tilt_deg']:g}",
-            "AccelRangeG": f"{accelerometer['full_scale_g']:g}",
-            "AccelBandwidthHz": f"{accelerometer['bandwidth_hz']:g}",
-            "AccelRateHz": f"{accelerometer['sample_rate_hz']:g}",
-            "TriggerGateCm": f"{settings['trigger_gate_cm']:g}",
-            "ReferenceWidthCm": f"{physics['reference_width_cm']:g}",
-            "ReferenceDensity": f"{physics['reference_density_g_cm3']:g}",
-        }
-        | {
-            f"TrueHFlat{target.capitalize()}": _number(h, 2)
-            for target, h in settings["flat_h_kg_m"].items()
-        }
-        | {
-            f"BearingFactor{target.capitalize()}": f"{n:g}"
-            for target, n in settings["bearing_factor"].items()
-        }
-    )
+    mean h its model gives the flat intruder (e.g. ``\\TrueHFlatSand``, kg/m), per target."""
+    report = "virtual_experiment"
+    out = {
+        name: _quote(settings, report, path, factor, None)
+        for name, (path, factor) in SETTING_KEYS.items()
+    }
+    for target in settings["flat_h_kg_m"]:
+        h = _quote(settings, report, f"flat_h_kg_m.{target}", 1, 2)
+        out[f"TrueHFlat{target.capitalize()}"] = h
+    for target in settings["bearing_factor"]:
+        n = _quote(settings, report, f"bearing_factor.{target}", 1, None)
+        out[f"BearingFactor{target.capitalize()}"] = n
+    return out
 
 
 def drag_error_values(validation: dict) -> dict[str, str]:
