@@ -619,19 +619,20 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
     optimum = chain["optimal_width_fraction"]
     runs = chain["runs_per_group_median"]
     rate, per_group = "chain.frame_rate_hz", "chain.runs_per_group_median"
+    precision, ev, best = "work_precision", "default.evaluations", "chain.optimal_width_fraction"
     int_h, t_stop = "int_h_max_rel_error", "t_stop_rms_frames"
     fewest, most = min(runs, key=int), max(runs, key=int)
     return {
         "DefaultMethod": full["method"],
         "DefaultRtol": _scientific(full["rtol"]),
-        "FullModelEvaluations": f"{full['evaluations']:.0f}",
+        "FullModelEvaluations": _quote(numerics, "numerics", f"{precision}.full_model.{ev}"),
         "FullModelError": _scientific(full["error"]),
         "FullModelOnFront": "on" if full["on_pareto_front"] else "off",
-        "ClosedFormEvaluations": f"{smooth['evaluations']:.0f}",
+        "ClosedFormEvaluations": _quote(numerics, "numerics", f"{precision}.constant_f_h.{ev}"),
         "ClosedFormError": _scientific(smooth["error"]),
         "ClosedFormOnFront": "on" if smooth["on_pareto_front"] else "off",
-        "OptimalWidthIntHPct": _percent(optimum["int_h_max_rel_error"], 1),
-        "OptimalWidthAccelPct": _percent(optimum["a_rms_rel_error"], 1),
+        "OptimalWidthIntHPct": _quote(numerics, "numerics", f"{best}.{int_h}", 100, 1),
+        "OptimalWidthAccelPct": _quote(numerics, "numerics", f"{best}.a_rms_rel_error", 100, 1),
         "IntHErrorAtOptimumPct": _percent(
             widths[f"{optimum['int_h_max_rel_error']:g}"]["int_h_max_rel_error"]
         ),
@@ -860,16 +861,21 @@ def ensemble_values(ensemble: dict, flat_group: str) -> dict[str, str]:
         "EnsembleCampaigns": str(campaigns[reference]),
         "EnsembleAltCampaigns": str(min(others)) if others else "0",
         "EnsembleBeds": str(len(others)),
-        "DropsPerIntruder": str(ensemble["drops_per_intruder"]),
-        "TrackerNoisePx": f"{ensemble['tracker_error_px']['noise']:g}",
-        "TrackerOffsetPx": f"{ensemble['tracker_error_px']['offset']:g}",
+        "DropsPerIntruder": _quote(ensemble, "ensemble", "drops_per_intruder", 1, None),
+        "TrackerNoisePx": _quote(ensemble, "ensemble", "tracker_error_px.noise", 1, None),
+        "TrackerOffsetPx": _quote(ensemble, "ensemble", "tracker_error_px.offset", 1, None),
     }
     for family, power in ensemble["power"].items():
         name = family.capitalize()
-        out[f"PowerTwoSigma{name}"] = _number(power["difference_2_sigma"], 2)
-        out[f"PowerThreeSigma{name}"] = _number(power["difference_3_sigma"], 2)
-        out[f"EnsembleSigma{name}"] = _number(power["sigma"], 2)
-        out[f"FormalErr{name}"] = _number(power["formal_err_mean"], 2)
+        key = f"power.{family}"
+        out[f"PowerTwoSigma{name}"] = _quote(
+            ensemble, "ensemble", f"{key}.difference_2_sigma", 1, 2
+        )
+        out[f"PowerThreeSigma{name}"] = _quote(
+            ensemble, "ensemble", f"{key}.difference_3_sigma", 1, 2
+        )
+        out[f"EnsembleSigma{name}"] = _quote(ensemble, "ensemble", f"{key}.sigma", 1, 2)
+        out[f"FormalErr{name}"] = _quote(ensemble, "ensemble", f"{key}.formal_err_mean", 1, 2)
         # A campaign too small to give an exponent an error (two drops per intruder) has none.
         needed = [
             a["drops_per_intruder_3_sigma"]
