@@ -110,9 +110,12 @@ def _table(path: Path, columns: tuple[str, ...], what: str) -> pd.DataFrame:
     return read_table(path, columns, ManuscriptError, what)
 
 
-def _number(value: float | None, digits: int) -> str:
-    """``value`` with ``digits`` decimals; NaN or null (nothing measured) prints as a dash."""
-    return "--" if value is None or not np.isfinite(value) else f"{value:.{digits}f}"
+def _number(value: float | None, digits: int | None) -> str:
+    """``value`` with ``digits`` decimals (None: Python's general format, ``:g``); NaN or null
+    (nothing measured) prints as a dash."""
+    if value is None or not np.isfinite(value):
+        return "--"
+    return f"{value:g}" if digits is None else f"{value:.{digits}f}"
 
 
 def _percent(fraction: float | None, digits: int = 0) -> str:
@@ -163,8 +166,6 @@ def _quote(
     """The value of ``path`` in the report ``data`` (named ``report``) as its macro prints it."""
     key = Key(report, path, factor, digits)
     value = key.lookup(data)
-    if digits is None:
-        return Quoted(f"{factor * value:g}", key)
     return Quoted(_number(None if value is None else factor * value, digits), key)
 
 
