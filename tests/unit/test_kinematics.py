@@ -1,5 +1,6 @@
 """Kinematics against exact tracks: smoothing exact on a parabola, impact and stop of a
-closed-form drop (the stop unbiased, its fit window used whole), and refusals of gaps and of a
+closed-form drop (the stop unbiased, its fit window used whole), v and a at the start of the
+penetration (a flat face's jump, a cone's onset, tracking noise), and refusals of gaps and of a
 filter wider than the record."""
 
 from __future__ import annotations
