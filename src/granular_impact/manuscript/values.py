@@ -9,6 +9,10 @@ added where the virtual experiment's stages wrote them (a lab's build has none),
 then sets ``\\virtualtrue``, which puts in the text the sentences that quote them and the
 validation appendix. Other switches (``text_switches``) choose between sentences whose claim
 depends on the data, such as whether a fit determines its constants.
+
+A macro that prints one number of a report is a ``Quoted`` text carrying its ``Key`` (report,
+dotted path, factor, decimals), and values.tex names that key in a comment above the macro, so
+that a reader, and the tests, can trace the number to exactly its source.
 """
 
 from __future__ import annotations
@@ -106,9 +110,12 @@ def _table(path: Path, columns: tuple[str, ...], what: str) -> pd.DataFrame:
     return read_table(path, columns, ManuscriptError, what)
 
 
-def _number(value: float | None, digits: int) -> str:
-    """``value`` with ``digits`` decimals; NaN or null (nothing measured) prints as a dash."""
-    return "--" if value is None or not np.isfinite(value) else f"{value:.{digits}f}"
+def _number(value: float | None, digits: int | None) -> str:
+    """``value`` with ``digits`` decimals (None: Python's general format, ``:g``); NaN or null
+    (nothing measured) prints as a dash."""
+    if value is None or not np.isfinite(value):
+        return "--"
+    return f"{value:g}" if digits is None else f"{value:.{digits}f}"
 
 
 def _percent(fraction: float | None, digits: int = 0) -> str:
@@ -127,6 +134,49 @@ def percent_short_of_one(fraction: float, digits: int) -> str:
 
 def _list(values: list[float]) -> str:
     return ", ".join(f"{v:g}" for v in values)
+
+
+@dataclass(frozen=True)
+class Key:
+    """The metric key a macro prints: report ``reports/stages/<report>.json``, dotted ``path``
+    in it (a list's items by index), printed times ``factor`` with ``digits`` decimals (None:
+    Python's general format, ``:g``)."""
+
+    report: str
+    path: str
+    factor: float = 1.0
+    digits: int | None = 0
+
+    def lookup(self, data: dict) -> float | None:
+        """The key's value in the report ``data`` (None where nothing was measured)."""
+        for part in self.path.split("."):
+            data = data[int(part)] if isinstance(data, list) else data[part]
+        return data
+
+    def describe(self) -> str:
+        """The key as values.tex names it above its macro."""
+        form = "general format" if self.digits is None else f"{self.digits} decimals"
+        return f"{self.report}.json {self.path} times {self.factor:g}, {form}"
+
+
+class Quoted(str):
+    """A macro's text that prints one metric key's value (``key``)."""
+
+    key: Key
+
+    def __new__(cls, text: str, key: Key) -> Quoted:
+        quoted = super().__new__(cls, text)
+        quoted.key = key
+        return quoted
+
+
+def _quote(
+    data: dict, report: str, path: str, factor: float = 1.0, digits: int | None = 0
+) -> Quoted:
+    """The value of ``path`` in the report ``data`` (named ``report``) as its macro prints it."""
+    key = Key(report, path, factor, digits)
+    value = key.lookup(data)
+    return Quoted(_number(None if value is None else factor * value, digits), key)
 
 
 def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
@@ -297,22 +347,30 @@ def stop_scaling_verdict(plateau: dict) -> str:
 
 def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
     """Collapse spreads of the recovered curves, and the fits of eqs. 3 and 4."""
+    direct = {
+        "ShapeHSpreadRaw": "shape_1_plus_s2.h_spread_unscaled",
+        "ShapeHSpreadScaled": "shape_1_plus_s2.h_spread_1_plus_s2",
+        "ShapeHSpreadTip": "shape_1_plus_s2.h_spread_with_tip",
+        "WidthSpreadRaw": "width_w2.spread_unscaled",
+        "WidthSpreadScaled": "width_w2.spread_scaled",
+        "DensitySpreadRaw": "density_rho.spread_unscaled",
+        "DensitySpreadScaled": "density_rho.spread_scaled",
+        "ZstopSpreadRaw": "density_stops.z_stop.spread_unscaled",
+        "ZstopSpreadRho": "density_stops.z_stop.spread_rho",
+        "TstopSpreadRaw": "density_stops.t_stop_plateau.spread_unscaled",
+        "TstopSpreadRhoHalf": "density_stops.t_stop_plateau.spread_rho_half",
+        "TstopSpreadRho": "density_stops.t_stop_plateau.spread_rho",
+        "ShapeSpreadScaled": "shape_1_plus_s2.spread_1_plus_s2",
+        "ShapeVolumeSpreadScaled": "shape_1_plus_s2.spread_1_plus_s2_volume",
+        "ShapeVolumeSpreadTip": "shape_1_plus_s2.spread_with_tip_volume",
+    }
     shape, width, rho = collapse["shape_1_plus_s2"], collapse["width_w2"], collapse["density_rho"]
     stops = collapse["density_stops"]
-    out = {
-        "ShapeHSpreadRaw": _percent(shape["h_spread_unscaled"]),
-        "ShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
-        "ShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
-        "LongestTipCm": _number(shape["range_cm"][0], 1),
-        "WidthSpreadRaw": _percent(width["spread_unscaled"]),
-        "WidthSpreadScaled": _percent(width["spread_scaled"]),
-        "DensitySpreadRaw": _percent(rho["spread_unscaled"]),
-        "DensitySpreadScaled": _percent(rho["spread_scaled"]),
-        "ZstopSpreadRaw": _percent(stops["z_stop"]["spread_unscaled"]),
-        "ZstopSpreadRho": _percent(stops["z_stop"]["spread_rho"]),
-        "TstopSpreadRaw": _percent(stops["t_stop_plateau"]["spread_unscaled"]),
-        "TstopSpreadRhoHalf": _percent(stops["t_stop_plateau"]["spread_rho_half"]),
-        "TstopSpreadRho": _percent(stops["t_stop_plateau"]["spread_rho"]),
+    out: dict[str, str] = {
+        name: _quote(collapse, "collapse", path, 100.0) for name, path in direct.items()
+    }
+    out |= {
+        "LongestTipCm": _quote(collapse, "collapse", "shape_1_plus_s2.range_cm.0", 1.0, 1),
         "TstopRhoHalfEffect": spread_change(stops["t_stop_plateau"], "spread_rho_half"),
         "ZstopRhoEffect": spread_change(stops["z_stop"], "spread_rho"),
         "ShapeHSpreadChange": spread_verb(shape["h_spread_unscaled"], shape["h_spread_1_plus_s2"]),
@@ -326,9 +384,6 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
             rho["spread_unscaled"], rho["spread_scaled"], "drops", "rises"
         ),
         "TstopScalingVerdict": stop_scaling_verdict(stops["t_stop_plateau"]),
-        "ShapeSpreadScaled": _percent(shape["spread_1_plus_s2"]),
-        "ShapeVolumeSpreadScaled": _percent(shape["spread_1_plus_s2_volume"]),
-        "ShapeVolumeSpreadTip": _percent(shape["spread_with_tip_volume"]),
     }
     fitted = fits[fits["eq3_b_kg_m"].notna()]
     out["NFitGroups"] = str(len(fitted))
@@ -434,13 +489,12 @@ def eq4_groups_clause(pinned: list[str], loose: list[str]) -> str:
 
 def repeat_values(runs: pd.DataFrame, collapse: dict) -> dict[str, str]:
     """Mean and standard deviation of t_stop (ms) over the repeatability series (figure 2)."""
-    repeats = collapse["repeat_series"]
     heights = runs.loc[runs["series"].str.contains("repeatability"), "release_height_cm"]
-    late = 1000 * repeats["t_stop_mean_s"] > REFERENCE_REPEAT_TSTOP_MS
+    late = 1000 * collapse["repeat_series"]["t_stop_mean_s"] > REFERENCE_REPEAT_TSTOP_MS
     return {
         "TstopRepeatVersusReference": "later than" if late else "within",
-        "TstopRepeatMs": _number(1000 * repeats["t_stop_mean_s"], 1),
-        "TstopRepeatStdMs": _number(1000 * repeats["t_stop_std_s"], 1),
+        "TstopRepeatMs": _quote(collapse, "collapse", "repeat_series.t_stop_mean_s", 1000.0, 1),
+        "TstopRepeatStdMs": _quote(collapse, "collapse", "repeat_series.t_stop_std_s", 1000.0, 1),
         "RepeatHeightCm": f"{heights.iloc[0]:g}" if len(heights) else "--",
     }
 
@@ -491,50 +545,53 @@ REFERENCE_TSTOP_MS = (40.0, 5.0)
 REFERENCE_REPEAT_TSTOP_MS = 50.0
 
 
+#: The virtual experiment's settings the text quotes: macro, (path in its report, factor).
+SETTING_KEYS: dict[str, tuple[str, float]] = {
+    "BitDepth": ("camera.bit_depth", 1),
+    "RoiWidthPx": ("camera.roi_width_px", 1),
+    "FlickerPct": ("camera.flicker_rel", 100),
+    "FlickerHz": ("camera.flicker_hz", 1),
+    "VignettingPct": ("camera.vignetting", 100),
+    "PrnuPct": ("camera.prnu_rel", 100),
+    "HotPixels": ("camera.hot_pixels", 1),
+    "EjectaCount": ("scene.ejecta_count", 1),
+    "ShakePx": ("scene.shake_px", 1),
+    "ShakeHz": ("scene.shake_hz", 1),
+    "SurfaceScatterMm": ("scatter.surface_cm", 10),
+    "ContainerDepthCm": ("physics.container_depth_cm", 1),
+    "DragCoefficient": ("physics.drag_coefficient", 1),
+    "TipCoefficient": ("physics.tip_coefficient", 1),
+    "TipMinSlope": ("physics.tip_min_slope", 1),
+    "StaticSaturationCm": ("physics.static_saturation_cm", 1),
+    "ConeFriction": ("physics.cone_friction", 1),
+    "FluctuationPct": ("physics.fluctuation_amplitude", 100),
+    "CorrelationGrains": ("physics.correlation_grains", 1),
+    "PackingPct": ("scatter.packing_rel", 100),
+    "TiltDeg": ("scatter.tilt_deg", 1),
+    "AccelRangeG": ("accelerometer.full_scale_g", 1),
+    "AccelBandwidthHz": ("accelerometer.bandwidth_hz", 1),
+    "AccelRateHz": ("accelerometer.sample_rate_hz", 1),
+    "TriggerGateCm": ("trigger_gate_cm", 1),
+    "ReferenceWidthCm": ("physics.reference_width_cm", 1),
+    "ReferenceDensity": ("physics.reference_density_g_cm3", 1),
+}
+
+
 def settings_values(settings: dict) -> dict[str, str]:
     """The virtual experiment's force law, scatter, camera and accelerometer settings, and the
-    mean h its model gives the flat intruder (e.g. ``\\TrueHFlatSand``, kg/m)."""
-    physics, scatter = settings["physics"], settings["scatter"]
-    accelerometer, cam, scene = settings["accelerometer"], settings["camera"], settings["scene"]
-    return (
-        {
-            "BitDepth": str(cam["bit_depth"]),
-            "RoiWidthPx": str(cam["roi_width_px"]),
-            "FlickerPct": f"{100 * cam['flicker_rel']:g}",
-            "FlickerHz": f"{cam['flicker_hz']:g}",
-            "VignettingPct": f"{100 * cam['vignetting']:g}",
-            "PrnuPct": f"{100 * cam['prnu_rel']:g}",
-            "HotPixels": str(cam["hot_pixels"]),
-            "EjectaCount": str(scene["ejecta_count"]),
-            "ShakePx": f"{scene['shake_px']:g}",
-            "ShakeHz": f"{scene['shake_hz']:g}",
-            "SurfaceScatterMm": f"{10 * scatter['surface_cm']:g}",
-            "ContainerDepthCm": f"{physics['container_depth_cm']:g}",
-            "DragCoefficient": f"{physics['drag_coefficient']:g}",
-            "TipCoefficient": f"{physics['tip_coefficient']:g}",
-            "TipMinSlope": f"{physics['tip_min_slope']:g}",
-            "StaticSaturationCm": f"{physics['static_saturation_cm']:g}",
-            "ConeFriction": f"{physics['cone_friction']:g}",
-            "FluctuationPct": f"{100 * physics['fluctuation_amplitude']:g}",
-            "CorrelationGrains": f"{physics['correlation_grains']:g}",
-            "PackingPct": f"{100 * scatter['packing_rel']:g}",
-            "TiltDeg": f"{scatter['tilt_deg']:g}",
-            "AccelRangeG": f"{accelerometer['full_scale_g']:g}",
-            "AccelBandwidthHz": f"{accelerometer['bandwidth_hz']:g}",
-            "AccelRateHz": f"{accelerometer['sample_rate_hz']:g}",
-            "TriggerGateCm": f"{settings['trigger_gate_cm']:g}",
-            "ReferenceWidthCm": f"{physics['reference_width_cm']:g}",
-            "ReferenceDensity": f"{physics['reference_density_g_cm3']:g}",
-        }
-        | {
-            f"TrueHFlat{target.capitalize()}": _number(h, 2)
-            for target, h in settings["flat_h_kg_m"].items()
-        }
-        | {
-            f"BearingFactor{target.capitalize()}": f"{n:g}"
-            for target, n in settings["bearing_factor"].items()
-        }
-    )
+    mean h its model gives the flat intruder (e.g. ``\\TrueHFlatSand``, kg/m), per target."""
+    report = "virtual_experiment"
+    out = {
+        name: _quote(settings, report, path, factor, None)
+        for name, (path, factor) in SETTING_KEYS.items()
+    }
+    for target in settings["flat_h_kg_m"]:
+        h = _quote(settings, report, f"flat_h_kg_m.{target}", 1, 2)
+        out[f"TrueHFlat{target.capitalize()}"] = h
+    for target in settings["bearing_factor"]:
+        n = _quote(settings, report, f"bearing_factor.{target}", 1, None)
+        out[f"BearingFactor{target.capitalize()}"] = n
+    return out
 
 
 def drag_error_values(validation: dict) -> dict[str, str]:
@@ -545,7 +602,6 @@ def drag_error_values(validation: dict) -> dict[str, str]:
     # A campaign of two-drop groups has no error band anywhere: its coverage is not defined.
     worst = min(coverage, key=coverage.get) if coverage else None
     return {
-        "CoverageAll": _percent(validation["drag_coverage_2_sigma_all_groups"]),
         "CoverageMin": _percent(coverage[worst]) if worst else "--",
         "CoverageMinGroup": worst.replace("_", " ") if worst else "none",
         "GroupsBelowNinety": count_clause(sum(c < 0.9 for c in coverage.values()), "group"),
@@ -559,48 +615,40 @@ def drag_error_values(validation: dict) -> dict[str, str]:
     }
 
 
+#: The validation report's numbers the text quotes: macro, (path, factor, decimals).
+VALIDATION_KEYS: dict[str, tuple[str, float, int]] = {
+    "TrackRmsMedianPx": ("tracking.rms_px_median", 1.0, 3),
+    "TrackRmsMaxPx": ("tracking.rms_px_max", 1.0, 3),
+    "TrackBiasMaxPx": ("tracking.abs_bias_px_max", 1.0, 2),
+    "ContactErrorRmsPx": ("contact.error_px_rms", 1.0, 2),
+    "ContactErrorMaxPx": ("contact.error_px_max_abs", 1.0, 2),
+    "ContactStillErrorMaxPx": ("contact.still_error_px_max_abs", 1.0, 3),
+    "TstopWithinFramePct": ("stops.t_stop_within_1_frame", 100.0, 0),
+    "TstopMaxErrorFrames": ("stops.t_stop_max_abs_error_frames", 1.0, 1),
+    "ZstopMaxErrorCm": ("stops.z_stop_max_abs_error_cm", 1.0, 3),
+    "ViMaxErrorPct": ("stops.v_i_max_abs_error_rel", 100.0, 2),
+    "CoverageAll": ("drag_coverage_2_sigma_all_groups", 100.0, 0),
+    "TipErrorMaxPct": ("tip.max_abs_rel_error", 100.0, 0),
+    "TipErrorMaxSigma": ("tip.max_abs_error_in_sigma", 1.0, 1),
+    "TrueShapeHSpreadScaled": ("collapse.shape_1_plus_s2.true.h_spread_1_plus_s2", 100.0, 0),
+    "TrueShapeHSpreadTip": ("collapse.shape_1_plus_s2.true.h_spread_with_tip", 100.0, 0),
+    "TrueWidthSpreadScaled": ("collapse.width_w2.true.spread_scaled", 100.0, 0),
+    "TrueDensitySpreadScaled": ("collapse.density_rho.true.spread_scaled", 100.0, 0),
+}
+
+
 def validation_values(validation: dict) -> dict[str, str]:
     """Tracking and stop errors against the truth of the virtual experiment."""
-    track, stops, contact = validation["tracking"], validation["stops"], validation["contact"]
+    track, stops = validation["tracking"], validation["stops"]
     # The depth from which int h dz was scored; the validation stage records it with every group.
     from_cm = {group["from_cm"] for group in validation["drag"].values()}
     return {
         "ValidationFromCm": f"{from_cm.pop():g}" if len(from_cm) == 1 else "--",
-        "TrackRmsMedianPx": _number(track["rms_px_median"], 3),
-        "TrackRmsMaxPx": _number(track["rms_px_max"], 3),
-        "TrackBiasMaxPx": _number(track["abs_bias_px_max"], 2),
+        **{name: _quote(validation, "validation", *key) for name, key in VALIDATION_KEYS.items()},
+        # Not keyed: as many decimals as it takes not to read a fraction short of one as 100.
         "TrackKeptPct": percent_short_of_one(track["frames_kept_fraction"], 2),
-        "ContactErrorRmsPx": _number(contact["error_px_rms"], 2),
-        "ContactErrorMaxPx": _number(contact["error_px_max_abs"], 2),
-        "ContactStillErrorMaxPx": _number(contact["still_error_px_max_abs"], 3),
         "NStopRuns": str(stops["runs"]),
         **floor_clauses(track["runs"] - stops["runs"]),
-        "TstopWithinFramePct": _percent(stops["t_stop_within_1_frame"]),
-        "TstopMaxErrorFrames": _number(stops["t_stop_max_abs_error_frames"], 1),
-        "ZstopMaxErrorCm": _number(stops["z_stop_max_abs_error_cm"], 3),
-        "ViMaxErrorPct": _percent(stops["v_i_max_abs_error_rel"], 2),
-    }
-
-
-def true_tip_values(validation: dict) -> dict[str, str]:
-    """The largest relative error of the recovered tip terms against the true model's, and
-    the largest error in units of each term's standard error."""
-    tip = validation["tip"]
-    return {
-        "TipErrorMaxPct": _percent(tip["max_abs_rel_error"]),
-        "TipErrorMaxSigma": _number(tip.get("max_abs_error_in_sigma"), 1),
-    }
-
-
-def true_collapse_values(validation: dict) -> dict[str, str]:
-    """The collapse spreads of the true model over the ranges of the recovered curves."""
-    true = validation["collapse"]
-    shape = true["shape_1_plus_s2"]["true"]
-    return {
-        "TrueShapeHSpreadScaled": _percent(shape["h_spread_1_plus_s2"]),
-        "TrueShapeHSpreadTip": _percent(shape["h_spread_with_tip"]),
-        "TrueWidthSpreadScaled": _percent(true["width_w2"]["true"]["spread_scaled"]),
-        "TrueDensitySpreadScaled": _percent(true["density_rho"]["true"]["spread_scaled"]),
     }
 
 
@@ -670,20 +718,22 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
     widths = chain["at_width_fraction"]
     grid = sorted(float(w) for w in widths)
     optimum = chain["optimal_width_fraction"]
-    rates = chain["frame_rate_hz"]
     runs = chain["runs_per_group_median"]
+    rate, per_group = "chain.frame_rate_hz", "chain.runs_per_group_median"
+    precision, ev, best = "work_precision", "default.evaluations", "chain.optimal_width_fraction"
+    int_h, t_stop = "int_h_max_rel_error", "t_stop_rms_frames"
     fewest, most = min(runs, key=int), max(runs, key=int)
     return {
         "DefaultMethod": full["method"],
         "DefaultRtol": _scientific(full["rtol"]),
-        "FullModelEvaluations": f"{full['evaluations']:.0f}",
+        "FullModelEvaluations": _quote(numerics, "numerics", f"{precision}.full_model.{ev}"),
         "FullModelError": _scientific(full["error"]),
         "FullModelOnFront": "on" if full["on_pareto_front"] else "off",
-        "ClosedFormEvaluations": f"{smooth['evaluations']:.0f}",
+        "ClosedFormEvaluations": _quote(numerics, "numerics", f"{precision}.constant_f_h.{ev}"),
         "ClosedFormError": _scientific(smooth["error"]),
         "ClosedFormOnFront": "on" if smooth["on_pareto_front"] else "off",
-        "OptimalWidthIntHPct": _percent(optimum["int_h_max_rel_error"], 1),
-        "OptimalWidthAccelPct": _percent(optimum["a_rms_rel_error"], 1),
+        "OptimalWidthIntHPct": _quote(numerics, "numerics", f"{best}.{int_h}", 100, 1),
+        "OptimalWidthAccelPct": _quote(numerics, "numerics", f"{best}.a_rms_rel_error", 100, 1),
         "IntHErrorAtOptimumPct": _percent(
             widths[f"{optimum['int_h_max_rel_error']:g}"]["int_h_max_rel_error"]
         ),
@@ -694,16 +744,18 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
             grid_position(grid, width_fraction, optimum[key], what)
             for key, what in (("int_h_max_rel_error", "$\\inth$"), ("a_rms_rel_error", "$a(t)$"))
         ),
-        "IntHErrorFullRatePct": _percent(rates["30000"]["int_h_max_rel_error"]),
-        "IntHErrorHalfRatePct": _percent(rates["15000"]["int_h_max_rel_error"]),
-        "IntHErrorQuarterRatePct": _percent(rates["7500"]["int_h_max_rel_error"]),
-        "TstopErrorFullRateFrames": _number(rates["30000"]["t_stop_rms_frames"], 2),
-        "TstopErrorQuarterRateFrames": _number(rates["7500"]["t_stop_rms_frames"], 2),
+        "IntHErrorFullRatePct": _quote(numerics, "numerics", f"{rate}.30000.{int_h}", 100.0),
+        "IntHErrorHalfRatePct": _quote(numerics, "numerics", f"{rate}.15000.{int_h}", 100.0),
+        "IntHErrorQuarterRatePct": _quote(numerics, "numerics", f"{rate}.7500.{int_h}", 100.0),
+        "TstopErrorFullRateFrames": _quote(numerics, "numerics", f"{rate}.30000.{t_stop}", 1, 2),
+        "TstopErrorQuarterRateFrames": _quote(numerics, "numerics", f"{rate}.7500.{t_stop}", 1, 2),
         "ChainGroups": ", ".join(g.replace("_", " ") for g in chain["groups"]),
         "FewestRuns": fewest,
         "MostRuns": most,
-        "IntHErrorFewestRunsPct": _percent(runs[fewest]["int_h_max_rel_error"]),
-        "IntHErrorMostRunsPct": _percent(runs[most]["int_h_max_rel_error"]),
+        "IntHErrorFewestRunsPct": _quote(
+            numerics, "numerics", f"{per_group}.{fewest}.{int_h}", 100
+        ),
+        "IntHErrorMostRunsPct": _quote(numerics, "numerics", f"{per_group}.{most}.{int_h}", 100),
         "NStabilityCases": str(len(stability)),
         "NStabilityRefused": str(sum(c["outcome"] == "refused" for c in stability.values())),
     }
@@ -732,13 +784,17 @@ def text_switches(
 
 def write_values(values: dict[str, str], path: str | Path, switches: dict[str, bool]) -> None:
     """The text's switches (``\\virtualtrue``, ``\\virtualfalse`` ...), then one ``\\newcommand``
-    per value, sorted by name."""
+    per value, sorted by name; a value that prints a metric key (``Quoted``) is preceded by a
+    comment naming that key (``Key.describe``)."""
     for name in [*values, *switches]:
         if not re.fullmatch(r"[A-Za-z]+", name):
             raise ManuscriptError(f"{path}: macro name {name!r} must be letters only")
     lines = ["% Generated by granular_impact.manuscript: every number the text quotes."]
     lines += [f"\\{k}{'true' if switches[k] else 'false'}" for k in sorted(switches)]
-    lines += [f"\\newcommand{{\\{k}}}{{{values[k]}}}" for k in sorted(values)]
+    for k in sorted(values):
+        if isinstance(values[k], Quoted):
+            lines.append(f"% {k}: {values[k].key.describe()}")
+        lines.append(f"\\newcommand{{\\{k}}}{{{values[k]}}}")
     with atomic_path(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
 
@@ -800,8 +856,6 @@ def collect_values(
             settings_values(virtual["virtual_experiment"])
             | drag_error_values(virtual["validation"])
             | validation_values(virtual["validation"])
-            | true_collapse_values(virtual["validation"])
-            | true_tip_values(virtual["validation"])
             | numerics_values(
                 virtual["numerics"], virtual["stability"], config.smoothing.width_fraction
             )
@@ -852,9 +906,10 @@ def exponent_values(collapse: dict) -> dict[str, str]:
     out = {}
     for family, test in collapse["exponents"].items():
         name = family.capitalize()
-        out[f"{name}Exponent"] = _number(test["value"], 2)
-        out[f"{name}ExponentErr"] = _number(test["err"], 2)
-        out[f"{name}ExponentPull"] = _number(test["pull"], 1)
+        path = f"exponents.{family}"
+        out[f"{name}Exponent"] = _quote(collapse, "collapse", f"{path}.value", 1.0, 2)
+        out[f"{name}ExponentErr"] = _quote(collapse, "collapse", f"{path}.err", 1.0, 2)
+        out[f"{name}ExponentPull"] = _quote(collapse, "collapse", f"{path}.pull", 1.0, 1)
         out[f"{name}ExponentVerdict"] = VERDICT_WORDS[test["verdict"]]
     return out
 
@@ -956,16 +1011,21 @@ def ensemble_values(ensemble: dict, flat_group: str) -> dict[str, str]:
         "EnsembleCampaigns": str(campaigns[reference]),
         "EnsembleAltCampaigns": str(min(others)) if others else "0",
         "EnsembleBeds": str(len(others)),
-        "DropsPerIntruder": str(ensemble["drops_per_intruder"]),
-        "TrackerNoisePx": f"{ensemble['tracker_error_px']['noise']:g}",
-        "TrackerOffsetPx": f"{ensemble['tracker_error_px']['offset']:g}",
+        "DropsPerIntruder": _quote(ensemble, "ensemble", "drops_per_intruder", 1, None),
+        "TrackerNoisePx": _quote(ensemble, "ensemble", "tracker_error_px.noise", 1, None),
+        "TrackerOffsetPx": _quote(ensemble, "ensemble", "tracker_error_px.offset", 1, None),
     }
     for family, power in ensemble["power"].items():
         name = family.capitalize()
-        out[f"PowerTwoSigma{name}"] = _number(power["difference_2_sigma"], 2)
-        out[f"PowerThreeSigma{name}"] = _number(power["difference_3_sigma"], 2)
-        out[f"EnsembleSigma{name}"] = _number(power["sigma"], 2)
-        out[f"FormalErr{name}"] = _number(power["formal_err_mean"], 2)
+        key = f"power.{family}"
+        out[f"PowerTwoSigma{name}"] = _quote(
+            ensemble, "ensemble", f"{key}.difference_2_sigma", 1, 2
+        )
+        out[f"PowerThreeSigma{name}"] = _quote(
+            ensemble, "ensemble", f"{key}.difference_3_sigma", 1, 2
+        )
+        out[f"EnsembleSigma{name}"] = _quote(ensemble, "ensemble", f"{key}.sigma", 1, 2)
+        out[f"FormalErr{name}"] = _quote(ensemble, "ensemble", f"{key}.formal_err_mean", 1, 2)
         # A campaign too small to give an exponent an error (two drops per intruder) has none.
         needed = [
             a["drops_per_intruder_3_sigma"]
@@ -993,7 +1053,11 @@ def ensemble_values(ensemble: dict, flat_group: str) -> dict[str, str]:
             out[f"AltLaw{name}"] = ALTERNATIVE_LAWS[family](alt["true_exponent"])
     headline = ensemble["headline"]
     for macro, key in ENSEMBLE_ERRORS.items():
-        out[macro] = _percent(headline.get(key, {}).get("std"), 1)
+        # A headline the ensemble did not measure (its group missing) prints a dash.
+        measured = key in headline
+        out[macro] = (
+            _quote(ensemble, "ensemble", f"headline.{key}.std", 100.0, 1) if measured else "--"
+        )
     kp_end = headline.get(f"kp_end_{flat_group}", {})
     out["KpEndFlatMean"] = _number(kp_end.get("mean"), 3)
     out["KpEndFlatStd"] = _number(kp_end.get("std"), 3)
