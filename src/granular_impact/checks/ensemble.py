@@ -151,14 +151,29 @@ def bed_verdicts(table: pd.DataFrame, params: Experiment) -> pd.DataFrame:
                     "true_exponent": getattr(params.beds[bed], BED_EXPONENT[family]),
                     "hypothesis": hypothesis,
                     "campaigns": len(campaigns),
-                    "exponent_mean": float(np.nanmean(value)),
-                    "exponent_std": float(np.nanstd(value, ddof=1)),
-                    "formal_err_mean": float(np.nanmean(campaigns[f"{family}_exponent_err"])),
+                    "exponent_mean": _finite_mean(value),
+                    "exponent_std": _finite_std(value),
+                    "formal_err_mean": _finite_mean(
+                        campaigns[f"{family}_exponent_err"].to_numpy(dtype=float)
+                    ),
                     "rejected_fraction": float(np.mean(pull > REJECT_SIGMA)),
                     "consistent_fraction": float(np.mean(pull <= CONSISTENT_SIGMA)),
                 }
             )
     return pd.DataFrame(rows)
+
+
+def _finite_mean(values: np.ndarray) -> float:
+    """Mean of the finite values; NaN without one (and no warning: a warning's text, which
+    names this file's path, would make the executed notebook depend on the clone's folder)."""
+    finite = values[np.isfinite(values)]
+    return float(finite.mean()) if finite.size else float("nan")
+
+
+def _finite_std(values: np.ndarray) -> float:
+    """Sample standard deviation of the finite values; NaN with fewer than two."""
+    finite = values[np.isfinite(values)]
+    return float(finite.std(ddof=1)) if finite.size > 1 else float("nan")
 
 
 def power(verdicts: pd.DataFrame, reference_bed: str, drops_per_intruder: int) -> dict:
@@ -244,9 +259,9 @@ def committed_pulls(table: pd.DataFrame, reference_bed: str, committed: dict) ->
         if key not in reference or not isinstance(value, (int, float)) or isinstance(value, bool):
             continue
         values = reference[key].to_numpy(dtype=float)
-        std = float(np.nanstd(values, ddof=1))
+        std = _finite_std(values)
         if np.isfinite(value) and std > 0.0:
-            out[key] = (value - float(np.nanmean(values))) / std
+            out[key] = (value - _finite_mean(values)) / std
     return out
 
 
