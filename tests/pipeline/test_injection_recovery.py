@@ -3,7 +3,7 @@
 Synthesis, tracking, kinematics and pair analysis run on three slopes of the shape series;
 what comes out is compared with the truth the synthesis kept. The measured accuracies are
 printed; the assertions are near what is achieved (t_stop within 1.6 frames, z_stop within
-0.003 cm) or the issue's target (int h dz within 2 %, achieved 0.7-1.4 %), the last from 1 cm
+0.01 cm) or the issue's target (int h dz within 2 %, achieved 0.7-1.4 %), the last from 1 cm
 for the flat intruder and from the tip length on for cones, where the tracking noise, not the
 method, sets the limit (see the drag test).
 """
@@ -66,7 +66,9 @@ def test_stops_recovered(quiet_chain: Path) -> None:
         f"{(errors['t_stop_error_frames'].abs() <= 1).mean():.0%} within 1 frame; z_stop "
         f"error max {errors['z_stop_error_cm'].abs().max():.5f} cm"
     )
-    assert errors["z_stop_error_cm"].abs().max() < 0.003  # achieved 5.7e-4 cm
+    # Achieved 0.0073 cm (0.18 px): the contact row is read from each run's own bed, within
+    # about 0.2 px; the still's, identical to the bed in this scene without scatter, gave 5.7e-4.
+    assert errors["z_stop_error_cm"].abs().max() < 0.01
     # The stop fit is unbiased on exact tracks (within 0.015 frame), but the scene's
     # fixed-pattern noise and vignetting give position errors that depend on where the band is,
     # which bend the slow approach to rest: up to 1.42 frames off (rms 0.60, mean -0.06; the
