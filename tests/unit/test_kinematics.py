@@ -56,14 +56,15 @@ def test_stop_is_unbiased_on_exact_tracks(v_i: float) -> None:
 
 
 def test_stop_fit_uses_the_whole_approach_to_rest() -> None:
-    """With 0.05 px of white tracking noise the 10 ms approach of ``smoothing.stop_fit_s`` times
-    the stop to 0.027 frames rms over 20 tracks; half of it gives 0.088."""
+    """With 0.1 px of white tracking noise the 10 ms approach of ``smoothing.stop_fit_s`` times
+    the stop to 0.030 frames rms over 20 tracks; half of it gives 0.088 (at 0.05 px, 0.021 and
+    0.044: the approach to rest without a tau^3 term resolves the stop from fewer frames)."""
     rng = np.random.default_rng(1)
     errors = []
     for v_i in (2.0, 4.0):
         t, z, truth = constant_drag_track(v_i, 0.0)
         for _ in range(10):
-            noisy = z + rng.normal(0.0, 0.05 * 4e-6, z.size)  # 0.05 px of 0.04 mm
+            noisy = z + rng.normal(0.0, 0.1 * 4e-6, z.size)  # 0.1 px of 0.04 mm
             summary = track_kinematics(
                 t, noisy, np.zeros(t.size, dtype=bool), MASS, 0.0, SmoothingConfig(), G, 0.0, "n"
             )[1]
