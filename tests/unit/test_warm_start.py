@@ -85,41 +85,46 @@ def environments(tmp_path: Path):
         sock.unlink()
 
 
-def test_a_warm_stage_writes_what_a_cold_one_writes(tmp_path: Path, environments) -> None:
+def _cold_then_warm(
+    tmp_path: Path, environments, refuse: bool
+) -> dict[str, tuple[Path, subprocess.CompletedProcess]]:
+    """The stage run cold, then warm twice: "first" starts the server, "warm" is its child."""
     cold_env, warm_env, servers = environments
     runs = {}
     for name, env in (("cold", cold_env), ("first", warm_env), ("warm", warm_env)):
         folder = tmp_path / name
         folder.mkdir()
         _notebook(folder)
-        done = _run(folder, env)
-        assert done.returncode == 0, done.stderr
-        runs[name] = folder
-        if name == "first":  # it ran by itself and started the server
+        if refuse:
+            (folder / "refuse").touch()
+        runs[name] = folder, _run(folder, env)
+        if name == "first":
             _wait_for_server(servers, warm_env)
-    assert len(list(servers.glob("*.sock"))) == 1
+    return runs
+
+
+def test_a_warm_stage_writes_what_a_cold_one_writes(tmp_path: Path, environments) -> None:
+    runs = _cold_then_warm(tmp_path, environments, refuse=False)
+    for _, done in runs.values():
+        assert done.returncode == 0, done.stderr
+    folders = {name: folder for name, (folder, _) in runs.items()}
+    assert len(list(environments[2].glob("*.sock"))) == 1
     # The first stage ran by itself; the next in a child of the server it started.
-    assert "serve" not in (runs["first"] / "parent").read_text()
-    assert "serve" in (runs["warm"] / "parent").read_text()
+    assert "serve" not in (folders["first"] / "parent").read_text()
+    assert "serve" in (folders["warm"] / "parent").read_text()
     for name in ("first", "warm"):
         for output in ("out.ipynb", "figure.pdf"):
-            assert (runs[name] / output).read_bytes() == (runs["cold"] / output).read_bytes()
-    notebook = json.loads((runs["warm"] / "out.ipynb").read_text())
+            assert (folders[name] / output).read_bytes() == (folders["cold"] / output).read_bytes()
+    notebook = json.loads((folders["warm"] / "out.ipynb").read_text())
     assert any("image/png" in o.get("data", {}) for c in notebook["cells"] for o in c["outputs"])
 
 
 def test_a_warm_stage_fails_as_a_cold_one(tmp_path: Path, environments) -> None:
-    cold_env, warm_env, servers = environments
-    statuses = {}
-    for name, env in (("cold", cold_env), ("first", warm_env), ("warm", warm_env)):
-        folder = tmp_path / name
-        folder.mkdir()
-        _notebook(folder)
-        (folder / "refuse").touch()
-        done = _run(folder, env)
-        statuses[name] = done.returncode, done.stderr.strip().splitlines()[-1]
-        if name == "first":
-            _wait_for_server(servers, warm_env)
+    runs = _cold_then_warm(tmp_path, environments, refuse=True)
+    statuses = {
+        name: (done.returncode, done.stderr.strip().splitlines()[-1])
+        for name, (_, done) in runs.items()
+    }
     assert statuses["cold"][0] != 0
     assert statuses["warm"] == statuses["cold"] == statuses["first"]
 
