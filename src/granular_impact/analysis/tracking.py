@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from numpy.lib.stride_tricks import as_strided
 from scipy import fft as sp_fft
 from scipy import interpolate, ndimage
 
@@ -542,15 +543,25 @@ def _normalised(profiles: np.ndarray, template: np.ndarray) -> tuple[np.ndarray,
     """Plain and normalised correlation (frames, shifts) of the template along each profile."""
     corr = _correlate(profiles, template)
     n = template.size
-    first = np.cumsum(np.pad(profiles, ((0, 0), (1, 0))), axis=1)
-    second = np.cumsum(np.pad(profiles * profiles, ((0, 0), (1, 0))), axis=1)
+    frames, length = profiles.shape
+    # Running sums of the values and their squares, after a zero: window sums by differences.
+    # In place throughout: these arrays are as large as the video's profiles.
+    first, second = np.zeros((2, frames, length + 1), dtype=profiles.dtype)
+    np.cumsum(profiles, axis=1, out=first[:, 1:])
+    np.multiply(profiles, profiles, out=second[:, 1:])
+    np.cumsum(second[:, 1:], axis=1, out=second[:, 1:])
     total = first[:, n:] - first[:, :-n]
-    variance = second[:, n:] - second[:, :-n] - total * total / n
+    variance = second[:, n:] - second[:, :-n]
+    total *= total
+    total /= n
+    variance -= total
     t = template - template.mean()
     energy = float(t @ t)
     # A window far flatter than the marker (a saturated background) cannot match it.
-    norm = np.sqrt(np.maximum(variance, FLAT_FRACTION * energy) * energy)
-    return corr, corr / np.maximum(norm, 1e-300)
+    np.maximum(variance, FLAT_FRACTION * energy, out=variance)
+    variance *= energy
+    norm = np.sqrt(variance, out=variance)
+    return corr, corr / np.maximum(norm, 1e-300, out=norm)
 
 
 def continuous_path(score: np.ndarray, start: int, max_step: int) -> np.ndarray:
@@ -562,12 +573,16 @@ def continuous_path(score: np.ndarray, start: int, max_step: int) -> np.ndarray:
     marker was found.
     """
     frames, shifts = score.shape
-    total = np.full(score.shape, -np.inf)
+    # Each row padded by max_step unreachable shifts on both sides, so that the reach of every
+    # shift is one strided window of the previous row: one reduction per frame, no copies.
+    padded = np.full((frames, shifts + 2 * max_step), -np.inf)
+    total = padded[:, max_step : max_step + shifts]
     total[0, start] = score[0, start]
-    size = 2 * max_step + 1
+    row, item = padded.strides
+    reach = as_strided(padded, (frames, 2 * max_step + 1, shifts), (row, item, item), writeable=False)
     for i in range(1, frames):
-        reach = ndimage.maximum_filter1d(total[i - 1], size, mode="constant", cval=-np.inf)
-        total[i] = score[i] + reach
+        np.maximum.reduce(reach[i - 1], axis=0, out=total[i])
+        total[i] += score[i]
     path = np.empty(frames, dtype=np.intp)
     path[-1] = int(np.argmax(total[-1]))
     for i in range(frames - 1, 0, -1):
