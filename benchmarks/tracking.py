@@ -10,12 +10,15 @@ the errors are against each method's own least-squares parabola through its posi
 video it measures, side by side:
 
 * ``ours``: ``granular_impact.analysis.tracking.track_video``;
-* ``plain read``: every pixel of every frame read through ``Video.iter_chunks`` (12-bit
-  unpacking included) and summed per frame (for information);
+* ``plain read``: every pixel of every frame decoded through ``Video.iter_chunks`` (numpy: the
+  12-bit pairs unpacked from their byte triplets into uint16, not a copy of the bytes) and
+  summed per frame: what reading the recording into frames costs in one process, the reference
+  of the throughput target. (On the paper's 226 MB files this read is faster than
+  ``pyMRAW.load_video``, so it is not a weak baseline.)
 * ``plain read, columns``: the same of only the columns our tracker's main pass reads (widened
   to even bounds, as it unpacks 12-bit pairs whole): the ceiling of a tracker that reads those
-  bytes, and the like-for-like reference of our speed (our tracker reads a few columns, so
-  against the whole file it could beat its own ceiling);
+  bytes. Our tracker reads a few columns, so it can beat the whole-file read; the ratio to
+  this ceiling says how much of its time is spent beyond reading;
 * ``phase correlation``: ``skimage.registration.phase_cross_correlation`` of every frame (or a
   strided subset, if all frames would take too long) against frame 0, upsample factor 100, with
   its default spectrum whitening (``normalization='phase'``), and again with
@@ -29,7 +32,8 @@ The peers are given the rows and columns of the marker our tracker locked onto i
 template of matchTemplate, the anchor of phase correlation): they have no detection of their
 own, and the static bed edges in view would otherwise decide their result.
 
-It prints a table with the wall time (best of 3, or of 1 for the slow phase correlation), the
+It prints a table with the wall time (best of 3, or of 1 for the slow phase correlation; ours
+and the two plain reads are called in turn within each of the 3 rounds), the
 throughput in MB (1e6 bytes) of .mraw file per second (scaled to the frames a method processed,
 and for ours and the column read to the columns read),
 the mean offset and the RMS error (after removing that offset) of the band-centre row against the
@@ -38,7 +42,8 @@ first so that every method reads from memory. OpenCV and BLAS run on one thread 
 OPENBLAS_NUM_THREADS etc. are already set): the numbers are per core, and tiny multi-threaded
 matrix products do not stall when other processes share the 2 cores. Then it prints a
 Cramer-Rao-style reference (estimated from the frames where the rod is at rest), the throughput
-ratios the project targets with PASS/FAIL, and, when a speed target fails, a cProfile of
+ratios the project targets with PASS/FAIL (ours at 0.5 or more of each plain read's frames per
+second), and, when a speed target fails, a cProfile of
 ``track_video``. Against phase correlation, PASS also needs our RMS error no larger than the
 peer's on the frames both kept, and no more frames flagged than the peer's plus half a per cent:
 a tracker must not buy its accuracy by dropping the hard frames.
@@ -118,6 +123,21 @@ def best_time(func: Callable[[], object], repeats: int) -> tuple[float, object]:
         out = func()
         best = min(best, time.perf_counter() - start)
     return best, out
+
+
+def interleaved_best(
+    funcs: dict[str, Callable[[], object]], repeats: int
+) -> dict[str, tuple[float, object]]:
+    """Per name, the shortest wall time of its function over ``repeats`` rounds and its last
+    result. Each round calls every function in turn, so that a change in the load of the shared
+    machine weighs on all of them alike and their ratios hold."""
+    best = {name: (math.inf, None) for name in funcs}
+    for _ in range(repeats):
+        for name, func in funcs.items():
+            start = time.perf_counter()
+            out = func()
+            best[name] = (min(best[name][0], time.perf_counter() - start), out)
+    return best
 
 
 def strided_chunks(video: Video, stride: int) -> Iterator[tuple[np.ndarray, np.ndarray]]:
@@ -355,7 +375,17 @@ def main() -> None:
     results: list[Result] = []
 
     lock = lock_and_track(header_path, cm_per_px)
-    wall, track = best_time(lambda: run_ours(header_path, cm_per_px), REPEATS)
+    cols = marker_columns(lock)
+    column_share = (cols.stop - cols.start) / h.width
+    timed = interleaved_best(
+        {
+            "ours": lambda: run_ours(header_path, cm_per_px),
+            "plain read": lambda: run_plain_read(video),
+            "plain read, columns": lambda: run_plain_read(video, cols),
+        },
+        REPEATS,
+    )
+    wall, track = timed["ours"]
     assert isinstance(track, pd.DataFrame)
     results.append(
         Result(
@@ -366,15 +396,14 @@ def main() -> None:
             (track["quality"] != "ok").to_numpy(),
         )
     )
-
-    wall, _ = best_time(lambda: run_plain_read(video), REPEATS)
-    results.append(Result("plain read", wall, all_frames, None))
-    cols = marker_columns(lock)
-    column_share = (cols.stop - cols.start) / h.width
-    wall, _ = best_time(lambda: run_plain_read(video, cols), REPEATS)
+    results.append(Result("plain read", timed["plain read"][0], all_frames, None))
     results.append(
         Result(
-            "plain read, columns", wall, all_frames, None, note=f"columns {cols.start}-{cols.stop}"
+            "plain read, columns",
+            timed["plain read, columns"][0],
+            all_frames,
+            None,
+            note=f"columns {cols.start}-{cols.stop}",
         )
     )
 
@@ -428,13 +457,16 @@ def main() -> None:
     if truth_px is not None:
         print_cramer_rao(video, header_path, rms["ours"], lock)
 
-    vs_read = throughput["ours"] / throughput["plain read, columns"]
-    speed_ok = vs_read >= TARGET_VS_READ
-    print("\ntargets (throughput ratios, like for like)")
-    print(
-        f"  ours / plain read, columns    {vs_read:8.3f}  (>= {TARGET_VS_READ})   "
-        f"{'PASS' if speed_ok else 'FAIL'}"
-    )
+    walls = {r.method: r.wall_s for r in results}
+    speed_ok = True
+    print("\ntargets (frames per second of ours over the reference's; throughput ratios)")
+    for reference in ("plain read", "plain read, columns"):
+        ratio = walls[reference] / walls["ours"]
+        speed_ok &= ratio >= TARGET_VS_READ
+        print(
+            f"  ours / {reference:<22}{ratio:8.3f}  (>= {TARGET_VS_READ})   "
+            f"{'PASS' if ratio >= TARGET_VS_READ else 'FAIL'}"
+        )
     by_method = {r.method: r for r in results}
     ours = by_method["ours"]
     for method in PCC_VARIANTS:
