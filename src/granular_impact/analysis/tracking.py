@@ -579,7 +579,8 @@ def continuous_path(score: np.ndarray, start: int, max_step: int) -> np.ndarray:
     total = padded[:, max_step : max_step + shifts]
     total[0, start] = score[0, start]
     row, item = padded.strides
-    reach = as_strided(padded, (frames, 2 * max_step + 1, shifts), (row, item, item), writeable=False)
+    window = (frames, 2 * max_step + 1, shifts)
+    reach = as_strided(padded, window, (row, item, item), writeable=False)
     for i in range(1, frames):
         np.maximum.reduce(reach[i - 1], axis=0, out=total[i])
         total[i] += score[i]
