@@ -12,9 +12,9 @@ video it measures, side by side:
 * ``ours``: ``granular_impact.analysis.tracking.track_video``;
 * ``plain read``: every pixel of every frame decoded through ``Video.iter_chunks`` (numpy: the
   12-bit pairs unpacked from their byte triplets into uint16, not a copy of the bytes) and
-  summed per frame: what reading the recording into frames costs in one process, the reference
-  of the throughput target. (On the paper's 226 MB files this read is faster than
-  ``pyMRAW.load_video``, so it is not a weak baseline.)
+  summed per frame: what reading the recording into frames costs in one process. (On the
+  paper's 226 MB files it took 0.7-1.3 times as long as ``pyMRAW.load_video``'s decoding, timed
+  in turn on the shared machine: a baseline as fast as the reference reader.)
 * ``plain read, columns``: the same of only the columns our tracker's main pass reads (widened
   to even bounds, as it unpacks 12-bit pairs whole): the ceiling of a tracker that reads those
   bytes. Our tracker reads a few columns, so it can beat the whole-file read; the ratio to
