@@ -12,7 +12,7 @@ import pytest
 from granular_impact.analysis.config import SmoothingConfig, TrackerConfig
 from granular_impact.analysis.kinematics import track_kinematics
 from granular_impact.analysis.surface import SurfaceError, surface_row
-from granular_impact.experiment import synthesis
+from granular_impact.experiment import scene, synthesis
 from granular_impact.experiment.campaign import plan, runs_table
 from granular_impact.stages.kinematics import kinematics_campaign
 from granular_impact.stages.track import track_campaign
@@ -24,12 +24,14 @@ from tests.unit.test_marker_lock import QUIET
 SURFACE_CM = 0.02
 
 
-def _film(tmp_path: Path, run_id: str, seed: int) -> tuple[Path, Path, pd.Series]:
-    """One run of the small campaign and its still, beds levelled SURFACE_CM apart (std):
-    the raw folder with its runs.csv, the truth folder and the run's true row."""
+def _film(
+    tmp_path: Path, run_id: str, seed: int, campaign: str = "small"
+) -> tuple[Path, Path, pd.Series]:
+    """One run of a campaign and its still, beds levelled SURFACE_CM apart (std): the raw
+    folder with its runs.csv, the truth folder and the run's true row."""
     path = write_params(
         tmp_path / "params.yaml",
-        synthesize={"campaign": "small", "seed": seed},
+        synthesize={"campaign": campaign, "seed": seed},
         scatter={"surface_cm": SURFACE_CM},
         scene=QUIET,
     )
@@ -93,6 +95,55 @@ def test_a_flat_drop_without_a_still_is_timed_from_its_face(tmp_path: Path) -> N
     assert summary["contact_source"] == "face+surface"
     assert abs(error) < 0.15
     assert abs(frames) < 1.0
+
+
+@pytest.mark.parametrize(
+    ("run_id", "seed", "campaign"),
+    [
+        ("sand_s2.1_w3.8_h16_1", 2, "small"),
+        ("sand_s1_w3.8_h90_1", 1, "small"),
+        ("sand_s0.2_w3.8_h16_1", 1, "paper"),
+    ],
+    ids=["sharp", "s1", "blunt"],
+)
+def test_a_cone_without_a_still_is_timed_from_its_tip(
+    tmp_path: Path, run_id: str, seed: int, campaign: str
+) -> None:
+    """No still in runs.csv: the apex of the cone's silhouette in the opening frames gives the
+    band's height above contact, as the face does for a flat intruder (achieved: within
+    0.05 px and 0.1 frames; the departure from free fall, which a cone leaves like tau^4, put
+    these impacts 7 to 53 frames off)."""
+    raw, truth, true = _film(tmp_path, run_id, seed, campaign)
+    runs = pd.read_csv(raw / "runs.csv").assign(contact_video="")
+    runs.to_csv(raw / "runs.csv", index=False)
+    tracks = tmp_path / "tracks"
+    summary = track_campaign(raw, tracks, TrackerConfig(), workers=1).iloc[0]
+    kin = kinematics_campaign(raw, tracks, tmp_path / "kin", SmoothingConfig(workers=1), G)
+    error = summary["contact_row_px"] - true["marker_row_at_impact_px"]
+    frames = _impact_frames(tracks, truth, float(kin["t_impact_s"].iloc[0]), run_id)
+    print(f"{summary['contact_source']}: contact {error:+.4f} px, impact {frames:+.3f} frames")
+    assert summary["contact_source"] == "tip+surface"
+    assert abs(error) < 0.1
+    assert abs(frames) < 1.0
+
+
+def test_a_still_reads_one_surface_whichever_run_it_is_held_against() -> None:
+    """A textured bed read near rows 0.9 px apart (two runs' beds rounding to neighbouring
+    rows): one surface, within the texture's scatter of the truth (the levels read from rows
+    counted from the rounded row put the same bed up to 0.1 px apart)."""
+    params = load_params()
+    framing = scene.Framing(120, 64, 20.0, 60.0, 0.1)
+    rng = np.random.default_rng(3)
+    spreads, errors = [], []
+    for true in 80.0 + rng.uniform(0.0, 1.0, 12):
+        backdrop = scene.build_backdrop(framing, params.camera, params.scene, true, 0.75, rng)
+        image = backdrop.static.astype(float) * 3000.0
+        reads = [surface_row(image, near=true + shift) for shift in (-0.45, 0.45)]
+        spreads.append(abs(reads[1] - reads[0]))
+        errors.append(reads[0] - true)
+    print(f"spread {max(spreads):.4f} px, error rms {np.sqrt(np.mean(np.square(errors))):.3f} px")
+    assert max(spreads) < 0.01
+    assert np.sqrt(np.mean(np.square(errors))) < 0.08
 
 
 def test_an_exact_flat_drop_without_a_still_keeps_its_impact() -> None:
