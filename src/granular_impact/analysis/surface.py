@@ -1,4 +1,5 @@
-"""Where each run touches the bed, from its own frames: the bed surface and the intruder's face.
+"""Where each run touches the bed, from its own frames: the bed surface and the intruder's face
+or tip.
 
 A contact still calibrates the marker's row with the tip on the bed, but the bed is levelled
 anew for every drop: its surface moves by a fraction of a pixel from drop to drop, and at 1 m/s
@@ -7,9 +8,12 @@ the run's opening frames, where the intruder is still well above the bed:
 
 - the bed surface: the lowest edge of the view, from the bright background above to the bed
   below, located where the column-averaged profile crosses halfway between the two levels;
-- the band's height above the contact point, from the still (its marker row against its own
-  surface) where the still shows the surface against the backlight, else, for a flat face,
-  from the run's frames (the face's bottom edge against the marker's row).
+- the band's height above the contact point, from the run's frames: a flat face's bottom edge
+  or a cone's tip (the apex of its silhouette) against the marker's row; where they show
+  neither, from the still (its marker row against its own surface). A still's surface is read
+  beside the resting intruder, in the few columns a wide cone leaves backlit: there its grains
+  alone put the paper campaign's s = 0.2 still 0.19 px off, the same for every run filmed in
+  that framing, where each run's own tip is read to 0.04 px (std).
 
 Rows grow downward like z; a row is the centre of a pixel.
 """
@@ -236,10 +240,11 @@ def contact_row(
     """The run's contact row from its ``opening`` frames (n, rows, cols) and their tracked
     ``marker_rows``.
 
-    The band's height above the contact point comes from ``still`` (its mean image and its
-    marker row) where the still shows the bed surface near the run's, else from a ``flat``
-    face's bottom edge in the opening frames; with neither, the still's marker row is kept
-    (the bed's scatter uncorrected). ``SurfaceError`` with neither a still nor a flat face.
+    The band's height above the contact point comes from a ``flat`` face's bottom edge
+    (``face_offset``) or a cone's tip (``tip_offset``) in the opening frames, else from
+    ``still`` (its mean image and its marker row) where the still shows the bed surface near
+    the run's; else the still's marker row is kept (the bed's scatter uncorrected).
+    ``SurfaceError`` without a still where the frames show no face or tip.
     """
     surface = surface_row(opening.mean(axis=0))
     try:
@@ -264,9 +269,9 @@ def measure_contact(
     (``contact_row``), ``contact_source``, its bed ``surface_row_px``, the marker's row in the
     still, ``still_contact_row_px``, and the difference, ``contact_shift_px`` (the cross-check).
 
-    Where the view shows no bed or face to measure (a lab's own scene), the still's row is kept
-    (``contact_source`` "still"), or none without a still (the impact is then found where the
-    track leaves free fall).
+    Where the view shows no bed, face or tip to measure (a lab's own scene), the still's row is
+    kept (``contact_source`` "still"), or none without a still (the impact is then found where
+    the track leaves free fall).
     """
     still_row = measure_still(still, tracked, settings) if still else np.nan
     z = tracked.track["z_px"].to_numpy()[:OPENING_FRAMES]

@@ -401,14 +401,14 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         metavar="STILL",
         help="header of a still of the intruder resting with its tip on the bed, in the same "
         "framing (runs.csv's contact_video): prints the run's contact row, contact_row_px "
-        "(the still's band height above contact, moved to this run's bed surface)",
+        "(the band's height above the cone's tip in the opening frames, or else the still's, "
+        "moved to this run's bed surface)",
     )
     track.add_argument(
         "--flat",
         action="store_true",
-        help="the intruder has a flat face (slope 0): where the still does not show the bed "
-        "surface, or without one, the face's bottom edge in the opening frames gives the band's "
-        "height above contact",
+        help="the intruder has a flat face (slope 0): the face's bottom edge in the opening "
+        "frames gives the band's height above contact (the still's only where none shows)",
     )
     track.add_argument("-o", "--output", required=True, help="output CSV")
     track.add_argument(
