@@ -18,6 +18,8 @@ that a reader, and the tests, can trace the number to exactly its source.
 from __future__ import annotations
 
 import json
+import math
+import operator
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -136,82 +138,291 @@ def _list(values: list[float]) -> str:
     return ", ".join(f"{v:g}" for v in values)
 
 
+#: How a key's value is printed: decimals, None for Python's general format (``:g``),
+#: "scientific" (m\\times 10^{e}, two significant digits), "thousands" (0 decimals, thin
+#: spaces between thousands) or "ceiling" (the next whole number up, as a count needed).
+Form = int | str | None
+
+
+def _form_name(digits: Form) -> str:
+    if digits is None:
+        return "general format"
+    return digits if isinstance(digits, str) else f"{digits} decimals"
+
+
+def _printed(value: object, factor: float, digits: Form) -> str:
+    """A key's value as its macro prints it: text as typed (underscores as spaces), a list item
+    by item, a number times ``factor`` in its form; null or NaN (nothing measured) as a dash."""
+    if isinstance(value, str):
+        return value.replace("_", " ")
+    if isinstance(value, list):
+        return ", ".join(_printed(v, factor, digits) for v in value)
+    if value is None or not np.isfinite(value):
+        return "--"
+    if digits == "scientific":
+        return _scientific(factor * value)
+    if digits == "ceiling":
+        return f"{math.ceil(factor * value):d}"
+    if digits == "thousands":
+        return f"{factor * value:,.0f}".replace(",", "\\,")
+    return _number(factor * value, digits)
+
+
+def _dotted(data: object, path: str) -> object:
+    """The item at the dotted ``path`` of a report's ``data`` (a list's items by index); a name
+    that itself holds dots (a group ``sand_s0_w3.8``) is matched as the longest name there."""
+    parts = path.split(".") if path else []
+    while parts:
+        if isinstance(data, list):
+            data, parts = data[int(parts[0])], parts[1:]
+            continue
+        for n in range(len(parts), 0, -1):
+            name = ".".join(parts[:n])
+            if name in data:
+                data, parts = data[name], parts[n:]
+                break
+        else:
+            raise KeyError(f"{'.'.join(parts)} is not in the report")
+    return data
+
+
+#: What a ``Key`` with a ``*`` in its path makes of the items it gathers (nulls and NaNs left
+#: out): how many there are, or the least or the largest.
+REPORT_REDUCTIONS = ("count", "min", "max")
+#: The tests a ``Key`` may put each gathered item to (``only``: operator, operand).
+ITEM_TESTS = {
+    "<": operator.lt,
+    "<=": operator.le,
+    "==": operator.eq,
+    "!=": operator.ne,
+}
+
+
 @dataclass(frozen=True)
 class Key:
-    """The metric key a macro prints: report ``reports/stages/<report>.json``, dotted ``path``
-    in it (a list's items by index), printed times ``factor`` with ``digits`` decimals (None:
-    Python's general format, ``:g``)."""
+    """A number (or text) of a stage report: ``reports/stages/<report>.json``, dotted ``path``
+    in it, printed times ``factor`` in the form ``digits`` (``Form``). A ``*`` in the path
+    gathers every item of a mapping there, which ``reduce`` (``REPORT_REDUCTIONS``) makes one
+    number of: of their absolute values if ``absolute``, of those that pass ``only`` if given
+    (``ITEM_TESTS``), of the mapping's names read as numbers if ``names``."""
 
     report: str
     path: str
     factor: float = 1.0
-    digits: int | None = 0
+    digits: Form = 0
+    reduce: str = ""
+    absolute: bool = False
+    only: tuple = ()
+    names: bool = False
 
-    def lookup(self, data: dict) -> float | None:
+    def lookup(self, data: dict) -> object:
         """The key's value in the report ``data`` (None where nothing was measured)."""
-        for part in self.path.split("."):
-            data = data[int(part)] if isinstance(data, list) else data[part]
-        return data
+        if not self.reduce:
+            return _dotted(data, self.path)
+        head, tail = (part.strip(".") for part in self.path.split("*", 1))
+        gathered = _dotted(data, head)
+        if self.names:  # counted as named, compared as numbers
+            items = [name if self.reduce == "count" else float(name) for name in gathered]
+        else:
+            items = [_dotted(item, tail) for item in gathered.values()]
+        items = [abs(v) if self.absolute else v for v in items if v is not None and v == v]
+        if self.only:
+            test, operand = ITEM_TESTS[self.only[0]], self.only[1]
+            items = [v for v in items if test(v, operand)]
+        if self.reduce == "count":
+            return len(items)
+        return (min if self.reduce == "min" else max)(items, default=None)
 
     def describe(self) -> str:
         """The key as values.tex names it above its macro."""
-        form = "general format" if self.digits is None else f"{self.digits} decimals"
-        return f"{self.report}.json {self.path} times {self.factor:g}, {form}"
+        gathered = ""
+        if self.reduce:
+            gathered = f" {self.reduce}" + (" of absolute values" if self.absolute else "")
+            gathered += " of names" if self.names else ""
+            if self.only:
+                gathered += f" of items {self.only[0]} {self.only[1]!r}"
+        return (
+            f"{self.report}.json {self.path}{gathered} times {self.factor:g}, "
+            f"{_form_name(self.digits)}"
+        )
+
+
+@dataclass(frozen=True)
+class ParamKey:
+    """A setting of the lab's ``params.yaml``: dotted ``path`` (section, then field)."""
+
+    path: str
+    factor: float = 1.0
+    digits: Form = None
+
+    def lookup(self, config: QuotedParams) -> object:
+        """The setting in the loaded ``config``."""
+        value = config
+        for part in self.path.split("."):
+            value = getattr(value, part)
+        return value
+
+    def describe(self) -> str:
+        return f"params.yaml {self.path} times {self.factor:g}, {_form_name(self.digits)}"
+
+
+#: What a ``TableKey`` makes of its column: the reductions its tests evaluate with pandas.
+REDUCTIONS = (
+    "count", "distinct", "first", "reciprocal", "min", "max", "mean", "sum", "list", "sorted"
+)
+
+
+@dataclass(frozen=True)
+class TableKey:
+    """A number of a stage's table (its path in the repository, e.g. ``data/raw/runs.csv``),
+    optionally merged on ``run`` with the table ``join``: the rows that pass the pandas query
+    ``where`` (all if empty), reduced over ``column`` (``REDUCTIONS``; ``distinct`` counts the
+    distinct rows of the comma-separated columns, ``reciprocal`` is one over the first value, as a
+    frame interval of a frame rate, ``sorted`` lists the distinct values in order), printed times ``factor`` in the form ``digits``."""
+
+    table: str
+    column: str
+    reduce: str
+    where: str = ""
+    join: str = ""
+    factor: float = 1.0
+    digits: Form = None
+
+    def lookup(self, tables: dict[str, pd.DataFrame]) -> object:
+        """The reduction over the loaded ``tables`` (by path); None where no row is left."""
+        frame = tables[self.table]
+        if self.join:
+            frame = frame.merge(tables[self.join], on="run")
+        if self.where:
+            frame = frame.query(self.where, engine="python")
+        columns = self.column.split(",")
+        if self.reduce == "count":
+            return len(frame)
+        if self.reduce == "distinct":
+            return len(frame[columns].drop_duplicates())
+        cells = frame[self.column]
+        if self.reduce == "list":
+            return cells.tolist()
+        if self.reduce == "sorted":
+            return sorted(cells.unique().tolist())
+        if cells.empty:
+            return None
+        if self.reduce == "reciprocal":
+            return 1.0 / cells.iloc[0]
+        return cells.iloc[0] if self.reduce == "first" else getattr(cells, self.reduce)()
+
+    def describe(self) -> str:
+        joined = f" join {self.join}" if self.join else ""
+        where = f" where {self.where}" if self.where else ""
+        return (
+            f"table {self.table}{joined} column {self.column} {self.reduce}{where} "
+            f"times {self.factor:g}, {_form_name(self.digits)}"
+        )
+
+
+AnyKey = Key | ParamKey | TableKey
 
 
 class Quoted(str):
-    """A macro's text that prints one metric key's value (``key``)."""
+    """A macro's text that prints one key's value (``key``)."""
 
-    key: Key
+    key: AnyKey
 
-    def __new__(cls, text: str, key: Key) -> Quoted:
+    def __new__(cls, text: str, key: AnyKey) -> Quoted:
         quoted = super().__new__(cls, text)
         quoted.key = key
         return quoted
 
 
+def quote(key: AnyKey, source: object) -> Quoted:
+    """The value of ``key`` in its ``source`` (a report's data, the params, the tables by
+    path) as its macro prints it."""
+    return Quoted(_printed(key.lookup(source), key.factor, key.digits), key)
+
+
+class Clause(str):
+    """A macro's words chosen from numbers: the keys that ``decided`` them, the keys whose
+    values it ``quotes`` and the ``fixed`` pieces of its own form that hold digits (every
+    number in its text is one of these)."""
+
+    decided: tuple[AnyKey, ...]
+    quotes: tuple[AnyKey, ...]
+    fixed: tuple[str, ...]
+
+    def __new__(
+        cls,
+        text: str,
+        decided: tuple[AnyKey, ...] = (),
+        quotes: tuple[AnyKey, ...] = (),
+        fixed: tuple[str, ...] = (),
+    ) -> Clause:
+        clause = super().__new__(cls, text)
+        clause.decided, clause.quotes, clause.fixed = decided, quotes, fixed
+        return clause
+
+
+def _value(key: AnyKey, source: object) -> float:
+    """A number's key's value in ``source``; NaN where nothing was measured."""
+    value = key.lookup(source)
+    return np.nan if value is None else float(value)
+
+
 def _quote(
-    data: dict, report: str, path: str, factor: float = 1.0, digits: int | None = 0
+    data: dict, report: str, path: str, factor: float = 1.0, digits: Form = 0
 ) -> Quoted:
     """The value of ``path`` in the report ``data`` (named ``report``) as its macro prints it."""
-    key = Key(report, path, factor, digits)
-    value = key.lookup(data)
-    return Quoted(_number(None if value is None else factor * value, digits), key)
+    return quote(Key(report, path, factor, digits), data)
+
+
+#: The stage tables the text quotes, by their paths in the repository (as ``TableKey`` names
+#: them).
+RUNS_CSV = "data/raw/runs.csv"
+KINEMATICS_CSV = "data/kinematics/summary.csv"
+DRAG_CSV = "data/drag/summary.csv"
+FITS_CSV = "data/collapse/fits.csv"
+TIP_CSV = "data/collapse/tip.csv"
+#: The query of runs.csv's repeatability series (a run may belong to several, joined by "+").
+REPEATABILITY = "series.str.contains('(?:^|[+])repeatability(?:[+]|$)')"
+
+#: The lab's settings the text quotes: macro, (params.yaml path, factor).
+PARAM_KEYS: dict[str, tuple[str, float]] = {
+    "SmoothingPct": ("smoothing.width_fraction", 100),
+    "StopFitMs": ("smoothing.stop_fit_s", 1000),
+    "MaxGapFrames": ("smoothing.max_gap_frames", 1),
+    "KpCutoff": ("drag.kp_cutoff", 1),
+    "MinRelativeDkPct": ("drag.min_relative_dk", 100),
+    "TaperCm": ("drag.taper_cm", 1),
+    "MinRuns": ("drag.min_runs", 1),
+    "MaxBandPct": ("drag.max_band_fraction", 100),
+    "HSmoothingCm": ("drag.h_smoothing_cm", 1),
+    "DzCm": ("drag.dz_cm", 1),
+    "PlateauEnergy": ("collapse.plateau_energy_j", 1),
+    "MinEnergyRatio": ("collapse.min_energy_ratio", 1),
+}
 
 
 def campaign_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
     """What was dropped, into what and how it was filmed (runs.csv), and the analysis settings."""
-    both = runs.merge(summary, on="run")
-    return {
-        "NRuns": str(len(runs)),
-        "NIntruders": str(runs.groupby(["slope", "width_cm"]).ngroups),
-        "NHeights": str(runs["release_height_cm"].nunique()),
-        "NRepeats": str(
-            int(runs["series"].str.split("+").apply(lambda s: "repeatability" in s).sum())
-        ),
-        "SlopeList": _list(sorted(runs["slope"].unique())),
-        "WidthList": _list(sorted(runs["width_cm"].unique())),
-        "HeightMin": f"{runs['release_height_cm'].min():g}",
-        "HeightMax": f"{runs['release_height_cm'].max():g}",
-        "KiMin": _number(both["K_i_J"].min(), 2),
-        "KiMax": _number(both["K_i_J"].max(), 1),
-        "MassG": f"{1000 * runs['mass_kg'].iloc[0]:g}",
-        "FrameRate": f"{runs['frame_rate_hz'].iloc[0]:,.0f}".replace(",", "\\,"),
-        "CmPerPx": f"{runs['cm_per_px'].iloc[0]:g}",
-        "ShutterUs": f"{1e6 * runs['shutter_s'].iloc[0]:g}",
-        "FrameUs": _number(1e6 / runs["frame_rate_hz"].iloc[0], 1),
-        "SmoothingPct": f"{100 * config.smoothing.width_fraction:g}",
-        "StopFitMs": f"{1000 * config.smoothing.stop_fit_s:g}",
-        "MaxGapFrames": str(config.smoothing.max_gap_frames),
-        "KpCutoff": f"{config.drag.kp_cutoff:g}",
-        "MinRelativeDkPct": f"{100 * config.drag.min_relative_dk:g}",
-        "TaperCm": f"{config.drag.taper_cm:g}",
-        "MinRuns": str(config.drag.min_runs),
-        "MaxBandPct": f"{100 * config.drag.max_band_fraction:g}",
-        "HSmoothingCm": f"{config.drag.h_smoothing_cm:g}",
-        "DzCm": f"{config.drag.dz_cm:g}",
-        "PlateauEnergy": f"{config.collapse.plateau_energy_j:g}",
-        "MinEnergyRatio": f"{config.collapse.min_energy_ratio:g}",
+    tables = {RUNS_CSV: runs, KINEMATICS_CSV: summary}
+    keys = {
+        "NRuns": TableKey(RUNS_CSV, "run", "count"),
+        "NIntruders": TableKey(RUNS_CSV, "slope,width_cm", "distinct"),
+        "NHeights": TableKey(RUNS_CSV, "release_height_cm", "distinct"),
+        "NRepeats": TableKey(RUNS_CSV, "run", "count", REPEATABILITY),
+        "SlopeList": TableKey(RUNS_CSV, "slope", "sorted"),
+        "WidthList": TableKey(RUNS_CSV, "width_cm", "sorted"),
+        "HeightMin": TableKey(RUNS_CSV, "release_height_cm", "min"),
+        "HeightMax": TableKey(RUNS_CSV, "release_height_cm", "max"),
+        "KiMin": TableKey(RUNS_CSV, "K_i_J", "min", join=KINEMATICS_CSV, digits=2),
+        "KiMax": TableKey(RUNS_CSV, "K_i_J", "max", join=KINEMATICS_CSV, digits=1),
+        "MassG": TableKey(RUNS_CSV, "mass_kg", "first", factor=1000),
+        "FrameRate": TableKey(RUNS_CSV, "frame_rate_hz", "first", digits="thousands"),
+        "CmPerPx": TableKey(RUNS_CSV, "cm_per_px", "first"),
+        "ShutterUs": TableKey(RUNS_CSV, "shutter_s", "first", factor=1e6),
+    }
+    keys["FrameUs"] = TableKey(RUNS_CSV, "frame_rate_hz", "reciprocal", factor=1e6, digits=1)
+    return {name: quote(key, tables) for name, key in keys.items()} | {
+        name: quote(ParamKey(path, factor), config) for name, (path, factor) in PARAM_KEYS.items()
     }
 
 
@@ -226,62 +437,91 @@ def deep_repeats(runs: pd.DataFrame) -> pd.Series:
     return ladders.max()[ladders.size() > 1]
 
 
+def _ladder_query(target: str, slope: float, width: float, height: float) -> str:
+    """The runs.csv query of one intruder's drops from one height, repeatability series out."""
+    return (
+        f"not ({REPEATABILITY}) and target == {str(target)!r} and slope == {float(slope)!r} "
+        f"and width_cm == {float(width)!r} and release_height_cm == {float(height)!r}"
+    )
+
+
 def deep_repeat_values(runs: pd.DataFrame) -> dict[str, str]:
     """How often the intruders are dropped from their highest heights: the fewest repeats, and
-    the intruders dropped more often than that (in words, as the text lists them)."""
+    the intruders dropped more often than that (in words, as the text lists them), each count
+    keyed to the runs.csv rows of its intruder's most repeated height."""
     repeats = deep_repeats(runs)
     if repeats.empty:
-        return {"NDeepRepeats": "0", "DeepRepeatsMoreClause": ""}
-    fewest = int(repeats.min())
-    more = [
-        f"the $s={slope:g}$, $w={width:g}$~cm intruder in {target} {n} times"
-        for (target, slope, width), n in repeats[repeats > fewest].items()
-    ]
+        return {"NDeepRepeats": Clause("0", decided=(TableKey(RUNS_CSV, "run", "count"),)),
+                "DeepRepeatsMoreClause": Clause("")}
+    repeatability = runs.query(REPEATABILITY, engine="python")["run"]
+    heights = (
+        runs[~runs["run"].isin(repeatability)]
+        .groupby(["target", "slope", "width_cm", "release_height_cm"])
+        .size()
+    )
+
+    def rows(intruder: tuple) -> str:
+        height = heights.loc[intruder].idxmax()
+        return _ladder_query(*intruder, float(height))
+
+    fewest = repeats.idxmin()
+    more = repeats[repeats > repeats.min()]
+    parts, quotes = [], []
+    for (target, slope, width), n in more.items():
+        where = rows((target, slope, width))
+        quotes += [TableKey(RUNS_CSV, c, "first", where) for c in ("slope", "width_cm")]
+        quotes.append(TableKey(RUNS_CSV, "run", "count", where))
+        parts.append(f", the $s={slope:g}$, $w={width:g}$~cm intruder in {target} {n} times")
     return {
-        "NDeepRepeats": str(fewest),
-        "DeepRepeatsMoreClause": "".join(f", {m}" for m in more),
+        "NDeepRepeats": quote(TableKey(RUNS_CSV, "run", "count", rows(fewest)), {RUNS_CSV: runs}),
+        "DeepRepeatsMoreClause": Clause("".join(parts), quotes=tuple(quotes)),
     }
 
 
 def target_values(runs: pd.DataFrame) -> dict[str, str]:
     """Grain density (g/cm^3) and diameter (mm) of each target of runs.csv, e.g. ``\\RhoSand``."""
     out = {}
-    for name, target in runs.groupby("target"):
-        label = str(name).capitalize()
-        out[f"Rho{label}"] = f"{target['grain_density_g_cm3'].iloc[0]:g}"
-        out[f"Grain{label}Mm"] = f"{target['grain_diameter_mm'].iloc[0]:g}"
+    for name in runs["target"].unique():
+        label, where = str(name).capitalize(), f"target == {str(name)!r}"
+        density = TableKey(RUNS_CSV, "grain_density_g_cm3", "first", where)
+        out[f"Rho{label}"] = quote(density, {RUNS_CSV: runs})
+        diameter = TableKey(RUNS_CSV, "grain_diameter_mm", "first", where)
+        out[f"Grain{label}Mm"] = quote(diameter, {RUNS_CSV: runs})
     return out
 
 
 def no_pair_sentence(drag_summary: pd.DataFrame) -> str:
     """The sentence on the groups in which no pair was possible, led by a space; none when every
     group had pairs."""
-    groups = drag_summary.loc[drag_summary["pairs_used"] == 0, "group"]
+    none = "pairs_used == 0"
+    groups = drag_summary.query(none)["group"]
+    keys = (TableKey(DRAG_CSV, "group", "count", none), TableKey(DRAG_CSV, "group", "list", none))
     if groups.empty:
-        return ""
+        return Clause("", decided=keys[:1])
     names = ", ".join(g.replace("_", " ") for g in groups)
     which = "group" if len(groups) == 1 else "groups"
-    return (
+    return Clause(
         f" In {len(groups)} {which} ({names}) no pair was possible: no two runs differ enough "
         "in impact energy, so $K_p$ is undefined there, and the paper reports no drag curve for "
-        f"{'it' if len(groups) == 1 else 'them'}."
+        f"{'it' if len(groups) == 1 else 'them'}.",
+        quotes=keys,
     )
 
 
 def drag_values(drag_summary: pd.DataFrame) -> dict[str, str]:
     """How many groups had pairs, how many pairs were used and dropped, and the range of the
     factor that widened the groups' pointwise bands to whole-curve ones (groups with a band)."""
-    used = drag_summary[drag_summary["pairs_used"] > 0]
-    widened = used["band_widening"][used["band_widening"] > 1.0]
-    return {
-        "BandWideningMin": _number(widened.min() if len(widened) else None, 2),
-        "BandWideningMax": _number(widened.max() if len(widened) else None, 2),
-        "NDragGroups": str(len(used)),
-        "PairsUsed": str(int(used["pairs_used"].sum())),
-        "PairsDropped": str(int(used["pairs_dropped_ill_conditioned"].sum())),
-        "NoPairGroups": str(int((drag_summary["pairs_used"] == 0).sum())),
-        "NoPairSentence": no_pair_sentence(drag_summary),
+    used, widened = "pairs_used > 0", "pairs_used > 0 and band_widening > 1.0"
+    keys = {
+        "BandWideningMin": TableKey(DRAG_CSV, "band_widening", "min", widened, digits=2),
+        "BandWideningMax": TableKey(DRAG_CSV, "band_widening", "max", widened, digits=2),
+        "NDragGroups": TableKey(DRAG_CSV, "group", "count", used),
+        "PairsUsed": TableKey(DRAG_CSV, "pairs_used", "sum", used),
+        "PairsDropped": TableKey(DRAG_CSV, "pairs_dropped_ill_conditioned", "sum", used),
+        "NoPairGroups": TableKey(DRAG_CSV, "group", "count", "pairs_used == 0"),
     }
+    out = {name: quote(key, {DRAG_CSV: drag_summary}) for name, key in keys.items()}
+    return out | {"NoPairSentence": no_pair_sentence(drag_summary)}
 
 
 #: Why a drag curve ended (the drag stage's ``ends_at``), as the text says it.
@@ -297,28 +537,32 @@ def curve_end_values(drag_summary: pd.DataFrame, config) -> dict[str, str]:
     and why (the drag stage's summary)."""
     label = group_label(config.collapse.shape_target, 0.0, config.collapse.shape_width_cm)
     rows = drag_summary.set_index("group")
+    where = f"group == {label!r}"
+    depth = TableKey(DRAG_CSV, "z_max_cm", "first", where, digits=1)
     if label not in rows.index or not np.isfinite(rows.loc[label, "z_max_cm"]):
         return {
-            "ZEndFlatCm": "--",
-            "KpEndFlat": "--",
-            "EndReasonFlat": "no curve",
-            "KpEndFlatClause": "without a curve",
+            "ZEndFlatCm": Clause("--", decided=(depth,)),
+            "KpEndFlat": Clause("--", decided=(depth,)),
+            "EndReasonFlat": Clause("no curve", decided=(depth,)),
+            "KpEndFlatClause": Clause("without a curve", decided=(depth,)),
         }
-    row = rows.loc[label]
-    reason = str(row["ends_at"])
+    reason = str(rows.loc[label, "ends_at"])
+    why = (TableKey(DRAG_CSV, "ends_at", "first", where),)
     words = next((v for k, v in END_REASONS.items() if reason.startswith(k)), reason)
-    cutoff = f"{config.drag.kp_cutoff:g}"
+    cutoff = ParamKey("drag.kp_cutoff")
+    text = (
+        f"at the reference's cutoff {config.drag.kp_cutoff:g}"
+        if reason.startswith("K_p at")
+        else f"short of the reference's cutoff {config.drag.kp_cutoff:g}: beyond the stops of "
+        "the second-highest drops only runs of one energy remain, and the regression has "
+        "nothing to separate $K_p$ from the static term with"
+    )
+    tables = {DRAG_CSV: drag_summary}
     return {
-        "ZEndFlatCm": _number(row["z_max_cm"], 1),
-        "KpEndFlat": _number(row["kp_end"], 3),
-        "EndReasonFlat": words,
-        "KpEndFlatClause": (
-            f"at the reference's cutoff {cutoff}"
-            if reason.startswith("K_p at")
-            else f"short of the reference's cutoff {cutoff}: beyond the stops of the "
-            "second-highest drops only runs of one energy remain, and the regression has "
-            "nothing to separate $K_p$ from the static term with"
-        ),
+        "ZEndFlatCm": quote(depth, tables),
+        "KpEndFlat": quote(TableKey(DRAG_CSV, "kp_end", "first", where, digits=3), tables),
+        "EndReasonFlat": Clause(words, decided=why),
+        "KpEndFlatClause": Clause(text, decided=why, quotes=(cutoff,)),
     }
 
 
@@ -337,12 +581,30 @@ def spread_verb(before: float, after: float, falls: str = "falls", rises: str = 
 
 def stop_scaling_verdict(plateau: dict) -> str:
     """Which of rho_g^(1/2) t_stop and rho_g t_stop collapses the targets' plateaus better, in
-    words, with both spreads."""
+    words, with both spreads (to the decimals of their ensemble errors)."""
     half, full = plateau["spread_rho_half"], plateau["spread_rho"]
-    by_half = f"the reference's $\\rho_g^{{1/2}}\\tstop$ ({_percent(half)}\\,\\%)"
-    by_rho = f"$\\rho_g\\tstop$ ({_percent(full)}\\,\\%)"
+    by_half = f"the reference's $\\rho_g^{{1/2}}\\tstop$ ({_percent(half, ERROR_DIGITS)}\\,\\%)"
+    by_rho = f"$\\rho_g\\tstop$ ({_percent(full, ERROR_DIGITS)}\\,\\%)"
     better, worse = (by_half, by_rho) if half < full else (by_rho, by_half)
     return f"collapse better under {better} than under {worse}"
+
+
+#: Decimals of a spread quoted with its ensemble error: those of the error (``ENSEMBLE_ERRORS``,
+#: percentage points), so that a value and its error end at the same place.
+ERROR_DIGITS = 1
+#: The spreads the text quotes with their ensemble errors: macro of the value, of its error.
+WITH_ERRORS = {
+    "WidthSpreadScaled": "WidthSpreadScaledErr",
+    "DensitySpreadScaled": "DensitySpreadScaledErr",
+    "ShapeHSpreadScaled": "ShapeHSpreadScaledErr",
+    "ShapeHSpreadTip": "ShapeHSpreadTipErr",
+    "ShapeSpreadScaled": "ShapeSpreadScaledErr",
+    "ShapeVolumeSpreadScaled": "ShapeVolumeSpreadErr",
+    "ShapeVolumeSpreadTip": "ShapeVolumeSpreadTipErr",
+    "ZstopSpreadRho": "ZstopSpreadRhoErr",
+    "TstopSpreadRhoHalf": "TstopSpreadRhoHalfErr",
+    "TstopSpreadRho": "TstopSpreadRhoErr",
+}
 
 
 def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
@@ -364,41 +626,50 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
         "ShapeVolumeSpreadScaled": "shape_1_plus_s2.spread_1_plus_s2_volume",
         "ShapeVolumeSpreadTip": "shape_1_plus_s2.spread_with_tip_volume",
     }
-    shape, width, rho = collapse["shape_1_plus_s2"], collapse["width_w2"], collapse["density_rho"]
+    keys = {
+        name: Key("collapse", path, 100.0, ERROR_DIGITS if name in WITH_ERRORS else 0)
+        for name, path in direct.items()
+    }
+    out: dict[str, str] = {name: quote(key, collapse) for name, key in keys.items()}
+    out["LongestTipCm"] = _quote(collapse, "collapse", "shape_1_plus_s2.range_cm.0", 1.0, 1)
+
+    def verb(before: str, after: str, *words: str) -> Clause:
+        values = (keys[before].lookup(collapse), keys[after].lookup(collapse))
+        return Clause(spread_verb(*values, *words), decided=(keys[before], keys[after]))
+
     stops = collapse["density_stops"]
-    out: dict[str, str] = {
-        name: _quote(collapse, "collapse", path, 100.0) for name, path in direct.items()
-    }
+    half, rho = keys["TstopSpreadRhoHalf"], keys["TstopSpreadRho"]
     out |= {
-        "LongestTipCm": _quote(collapse, "collapse", "shape_1_plus_s2.range_cm.0", 1.0, 1),
-        "TstopRhoHalfEffect": spread_change(stops["t_stop_plateau"], "spread_rho_half"),
-        "ZstopRhoEffect": spread_change(stops["z_stop"], "spread_rho"),
-        "ShapeHSpreadChange": spread_verb(shape["h_spread_unscaled"], shape["h_spread_1_plus_s2"]),
-        "ShapeHTipSpreadChange": spread_verb(
-            shape["h_spread_1_plus_s2"], shape["h_spread_with_tip"]
+        "TstopRhoHalfEffect": Clause(
+            spread_change(stops["t_stop_plateau"], "spread_rho_half"),
+            decided=(keys["TstopSpreadRaw"], half),
         ),
-        "WidthSpreadChange": spread_verb(
-            width["spread_unscaled"], width["spread_scaled"], "falling", "rising"
+        "ZstopRhoEffect": Clause(
+            spread_change(stops["z_stop"], "spread_rho"),
+            decided=(keys["ZstopSpreadRaw"], keys["ZstopSpreadRho"]),
         ),
-        "DensitySpreadChange": spread_verb(
-            rho["spread_unscaled"], rho["spread_scaled"], "drops", "rises"
+        "ShapeHSpreadChange": verb("ShapeHSpreadRaw", "ShapeHSpreadScaled"),
+        "ShapeHTipSpreadChange": verb("ShapeHSpreadScaled", "ShapeHSpreadTip"),
+        "WidthSpreadChange": verb("WidthSpreadRaw", "WidthSpreadScaled", "falling", "rising"),
+        "DensitySpreadChange": verb("DensitySpreadRaw", "DensitySpreadScaled", "drops", "rises"),
+        "TstopScalingVerdict": Clause(
+            stop_scaling_verdict(stops["t_stop_plateau"]), decided=(half, rho), quotes=(half, rho)
         ),
-        "TstopScalingVerdict": stop_scaling_verdict(stops["t_stop_plateau"]),
     }
-    fitted = fits[fits["eq3_b_kg_m"].notna()]
-    out["NFitGroups"] = str(len(fitted))
-    out["EqFourPinned"] = str(int(fitted["eq4_at_bound"].astype(bool).sum()))
-    flat = fitted[fitted["group"].str.match(r"sand_s0_w")]
-    # A campaign without that fit (too few energies) prints dashes rather than failing the text.
-    row = flat.iloc[0] if not flat.empty else pd.Series(dtype=float)
-    out |= {
-        "EqThreeB": _number(row.get("eq3_b_kg_m", np.nan), 1),
-        "EqThreeBErr": _number(row.get("eq3_b_err", np.nan), 1),
-        "EqThreeF": _number(row.get("eq3_f_N", np.nan), 2),
-        "EqThreeFErr": _number(row.get("eq3_f_err", np.nan), 2),
-        "EqThreeRmsPct": _percent(row.get("eq3_rms_rel", np.nan), 1),
+    fitted = "eq3_b_kg_m.notna()"
+    pinned = f"{fitted} and eq4_at_bound == True"
+    # The flat cylinder in sand; a campaign without that fit (too few energies) prints dashes.
+    flat = f"{fitted} and group.str.match('sand_s0_w')"
+    keys = {
+        "NFitGroups": TableKey(FITS_CSV, "group", "count", fitted),
+        "EqFourPinned": TableKey(FITS_CSV, "group", "count", pinned),
+        "EqThreeB": TableKey(FITS_CSV, "eq3_b_kg_m", "first", flat, digits=1),
+        "EqThreeBErr": TableKey(FITS_CSV, "eq3_b_err", "first", flat, digits=1),
+        "EqThreeF": TableKey(FITS_CSV, "eq3_f_N", "first", flat, digits=2),
+        "EqThreeFErr": TableKey(FITS_CSV, "eq3_f_err", "first", flat, digits=2),
+        "EqThreeRmsPct": TableKey(FITS_CSV, "eq3_rms_rel", "first", flat, factor=100, digits=1),
     }
-    return out
+    return out | {name: quote(key, {FITS_CSV: fits}) for name, key in keys.items()}
 
 
 def shape_slopes(runs: pd.DataFrame, collapse) -> list[float]:
@@ -416,58 +687,91 @@ def _group_fit(fits: pd.DataFrame, target: str, slope: float, width_cm: float) -
     return rows.iloc[0] if not rows.empty else pd.Series(dtype=float)
 
 
+def _group_rows(*labels: str) -> str:
+    """The fits.csv (or drag summary) query of the rows of the groups ``labels``."""
+    return f"group == {labels[0]!r}" if len(labels) == 1 else f"group in {list(labels)!r}"
+
+
+def _names(key: TableKey, tables: dict[str, pd.DataFrame]) -> str:
+    """The groups ``key`` lists, as the text names them; "none" if it lists none."""
+    return quote(key, tables) if key.lookup(tables) else Clause("none", decided=(key,))
+
+
 def stopping_law_values(fits: pd.DataFrame, runs: pd.DataFrame, config) -> dict[str, str]:
     """Eq. 4 for the flat cylinder in each target, eq. 3 for the sharpest cone of the shape
     family, the stopping time's trend above the plateau energy (ms per decade of K_i) and the
     groups whose eq. 4 fit is pinned at a bound."""
     c = config.collapse
-    out = {}
+    tables = {FITS_CSV: fits, RUNS_CSV: runs}
+    keys: dict[str, TableKey] = {}
     for target in sorted(runs["target"].unique()):
-        row = _group_fit(fits, target, c.density_slope, c.density_width_cm)
+        where = _group_rows(group_label(target, c.density_slope, c.density_width_cm))
         label = target.capitalize()
-        out |= {
-            f"EqFourB{label}": _number(row.get("eq4_b_kg_m", np.nan), 0),
-            f"EqFourB{label}Err": _number(row.get("eq4_b_err", np.nan), 0),
-            f"EqFourF{label}": _number(row.get("eq4_f_N", np.nan), 2),
-            f"EqFourF{label}Err": _number(row.get("eq4_f_err", np.nan), 2),
-            f"EqFourRms{label}Pct": _percent(row.get("eq4_rms_rel", np.nan), 1),
-            f"TstopTrend{label}": _number(1000 * row.get("t_stop_trend_s_per_decade", np.nan), 1),
-            f"TstopTrend{label}Err": _number(1000 * row.get("t_stop_trend_err", np.nan), 1),
-        }
+        for name, column, factor, digits in (
+            (f"EqFourB{label}", "eq4_b_kg_m", 1, 0),
+            (f"EqFourB{label}Err", "eq4_b_err", 1, 0),
+            (f"EqFourF{label}", "eq4_f_N", 1, 2),
+            (f"EqFourF{label}Err", "eq4_f_err", 1, 2),
+            (f"EqFourRms{label}Pct", "eq4_rms_rel", 100, 1),
+            (f"TstopTrend{label}", "t_stop_trend_s_per_decade", 1000, 1),
+            (f"TstopTrend{label}Err", "t_stop_trend_err", 1000, 1),
+        ):
+            keys[name] = TableKey(FITS_CSV, column, "first", where, factor=factor, digits=digits)
+    shape = f"target == {c.shape_target!r} and width_cm == {float(c.shape_width_cm)!r}"
     slopes = shape_slopes(runs, c)
-    shape_fits = pd.DataFrame(
-        [_group_fit(fits, c.shape_target, s, c.shape_width_cm) for s in slopes]
-    )
-    shape_trends = 1000 * shape_fits.get("t_stop_trend_s_per_decade", pd.Series(dtype=float))
-    shape_plateaus = 1000 * shape_fits.get("t_stop_plateau_s", pd.Series(dtype=float))
-    flat = _group_fit(fits, c.shape_target, c.density_slope, c.density_width_cm)
-    trend, err = (flat.get(k, np.nan) for k in ("t_stop_trend_s_per_decade", "t_stop_trend_err"))
-    sharpest = max(slopes, default=np.nan)
-    row = _group_fit(fits, c.shape_target, sharpest, c.shape_width_cm)
-    widths = runs.loc[runs["target"] == c.width_target, "width_cm"]
-    narrowest = _group_fit(fits, c.width_target, c.width_slope, float(widths.min()))
-    pinned = fits[fits["eq4_at_bound"].fillna(False).astype(bool)]["group"]
-    loose = fits[fits["eq4_unconstrained"].fillna(False).astype(bool)]["group"]
+    family = _group_rows(*(group_label(c.shape_target, s, c.shape_width_cm) for s in slopes))
+    sharpest = _group_rows(group_label(c.shape_target, max(slopes, default=np.nan), c.shape_width_cm))
+    flat = _group_rows(group_label(c.shape_target, c.density_slope, c.density_width_cm))
+    widths = f"target == {c.width_target!r}"
+    narrowest = TableKey(RUNS_CSV, "width_cm", "min", widths)
+    thinnest = narrowest.lookup(tables)
+    thinnest = np.nan if thinnest is None else float(thinnest)
+    thin = _group_rows(group_label(c.width_target, c.width_slope, thinnest))
+    trend = "t_stop_trend_s_per_decade"
+    keys |= {
+        "SharpestSlope": TableKey(RUNS_CSV, "slope", "max", shape),
+        "EqThreeRmsSharpPct": TableKey(
+            FITS_CSV, "eq3_rms_rel", "first", sharpest, factor=100, digits=1
+        ),
+        "TstopPlateauShapeMin": TableKey(
+            FITS_CSV, "t_stop_plateau_s", "min", family, factor=1000, digits=1
+        ),
+        "TstopPlateauShapeMax": TableKey(
+            FITS_CSV, "t_stop_plateau_s", "max", family, factor=1000, digits=1
+        ),
+        "TstopTrendShapeMin": TableKey(FITS_CSV, trend, "min", family, factor=1000, digits=0),
+        "TstopTrendShapeMax": TableKey(FITS_CSV, trend, "max", family, factor=1000, digits=0),
+        "TstopTrendNarrowest": TableKey(FITS_CSV, trend, "first", thin, factor=1000, digits=0),
+        "NarrowestWidthCm": narrowest,
+        "EqFourUnconstrained": TableKey(FITS_CSV, "group", "count", "eq4_unconstrained == True"),
+    }
+    out = {name: quote(key, tables) for name, key in keys.items()}
+    slope_key, err_key = (TableKey(FITS_CSV, k, "first", flat) for k in (trend, "t_stop_trend_err"))
+    slope, err = (k.lookup(tables) for k in (slope_key, err_key))
+    within = slope is not None and abs(slope) <= 2 * err
+    pinned, others = "eq4_at_bound == True", "eq4_unconstrained == True and eq4_at_bound != True"
+    why = [
+        TableKey(FITS_CSV, "group", reduce, where)
+        for where in (pinned, others)
+        for reduce in ("count", "list")
+        if TableKey(FITS_CSV, "group", "count", where).lookup(tables)
+    ]
     return out | {
-        "SharpestSlope": f"{sharpest:g}",
-        "EqThreeRmsSharpPct": _percent(row.get("eq3_rms_rel", np.nan), 1),
-        "TstopTrendFlatWords": (
-            "flat within two standard errors"
-            if abs(trend) <= 2 * err
-            else "not flat within two standard errors"
+        "TstopTrendFlatWords": Clause(
+            ("" if within else "not ") + "flat within two standard errors",
+            decided=(slope_key, err_key),
         ),
-        "TstopPlateauShapeMin": _number(shape_plateaus.min(), 1),
-        "TstopPlateauShapeMax": _number(shape_plateaus.max(), 1),
-        "TstopTrendShapeMin": _number(shape_trends.min(), 0),
-        "TstopTrendShapeMax": _number(shape_trends.max(), 0),
-        "TstopTrendNarrowest": _number(
-            1000 * narrowest.get("t_stop_trend_s_per_decade", np.nan), 0
+        "EqFourPinnedGroups": _names(TableKey(FITS_CSV, "group", "list", pinned), tables),
+        "EqFourUnconstrainedGroups": _names(
+            TableKey(FITS_CSV, "group", "list", "eq4_unconstrained == True"), tables
         ),
-        "NarrowestWidthCm": f"{widths.min():g}" if not widths.empty else "--",
-        "EqFourPinnedGroups": ", ".join(g.replace("_", " ") for g in pinned) or "none",
-        "EqFourUnconstrained": str(len(loose)),
-        "EqFourUnconstrainedGroups": ", ".join(g.replace("_", " ") for g in loose) or "none",
-        "EqFourGroupsClause": eq4_groups_clause(list(pinned), list(loose)),
+        "EqFourGroupsClause": Clause(
+            eq4_groups_clause(
+                TableKey(FITS_CSV, "group", "list", pinned).lookup(tables),
+                TableKey(FITS_CSV, "group", "list", "eq4_unconstrained == True").lookup(tables),
+            ),
+            quotes=tuple(why),
+        ),
     }
 
 
@@ -489,53 +793,71 @@ def eq4_groups_clause(pinned: list[str], loose: list[str]) -> str:
 
 def repeat_values(runs: pd.DataFrame, collapse: dict) -> dict[str, str]:
     """Mean and standard deviation of t_stop (ms) over the repeatability series (figure 2)."""
-    heights = runs.loc[runs["series"].str.contains("repeatability"), "release_height_cm"]
-    late = 1000 * collapse["repeat_series"]["t_stop_mean_s"] > REFERENCE_REPEAT_TSTOP_MS
+    mean = Key("collapse", "repeat_series.t_stop_mean_s", 1000.0, 1)
+    late = 1000 * mean.lookup(collapse) > REFERENCE_REPEAT_TSTOP_MS
     return {
-        "TstopRepeatVersusReference": "later than" if late else "within",
-        "TstopRepeatMs": _quote(collapse, "collapse", "repeat_series.t_stop_mean_s", 1000.0, 1),
+        "TstopRepeatVersusReference": Clause("later than" if late else "within", decided=(mean,)),
+        "TstopRepeatMs": quote(mean, collapse),
         "TstopRepeatStdMs": _quote(collapse, "collapse", "repeat_series.t_stop_std_s", 1000.0, 1),
-        "RepeatHeightCm": f"{heights.iloc[0]:g}" if len(heights) else "--",
+        "RepeatHeightCm": quote(
+            TableKey(RUNS_CSV, "release_height_cm", "first", REPEATABILITY), {RUNS_CSV: runs}
+        ),
     }
 
 
 def tip_values(tips: pd.DataFrame, config) -> dict[str, str]:
     """The tip terms recovered for the cones sharper than ``collapse.tip_slope`` (kg/m)."""
-    sharp = tips[tips["slope"] > config.collapse.tip_slope]
+    sharp = f"slope > {config.collapse.tip_slope!r}"
+    tables = {TIP_CSV: tips}
+    quotes = [
+        TableKey(TIP_CSV, column, "first", f"slope == {slope!r}", digits=2)
+        for slope in TableKey(TIP_CSV, "slope", "list", sharp).lookup(tables)
+        for column in ("h_tip_kg_m", "h_tip_err_kg_m")
+    ]
+    pairs = zip(quotes[::2], quotes[1::2], strict=True)
     return {
-        "TipSlopes": _list(sharp["slope"].tolist()),
-        "TipRecovered": ", ".join(
-            f"${_number(h, 2)}\\pm{_number(e, 2)}$"
-            for h, e in zip(sharp["h_tip_kg_m"], sharp["h_tip_err_kg_m"], strict=True)
+        "TipSlopes": quote(TableKey(TIP_CSV, "slope", "list", sharp), tables),
+        "TipRecovered": Clause(
+            ", ".join(f"${quote(h, tables)}\\pm{quote(e, tables)}$" for h, e in pairs),
+            quotes=tuple(quotes),
         ),
     }
 
 
 def flat_drag_values(tips: pd.DataFrame, config) -> dict[str, str]:
     """h of the flat intruder in the shape family's target, the slope of its int h dz (kg/m)."""
-    flat = tips[np.isclose(tips["slope"], 0.0)]
     label = config.collapse.shape_target.capitalize()
-    value = _number(float(flat["h_plateau_kg_m"].iloc[0]), 2) if not flat.empty else "--"
-    return {f"HPlateauFlat{label}": value}
+    key = TableKey(TIP_CSV, "h_plateau_kg_m", "first", "slope == 0", digits=2)
+    return {f"HPlateauFlat{label}": quote(key, {TIP_CSV: tips})}
 
 
 def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[str, str]:
     """Mean t_stop above the plateau energy of the flat intruder, per target (ms)."""
-    both = runs.merge(summary, on="run")
-    flat = both[
-        np.isclose(both["slope"], config.collapse.density_slope)
-        & np.isclose(both["width_cm"], config.collapse.density_width_cm)
-        & both["stopped"]
-        & (both["K_i_J"] > config.collapse.plateau_energy_j)
-    ]
-    means = {t: 1000 * flat.loc[flat["target"] == t, "t_stop_s"].mean() for t in runs["target"]}
-    out = {f"TstopPlateau{t.capitalize()}Ms": _number(ms, 1) for t, ms in means.items()}
+    c = config.collapse
+    tables = {RUNS_CSV: runs, KINEMATICS_CSV: summary}
+    flat = (
+        f"slope == {float(c.density_slope)!r} and width_cm == {float(c.density_width_cm)!r} "
+        f"and stopped == True and K_i_J > {float(c.plateau_energy_j)!r}"
+    )
+    keys = {
+        str(t): TableKey(
+            RUNS_CSV, "t_stop_s", "mean", f"{flat} and target == {str(t)!r}", KINEMATICS_CSV,
+            factor=1000, digits=1,
+        )
+        for t in runs["target"].unique()
+    }
+    out = {f"TstopPlateau{t.capitalize()}Ms": quote(k, tables) for t, k in keys.items()}
+    means = {t: 1000 * _value(k, tables) for t, k in keys.items()}
     if {"sand", "couscous"} <= means.keys():
         longer = means["couscous"] > means["sand"]
-        out["TstopCouscousVersusSand"] = "longer" if longer else "shorter"
+        out["TstopCouscousVersusSand"] = Clause(
+            "longer" if longer else "shorter", decided=(keys["couscous"], keys["sand"])
+        )
     if "sand" in means:
         inside = abs(means["sand"] - REFERENCE_TSTOP_MS[0]) <= REFERENCE_TSTOP_MS[1]
-        out["TstopSandVersusReference"] = "within" if inside else "outside"
+        out["TstopSandVersusReference"] = Clause(
+            "within" if inside else "outside", decided=(keys["sand"],)
+        )
     return out
 
 
@@ -598,20 +920,35 @@ def drag_error_values(validation: dict) -> dict[str, str]:
     """How well int h dz came back: its median errors and the coverage of its 2-sigma band."""
     groups = validation["drag"]
     coverage = {g: d["coverage_2_sigma"] for g, d in groups.items() if d["banded_points"]}
-    errors = [abs(d["median_rel_error"] or np.nan) for d in groups.values()] or [np.nan]
+    covered = tuple(Key("validation", f"drag.{g}.coverage_2_sigma", 100.0) for g in coverage)
     # A campaign of two-drop groups has no error band anywhere: its coverage is not defined.
     worst = min(coverage, key=coverage.get) if coverage else None
+    worst_key = Key("validation", f"drag.{worst}.coverage_2_sigma", 100.0) if worst else None
+    below = Key("validation", "drag.*.coverage_2_sigma", reduce="count", only=("<", 0.9))
+    error = "drag.*.median_rel_error"
+    everywhere = Key("validation", "drag_coverage_2_sigma_all_groups", 100.0)
+    clause = coverage_clause(
+        everywhere.lookup(validation),
+        coverage[worst] if worst else None,
+        worst.replace("_", " ") if worst else "none",
+    )
     return {
-        "CoverageMin": _percent(coverage[worst]) if worst else "--",
-        "CoverageMinGroup": worst.replace("_", " ") if worst else "none",
-        "GroupsBelowNinety": count_clause(sum(c < 0.9 for c in coverage.values()), "group"),
-        "CoverageClause": coverage_clause(
-            validation["drag_coverage_2_sigma_all_groups"],
-            coverage[worst] if worst else None,
-            worst.replace("_", " ") if worst else "none",
+        "CoverageMin": quote(worst_key, validation) if worst else Clause("--", decided=covered),
+        "CoverageMinGroup": Clause(worst.replace("_", " ") if worst else "none", decided=covered),
+        "GroupsBelowNinety": Clause(
+            count_clause(below.lookup(validation), "group"),
+            decided=(below,),
+            quotes=(below,) if below.lookup(validation) else (),
         ),
-        "DragMedianErrorMin": _percent(np.nanmin(errors), 1) if np.isfinite(errors).any() else "--",
-        "DragMedianErrorMax": _percent(np.nanmax(errors), 1) if np.isfinite(errors).any() else "--",
+        "CoverageClause": Clause(
+            clause,
+            decided=(worst_key,) if worst else covered,
+            quotes=(everywhere, worst_key) if worst and "every depth" not in clause else (),
+        ),
+        **{
+            name: quote(Key("validation", error, 100.0, 1, reduce, absolute=True), validation)
+            for name, reduce in (("DragMedianErrorMin", "min"), ("DragMedianErrorMax", "max"))
+        },
     }
 
 
@@ -639,16 +976,29 @@ VALIDATION_KEYS: dict[str, tuple[str, float, int]] = {
 
 def validation_values(validation: dict) -> dict[str, str]:
     """Tracking and stop errors against the truth of the virtual experiment."""
-    track, stops = validation["tracking"], validation["stops"]
+    track = validation["tracking"]
     # The depth from which int h dz was scored; the validation stage records it with every group.
     from_cm = {group["from_cm"] for group in validation["drag"].values()}
+    first = next(iter(validation["drag"]), None)
+    tracked, stopped = Key("validation", "tracking.runs"), Key("validation", "stops.runs")
+    # As many decimals as it takes not to read a fraction short of one as 100.
+    kept = percent_short_of_one(track["frames_kept_fraction"], 2)
+    digits = len(kept.partition(".")[2])
     return {
-        "ValidationFromCm": f"{from_cm.pop():g}" if len(from_cm) == 1 else "--",
+        "ValidationFromCm": (
+            quote(Key("validation", f"drag.{first}.from_cm", 1, None), validation)
+            if len(from_cm) == 1
+            else Clause("--", decided=(Key("validation", "drag.*.from_cm", reduce="count"),))
+        ),
         **{name: _quote(validation, "validation", *key) for name, key in VALIDATION_KEYS.items()},
-        # Not keyed: as many decimals as it takes not to read a fraction short of one as 100.
-        "TrackKeptPct": percent_short_of_one(track["frames_kept_fraction"], 2),
-        "NStopRuns": str(stops["runs"]),
-        **floor_clauses(track["runs"] - stops["runs"]),
+        "TrackKeptPct": _quote(validation, "validation", "tracking.frames_kept_fraction", 100, digits),
+        "NStopRuns": quote(stopped, validation),
+        # The count of runs on the floor is the difference of the two keys, which no key holds:
+        # a campaign with such runs prints a number that the tests find untraced.
+        **{
+            name: Clause(text, decided=(tracked, stopped))
+            for name, text in floor_clauses(track["runs"] - validation["stops"]["runs"]).items()
+        },
     }
 
 
@@ -712,52 +1062,65 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
     """Work-precision of the default integrator, the analysis chain's error budget (where the
     smoothing ``width_fraction`` used lies against its optima) and the count of stiff and
     extreme cases."""
-    full = numerics["work_precision"]["full_model"]["default"]
-    smooth = numerics["work_precision"]["constant_f_h"]["default"]
     chain = numerics["chain"]
-    widths = chain["at_width_fraction"]
-    grid = sorted(float(w) for w in widths)
+    grid = sorted(float(w) for w in chain["at_width_fraction"])
     optimum = chain["optimal_width_fraction"]
-    runs = chain["runs_per_group_median"]
     rate, per_group = "chain.frame_rate_hz", "chain.runs_per_group_median"
     precision, ev, best = "work_precision", "default.evaluations", "chain.optimal_width_fraction"
     int_h, t_stop = "int_h_max_rel_error", "t_stop_rms_frames"
-    fewest, most = min(runs, key=int), max(runs, key=int)
-    return {
-        "DefaultMethod": full["method"],
-        "DefaultRtol": _scientific(full["rtol"]),
-        "FullModelEvaluations": _quote(numerics, "numerics", f"{precision}.full_model.{ev}"),
-        "FullModelError": _scientific(full["error"]),
-        "FullModelOnFront": "on" if full["on_pareto_front"] else "off",
-        "ClosedFormEvaluations": _quote(numerics, "numerics", f"{precision}.constant_f_h.{ev}"),
-        "ClosedFormError": _scientific(smooth["error"]),
-        "ClosedFormOnFront": "on" if smooth["on_pareto_front"] else "off",
-        "OptimalWidthIntHPct": _quote(numerics, "numerics", f"{best}.{int_h}", 100, 1),
-        "OptimalWidthAccelPct": _quote(numerics, "numerics", f"{best}.a_rms_rel_error", 100, 1),
-        "IntHErrorAtOptimumPct": _percent(
-            widths[f"{optimum['int_h_max_rel_error']:g}"]["int_h_max_rel_error"]
-        ),
-        "AccelErrorAtOptimumPct": _percent(
-            widths[f"{optimum['a_rms_rel_error']:g}"]["a_rms_rel_error"]
-        ),
-        "WidthAgainstOptima": " and ".join(
-            grid_position(grid, width_fraction, optimum[key], what)
-            for key, what in (("int_h_max_rel_error", "$\\inth$"), ("a_rms_rel_error", "$a(t)$"))
-        ),
-        "IntHErrorFullRatePct": _quote(numerics, "numerics", f"{rate}.30000.{int_h}", 100.0),
-        "IntHErrorHalfRatePct": _quote(numerics, "numerics", f"{rate}.15000.{int_h}", 100.0),
-        "IntHErrorQuarterRatePct": _quote(numerics, "numerics", f"{rate}.7500.{int_h}", 100.0),
-        "TstopErrorFullRateFrames": _quote(numerics, "numerics", f"{rate}.30000.{t_stop}", 1, 2),
-        "TstopErrorQuarterRateFrames": _quote(numerics, "numerics", f"{rate}.7500.{t_stop}", 1, 2),
-        "ChainGroups": ", ".join(g.replace("_", " ") for g in chain["groups"]),
+    full, smooth = f"{precision}.full_model.default", f"{precision}.constant_f_h.default"
+    fewest = Key("numerics", f"{per_group}.*", 1, None, "min", names=True)
+    most = Key("numerics", f"{per_group}.*", 1, None, "max", names=True)
+    fewest_runs, most_runs = (f"{k.lookup(numerics):g}" for k in (fewest, most))
+    used = ParamKey("smoothing.width_fraction")
+    optima = {key: Key("numerics", f"{best}.{key}", 100, None) for key in (int_h, "a_rms_rel_error")}
+    position = " and ".join(
+        grid_position(grid, width_fraction, optimum[key], what)
+        for key, what in ((int_h, "$\\inth$"), ("a_rms_rel_error", "$a(t)$"))
+    )
+    at_optimum = {
+        key: Key("numerics", f"chain.at_width_fraction.{optimum[key]:g}.{key}", 100)
+        for key in (int_h, "a_rms_rel_error")
+    }
+    keys = {
+        "DefaultMethod": Key("numerics", f"{full}.method"),
+        "DefaultRtol": Key("numerics", f"{full}.rtol", digits="scientific"),
+        "FullModelEvaluations": Key("numerics", f"{precision}.full_model.{ev}"),
+        "FullModelError": Key("numerics", f"{full}.error", digits="scientific"),
+        "ClosedFormEvaluations": Key("numerics", f"{precision}.constant_f_h.{ev}"),
+        "ClosedFormError": Key("numerics", f"{smooth}.error", digits="scientific"),
+        "OptimalWidthIntHPct": Key("numerics", f"{best}.{int_h}", 100, 1),
+        "OptimalWidthAccelPct": Key("numerics", f"{best}.a_rms_rel_error", 100, 1),
+        "IntHErrorAtOptimumPct": at_optimum[int_h],
+        "AccelErrorAtOptimumPct": at_optimum["a_rms_rel_error"],
+        "IntHErrorFullRatePct": Key("numerics", f"{rate}.30000.{int_h}", 100.0),
+        "IntHErrorHalfRatePct": Key("numerics", f"{rate}.15000.{int_h}", 100.0),
+        "IntHErrorQuarterRatePct": Key("numerics", f"{rate}.7500.{int_h}", 100.0),
+        "TstopErrorFullRateFrames": Key("numerics", f"{rate}.30000.{t_stop}", 1, 2),
+        "TstopErrorQuarterRateFrames": Key("numerics", f"{rate}.7500.{t_stop}", 1, 2),
+        "ChainGroups": Key("numerics", "chain.groups"),
         "FewestRuns": fewest,
         "MostRuns": most,
-        "IntHErrorFewestRunsPct": _quote(
-            numerics, "numerics", f"{per_group}.{fewest}.{int_h}", 100
+        "IntHErrorFewestRunsPct": Key("numerics", f"{per_group}.{fewest_runs}.{int_h}", 100),
+        "IntHErrorMostRunsPct": Key("numerics", f"{per_group}.{most_runs}.{int_h}", 100),
+    }
+    refused = Key("stability", "*.outcome", reduce="count", only=("==", "refused"))
+    return {name: quote(key, numerics) for name, key in keys.items()} | {
+        "FullModelOnFront": Clause(
+            "on" if _dotted(numerics, f"{full}.on_pareto_front") else "off",
+            decided=(Key("numerics", f"{full}.on_pareto_front"),),
         ),
-        "IntHErrorMostRunsPct": _quote(numerics, "numerics", f"{per_group}.{most}.{int_h}", 100),
-        "NStabilityCases": str(len(stability)),
-        "NStabilityRefused": str(sum(c["outcome"] == "refused" for c in stability.values())),
+        "ClosedFormOnFront": Clause(
+            "on" if _dotted(numerics, f"{smooth}.on_pareto_front") else "off",
+            decided=(Key("numerics", f"{smooth}.on_pareto_front"),),
+        ),
+        "WidthAgainstOptima": Clause(
+            position,
+            decided=(used, *optima.values()),
+            quotes=tuple(optima.values()) if "off the grid" in position else (),
+        ),
+        "NStabilityCases": quote(Key("stability", "*", reduce="count"), stability),
+        "NStabilityRefused": quote(refused, stability),
     }
 
 
@@ -782,18 +1145,32 @@ def text_switches(
     return switches
 
 
+def source_lines(name: str, value: str) -> list[str]:
+    """The comments values.tex puts above the macro ``name``: the key a ``Quoted`` number
+    prints; the keys that decided a ``Clause`` and those whose values it quotes; that a clause
+    without keys is a constant of the text. Any other value stops the build: every macro says
+    where it comes from."""
+    if isinstance(value, Quoted):
+        return [f"% {name}: {value.key.describe()}"]
+    if not isinstance(value, Clause):
+        raise ManuscriptError(f"macro {name}: {value!r} names no key it comes from")
+    lines = [f"% {name}: decided by {key.describe()}" for key in value.decided]
+    lines += [f"% {name}: quotes {key.describe()}" for key in value.quotes]
+    lines += [f"% {name}: fixed text {piece}" for piece in value.fixed]
+    return lines or [f"% {name}: a constant of the text"]
+
+
 def write_values(values: dict[str, str], path: str | Path, switches: dict[str, bool]) -> None:
     """The text's switches (``\\virtualtrue``, ``\\virtualfalse`` ...), then one ``\\newcommand``
-    per value, sorted by name; a value that prints a metric key (``Quoted``) is preceded by a
-    comment naming that key (``Key.describe``)."""
+    per value, sorted by name, each preceded by the comments naming its sources
+    (``source_lines``)."""
     for name in [*values, *switches]:
         if not re.fullmatch(r"[A-Za-z]+", name):
             raise ManuscriptError(f"{path}: macro name {name!r} must be letters only")
     lines = ["% Generated by granular_impact.manuscript: every number the text quotes."]
     lines += [f"\\{k}{'true' if switches[k] else 'false'}" for k in sorted(switches)]
     for k in sorted(values):
-        if isinstance(values[k], Quoted):
-            lines.append(f"% {k}: {values[k].key.describe()}")
+        lines += source_lines(k, values[k])
         lines.append(f"\\newcommand{{\\{k}}}{{{values[k]}}}")
     with atomic_path(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
@@ -910,7 +1287,9 @@ def exponent_values(collapse: dict) -> dict[str, str]:
         out[f"{name}Exponent"] = _quote(collapse, "collapse", f"{path}.value", 1.0, 2)
         out[f"{name}ExponentErr"] = _quote(collapse, "collapse", f"{path}.err", 1.0, 2)
         out[f"{name}ExponentPull"] = _quote(collapse, "collapse", f"{path}.pull", 1.0, 1)
-        out[f"{name}ExponentVerdict"] = VERDICT_WORDS[test["verdict"]]
+        out[f"{name}ExponentVerdict"] = Clause(
+            VERDICT_WORDS[test["verdict"]], decided=(Key("collapse", f"{path}.verdict"),)
+        )
     return out
 
 
@@ -951,41 +1330,53 @@ def ensemble_outlier_values(ensemble: dict) -> dict[str, str]:
     and its error without them; that none does, if none does. A report without the counts (from
     before they were kept) gives no sentence."""
     if "outlier_mads" not in ensemble:
-        return {"EnsembleOutliers": ""}
+        return {"EnsembleOutliers": Clause("", decided=(Key("ensemble", "outlier_mads"),))}
     headline = ensemble["headline"]
-    outlying = []
+    mads = Key("ensemble", "outlier_mads", digits=None)
+    counts = tuple(Key("ensemble", f"headline.{k}.outliers") for k in ENSEMBLE_ERRORS.values())
+    outlying, quotes = [], [mads]
     for key in ENSEMBLE_ERRORS.values():
         count = headline.get(key, {}).get("outliers", 0)
         if count:
             them = "it" if count == 1 else "them"
             campaigns = "campaign" if count == 1 else "campaigns"
-            bulk = _percent(headline[key]["std_bulk"], 1)
+            bulk = Key("ensemble", f"headline.{key}.std_bulk", 100.0, 1)
+            quotes += [Key("ensemble", f"headline.{key}.outliers"), bulk]
             outlying.append(
-                f"{ENSEMBLE_ERROR_NAMES[key]} ({count} {campaigns}; {bulk} points without {them})"
+                f"{ENSEMBLE_ERROR_NAMES[key]} ({count} {campaigns}; "
+                f"{quote(bulk, ensemble)} points without {them})"
             )
-    beyond = f"beyond {ensemble['outlier_mads']:g} median absolute deviations of the median"
+    beyond = f"beyond {quote(mads, ensemble)} median absolute deviations of the median"
     if not outlying:
-        return {"EnsembleOutliers": f"No quoted error includes a campaign {beyond}."}
-    return {
-        "EnsembleOutliers": f"The errors of some numbers include campaigns {beyond}: "
-        f"{'; '.join(outlying)}."
-    }
+        text = f"No quoted error includes a campaign {beyond}."
+    else:
+        text = f"The errors of some numbers include campaigns {beyond}: {'; '.join(outlying)}."
+    present = tuple(
+        k for k in counts if "outliers" in headline.get(k.path.split(".")[1], {})
+    )
+    return {"EnsembleOutliers": Clause(text, decided=present, quotes=tuple(quotes))}
 
 
 def shape_trend_values(ensemble: dict, groups: list[str]) -> dict[str, str]:
     """The range of the stopping time's trend (ms per decade of K_i) over the shape family's
     ``groups`` that the bed itself gives (the ensemble's means), and the range of one campaign's
-    scatter about it (their standard deviations)."""
+    scatter about it (their standard deviations), each keyed to the group at that end."""
     headline = ensemble["headline"]
-    stats = [headline.get(f"t_stop_trend_{g}_s_per_decade", {}) for g in groups]
-    means = [1000 * x["mean"] for x in stats if "mean" in x]
-    scatter = [1000 * x["std"] for x in stats if "std" in x]
-    return {
-        "TstopTrendShapeBedMin": _number(min(means, default=np.nan), 1),
-        "TstopTrendShapeBedMax": _number(max(means, default=np.nan), 1),
-        "TstopTrendShapeScatterMin": _number(min(scatter, default=np.nan), 1),
-        "TstopTrendShapeScatterMax": _number(max(scatter, default=np.nan), 1),
-    }
+    out = {}
+    for stat, name in (("mean", "Bed"), ("std", "Scatter")):
+        keys = [
+            Key("ensemble", f"headline.t_stop_trend_{g}_s_per_decade.{stat}", 1000.0, 1)
+            for g in groups
+            if stat in headline.get(f"t_stop_trend_{g}_s_per_decade", {})
+        ]
+        ends = {"Min": min, "Max": max}
+        for end, pick in ends.items():
+            macro = f"TstopTrendShape{name}{end}"
+            if keys:
+                out[macro] = quote(pick(keys, key=lambda k: k.lookup(ensemble)), ensemble)
+            else:
+                out[macro] = Clause("--")
+    return out
 
 
 def _power_tex(base: str, exponent: float) -> str:
@@ -998,6 +1389,8 @@ ALTERNATIVE_LAWS = {
     "shape": lambda q: f"1/(1+{_power_tex('s', q)})",
     "density": lambda a: _power_tex("\\rho_g", a),
 }
+#: The digits of each law's own form, not of an exponent (the ones of 1/(1+s)).
+LAW_DIGITS = {"width": (), "shape": ("1/(1+",), "density": ()}
 
 
 def ensemble_values(ensemble: dict, flat_group: str) -> dict[str, str]:
@@ -1006,63 +1399,82 @@ def ensemble_values(ensemble: dict, flat_group: str) -> dict[str, str]:
     ends over the ensemble (K_p there)."""
     campaigns = ensemble["campaigns"]
     reference = ensemble["reference_bed"]
-    others = [n for bed, n in campaigns.items() if bed != reference]
-    out = {
-        "EnsembleCampaigns": str(campaigns[reference]),
-        "EnsembleAltCampaigns": str(min(others)) if others else "0",
-        "EnsembleBeds": str(len(others)),
-        "DropsPerIntruder": _quote(ensemble, "ensemble", "drops_per_intruder", 1, None),
-        "TrackerNoisePx": _quote(ensemble, "ensemble", "tracker_error_px.noise", 1, None),
-        "TrackerOffsetPx": _quote(ensemble, "ensemble", "tracker_error_px.offset", 1, None),
+    others = [bed for bed in campaigns if bed != reference]
+    fewest = min(others, key=campaigns.get) if others else None
+    keys = {
+        "EnsembleCampaigns": Key("ensemble", f"campaigns.{reference}"),
+        "EnsembleBeds": Key(
+            "ensemble", "campaigns.*", reduce="count", only=("!=", reference), names=True
+        ),
+        "DropsPerIntruder": Key("ensemble", "drops_per_intruder", 1, None),
+        "TrackerNoisePx": Key("ensemble", "tracker_error_px.noise", 1, None),
+        "TrackerOffsetPx": Key("ensemble", "tracker_error_px.offset", 1, None),
+        "CommittedNumbers": Key("ensemble", "committed_pulls.*", reduce="count"),
+        "CommittedInsideTwoSigma": Key(
+            "ensemble", "committed_pulls.*", reduce="count", absolute=True, only=("<=", 2.0)
+        ),
+        "CommittedMaxPull": Key("ensemble", "committed_pulls.*", 1, 1, "max", absolute=True),
     }
+    if fewest:
+        keys["EnsembleAltCampaigns"] = Key("ensemble", f"campaigns.{fewest}")
+    verdicts = ensemble["verdicts"]
+    out: dict[str, str] = {} if fewest else {"EnsembleAltCampaigns": Clause("0")}
     for family, power in ensemble["power"].items():
         name = family.capitalize()
         key = f"power.{family}"
-        out[f"PowerTwoSigma{name}"] = _quote(
-            ensemble, "ensemble", f"{key}.difference_2_sigma", 1, 2
-        )
-        out[f"PowerThreeSigma{name}"] = _quote(
-            ensemble, "ensemble", f"{key}.difference_3_sigma", 1, 2
-        )
-        out[f"EnsembleSigma{name}"] = _quote(ensemble, "ensemble", f"{key}.sigma", 1, 2)
-        out[f"FormalErr{name}"] = _quote(ensemble, "ensemble", f"{key}.formal_err_mean", 1, 2)
-        # A campaign too small to give an exponent an error (two drops per intruder) has none.
-        needed = [
-            a["drops_per_intruder_3_sigma"]
-            for a in power["alternatives"].values()
-            if a["drops_per_intruder_3_sigma"] is not None
-        ]
-        out[f"DropsNeeded{name}"] = str(int(np.ceil(max(needed)))) if needed else "--"
-        verdicts = ensemble["verdicts"]
-        false = verdicts[f"{reference}/{family}"]["rejected_fraction"]
-        out[f"FalseRejected{name}"] = _percent(false)
+        keys |= {
+            f"PowerTwoSigma{name}": Key("ensemble", f"{key}.difference_2_sigma", 1, 2),
+            f"PowerThreeSigma{name}": Key("ensemble", f"{key}.difference_3_sigma", 1, 2),
+            f"EnsembleSigma{name}": Key("ensemble", f"{key}.sigma", 1, 2),
+            f"FormalErr{name}": Key("ensemble", f"{key}.formal_err_mean", 1, 2),
+            # A campaign too small to give an exponent an error (two drops per intruder) has
+            # none: the count needed prints a dash.
+            f"DropsNeeded{name}": Key(
+                "ensemble",
+                f"{key}.alternatives.*.drops_per_intruder_3_sigma",
+                digits="ceiling",
+                reduce="max",
+            ),
+            f"FalseRejected{name}": Key(
+                "ensemble", f"verdicts.{reference}/{family}.rejected_fraction", 100
+            ),
+        }
         alternatives = [
-            v
+            k
             for k, v in verdicts.items()
             if k.endswith(f"/{family}") and v["true_exponent"] != v["hypothesis"]
         ]
         if alternatives:
-            alt = alternatives[0]
-            width = power["difference_3_sigma"]
-            told = width is not None and width <= abs(alt["true_exponent"] - alt["hypothesis"])
-            out[f"Resolved{name}"] = "tells" if told else "does not tell"
-            out[f"Rejected{name}"] = _percent(alternatives[0]["rejected_fraction"])
-            out[f"AltExponent{name}"] = _number(alternatives[0]["exponent_mean"], 2)
-            out[f"AltExponentSigma{name}"] = _number(alternatives[0]["exponent_std"], 2)
-            out[f"AltTrue{name}"] = f"{alt['true_exponent']:g}"
-            out[f"AltLaw{name}"] = ALTERNATIVE_LAWS[family](alt["true_exponent"])
+            alt = f"verdicts.{alternatives[0]}"
+            true = Key("ensemble", f"{alt}.true_exponent", 1, None)
+            hypothesis = Key("ensemble", f"{alt}.hypothesis", 1, None)
+            width = Key("ensemble", f"{key}.difference_3_sigma")
+            gap = abs(true.lookup(ensemble) - hypothesis.lookup(ensemble))
+            told = power["difference_3_sigma"] is not None and power["difference_3_sigma"] <= gap
+            out[f"Resolved{name}"] = Clause(
+                "tells" if told else "does not tell", decided=(width, true, hypothesis)
+            )
+            keys |= {
+                f"Rejected{name}": Key("ensemble", f"{alt}.rejected_fraction", 100),
+                f"AltExponent{name}": Key("ensemble", f"{alt}.exponent_mean", 1, 2),
+                f"AltExponentSigma{name}": Key("ensemble", f"{alt}.exponent_std", 1, 2),
+                f"AltTrue{name}": true,
+            }
+            law = ALTERNATIVE_LAWS[family](true.lookup(ensemble))
+            out[f"AltLaw{name}"] = Clause(
+                law, quotes=(true,) if true.lookup(ensemble) != 1.0 else (), fixed=LAW_DIGITS[family]
+            )
     headline = ensemble["headline"]
     for macro, key in ENSEMBLE_ERRORS.items():
         # A headline the ensemble did not measure (its group missing) prints a dash.
-        measured = key in headline
-        out[macro] = (
-            _quote(ensemble, "ensemble", f"headline.{key}.std", 100.0, 1) if measured else "--"
-        )
-    kp_end = headline.get(f"kp_end_{flat_group}", {})
-    out["KpEndFlatMean"] = _number(kp_end.get("mean"), 3)
-    out["KpEndFlatStd"] = _number(kp_end.get("std"), 3)
-    pulls = [abs(p) for p in ensemble["committed_pulls"].values()]
-    out["CommittedNumbers"] = str(len(pulls))
-    out["CommittedInsideTwoSigma"] = str(sum(p <= 2.0 for p in pulls))
-    out["CommittedMaxPull"] = _number(max(pulls, default=float("nan")), 1)
-    return out
+        if key in headline:
+            keys[macro] = Key("ensemble", f"headline.{key}.std", 100.0, ERROR_DIGITS)
+        else:
+            out[macro] = Clause("--")
+    kp_end = f"headline.kp_end_{flat_group}"
+    for macro, stat in (("KpEndFlatMean", "mean"), ("KpEndFlatStd", "std")):
+        if stat in headline.get(f"kp_end_{flat_group}", {}):
+            keys[macro] = Key("ensemble", f"{kp_end}.{stat}", 1, 3)
+        else:
+            out[macro] = Clause("--")
+    return out | {name: quote(key, ensemble) for name, key in keys.items()}
