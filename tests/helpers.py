@@ -5,6 +5,7 @@ the repository run by DVC."""
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import os
 import re
@@ -327,31 +328,177 @@ def run_stage_refused(
     return info.value
 
 
-#: A values.tex comment naming the metric key of the macro below it (``values.Key.describe``).
-KEY_COMMENT = re.compile(
-    r"^% (\w+): (\w+)\.json (\S+) times (\S+), (\d+ decimals|general format)\n"
-    r"\\newcommand\{\\(\w+)\}\{(.*)\}$",
-    re.MULTILINE,
+#: A macro of values.tex with the comments above it that name its sources
+#: (``values.source_lines``): (comments, macro, text).
+MACRO = re.compile(r"((?:^% .*\n)*)^\\newcommand\{\\(\w+)\}\{(.*)\}$", re.MULTILINE)
+#: The comments' key kinds (``values.Key``, ``ParamKey``, ``TableKey``), read here on their
+#: own so that the tests resolve each key without the code that printed it.
+REPORT_KEY = re.compile(
+    r"(\w+)\.json (\S+)(?: (count|min|max|argmin)( of absolute values)?( of names)?"
+    r"(?: of items (\S+) (.+?))?)? times (\S+), (.+)"
 )
+PARAM_KEY = re.compile(r"params\.yaml (\S+) times (\S+), (.+)")
+TABLE_KEY = re.compile(
+    r"table (\S+)(?: join (\S+))? column (\S+) (\w+)(?: where (.+?))? times (\S+), (.+)"
+)
+COMPARE = {"<": float.__lt__, "<=": float.__le__}
 
 
-def keyed_macros_off_their_keys(values_tex: str, reports: dict[str, dict]) -> list[str]:
-    """The macros of ``values_tex`` whose text is not their named key's value (in ``reports``,
-    by report name) times its factor, rounded to its decimals or in Python's general format
-    ("--" where the key holds null or NaN), each with what it printed and what the key holds;
-    also a comment naming another macro than the one below it. Empty: every keyed macro prints
-    exactly its key."""
+def _in_report(data: object, path: str) -> object:
+    """The item at a dotted path; a name holding dots (``sand_s0_w3.8``) is the longest that
+    is there."""
+    parts = path.split(".") if path else []
+    while parts:
+        if isinstance(data, list):
+            data, parts = data[int(parts[0])], parts[1:]
+            continue
+        n = next(n for n in range(len(parts), 0, -1) if ".".join(parts[:n]) in data)
+        data, parts = data[".".join(parts[:n])], parts[n:]
+    return data
+
+
+def _report_value(match: re.Match, root: Path) -> object:
+    report, path, reduce, absolute, names, op, operand = match.groups()[:7]
+    data = json.loads((root / "reports" / "stages" / f"{report}.json").read_text())
+    if not reduce:
+        return _in_report(data, path)
+    head, tail = path.split("*")
+    mapping = _in_report(data, head.rstrip("."))
+    if reduce == "argmin":
+        held = {k: _in_report(v, tail.lstrip(".")) for k, v in mapping.items()}
+        held = {k: v for k, v in held.items() if v is not None and not math.isnan(v)}
+        return min(held, key=held.get) if held else None
+    if names:
+        items = list(mapping) if reduce == "count" else [float(k) for k in mapping]
+    else:
+        items = [_in_report(v, tail.lstrip(".")) for v in mapping.values()]
+    items = [abs(v) if absolute else v for v in items if v is not None and v == v]
+    if op:
+        wanted = yaml.safe_load(operand)
+        if op == "==":
+            items = [v for v in items if v == wanted]
+        elif op == "!=":
+            items = [v for v in items if v != wanted]
+        else:
+            items = [v for v in items if COMPARE[op](float(v), float(wanted))]
+    if reduce == "count":
+        return len(items)
+    return (min if reduce == "min" else max)(items) if items else None
+
+
+def _table_value(match: re.Match, root: Path) -> object:
+    table, join, column, reduce, where = match.groups()[:5]
+    frame = pd.read_csv(root / table)
+    if join:
+        frame = frame.merge(pd.read_csv(root / join), on="run")
+    if where:
+        frame = frame.query(where, engine="python")
+    if reduce == "count":
+        return len(frame)
+    if reduce == "distinct":
+        return len(frame.drop_duplicates(column.split(",")))
+    cells = frame[column]
+    if reduce == "list":
+        return cells.tolist()
+    if reduce == "sorted":
+        return sorted(set(cells))
+    if cells.empty:
+        return None
+    if reduce == "first":
+        return cells.iloc[0]
+    if reduce == "reciprocal":
+        return 1.0 / cells.iloc[0]
+    return getattr(cells, reduce)()
+
+
+def _shown(value: object, factor: float, form: str) -> str:
+    """How values.tex prints a key's value: text with spaces for underscores, lists item by
+    item, numbers times ``factor`` in ``form``, nothing measured as a dash."""
+    if isinstance(value, str):
+        return value.replace("_", " ")
+    if isinstance(value, list):
+        return ", ".join(_shown(v, factor, form) for v in value)
+    if value is None or not math.isfinite(value):
+        return "--"
+    x = factor * float(value)
+    if form == "scientific":
+        mantissa, exponent = f"{x:.1e}".split("e")
+        return f"{mantissa}\\times 10^{{{int(exponent)}}}"
+    if form == "thousands":
+        return f"{x:,.0f}".replace(",", "\\,")
+    if form == "ceiling":
+        return str(math.ceil(x))
+    return f"{x:g}" if form == "general format" else f"{x:.{form.split()[0]}f}"
+
+
+def source_text(key: str, root: Path) -> str:
+    """What the key a values.tex comment names holds in the built repository ``root``
+    (reports/stages/, params.yaml, the tables), as a macro prints it."""
+    if match := PARAM_KEY.fullmatch(key):
+        path, factor, form = match.groups()
+        value = _in_report(yaml.safe_load((root / "params.yaml").read_text()), path)
+    elif match := TABLE_KEY.fullmatch(key):
+        value, factor, form = _table_value(match, root), *match.groups()[5:]
+    elif match := REPORT_KEY.fullmatch(key):
+        value, factor, form = _report_value(match, root), *match.groups()[7:]
+    else:
+        raise AssertionError(f"values.tex names no key kind the tests know: {key}")
+    return _shown(value, float(factor), form)
+
+
+def macro_sources(values_tex: str) -> dict[str, tuple[str, list[str]]]:
+    """Each macro of ``values_tex``: its text and the comments above it, each without the
+    leading ``% Name: `` (which must name that macro)."""
+    out = {}
+    for comments, macro, text in MACRO.findall(values_tex):
+        lines = comments.splitlines()
+        named = [line[2:].split(": ", 1) for line in lines]
+        assert all(name == macro for name, _ in named), f"{macro}: comments {lines}"
+        out[macro] = (text, [source for _, source in named])
+    return out
+
+
+def macros_off_their_sources(values_tex: str, root: Path) -> list[str]:
+    """What is wrong with the sources of the macros of ``values_tex`` (the repository built at
+    ``root``): a macro without a comment; a number macro whose text is not its key's value; a
+    quoted key whose value is not in its clause's text; a clause with a digit that none of its
+    quoted values and fixed pieces accounts for. Empty: every number traces to its own key."""
     wrong = []
-    for named, report, path, factor, form, macro, text in KEY_COMMENT.findall(values_tex):
-        value = reports[report]
-        for part in path.split("."):
-            value = value[int(part)] if isinstance(value, list) else value[part]
-        spec = "g" if form == "general format" else f".{form.split()[0]}f"
-        if named != macro:
-            wrong.append(f"{named}: its key's comment sits above {macro}")
-        elif value is None or not math.isfinite(value):
-            if text != "--":
-                wrong.append(f"{macro}: printed {text}, its key {path} holds {value}")
-        elif text != f"{float(factor) * value:{spec}}":
-            wrong.append(f"{macro}: printed {text}, {report}.json {path} = {value} x {factor}")
+    for macro, (text, sources) in macro_sources(values_tex).items():
+        direct = [s for s in sources if not s.startswith(("decided by ", "quotes ", "fixed "))]
+        if not sources:
+            wrong.append(f"{macro}: no comment says where {text!r} comes from")
+        for key in direct:
+            if text != (held := source_text(key, root)):
+                wrong.append(f"{macro}: printed {text!r}, its key {key} holds {held!r}")
+        for key in (s.removeprefix("decided by ") for s in sources if s.startswith("decided")):
+            source_text(key, root)  # a deciding key must exist
+        if direct:
+            continue
+        rest = text
+        for piece in (s.removeprefix("fixed text ") for s in sources if s.startswith("fixed")):
+            rest = rest.replace(piece, " ", 1)
+        for key in (s.removeprefix("quotes ") for s in sources if s.startswith("quotes ")):
+            held = re.escape(source_text(key, root))
+            rest, found = re.subn(rf"(?<![\d.]){held}(?![\d.])", " ", rest, count=1)
+            if not found:
+                wrong.append(f"{macro}: quotes {key}, whose value is not in {text!r}")
+        if re.search(r"\d", rest):
+            wrong.append(f"{macro}: {text!r} holds a number that no key it names gives")
     return wrong
+
+
+def pairs_off_their_decimals(main_tex: str, values_tex: str) -> list[str]:
+    """The value +- error pairs of ``main_tex`` (``\\A\\pm\\B``, also with ``\\B`` in
+    ``\\virtualonly``) whose two macros end at different decimal places in ``values_tex``."""
+    texts = {m: t for _, m, t in MACRO.findall(values_tex)}
+    pairs = re.findall(r"\\([A-Za-z]+)(?:\\virtualonly\{)?\\pm\\([A-Za-z]+)", main_tex)
+
+    def places(text: str) -> int:
+        return len(text.partition(".")[2])
+
+    return [
+        f"{a} = {texts[a]} +- {b} = {texts[b]}"
+        for a, b in sorted(set(pairs))
+        if a in texts and b in texts and places(texts[a]) != places(texts[b])
+    ]

@@ -187,8 +187,8 @@ def _dotted(data: object, path: str) -> object:
 
 
 #: What a ``Key`` with a ``*`` in its path makes of the items it gathers (nulls and NaNs left
-#: out): how many there are, or the least or the largest.
-REPORT_REDUCTIONS = ("count", "min", "max")
+#: out): how many there are, the least or the largest, or the name of the least.
+REPORT_REDUCTIONS = ("count", "min", "max", "argmin")
 #: The tests a ``Key`` may put each gathered item to (``only``: operator, operand).
 ITEM_TESTS = {
     "<": operator.lt,
@@ -221,6 +221,10 @@ class Key:
             return _dotted(data, self.path)
         head, tail = (part.strip(".") for part in self.path.split("*", 1))
         gathered = _dotted(data, head)
+        if self.reduce == "argmin":
+            named = {k: _dotted(v, tail) for k, v in gathered.items()}
+            named = {k: v for k, v in named.items() if v is not None and v == v}
+            return min(named, key=named.get, default=None)
         if self.names:  # counted as named, compared as numbers
             items = [name if self.reduce == "count" else float(name) for name in gathered]
         else:
@@ -653,7 +657,10 @@ def collapse_values(collapse: dict, fits: pd.DataFrame) -> dict[str, str]:
         "WidthSpreadChange": verb("WidthSpreadRaw", "WidthSpreadScaled", "falling", "rising"),
         "DensitySpreadChange": verb("DensitySpreadRaw", "DensitySpreadScaled", "drops", "rises"),
         "TstopScalingVerdict": Clause(
-            stop_scaling_verdict(stops["t_stop_plateau"]), decided=(half, rho), quotes=(half, rho)
+            stop_scaling_verdict(stops["t_stop_plateau"]),
+            decided=(half, rho),
+            quotes=(half, rho),
+            fixed=("^{1/2}",),
         ),
     }
     fitted = "eq3_b_kg_m.notna()"
@@ -934,7 +941,11 @@ def drag_error_values(validation: dict) -> dict[str, str]:
     )
     return {
         "CoverageMin": quote(worst_key, validation) if worst else Clause("--", decided=covered),
-        "CoverageMinGroup": Clause(worst.replace("_", " ") if worst else "none", decided=covered),
+        "CoverageMinGroup": (
+            quote(Key("validation", "drag.*.coverage_2_sigma", reduce="argmin"), validation)
+            if worst
+            else Clause("none", decided=covered)
+        ),
         "GroupsBelowNinety": Clause(
             count_clause(below.lookup(validation), "group"),
             decided=(below,),
@@ -1462,7 +1473,10 @@ def ensemble_values(ensemble: dict, flat_group: str) -> dict[str, str]:
             }
             law = ALTERNATIVE_LAWS[family](true.lookup(ensemble))
             out[f"AltLaw{name}"] = Clause(
-                law, quotes=(true,) if true.lookup(ensemble) != 1.0 else (), fixed=LAW_DIGITS[family]
+                law,
+                decided=(true,),
+                quotes=(true,) if true.lookup(ensemble) != 1.0 else (),
+                fixed=LAW_DIGITS[family],
             )
     headline = ensemble["headline"]
     for macro, key in ENSEMBLE_ERRORS.items():
