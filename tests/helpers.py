@@ -330,7 +330,7 @@ def run_stage_refused(
 
 #: A macro of values.tex with the comments above it that name its sources
 #: (``values.source_lines``): (comments, macro, text).
-MACRO = re.compile(r"((?:^% .*\n)*)^\\newcommand\{\\(\w+)\}\{(.*)\}$", re.MULTILINE)
+MACRO = re.compile(r"((?:^% \w+: .*\n)*)^\\newcommand\{\\(\w+)\}\{(.*)\}$", re.MULTILINE)
 #: The comments' key kinds (``values.Key``, ``ParamKey``, ``TableKey``), read here on their
 #: own so that the tests resolve each key without the code that printed it.
 REPORT_KEY = re.compile(

@@ -7,11 +7,11 @@
   constant factor: a unit, or a collapse's scale); each figure but the set-up sketch must plot
   at least one such series. Series plotted against anything else (fitted curves on their own
   grid, the sensor's clock, figure 2's means over runs, checked apart) are not judged here.
-- Every number in ``values.tex`` is one of the numbers of what the manuscript stage depends on
-  (the metrics, the tables it lists, the params.yaml keys it lists), at the precision printed
-  (up to a unit: per cent, milli), a count of rows or of distinct values of those tables, or a
-  rate's period in microseconds; and each macro that names its metric key prints exactly that
-  key's value at its precision.
+- Every macro of ``values.tex`` names its sources above it: a number its one key (a stage
+  report's dotted path, a params.yaml setting, or a reduction of a stage table), which the
+  tests resolve on their own and which it prints exactly at its precision; a clause the keys
+  that decided it and those whose values it quotes, which are all the numbers in it; and each
+  value printed with its error ends at the error's decimal place.
 - ``provenance.tex`` quotes, for each figure, the hashes dvc.lock records for its data, which
   are those of the outputs of the stages that wrote them.
 """
@@ -34,7 +34,7 @@ from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
 
 from granular_impact.manuscript.build import CODE_DEPS
-from tests.helpers import KEY_COMMENT, keyed_macros_off_their_keys
+from tests.helpers import macro_sources, macros_off_their_sources, pairs_off_their_decimals
 
 #: Unit factors between a stage output's column and what a figure plots (cm, ms, per cent).
 SCALES = (1.0, 100.0, 0.01, 1000.0, 1e-3)
@@ -187,91 +187,26 @@ def test_figure_2_is_the_mean_of_the_repeated_drops(built_repo: Path, figures: d
     assert matched == {"z_cm", "v_m_s", "a_m_s2"}
 
 
-def _numbers(value: object) -> Iterator[float]:
-    """Every number in a JSON value or a params.yaml node."""
-    if isinstance(value, bool):
-        return
-    if isinstance(value, int | float):
-        yield float(value)
-    elif isinstance(value, dict):
-        for item in value.values():
-            yield from _numbers(item)
-    elif isinstance(value, list):
-        for item in value:
-            yield from _numbers(item)
-
-
-def source_numbers(repo: Path) -> np.ndarray:
-    """What the text may quote: what the manuscript stage depends on (the metrics, the stage
-    outputs it lists: their cells, row counts and distinct counts) and the params.yaml keys it
-    lists."""
-    stage = yaml.safe_load((repo / "dvc.yaml").read_text())["stages"]["manuscript"]
-    raw = yaml.safe_load((repo / "params.yaml").read_text())
-    values = []
-    for key in stage["params"]:
-        node = raw
-        for part in key.split("."):
-            node = node[part]
-        values.extend(_numbers(node))
-    for dep in stage["deps"]:
-        path = repo / dep
-        if path.is_dir():
-            for file in sorted(path.glob("*.json")):
-                values.extend(_numbers(json.loads(file.read_text())))
-        elif path.suffix == ".csv":
-            table = pd.read_csv(path)
-            values.append(float(len(table)))
-            for column in table.columns:
-                cells = pd.to_numeric(table[column], errors="coerce").dropna().to_numpy(float)
-                values.extend(np.unique(cells))
-                values.append(float(table[column].nunique()))
-                if table[column].dtype == bool:
-                    values.append(float(table[column].sum()))
-    values = np.unique(np.asarray(values, float))
-    # A rate quoted as its period in microseconds (the frame interval).
-    return np.concatenate([values, 1e6 / values[values > 0]])
-
-
-def quoted_numbers(values_tex: str) -> list[tuple[str, str]]:
-    """(macro, number) of every number in the values.tex macros' texts."""
-    found = []
-    for name, text in re.findall(r"\\newcommand\{\\(\w+)\}\{(.*)\}", values_tex):
-        plain = re.sub(r"\\times\s*10\^\{(-?\d+)\}", r"e\1", text)
-        found.extend((name, n) for n in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", plain))
-    return found
-
-
-def _traced(number: str, sources: np.ndarray) -> bool:
-    """Some source value prints as ``number`` (its rounding), also as a percentage or in ms."""
-    value = float(number)
-    mantissa = number.split("e")[0]
-    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
-    exponent = int(number.split("e")[1]) if "e" in number else 0
-    half_step = 0.5 * 10.0 ** (exponent - decimals) * (1 + 1e-9)
-    return any(np.any(np.abs(scale * sources - value) <= half_step) for scale in SCALES)
-
-
-def test_every_number_in_values_tex_is_traced(built_repo: Path) -> None:
-    sources = source_numbers(built_repo)
-    quoted = quoted_numbers((built_repo / "paper" / "values.tex").read_text())
-    assert len(quoted) > 20, "values.tex quotes the campaign, the fits and the checks"
-    untraced = [(name, number) for name, number in quoted if not _traced(number, sources)]
-    assert not untraced, f"values.tex numbers found in no metric, output or param: {untraced}"
-
-
-def test_each_keyed_macro_prints_exactly_its_own_key(built_repo: Path) -> None:
-    """The macros that quote one number of a stage report name its key above them in
-    values.tex, and each prints that key's value at its precision: not any value of the
-    reports that happens to round alike."""
+def test_every_macro_prints_exactly_its_own_sources(built_repo: Path) -> None:
+    """Every macro of values.tex names where it comes from in the comments above it, and the
+    tests resolve each named key themselves (reports/stages/, params.yaml, the stage tables by
+    pandas): a number macro prints exactly its key's value at its precision (not any value that
+    rounds alike), a clause holds exactly the values it quotes and no other number. A macro
+    added without a key fails here."""
     values_tex = (built_repo / "paper" / "values.tex").read_text()
-    folder = built_repo / "reports" / "stages"
-    reports = {path.stem: json.loads(path.read_text()) for path in sorted(folder.glob("*.json"))}
-    named = {m.group(1) for m in KEY_COMMENT.finditer(values_tex)}
-    # The collapse's spreads and exponents, the validation's errors, the numerics' chain errors
-    # the ensemble's errors of the headline numbers and the virtual experiment's settings.
-    assert {"WidthExponent", "TrackRmsMedianPx", "IntHErrorFullRatePct"} <= named
-    assert {"WidthSpreadScaledErr", "TstopRepeatMs", "CoverageAll", "ShakeHz"} <= named
-    assert keyed_macros_off_their_keys(values_tex, reports) == []
+    sources = macro_sources(values_tex)
+    kinds = {source.split()[0] for _, lines in sources.values() for source in lines}
+    # Report keys (collapse.json and the virtual checks'), params.yaml, the tables, clauses.
+    assert {"collapse.json", "validation.json", "params.yaml", "table", "decided"} <= kinds
+    assert len(sources) > 200, "values.tex quotes the campaign, the fits and the checks"
+    assert macros_off_their_sources(values_tex, built_repo) == []
+
+
+def test_each_value_and_its_error_end_at_the_same_decimal(built_repo: Path) -> None:
+    """A value printed with its error (``\\A\\pm\\B`` in main.tex) ends where its error does."""
+    main_tex = (built_repo / "paper" / "main.tex").read_text()
+    values_tex = (built_repo / "paper" / "values.tex").read_text()
+    assert pairs_off_their_decimals(main_tex, values_tex) == []
 
 
 def test_provenance_quotes_the_hashes_of_the_data_drawn(built_repo: Path) -> None:

@@ -5,6 +5,7 @@ whether a fit determines its constants chooses what the text may claim of it."""
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -17,8 +18,11 @@ from granular_impact.manuscript.values import (
     ENSEMBLE_ERROR_NAMES,
     ENSEMBLE_ERRORS,
     VIRTUAL_METRICS,
+    Clause,
+    Key,
     Quoted,
     QuotedParams,
+    TableKey,
     collapse_values,
     count_clause,
     coverage_clause,
@@ -40,7 +44,7 @@ from granular_impact.manuscript.values import (
     virtual_metrics,
     write_values,
 )
-from tests.helpers import LAB_PARAMS, ROOT, keyed_macros_off_their_keys
+from tests.helpers import LAB_PARAMS, ROOT, macros_off_their_sources
 
 
 def _metrics(folder: Path, names: tuple[str, ...]) -> Path:
@@ -85,11 +89,19 @@ def test_a_partial_set_stops_the_build(tmp_path: Path, present, missing) -> None
 def test_values_tex_sets_the_switches_before_the_macros(tmp_path: Path, virtual, switch) -> None:
     path = tmp_path / "values.tex"
     switches = {"virtual": virtual, "EqFourFlatSandDetermined": False}
-    write_values({"NRuns": "13", "KiMax": "4.1"}, path, switches)
+    runs = "data/raw/runs.csv"
+    values = {
+        "NRuns": Quoted("13", TableKey(runs, "run", "count")),
+        "KiMax": Quoted("4.1", TableKey(runs, "K_i_J", "max", join="data/kinematics/summary.csv")),
+    }
+    write_values(values, path, switches)
     assert path.read_text().splitlines()[1:] == [
         "\\EqFourFlatSandDeterminedfalse",
         switch,
+        "% KiMax: table data/raw/runs.csv join data/kinematics/summary.csv column K_i_J max "
+        "times 1, general format",
         "\\newcommand{\\KiMax}{4.1}",
+        "% NRuns: table data/raw/runs.csv column run count times 1, general format",
         "\\newcommand{\\NRuns}{13}",
     ]
 
@@ -172,7 +184,8 @@ def test_a_scaling_that_moves_the_targets_apart_is_said_to() -> None:
 
 def test_the_better_stop_scaling_is_named_first() -> None:
     half = stop_scaling_verdict({"spread_rho_half": 0.03, "spread_rho": 0.11})
-    assert half.startswith("collapse better under the reference's") and half.endswith("(11\\,\\%)")
+    assert half.startswith("collapse better under the reference's")
+    assert half.endswith("(11.0\\,\\%)"), "to the decimal of the spreads' ensemble errors"
     rho = stop_scaling_verdict({"spread_rho_half": 0.15, "spread_rho": 0.02})
     assert rho.startswith("collapse better under $\\rho_g\\tstop$ (2")
 
@@ -257,7 +270,7 @@ def test_the_text_names_the_errors_that_include_outlying_campaigns() -> None:
     assert set(ENSEMBLE_ERRORS.values()) <= set(ENSEMBLE_ERROR_NAMES)
 
 
-def test_deep_repeats_count_each_ladders_highest_drops() -> None:
+def test_deep_repeats_count_each_ladders_highest_drops(tmp_path: Path) -> None:
     """The fewest repeats of a ladder's highest drops are quoted, the intruders dropped more
     often named; a repeatability series or a single drop from one height is no ladder."""
     runs = pd.DataFrame(
@@ -271,10 +284,16 @@ def test_deep_repeats_count_each_ladders_highest_drops() -> None:
         }
     )
     assert deep_repeats(runs).to_dict() == {("sand", 0.0, 3.8): 3, ("sand", 1.0, 3.8): 2}
-    assert deep_repeat_values(runs) == {
+    values = deep_repeat_values(runs)
+    assert values == {
         "NDeepRepeats": "2",
         "DeepRepeatsMoreClause": ", the $s=0$, $w=3.8$~cm intruder in sand 3 times",
     }
+    # Each count is keyed to the runs.csv rows it counts, which the tests count on their own.
+    (tmp_path / "data" / "raw").mkdir(parents=True)
+    runs.to_csv(tmp_path / "data" / "raw" / "runs.csv", index=False)
+    write_values(values, tmp_path / "values.tex", {})
+    assert macros_off_their_sources((tmp_path / "values.tex").read_text(), tmp_path) == []
 
 
 def test_coverage_clause_names_a_worst_group_only_below_full_coverage() -> None:
@@ -312,22 +331,81 @@ def test_a_fraction_short_of_one_never_prints_as_100_per_cent() -> None:
     assert percent_short_of_one(0.9876, 2) == "98.76"
 
 
+def _built(tmp_path: Path) -> Path:
+    """A repository root in ``tmp_path`` with the committed collapse report and fits table where
+    the manuscript stage reads them, and the lab's params.yaml."""
+    (tmp_path / "reports" / "stages").mkdir(parents=True)
+    (tmp_path / "data" / "collapse").mkdir(parents=True)
+    shutil.copy(ROOT / "reports" / "stages" / "collapse.json", tmp_path / "reports" / "stages")
+    shutil.copy(ROOT / "reports" / "tables" / "fits.csv", tmp_path / "data" / "collapse")
+    shutil.copy(LAB_PARAMS, tmp_path / "params.yaml")
+    return tmp_path
+
+
 def test_each_collapse_macro_prints_exactly_its_own_key(tmp_path: Path) -> None:
-    """On the committed collapse report, every spread, exponent, error and pull the text quotes
-    names its key in values.tex, and prints that key's value at its precision (not merely some
-    value of the report that rounds alike); a macro off its key is reported."""
-    collapse = json.loads((ROOT / "reports" / "stages" / "collapse.json").read_text())
-    fits = pd.read_csv(ROOT / "reports" / "tables" / "fits.csv")
+    """On the committed collapse report and fits table, every spread, exponent, error, pull and
+    fit the text quotes names its key in values.tex, and prints that key's value at its
+    precision (not merely some value that rounds alike); a macro off its key is reported."""
+    root = _built(tmp_path)
+    collapse = json.loads((root / "reports" / "stages" / "collapse.json").read_text())
+    fits = pd.read_csv(root / "data" / "collapse" / "fits.csv")
     macros = collapse_values(collapse, fits) | exponent_values(collapse)
     keyed = {name for name, text in macros.items() if isinstance(text, Quoted)}
-    assert {"WidthExponent", "ShapeExponentErr", "DensityExponentPull", "ZstopSpreadRho"} <= keyed
-    assert len(keyed) == 16 + 3 * len(collapse["exponents"])
+    assert {"WidthExponent", "ShapeExponentErr", "DensityExponentPull", "EqThreeB"} <= keyed
     path = tmp_path / "values.tex"
     write_values(macros, path, {})
-    assert keyed_macros_off_their_keys(path.read_text(), {"collapse": collapse}) == []
+    assert macros_off_their_sources(path.read_text(), root) == []
     macros["WidthExponent"] = Quoted("0.00", macros["WidthExponent"].key)
+    macros["NFitGroups"] = Quoted("99", macros["NFitGroups"].key)
     write_values(macros, path, {})
-    assert keyed_macros_off_their_keys(path.read_text(), {"collapse": collapse}) == [
-        f"WidthExponent: printed 0.00, collapse.json exponents.width.value = "
-        f"{collapse['exponents']['width']['value']} x 1"
+    width = f"{collapse['exponents']['width']['value']:.2f}"
+    assert macros_off_their_sources(path.read_text(), root) == [
+        "NFitGroups: printed '99', its key table data/collapse/fits.csv column group count "
+        f"where eq3_b_kg_m.notna() times 1, general format holds '{len(fits.dropna(subset=['eq3_b_kg_m']))}'",
+        "WidthExponent: printed '0.00', its key collapse.json exponents.width.value times 1, "
+        f"2 decimals holds '{width}'",
     ]
+
+
+def test_a_macro_that_names_no_source_stops_the_build(tmp_path: Path) -> None:
+    """Every macro says where it comes from: a bare text, which names no key, is refused."""
+    with pytest.raises(ManuscriptError, match="macro NRuns: '140' names no key"):
+        write_values({"NRuns": "140"}, tmp_path / "values.tex", {})
+
+
+def test_a_clause_may_hold_only_the_numbers_it_quotes(tmp_path: Path) -> None:
+    """A clause's digits must all be values of the keys it quotes (or pieces of its own form);
+    a number typed into it, or a quoted value it does not print, is reported."""
+    root = _built(tmp_path)
+    collapse = json.loads((root / "reports" / "stages" / "collapse.json").read_text())
+    half = Key("collapse", "density_stops.t_stop_plateau.spread_rho_half", 100.0, 1)
+    shown = f"{100 * half.lookup(collapse):.1f}"
+    path = tmp_path / "values.tex"
+    for text, wrong in (
+        (f"at {shown}\\,\\% on $\\rho_g^{{1/2}}$", []),
+        (f"at {shown}\\,\\% in 3 of them", ["holds a number that no key it names gives"]),
+        ("at most", ["whose value is not in"]),
+    ):
+        write_values({"Verdict": Clause(text, quotes=(half,), fixed=("^{1/2}",))}, path, {})
+        found = macros_off_their_sources(path.read_text(), root)
+        assert len(found) == len(wrong) and all(w in f for w, f in zip(wrong, found, strict=True))
+
+
+def test_report_keys_gather_and_reduce_the_items_of_a_mapping() -> None:
+    """A ``*`` in a report key's path gathers a mapping's items: counted (those passing a test),
+    the largest absolute value, the name of the least; a name holding dots is one name."""
+    report = {
+        "pulls": {"a": 0.5, "b": -2.5, "c": 1.0, "d": None},
+        "groups": {"sand_s0_w3.8": {"cover": 0.97}, "sand_s1_w3": {"cover": 0.9}},
+    }
+    assert Key("r", "pulls.*", reduce="count").lookup(report) == 3
+    assert Key("r", "pulls.*", reduce="count", absolute=True, only=("<=", 2.0)).lookup(report) == 2
+    assert Key("r", "pulls.*", reduce="max", absolute=True).lookup(report) == 2.5
+    assert Key("r", "groups.*.cover", reduce="argmin").lookup(report) == "sand_s1_w3"
+    assert Key("r", "groups.sand_s0_w3.8.cover").lookup(report) == 0.97
+    assert (
+        Key("r", "groups.*", reduce="count", names=True, only=("!=", "sand_s1_w3")).lookup(report)
+        == 1
+    )
+    with pytest.raises(ValueError, match="no reduction 'median'"):
+        TableKey("data/raw/runs.csv", "slope", "median")

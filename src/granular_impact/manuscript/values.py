@@ -215,6 +215,10 @@ class Key:
     only: tuple = ()
     names: bool = False
 
+    def __post_init__(self) -> None:
+        if self.reduce and self.reduce not in REPORT_REDUCTIONS:
+            raise ValueError(f"{self.report}.json: no reduction {self.reduce!r}")
+
     def lookup(self, data: dict) -> object:
         """The key's value in the report ``data`` (None where nothing was measured)."""
         if not self.reduce:
@@ -272,7 +276,16 @@ class ParamKey:
 
 #: What a ``TableKey`` makes of its column: the reductions its tests evaluate with pandas.
 REDUCTIONS = (
-    "count", "distinct", "first", "reciprocal", "min", "max", "mean", "sum", "list", "sorted"
+    "count",
+    "distinct",
+    "first",
+    "reciprocal",
+    "min",
+    "max",
+    "mean",
+    "sum",
+    "list",
+    "sorted",
 )
 
 
@@ -280,9 +293,10 @@ REDUCTIONS = (
 class TableKey:
     """A number of a stage's table (its path in the repository, e.g. ``data/raw/runs.csv``),
     optionally merged on ``run`` with the table ``join``: the rows that pass the pandas query
-    ``where`` (all if empty), reduced over ``column`` (``REDUCTIONS``; ``distinct`` counts the
-    distinct rows of the comma-separated columns, ``reciprocal`` is one over the first value, as a
-    frame interval of a frame rate, ``sorted`` lists the distinct values in order), printed times ``factor`` in the form ``digits``."""
+    ``where`` (all if empty), reduced over ``column`` (``REDUCTIONS``: ``distinct`` counts the
+    distinct rows of the comma-separated columns, ``reciprocal`` is one over the first value, a
+    frame rate's interval, ``sorted`` lists the distinct values in order), printed times
+    ``factor`` in the form ``digits``."""
 
     table: str
     column: str
@@ -291,6 +305,10 @@ class TableKey:
     join: str = ""
     factor: float = 1.0
     digits: Form = None
+
+    def __post_init__(self) -> None:
+        if self.reduce not in REDUCTIONS:
+            raise ValueError(f"{self.table}: no reduction {self.reduce!r} (one of {REDUCTIONS})")
 
     def lookup(self, tables: dict[str, pd.DataFrame]) -> object:
         """The reduction over the loaded ``tables`` (by path); None where no row is left."""
@@ -371,9 +389,7 @@ def _value(key: AnyKey, source: object) -> float:
     return np.nan if value is None else float(value)
 
 
-def _quote(
-    data: dict, report: str, path: str, factor: float = 1.0, digits: Form = 0
-) -> Quoted:
+def _quote(data: dict, report: str, path: str, factor: float = 1.0, digits: Form = 0) -> Quoted:
     """The value of ``path`` in the report ``data`` (named ``report``) as its macro prints it."""
     return quote(Key(report, path, factor, digits), data)
 
@@ -455,11 +471,13 @@ def deep_repeat_values(runs: pd.DataFrame) -> dict[str, str]:
     keyed to the runs.csv rows of its intruder's most repeated height."""
     repeats = deep_repeats(runs)
     if repeats.empty:
-        return {"NDeepRepeats": Clause("0", decided=(TableKey(RUNS_CSV, "run", "count"),)),
-                "DeepRepeatsMoreClause": Clause("")}
-    repeatability = runs.query(REPEATABILITY, engine="python")["run"]
+        return {
+            "NDeepRepeats": Clause("0", decided=(TableKey(RUNS_CSV, "run", "count"),)),
+            "DeepRepeatsMoreClause": Clause(""),
+        }
+    repeatability = runs.eval(REPEATABILITY, engine="python")
     heights = (
-        runs[~runs["run"].isin(repeatability)]
+        runs[~repeatability]
         .groupby(["target", "slope", "width_cm", "release_height_cm"])
         .size()
     )
@@ -727,7 +745,9 @@ def stopping_law_values(fits: pd.DataFrame, runs: pd.DataFrame, config) -> dict[
     shape = f"target == {c.shape_target!r} and width_cm == {float(c.shape_width_cm)!r}"
     slopes = shape_slopes(runs, c)
     family = _group_rows(*(group_label(c.shape_target, s, c.shape_width_cm) for s in slopes))
-    sharpest = _group_rows(group_label(c.shape_target, max(slopes, default=np.nan), c.shape_width_cm))
+    sharpest = _group_rows(
+        group_label(c.shape_target, max(slopes, default=np.nan), c.shape_width_cm)
+    )
     flat = _group_rows(group_label(c.shape_target, c.density_slope, c.density_width_cm))
     widths = f"target == {c.width_target!r}"
     narrowest = TableKey(RUNS_CSV, "width_cm", "min", widths)
@@ -848,8 +868,13 @@ def plateau_values(runs: pd.DataFrame, summary: pd.DataFrame, config) -> dict[st
     )
     keys = {
         str(t): TableKey(
-            RUNS_CSV, "t_stop_s", "mean", f"{flat} and target == {str(t)!r}", KINEMATICS_CSV,
-            factor=1000, digits=1,
+            RUNS_CSV,
+            "t_stop_s",
+            "mean",
+            f"{flat} and target == {str(t)!r}",
+            KINEMATICS_CSV,
+            factor=1000,
+            digits=1,
         )
         for t in runs["target"].unique()
     }
@@ -1002,7 +1027,9 @@ def validation_values(validation: dict) -> dict[str, str]:
             else Clause("--", decided=(Key("validation", "drag.*.from_cm", reduce="count"),))
         ),
         **{name: _quote(validation, "validation", *key) for name, key in VALIDATION_KEYS.items()},
-        "TrackKeptPct": _quote(validation, "validation", "tracking.frames_kept_fraction", 100, digits),
+        "TrackKeptPct": _quote(
+            validation, "validation", "tracking.frames_kept_fraction", 100, digits
+        ),
         "NStopRuns": quote(stopped, validation),
         # The count of runs on the floor is the difference of the two keys, which no key holds:
         # a campaign with such runs prints a number that the tests find untraced.
@@ -1084,7 +1111,9 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
     most = Key("numerics", f"{per_group}.*", 1, None, "max", names=True)
     fewest_runs, most_runs = (f"{k.lookup(numerics):g}" for k in (fewest, most))
     used = ParamKey("smoothing.width_fraction")
-    optima = {key: Key("numerics", f"{best}.{key}", 100, None) for key in (int_h, "a_rms_rel_error")}
+    optima = {
+        key: Key("numerics", f"{best}.{key}", 100, None) for key in (int_h, "a_rms_rel_error")
+    }
     position = " and ".join(
         grid_position(grid, width_fraction, optimum[key], what)
         for key, what in ((int_h, "$\\inth$"), ("a_rms_rel_error", "$a(t)$"))
@@ -1362,9 +1391,7 @@ def ensemble_outlier_values(ensemble: dict) -> dict[str, str]:
         text = f"No quoted error includes a campaign {beyond}."
     else:
         text = f"The errors of some numbers include campaigns {beyond}: {'; '.join(outlying)}."
-    present = tuple(
-        k for k in counts if "outliers" in headline.get(k.path.split(".")[1], {})
-    )
+    present = tuple(k for k in counts if "outliers" in headline.get(k.path.split(".")[1], {}))
     return {"EnsembleOutliers": Clause(text, decided=present, quotes=tuple(quotes))}
 
 
