@@ -359,9 +359,10 @@ def test_each_collapse_macro_prints_exactly_its_own_key(tmp_path: Path) -> None:
     macros["NFitGroups"] = Quoted("99", macros["NFitGroups"].key)
     write_values(macros, path, {})
     width = f"{collapse['exponents']['width']['value']:.2f}"
+    fitted = fits["eq3_b_kg_m"].notna().sum()
     assert macros_off_their_sources(path.read_text(), root) == [
         "NFitGroups: printed '99', its key table data/collapse/fits.csv column group count "
-        f"where eq3_b_kg_m.notna() times 1, general format holds '{len(fits.dropna(subset=['eq3_b_kg_m']))}'",
+        f"where eq3_b_kg_m.notna() times 1, general format holds '{fitted}'",
         "WidthExponent: printed '0.00', its key collapse.json exponents.width.value times 1, "
         f"2 decimals holds '{width}'",
     ]

@@ -477,9 +477,7 @@ def deep_repeat_values(runs: pd.DataFrame) -> dict[str, str]:
         }
     repeatability = runs.eval(REPEATABILITY, engine="python")
     heights = (
-        runs[~repeatability]
-        .groupby(["target", "slope", "width_cm", "release_height_cm"])
-        .size()
+        runs[~repeatability].groupby(["target", "slope", "width_cm", "release_height_cm"]).size()
     )
 
     def rows(intruder: tuple) -> str:
