@@ -10,9 +10,13 @@ then sets ``\\virtualtrue``, which puts in the text the sentences that quote the
 validation appendix. Other switches (``text_switches``) choose between sentences whose claim
 depends on the data, such as whether a fit determines its constants.
 
-A macro that prints one number of a report is a ``Quoted`` text carrying its ``Key`` (report,
-dotted path, factor, decimals), and values.tex names that key in a comment above the macro, so
-that a reader, and the tests, can trace the number to exactly its source.
+Every macro says where it comes from, in comments above it in values.tex (``source_lines``), so
+that a reader, and the tests, can trace each number to exactly its source. A number is a
+``Quoted`` text carrying its one key: a ``Key`` of a stage report (dotted path, or a reduction
+over a mapping's items), a ``ParamKey`` of params.yaml or a ``TableKey`` (a reduction of a stage
+table's column over the rows of a pandas query); each prints the key's value times its factor
+in its form (``Form``). Words chosen from numbers are a ``Clause`` carrying the keys that
+decided them and the keys whose values they quote.
 """
 
 from __future__ import annotations
