@@ -474,10 +474,11 @@ def deep_repeat_values(runs: pd.DataFrame) -> dict[str, str]:
     the intruders dropped more often than that (in words, as the text lists them), each count
     keyed to the runs.csv rows of its intruder's most repeated height."""
     repeats = deep_repeats(runs)
-    if repeats.empty:
+    if repeats.empty:  # no ladder: none repeated
+        ladders = (TableKey(RUNS_CSV, "release_height_cm", "distinct"),)
         return {
-            "NDeepRepeats": Clause("0", decided=(TableKey(RUNS_CSV, "run", "count"),)),
-            "DeepRepeatsMoreClause": Clause(""),
+            "NDeepRepeats": Clause("0", decided=ladders, fixed=("0",)),
+            "DeepRepeatsMoreClause": Clause("", decided=ladders),
         }
     repeatability = runs.eval(REPEATABILITY, engine="python")
     heights = (
@@ -959,6 +960,7 @@ def drag_error_values(validation: dict) -> dict[str, str]:
     worst = min(coverage, key=coverage.get) if coverage else None
     worst_key = Key("validation", f"drag.{worst}.coverage_2_sigma", 100.0) if worst else None
     below = Key("validation", "drag.*.coverage_2_sigma", reduce="count", only=("<", 0.9))
+    least = Key("validation", "drag.*.coverage_2_sigma", reduce="argmin")
     error = "drag.*.median_rel_error"
     everywhere = Key("validation", "drag_coverage_2_sigma_all_groups", 100.0)
     clause = coverage_clause(
@@ -969,9 +971,7 @@ def drag_error_values(validation: dict) -> dict[str, str]:
     return {
         "CoverageMin": quote(worst_key, validation) if worst else Clause("--", decided=covered),
         "CoverageMinGroup": (
-            quote(Key("validation", "drag.*.coverage_2_sigma", reduce="argmin"), validation)
-            if worst
-            else Clause("none", decided=covered)
+            quote(least, validation) if worst else Clause("none", decided=covered)
         ),
         "GroupsBelowNinety": Clause(
             count_clause(below.lookup(validation), "group"),
@@ -981,7 +981,7 @@ def drag_error_values(validation: dict) -> dict[str, str]:
         "CoverageClause": Clause(
             clause,
             decided=(worst_key,) if worst else covered,
-            quotes=(everywhere, worst_key) if worst and "every depth" not in clause else (),
+            quotes=(everywhere, worst_key, least) if worst and "every depth" not in clause else (),
         ),
         **{
             name: quote(Key("validation", error, 100.0, 1, reduce, absolute=True), validation)
@@ -1458,7 +1458,8 @@ def ensemble_values(ensemble: dict, flat_group: str) -> dict[str, str]:
     if fewest:
         keys["EnsembleAltCampaigns"] = Key("ensemble", f"campaigns.{fewest}")
     verdicts = ensemble["verdicts"]
-    out: dict[str, str] = {} if fewest else {"EnsembleAltCampaigns": Clause("0")}
+    no_bed = Clause("0", decided=(keys["EnsembleBeds"],), fixed=("0",))
+    out: dict[str, str] = {} if fewest else {"EnsembleAltCampaigns": no_bed}
     for family, power in ensemble["power"].items():
         name = family.capitalize()
         key = f"power.{family}"
