@@ -138,10 +138,6 @@ def percent_short_of_one(fraction: float, digits: int) -> str:
     return text
 
 
-def _list(values: list[float]) -> str:
-    return ", ".join(f"{v:g}" for v in values)
-
-
 #: How a key's value is printed: decimals, None for Python's general format (``:g``),
 #: "scientific" (m\\times 10^{e}, two significant digits), "thousands" (0 decimals, thin
 #: spaces between thousands) or "ceiling" (the next whole number up, as a count needed).
