@@ -465,7 +465,8 @@ def macros_off_their_sources(values_tex: str, root: Path) -> list[str]:
     quoted values and fixed pieces accounts for. Empty: every number traces to its own key."""
     wrong = []
     for macro, (text, sources) in macro_sources(values_tex).items():
-        direct = [s for s in sources if not s.startswith(("decided by ", "quotes ", "fixed "))]
+        clause = ("decided by ", "quotes ", "fixed text ", "a constant of the text")
+        direct = [s for s in sources if not s.startswith(clause)]
         if not sources:
             wrong.append(f"{macro}: no comment says where {text!r} comes from")
         for key in direct:
