@@ -253,7 +253,7 @@ def test_the_power_says_whether_the_design_tells_the_alternative(
     assert (values["KpEndFlatMean"], values["KpEndFlatStd"]) == ("0.071", "0.020")
 
 
-def test_the_text_names_the_errors_that_include_outlying_campaigns() -> None:
+def test_the_text_names_the_errors_that_include_outlying_campaigns(tmp_path: Path) -> None:
     """One campaign far out makes the density collapse's error 19 points, the bulk's 2.7: the
     sentence names it with its count and the bulk's error; a report without counts says nothing."""
     bulk = {"mean": 0.05, "std": 0.02, "median": 0.05, "outliers": 0, "std_bulk": 0.02}
@@ -264,6 +264,14 @@ def test_the_text_names_the_errors_that_include_outlying_campaigns() -> None:
         "The errors of some numbers include campaigns beyond 5 median absolute deviations of "
         "the median: the density collapse (1 campaign; 2.7 points without it)."
     )
+    # Each number is a value of the report it quotes; the exponent of rho_g^{1/2} is its name's.
+    (tmp_path / "reports" / "stages").mkdir(parents=True)
+    report = {"outlier_mads": 5.0, "headline": headline}
+    headline["t_stop_spread_rho_half"] = bulk | {"outliers": 2, "std_bulk": 0.007}
+    (tmp_path / "reports" / "stages" / "ensemble.json").write_text(json.dumps(report))
+    write_values(ensemble_outlier_values(report), tmp_path / "values.tex", {})
+    assert "^{1/2}" in (tmp_path / "values.tex").read_text()
+    assert macros_off_their_sources((tmp_path / "values.tex").read_text(), tmp_path) == []
     clean = ensemble_outlier_values({"outlier_mads": 5.0, "headline": {"x": bulk}})
     assert clean["EnsembleOutliers"].startswith("No quoted error")
     assert ensemble_outlier_values({"headline": headline}) == {"EnsembleOutliers": ""}

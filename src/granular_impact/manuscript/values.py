@@ -1390,7 +1390,9 @@ def ensemble_outlier_values(ensemble: dict) -> dict[str, str]:
     else:
         text = f"The errors of some numbers include campaigns {beyond}: {'; '.join(outlying)}."
     present = tuple(k for k in counts if "outliers" in headline.get(k.path.split(".")[1], {}))
-    return {"EnsembleOutliers": Clause(text, decided=present, quotes=tuple(quotes))}
+    # The names' own exponents (rho_g^{1/2} t_stop) are digits of the text, not numbers.
+    fixed = ("^{1/2}",) * text.count("^{1/2}")
+    return {"EnsembleOutliers": Clause(text, decided=present, quotes=tuple(quotes), fixed=fixed)}
 
 
 def shape_trend_values(ensemble: dict, groups: list[str]) -> dict[str, str]:
