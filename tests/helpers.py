@@ -491,7 +491,8 @@ def macros_off_their_sources(values_tex: str, root: Path) -> list[str]:
 
 def pairs_off_their_decimals(main_tex: str, values_tex: str) -> list[str]:
     """The value +- error pairs of ``main_tex`` (``\\A\\pm\\B``, also with ``\\B`` in
-    ``\\virtualonly``) whose two macros end at different decimal places in ``values_tex``."""
+    ``\\virtualonly``) whose two macros end at different decimal places in ``values_tex``; a
+    dash (nothing measured, as an error a campaign too small cannot give) has no place."""
     texts = {m: t for _, m, t in MACRO.findall(values_tex)}
     pairs = re.findall(r"\\([A-Za-z]+)(?:\\virtualonly\{)?\\pm\\([A-Za-z]+)", main_tex)
 
@@ -501,5 +502,8 @@ def pairs_off_their_decimals(main_tex: str, values_tex: str) -> list[str]:
     return [
         f"{a} = {texts[a]} +- {b} = {texts[b]}"
         for a, b in sorted(set(pairs))
-        if a in texts and b in texts and places(texts[a]) != places(texts[b])
+        if a in texts
+        and b in texts
+        and "--" not in (texts[a], texts[b])
+        and places(texts[a]) != places(texts[b])
     ]
