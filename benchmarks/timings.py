@@ -2,7 +2,7 @@
 numerics stage.
 
 Usage: PYTHONPATH=src python benchmarks/timings.py [--write benchmarks/results/timings.json]
-           [--params params.yaml] [--campaigns paper small]
+           [--virtual-params virtual/params.yaml] [--params params.yaml] [--campaigns paper small]
 
 The ``numerics`` stage counts the cost of an integrator setting in force-law evaluations, which
 are the same on every machine; a wall time is not, so the stage never measures one. This script
@@ -11,7 +11,8 @@ software versions) to a file that is committed and that the stage reads as a dep
 build stays byte-for-byte reproducible, and a new measurement is a new commit of the file.
 
 * Integrators: every setting of the stage's grid (``numerics`` in params.yaml) on its three
-  problems (``granular_impact.checks.work_precision``), the shortest wall time of 5 repeats
+  problems (``granular_impact.checks.work_precision``, with the settings the stage reads:
+  ``virtual/params.yaml`` and the lab's ``params.yaml``), the shortest wall time of 5 repeats
   beside the evaluations and the error (the full model once per campaign of ``--campaigns``,
   since its drops are the campaign's ``numerics.runs``).
 * Trackers: ours and its peers of ``benchmarks/tracking.py`` (plain read, OpenCV matchTemplate,
@@ -45,8 +46,8 @@ import pandas as pd  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import tracking  # noqa: E402
 
+from granular_impact.checks import config as checks  # noqa: E402
 from granular_impact.checks import work_precision  # noqa: E402
-from granular_impact.params import load  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 BALL = Path("tests/data/photron-samples/ball_12bit.cihx")
@@ -96,11 +97,12 @@ def best_wall_times(problem: work_precision.Problem, table: pd.DataFrame) -> np.
     return np.array(times)
 
 
-def integrator_rows(params_path: Path, campaigns: list[str]) -> list[dict]:
-    """Evaluations, error and median wall time of every setting on every problem."""
+def integrator_rows(virtual_path: Path, params_path: Path, campaigns: list[str]) -> list[dict]:
+    """Evaluations, error and median wall time of every setting on every problem, with the
+    numerics stage's settings (``virtual_path`` and the lab's ``params_path``)."""
     rows = []
     for campaign in campaigns:
-        params = load(params_path)
+        params = checks.load(virtual_path, params_path)
         params = dataclasses.replace(
             params, synthesize=dataclasses.replace(params.synthesize, campaign=campaign)
         )
@@ -195,13 +197,14 @@ def rounded(value: object) -> object:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--write", type=Path, metavar="JSON", help="write the result file")
+    parser.add_argument("--virtual-params", type=Path, default=Path("virtual/params.yaml"))
     parser.add_argument("--params", type=Path, default=Path("params.yaml"))
     parser.add_argument("--campaigns", nargs="+", default=["paper", "small"])
     args = parser.parse_args()
     date = datetime.datetime.now(datetime.UTC).replace(microsecond=0).isoformat()
     load_before = os.getloadavg()[0]
     start = time.perf_counter()
-    integrator = integrator_rows(args.params, args.campaigns)
+    integrator = integrator_rows(args.virtual_params, args.params, args.campaigns)
     tracker = tracker_rows(BALL)
     result = {
         "command": "python benchmarks/timings.py " + " ".join(sys.argv[1:]),
