@@ -357,6 +357,8 @@ numerics:
     - sand_s2.1_w3.8
     small:
     - sand_s0_w3.8
+  # Up to 0.12: at 0.14 the smoothing reach passes the stop of the shortest record (h = 6 cm)
+  # and the analysis refuses the window; a smallest error at 0.12 is the scan's edge.
   width_fractions:
   - 0.005
   - 0.01
@@ -365,7 +367,9 @@ numerics:
   - 0.025
   - 0.035
   - 0.05
+  - 0.07
   - 0.1
+  - 0.12
   decimations:                 # keep every n-th frame: 30000, 15000, 7500 frames/s
   - 1
   - 2

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from granular_impact.checks import numerics_report
+from granular_impact.checks import chain_accuracy, numerics_report
 from granular_impact.checks.work_precision import Setting
 from tests.helpers import ROOT, load_params
 
@@ -108,7 +108,7 @@ def test_tables_and_wall_time_figure(tmp_path: Path) -> None:
     paths = [tmp_path / "a.pdf", tmp_path / "b.pdf"]
     for path in paths:
         numerics_report.plot_work_precision_time(
-            wp, {"full_model": "full"}, {"full_model": "error"}, default, timings, path
+            wp, {"full_model": "full"}, {"full_model": "error"}, default, path
         )
     assert paths[0].read_bytes() == paths[1].read_bytes()
 
@@ -133,4 +133,140 @@ def test_one_value_per_point_is_drawn_without_error_bars(
     numerics_report.plot_against(rates, "frame_rate_hz", "rate", tmp_path / "a.pdf")
     numerics_report.plot_against(runs, "runs", "runs", tmp_path / "b.pdf")
     assert [len(fig.axes[0].containers) for fig in calls] == [0, 1]
-    assert calls[0].axes[0].get_legend().get_texts()[0].get_text() == "sand, s = 0, w = 3.8 cm"
+    assert calls[0].legends[0].get_texts()[0].get_text() == "sand, s = 0, w = 3.8 cm"
+    assert type(calls[0].legends[0].legend_handles[0]).__name__ == "Line2D"
+
+
+def _figures(monkeypatch: pytest.MonkeyPatch) -> list:
+    """The figures the report would write, kept instead of written."""
+    figures: list = []
+    monkeypatch.setattr(numerics_report, "write_pdf", lambda fig, *a: figures.append(fig))
+    return figures
+
+
+def _timed_table(timed: int) -> dict[str, pd.DataFrame]:
+    table = _table([100, 200, 300, 400])
+    wall = [1.0, 2.0, 3.0, 4.0][:timed] + [np.nan] * (4 - timed)
+    return {"full_model": table.assign(wall_ms=wall)}
+
+
+def test_wall_time_figure_carries_no_provenance_title(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A journal figure has no suptitle: the machine and date are the caption's and the file's."""
+    figures = _figures(monkeypatch)
+    default = Setting("RK45", 1e-5, 1e-9)
+    numerics_report.plot_work_precision_time(
+        _timed_table(4), {"full_model": "full"}, {"full_model": "error"}, default, Path("x.pdf")
+    )
+    assert figures[0]._suptitle is None
+    legend = [t.get_text() for t in figures[0].legends[0].get_texts()]
+    assert legend == ["RK45", "Pareto front", "default (RK45, rtol $10^{-5}$)"]
+
+
+def test_a_barely_timed_problem_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    """One timed setting of four is a panel of one point: the benchmark timed other
+    computations, and the message says how to measure these."""
+    _figures(monkeypatch)
+    with pytest.raises(ValueError, match="times 1 of the 4 settings of full_model.*timings.py"):
+        numerics_report.plot_work_precision_time(
+            _timed_table(1), {"full_model": "f"}, {"full_model": "e"}, Setting("RK45", 1e-4, 1e-8),
+            Path("x.pdf"),
+        )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("value", "label"),
+    [(1e-6, "$10^{-6}$"), (2e-6, "$2\\times10^{-6}$"), (1e-4, "$10^{-4}$"), (0.05, "0.05"),
+     (1.0, "1"), (3000.0, "3000"), (1e5, "$10^{5}$")],
+)  # fmt: skip
+def test_log_tick_labels_are_plain_or_powers_of_ten(value: float, label: str) -> None:
+    assert numerics_report.log_tick_label(value) == label
+
+
+@pytest.mark.parametrize(
+    ("low", "high", "minors"),
+    [(1e-11, 1e-4, ()), (0.09, 0.6, (2, 3, 5)), (0.25, 0.55, (2, 3, 5)), (8.8, 22.0, (2, 3, 5)),
+     (6.0, 16.0, tuple(range(2, 10))), (0.21, 0.29, tuple(range(2, 10)))],
+)  # fmt: skip
+def test_a_log_axis_labels_enough_minor_ticks(low: float, high: float, minors: tuple) -> None:
+    """Two decades in range: their labels suffice; else the 2, 3, 5 between if they make two
+    labels, else all minors, so that no axis carries a single label."""
+    assert numerics_report.labelled_minors(low, high) == minors
+
+
+def _tick_labels(axis) -> list[str]:
+    """The labels of the ticks an axis draws within its limits, majors and minors."""
+    low, high = sorted(axis.get_view_interval())
+    labels = []
+    for locator, formatter in ((axis.get_major_locator(), axis.get_major_formatter()),
+                               (axis.get_minor_locator(), axis.get_minor_formatter())):  # fmt: skip
+        ticks = [t for t in locator() if low <= t <= high]
+        formatter.set_locs(ticks)
+        labels += [formatter(t, i) for i, t in enumerate(ticks)]
+    return [label for label in labels if label]
+
+
+def test_work_precision_labels_every_decade_without_e_notation(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Errors from 1e-11 to 1e-4: each decade labelled, as $10^{-n}$, never "1e-06"."""
+    figures = _figures(monkeypatch)
+    table = _table([60, 100, 300, 1000, 3000, 10000, 20000, 30000])
+    table["error"] = [10.0 ** -(4 + i) for i in range(8)]
+    numerics_report.plot_work_precision(
+        {"a": table}, {"a": "a"}, {"a": "e"}, Setting("RK45", 1e-5, 1e-9), Path("x.pdf")
+    )
+    ax = figures[0].axes[0]
+    assert _tick_labels(ax.yaxis) == [f"$10^{{{-n}}}$" for n in range(11, 3, -1)]
+    assert _tick_labels(ax.xaxis) == ["100", "1000", "10000"]
+
+
+def test_chain_axes_carry_no_offset_and_legends_their_bars(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Many runs per group on a linear axis: integer ticks without an offset (a "+1e5" at the
+    axis' end); the legend is the figure's, its glyphs with the quartile bars the points have."""
+    figures = _figures(monkeypatch)
+    errors = {column: 0.1 for column in numerics_report.CHAIN_ERRORS}
+    runs = pd.DataFrame(
+        [{"group": "sand_s0_w3.8", "runs": 100000 + n, "draw": d, **errors | {
+            "int_h_max_rel_error": 0.1 + 0.01 * d}} for n in range(10) for d in range(3)]
+    )  # fmt: skip
+    numerics_report.plot_against(runs, "runs", "runs", Path("x.pdf"))
+    fig = figures[0]
+    fig.canvas.draw()
+    for ax in fig.axes:
+        assert ax.xaxis.get_offset_text().get_text() == ""
+        assert ax.yaxis.get_offset_text().get_text() == ""
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()] == ["sand, s = 0, w = 3.8 cm"]
+    assert len(fig.axes[0].containers) == 1
+    assert type(legend.legend_handles[0]).__name__ == "LineCollection"  # the bar glyph
+
+
+def test_a_smallest_error_at_the_end_of_the_scan_is_flagged(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Errors that fall up to the widest window scanned have no bracketed minimum: the report
+    says so, and the panel's title calls it the scan's edge; one inside is an optimum."""
+    figures = _figures(monkeypatch)
+    widths = [0.01, 0.02, 0.05, 0.1]
+    sweep = pd.DataFrame(
+        [{"group": "sand_s0_w3.8", "width_fraction": w, "int_h_max_rel_error": 1 - w,
+          "t_stop_rms_frames": 1 + w, "a_rms_rel_error": (w - 0.05) ** 2} for w in widths]
+    )  # fmt: skip
+    optima = {column: chain_accuracy.optimum(sweep, column) for column in sweep.columns[2:]}
+    rates, runs = (sweep.rename(columns={"width_fraction": x}) for x in ("frame_rate_hz", "runs"))
+    default = Setting("RK45", 1e-5, 1e-9)
+    metrics = numerics_report.summary_metrics({}, default, sweep, optima, rates, runs)
+    assert metrics["chain"]["optimum_at_scan_edge"] == {
+        "int_h_max_rel_error": True,
+        "t_stop_rms_frames": True,
+        "a_rms_rel_error": False,
+    }
+    numerics_report.plot_width_sweep(sweep, optima, Path("x.pdf"))
+    assert [ax.get_title() for ax in figures[0].axes] == [
+        "smallest at scan's edge, 10 %",
+        "smallest at scan's edge, 1 %",
+        "minimum at 5 %",
+    ]
+    assert figures[0]._suptitle is None

@@ -24,6 +24,7 @@ from granular_impact.manuscript.values import (
     coverage_clause,
     deep_repeat_values,
     deep_repeats,
+    edge_note,
     ensemble_outlier_values,
     ensemble_values,
     eq4_groups_clause,
@@ -33,6 +34,7 @@ from granular_impact.manuscript.values import (
     is_virtual,
     no_pair_sentence,
     percent_short_of_one,
+    rival_clause,
     spread_change,
     spread_verb,
     stop_scaling_verdict,
@@ -160,7 +162,29 @@ def test_count_clause_follows_the_count(count: int, clause: str) -> None:
 )
 def test_grid_position_says_where_the_setting_lies(used: float, best: float, words: str) -> None:
     grid = [0.01, 0.02, 0.025, 0.035, 0.05, 0.1]
-    assert grid_position(grid, used, best, "X") == words
+    at_edge = best in (grid[0], grid[-1])  # the numerics report's flag
+    assert grid_position(grid, used, best, "X", at_edge) == words
+
+
+def test_a_smallest_error_at_the_scan_edge_is_no_optimum_in_the_text() -> None:
+    assert edge_note(True) == ", an end of the scanned range, so no minimum is bracketed"
+    assert edge_note(False) == ""
+
+
+def test_the_setting_that_beats_the_default_is_named_from_the_front() -> None:
+    """The default off the front: the cheapest front setting with at most its error and fewer
+    evaluations is named, with its numbers; none such, no clause (no hand-written "does better")."""
+    default = {"method": "RK45", "rtol": 1e-8, "evaluations": 242, "error": 1.455e-9}
+    front = [
+        {"method": "RK45", "rtol": 1e-7, "evaluations": 164, "error": 2.9e-8},
+        {"method": "DOP853", "rtol": 1e-7, "evaluations": 182, "error": 1.05e-9},
+        {"method": "DOP853", "rtol": 1e-8, "evaluations": 227, "error": 4.7e-10},
+        {"method": "DOP853", "rtol": 1e-10, "evaluations": 347, "error": 6.3e-12},
+    ]
+    assert rival_clause(front, default) == (
+        ", where DOP853 at $\\mathrm{rtol}=10^{-7}$ reaches $1.1\\times 10^{-9}$ in 182 evaluations"
+    )
+    assert rival_clause(front[:1] + front[3:], default) == ""
 
 
 def test_a_scaling_that_moves_the_targets_apart_is_said_to() -> None:

@@ -136,7 +136,7 @@ def closed_form_problem(
 
     return Problem(
         name,
-        "relative error of z_stop, t_stop",
+        r"rel. error of $z_{stop}$, $t_{stop}$",
         solve,
         lambda trajs: stop_error(trajs[0], z_exact, t_exact),
     )
@@ -192,7 +192,7 @@ def experiment_problem(params: CheckParams, run_ids: list[str], reference: Setti
     return Problem(
         f"virtual experiment: {', '.join(run_ids)}; reference {reference.method} "
         f"rtol {reference.rtol:g}",
-        "max |z - z_ref| (m) over 0-0.1 s",
+        r"max $|z - z_{ref}|$ (m), 0-0.1 s",
         solve,
         error,
     )

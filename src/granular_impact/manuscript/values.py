@@ -688,12 +688,12 @@ def floor_clauses(floor_runs: int) -> dict[str, str]:
     }
 
 
-def grid_position(grid: list[float], used: float, best: float, what: str) -> str:
+def grid_position(grid: list[float], used: float, best: float, what: str, at_edge: bool) -> str:
     """Where the setting ``used`` lies on the scanned ``grid`` against the window ``best`` of
     smallest error of ``what``, in words ("one grid step below the optimum of ..."). A best
-    window at an end of the grid is no optimum (the error may fall further outside): it is
-    called the scan's edge."""
-    if best in (grid[0], grid[-1]):
+    window at an end of the grid (``at_edge``, the numerics report's flag) is no optimum (the
+    error may fall further outside): it is called the scan's edge."""
+    if at_edge:
         target = f"the scan's edge, where the error of {what} is smallest"
     else:
         target = f"the optimum of {what}"
@@ -708,6 +708,35 @@ def grid_position(grid: list[float], used: float, best: float, what: str) -> str
     return f"{count} {'below' if steps > 0 else 'above'} {target}"
 
 
+def edge_note(at_edge: bool) -> str:
+    """The clause after a window of smallest error: at an end of the scan it is no optimum."""
+    return ", an end of the scanned range, so no minimum is bracketed" if at_edge else ""
+
+
+def _power_of_ten(value: float) -> str:
+    """``value`` as 10^{e} for math mode if it is a power of ten, else as ``_scientific``."""
+    exponent = round(np.log10(value))
+    return f"10^{{{exponent}}}" if np.isclose(value, 10.0**exponent) else _scientific(value)
+
+
+def rival_clause(front: list[dict], default: dict) -> str:
+    """What beats the default on a problem's Pareto ``front``, in words: of the front's settings
+    with at most the default's error and fewer evaluations, the cheapest; nothing when none
+    does (the default is then on the front or only ties it)."""
+    better = [
+        point
+        for point in front
+        if point["error"] <= default["error"] and point["evaluations"] < default["evaluations"]
+    ]
+    if not better:
+        return ""
+    best = min(better, key=lambda point: point["evaluations"])
+    return (
+        f", where {best['method']} at $\\mathrm{{rtol}}={_power_of_ten(best['rtol'])}$ reaches "
+        f"${_scientific(best['error'])}$ in {int(best['evaluations'])} evaluations"
+    )
+
+
 def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> dict[str, str]:
     """Work-precision of the default integrator, the analysis chain's error budget (where the
     smoothing ``width_fraction`` used lies against its optima) and the count of stiff and
@@ -718,6 +747,7 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
     widths = chain["at_width_fraction"]
     grid = sorted(float(w) for w in widths)
     optimum = chain["optimal_width_fraction"]
+    edge = chain["optimum_at_scan_edge"]
     runs = chain["runs_per_group_median"]
     rate, per_group = "chain.frame_rate_hz", "chain.runs_per_group_median"
     precision, ev, best = "work_precision", "default.evaluations", "chain.optimal_width_fraction"
@@ -732,8 +762,13 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
         "ClosedFormEvaluations": _quote(numerics, "numerics", f"{precision}.constant_f_h.{ev}"),
         "ClosedFormError": _scientific(smooth["error"]),
         "ClosedFormOnFront": "on" if smooth["on_pareto_front"] else "off",
+        "ClosedFormRival": rival_clause(
+            numerics["work_precision"]["constant_f_h"]["pareto_front"], smooth
+        ),
         "OptimalWidthIntHPct": _quote(numerics, "numerics", f"{best}.{int_h}", 100, 1),
         "OptimalWidthAccelPct": _quote(numerics, "numerics", f"{best}.a_rms_rel_error", 100, 1),
+        "IntHWidthEdgeNote": edge_note(edge[int_h]),
+        "AccelWidthEdgeNote": edge_note(edge["a_rms_rel_error"]),
         "IntHErrorAtOptimumPct": _percent(
             widths[f"{optimum['int_h_max_rel_error']:g}"]["int_h_max_rel_error"]
         ),
@@ -741,7 +776,7 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
             widths[f"{optimum['a_rms_rel_error']:g}"]["a_rms_rel_error"]
         ),
         "WidthAgainstOptima": " and ".join(
-            grid_position(grid, width_fraction, optimum[key], what)
+            grid_position(grid, width_fraction, optimum[key], what, edge[key])
             for key, what in (("int_h_max_rel_error", "$\\inth$"), ("a_rms_rel_error", "$a(t)$"))
         ),
         "IntHErrorFullRatePct": _quote(numerics, "numerics", f"{rate}.30000.{int_h}", 100.0),
