@@ -158,6 +158,7 @@ def test_wall_time_figure_carries_no_provenance_title(monkeypatch: pytest.Monkey
         _timed_table(4), {"full_model": "full"}, {"full_model": "error"}, default, Path("x.pdf")
     )
     assert figures[0]._suptitle is None
+    assert len(figures[0].axes) == 1  # one panel per problem, no other (e.g. a video's)
     legend = [t.get_text() for t in figures[0].legends[0].get_texts()]
     assert legend == ["RK45", "Pareto front", "default (RK45, rtol $10^{-5}$)"]
 
