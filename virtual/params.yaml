@@ -357,9 +357,7 @@ numerics:
     - sand_s2.1_w3.8
     small:
     - sand_s0_w3.8
-  # Up to 0.12: at 0.14 the smoothing reach passes the stop of the shortest record (h = 6 cm)
-  # and the analysis refuses the window; a smallest error at 0.12 is the scan's edge.
-  width_fractions:
+  width_fractions:  # to 0.12: at 0.14 the analysis refuses the h = 6 cm run (smoothing reach)
   - 0.005
   - 0.01
   - 0.015
