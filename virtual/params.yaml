@@ -357,7 +357,7 @@ numerics:
     - sand_s2.1_w3.8
     small:
     - sand_s0_w3.8
-  width_fractions:
+  width_fractions:  # to 0.12: at 0.14 the analysis refuses the h = 6 cm run (smoothing reach)
   - 0.005
   - 0.01
   - 0.015
@@ -365,7 +365,9 @@ numerics:
   - 0.025
   - 0.035
   - 0.05
+  - 0.07
   - 0.1
+  - 0.12
   decimations:                 # keep every n-th frame: 30000, 15000, 7500 frames/s
   - 1
   - 2

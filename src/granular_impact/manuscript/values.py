@@ -1074,12 +1074,12 @@ def floor_clauses(floor_runs: int) -> dict[str, str]:
     }
 
 
-def grid_position(grid: list[float], used: float, best: float, what: str) -> str:
+def grid_position(grid: list[float], used: float, best: float, what: str, at_edge: bool) -> str:
     """Where the setting ``used`` lies on the scanned ``grid`` against the window ``best`` of
     smallest error of ``what``, in words ("one grid step below the optimum of ..."). A best
-    window at an end of the grid is no optimum (the error may fall further outside): it is
-    called the scan's edge."""
-    if best in (grid[0], grid[-1]):
+    window at an end of the grid (``at_edge``, the numerics report's flag) is no optimum (the
+    error may fall further outside): it is called the scan's edge."""
+    if at_edge:
         target = f"the scan's edge, where the error of {what} is smallest"
     else:
         target = f"the optimum of {what}"
@@ -1092,6 +1092,44 @@ def grid_position(grid: list[float], used: float, best: float, what: str) -> str
     count = words[abs(steps) - 1] if abs(steps) <= len(words) else str(abs(steps))
     count += " grid step" + ("s" if abs(steps) > 1 else "")
     return f"{count} {'below' if steps > 0 else 'above'} {target}"
+
+
+def edge_note(at_edge: bool) -> str:
+    """The clause after a window of smallest error: at an end of the scan it is no optimum."""
+    return ", an end of the scanned range, so no minimum is bracketed" if at_edge else ""
+
+
+def rival_clause(numerics: dict, problem: str) -> Clause:
+    """What beats the default integrator on ``problem``'s Pareto front (``problem`` a dotted
+    path of the numerics report), in words: of the front's settings with at most the default's
+    error and fewer evaluations, the cheapest; nothing when none does (the default is then on
+    the front or only ties it)."""
+    default = (
+        Key("numerics", f"{problem}.default.error", digits="scientific"),
+        Key("numerics", f"{problem}.default.evaluations"),
+    )
+    error, evaluations = (_dotted(numerics, key.path) for key in default)
+    front = _dotted(numerics, f"{problem}.pareto_front")
+    better = [
+        i
+        for i, point in enumerate(front)
+        if point["error"] <= error and point["evaluations"] < evaluations
+    ]
+    if not better:
+        return Clause("", decided=default)
+    point = f"{problem}.pareto_front.{min(better, key=lambda i: front[i]['evaluations'])}"
+    keys = (
+        Key("numerics", f"{point}.method"),
+        Key("numerics", f"{point}.rtol", digits="scientific"),
+        Key("numerics", f"{point}.error", digits="scientific"),
+        Key("numerics", f"{point}.evaluations"),
+    )
+    method, rtol, reached, count = (quote(key, numerics) for key in keys)
+    return Clause(
+        f", where {method} at $\\mathrm{{rtol}}={rtol}$ reaches ${reached}$ in {count} evaluations",
+        decided=default,
+        quotes=keys,
+    )
 
 
 def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> dict[str, str]:
@@ -1112,8 +1150,12 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
     optima = {
         key: Key("numerics", f"{best}.{key}", 100, None) for key in (int_h, "a_rms_rel_error")
     }
+    edge = {
+        key: Key("numerics", f"chain.optimum_at_scan_edge.{key}")
+        for key in (int_h, "a_rms_rel_error")
+    }
     position = " and ".join(
-        grid_position(grid, width_fraction, optimum[key], what)
+        grid_position(grid, width_fraction, optimum[key], what, chain["optimum_at_scan_edge"][key])
         for key, what in ((int_h, "$\\inth$"), ("a_rms_rel_error", "$a(t)$"))
     )
     at_optimum = {
@@ -1152,9 +1194,14 @@ def numerics_values(numerics: dict, stability: dict, width_fraction: float) -> d
             "on" if _dotted(numerics, f"{smooth}.on_pareto_front") else "off",
             decided=(Key("numerics", f"{smooth}.on_pareto_front"),),
         ),
+        "ClosedFormRival": rival_clause(numerics, f"{precision}.constant_f_h"),
+        "IntHWidthEdgeNote": Clause(edge_note(_dotted(numerics, edge[int_h].path)), (edge[int_h],)),
+        "AccelWidthEdgeNote": Clause(
+            edge_note(_dotted(numerics, edge["a_rms_rel_error"].path)), (edge["a_rms_rel_error"],)
+        ),
         "WidthAgainstOptima": Clause(
             position,
-            decided=(used, *optima.values()),
+            decided=(used, *optima.values(), *edge.values()),
             quotes=tuple(optima.values()) if "off the grid" in position else (),
         ),
         "NStabilityCases": quote(Key("stability", "*", reduce="count"), stability),
