@@ -14,27 +14,38 @@ stages:
     # granular_impact.manuscript.site: the stage `site` runs that module, not a notebook.
     cmd: >-
       python -m granular_impact.pipeline.code_deps notebooks data/code/lab
-      granular_impact.manuscript.site
+      granular_impact.manuscript.site granular_impact.pipeline.cli
     deps: [src/granular_impact, notebooks]
     outs: [data/code/lab]
+  # The stages' own checks of params.yaml, before any of them runs: DVC empties a stage's
+  # outputs before its command, so a stage that refused its params would leave them gone. The
+  # stamp names the file, not its values: an edited knob re-runs this check and the stages
+  # that read the knob, not the others. (virtual/dvc.yaml checks its file with this one.)
+  params:
+    cmd: python -m granular_impact.pipeline.cli check-params params.yaml --stamp reports/params/lab.txt
+    deps: [params.yaml, data/code/lab/cli.txt]
+    outs:
+      - reports/params/lab.txt: {cache: false}
   track:
     cmd: >-
       ${papermill} notebooks/track.ipynb reports/notebooks/track.ipynb
       -p tracks_dir ../data/tracks
-    deps: [notebooks/track.ipynb, data/code/lab/track.txt, data/raw]
+    deps: [reports/params/lab.txt, notebooks/track.ipynb, data/code/lab/track.txt, data/raw]
     params: [tracking]
     outs: [data/tracks, reports/notebooks/track.ipynb]
   kinematics:
     cmd: >-
       ${papermill} notebooks/kinematics.ipynb reports/notebooks/kinematics.ipynb
       -p kinematics_dir ../data/kinematics
-    deps: [notebooks/kinematics.ipynb, data/code/lab/kinematics.txt, data/raw/runs.csv, data/tracks]
+    deps: [reports/params/lab.txt, notebooks/kinematics.ipynb, data/code/lab/kinematics.txt,
+      data/raw/runs.csv, data/tracks]
     params: [smoothing, constants.g_m_s2]
     outs: [data/kinematics, reports/notebooks/kinematics.ipynb]
   drag:
     cmd: >-
       ${papermill} notebooks/drag.ipynb reports/notebooks/drag.ipynb -p drag_dir ../data/drag
-    deps: [notebooks/drag.ipynb, data/code/lab/drag.txt, data/raw/runs.csv, data/kinematics]
+    deps: [reports/params/lab.txt, notebooks/drag.ipynb, data/code/lab/drag.txt, data/raw/runs.csv,
+      data/kinematics]
     params: [drag]
     outs: [data/drag, reports/notebooks/drag.ipynb]
   collapse:
@@ -42,7 +53,8 @@ stages:
       ${papermill} notebooks/collapse.ipynb reports/notebooks/collapse.ipynb
       -p collapse_dir ../data/collapse -p report_path ../reports/stages/collapse.json
       -p tables_dir ../reports/tables
-    deps: [notebooks/collapse.ipynb, data/code/lab/collapse.txt, data/raw/runs.csv, data/kinematics,
+    deps: [reports/params/lab.txt, notebooks/collapse.ipynb, data/code/lab/collapse.txt,
+      data/raw/runs.csv, data/kinematics,
       data/drag]
     params: [collapse, constants.g_m_s2]
     outs:
@@ -55,7 +67,8 @@ stages:
   # give its items dependency lists of different lengths, and the figures read different data.)
   figure_1:
     cmd: ${papermill} notebooks/figure_1.ipynb reports/notebooks/figure_1.ipynb -p output ../paper/figures/fig1.pdf
-    deps: [notebooks/figure_1.ipynb, data/code/lab/figure_1.txt, data/raw/runs.csv]
+    deps: [reports/params/lab.txt, notebooks/figure_1.ipynb, data/code/lab/figure_1.txt,
+      data/raw/runs.csv]
     params: [collapse.shape_target, collapse.shape_width_cm, collapse.width_slope,
       collapse.width_target]
     outs: [paper/figures/fig1.pdf, reports/notebooks/figure_1.ipynb]
@@ -65,44 +78,51 @@ stages:
     outs: [paper/figures/fig2.pdf, reports/notebooks/figure_2.ipynb]
   figure_3:
     cmd: ${papermill} notebooks/figure_3.ipynb reports/notebooks/figure_3.ipynb -p output ../paper/figures/fig3.pdf
-    deps: [notebooks/figure_3.ipynb, data/code/lab/figure_3.txt, data/raw/runs.csv, data/raw/accel,
+    deps: [reports/params/lab.txt, notebooks/figure_3.ipynb, data/code/lab/figure_3.txt,
+      data/raw/runs.csv, data/raw/accel,
       data/kinematics]
     params: [constants.g_m_s2]
     outs: [paper/figures/fig3.pdf, reports/notebooks/figure_3.ipynb]
   figure_4:
     cmd: ${papermill} notebooks/figure_4.ipynb reports/notebooks/figure_4.ipynb -p output ../paper/figures/fig4.pdf
-    deps: [notebooks/figure_4.ipynb, data/code/lab/figure_4.txt, data/raw/runs.csv, data/kinematics,
+    deps: [reports/params/lab.txt, notebooks/figure_4.ipynb, data/code/lab/figure_4.txt,
+      data/raw/runs.csv, data/kinematics,
       data/collapse/fits.csv]
     params: [collapse.shape_target, collapse.shape_width_cm, figures.trajectory_height_cm,
       constants.g_m_s2]
     outs: [paper/figures/fig4.pdf, reports/notebooks/figure_4.ipynb]
   figure_5:
     cmd: ${papermill} notebooks/figure_5.ipynb reports/notebooks/figure_5.ipynb -p output ../paper/figures/fig5.pdf
-    deps: [notebooks/figure_5.ipynb, data/code/lab/figure_5.txt, data/raw/runs.csv,
+    deps: [reports/params/lab.txt, notebooks/figure_5.ipynb, data/code/lab/figure_5.txt,
+      data/raw/runs.csv,
       data/kinematics/summary.csv, data/drag]
     params: [drag.kp_cutoff, figures.pairs_target, figures.pairs_slope, figures.pairs_width_cm]
     outs: [paper/figures/fig5.pdf, reports/notebooks/figure_5.ipynb]
   figure_6:
     cmd: ${papermill} notebooks/figure_6.ipynb reports/notebooks/figure_6.ipynb -p output ../paper/figures/fig6.pdf
-    deps: [notebooks/figure_6.ipynb, data/code/lab/figure_6.txt, data/raw/runs.csv, data/drag,
+    deps: [reports/params/lab.txt, notebooks/figure_6.ipynb, data/code/lab/figure_6.txt,
+      data/raw/runs.csv, data/drag,
       data/collapse/tip.csv, reports/stages]
     params: [collapse.shape_target, collapse.shape_width_cm]
     outs: [paper/figures/fig6.pdf, reports/notebooks/figure_6.ipynb]
   figure_7:
     cmd: ${papermill} notebooks/figure_7.ipynb reports/notebooks/figure_7.ipynb -p output ../paper/figures/fig7.pdf
-    deps: [notebooks/figure_7.ipynb, data/code/lab/figure_7.txt, data/raw/runs.csv, data/drag]
+    deps: [reports/params/lab.txt, notebooks/figure_7.ipynb, data/code/lab/figure_7.txt,
+      data/raw/runs.csv, data/drag]
     params: [collapse.width_target, collapse.width_slope]
     outs: [paper/figures/fig7.pdf, reports/notebooks/figure_7.ipynb]
   figure_8:
     cmd: ${papermill} notebooks/figure_8.ipynb reports/notebooks/figure_8.ipynb -p output ../paper/figures/fig8.pdf
-    deps: [notebooks/figure_8.ipynb, data/code/lab/figure_8.txt, data/raw/runs.csv,
+    deps: [reports/params/lab.txt, notebooks/figure_8.ipynb, data/code/lab/figure_8.txt,
+      data/raw/runs.csv,
       data/kinematics/summary.csv, data/collapse/fits.csv]
     params: [collapse.density_slope, collapse.density_width_cm, collapse.plateau_energy_j,
       constants.g_m_s2]
     outs: [paper/figures/fig8.pdf, reports/notebooks/figure_8.ipynb]
   figure_9:
     cmd: ${papermill} notebooks/figure_9.ipynb reports/notebooks/figure_9.ipynb -p output ../paper/figures/fig9.pdf
-    deps: [notebooks/figure_9.ipynb, data/code/lab/figure_9.txt, data/raw/runs.csv, data/drag]
+    deps: [reports/params/lab.txt, notebooks/figure_9.ipynb, data/code/lab/figure_9.txt,
+      data/raw/runs.csv, data/drag]
     params: [collapse.density_slope, collapse.density_width_cm]
     outs: [paper/figures/fig9.pdf, reports/notebooks/figure_9.ipynb]
   manuscript:
@@ -111,7 +131,8 @@ stages:
       -p paper_dir ../paper -p summary_path ../metrics/summary.json
     # reports/stages and paper/figures hold what the virtual checks write, where they run: the
     # text quotes them (and carries the validation appendix) only if they exist.
-    deps: [notebooks/manuscript.ipynb, data/code/lab/manuscript.txt, paper/main.tex,
+    deps: [reports/params/lab.txt, notebooks/manuscript.ipynb, data/code/lab/manuscript.txt,
+      paper/main.tex,
       paper/references.bib, paper/figures, data/raw/runs.csv, data/kinematics/summary.csv,
       data/drag/summary.csv, data/collapse/fits.csv, data/collapse/tip.csv, reports/stages]
     params: [smoothing.width_fraction, smoothing.stop_fit_s, smoothing.max_gap_frames, drag, collapse]

@@ -4,8 +4,8 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 source scripts/bootstrap.sh
-# Params the stages would refuse are refused here, in one line, before any work: DVC deletes a
-# stage's outputs before its command runs, so a stage that refused them would leave them gone.
+# Params the stages would refuse are refused here, in one line, before the TeX install (within
+# dvc repro, the stages `params` and `virtual-params` refuse them before any stage runs).
 granular-impact check-params
 scripts/install-tex.sh
 export SOURCE_DATE_EPOCH=0 FORCE_SOURCE_DATE=1

@@ -10,15 +10,29 @@ vars:
 stages:
   virtual-code:
     wdir: ..
-    cmd: python -m granular_impact.pipeline.code_deps virtual/notebooks data/code/virtual
+    cmd: >-
+      python -m granular_impact.pipeline.code_deps virtual/notebooks data/code/virtual
+      granular_impact.pipeline.cli
     deps: [src/granular_impact, virtual/notebooks]
     outs: [data/code/virtual]
+  # The stages' own checks of both params files and of the references between them, before any
+  # stage here runs (so before every lab stage too, all downstream of data/raw): see the lab's
+  # stage `params`.
+  virtual-params:
+    wdir: ..
+    cmd: >-
+      python -m granular_impact.pipeline.cli check-params params.yaml virtual/params.yaml
+      --stamp reports/params/virtual.txt
+    deps: [params.yaml, virtual/params.yaml, data/code/virtual/cli.txt]
+    outs:
+      - reports/params/virtual.txt: {cache: false}
   synthesize:
     wdir: ..
     cmd: >-
       ${papermill} virtual/notebooks/synthesize.ipynb reports/notebooks/synthesize.ipynb
       -p raw_dir ../../data/raw -p truth_dir ../../data/truth
-    deps: [virtual/notebooks/synthesize.ipynb, data/code/virtual/synthesize.txt]
+    deps: [reports/params/virtual.txt, virtual/notebooks/synthesize.ipynb,
+      data/code/virtual/synthesize.txt]
     params:
       - constants
       - virtual/params.yaml: [synthesize, campaigns, intruder, targets, physics, beds, scatter,
@@ -31,6 +45,7 @@ stages:
       -p report_path ../../reports/stages/validation.json
       -p tip_path ../../reports/stages/validation_tip.csv
     deps:
+      - reports/params/virtual.txt
       - virtual/notebooks/validation.ipynb
       - data/code/virtual/validation.txt
       - data/raw/runs.csv
@@ -52,6 +67,7 @@ stages:
       -p out_dir ../../paper/figures/numerics -p report_path ../../reports/stages/numerics.json
       -p tables_dir ../../reports/tables
     deps:
+      - reports/params/virtual.txt
       - virtual/notebooks/numerics.ipynb
       - data/code/virtual/numerics.txt
       - benchmarks/results/timings.json
@@ -81,6 +97,7 @@ stages:
       -p report_path ../../reports/stages/stability.json
       -p table_path ../../reports/tables/stability.csv
     deps:
+      - reports/params/virtual.txt
       - virtual/notebooks/stability.ipynb
       - data/code/virtual/stability.txt
       - data/raw/runs.csv
@@ -109,6 +126,7 @@ stages:
       -p table_path ../../reports/tables/ensemble.csv -p beds_path ../../reports/tables/beds.csv
       -p report_path ../../reports/stages/ensemble.json -p tex_path ../../paper/figures/beds.tex
     deps:
+      - reports/params/virtual.txt
       - virtual/notebooks/ensemble.ipynb
       - data/code/virtual/ensemble.txt
       - reports/stages/collapse.json
@@ -136,7 +154,8 @@ stages:
       ${papermill} virtual/notebooks/virtual_settings.ipynb
       reports/notebooks/virtual_settings.ipynb
       -p report_path ../../reports/stages/virtual_experiment.json
-    deps: [virtual/notebooks/virtual_settings.ipynb, data/code/virtual/virtual_settings.txt]
+    deps: [reports/params/virtual.txt, virtual/notebooks/virtual_settings.ipynb,
+      data/code/virtual/virtual_settings.txt]
     params:
       - params.yaml: [collapse.shape_target, collapse.shape_width_cm, constants.g_m_s2]
       - virtual/params.yaml: [targets, synthesize.bed, beds, intruder.mass_kg,

@@ -80,10 +80,37 @@ def test_the_site_stage_depends_on_its_module_manifest() -> None:
     assert stages["site"]["cmd"].startswith(f"python -m {module} ")
     assert "data/code" in stages["site"]["deps"]  # data/code/lab/site.txt, and the hashes it quotes
     assert not [d for d in stages["site"]["deps"] if d.startswith("src/")]
-    assert stages["code"]["cmd"].split()[-1] == module
+    assert stages["code"]["cmd"].split()[-2] == module
     text = module_manifest(module)
     assert "src/granular_impact/manuscript/tex_html.py" in text
     assert "notebook_engine" not in text
+
+
+@pytest.mark.parametrize(
+    ("dvc_yaml", "check", "files"),
+    [("dvc.yaml", "params", ["params.yaml"]),
+     ("virtual/dvc.yaml", "virtual-params", ["params.yaml", "virtual/params.yaml"])],
+)  # fmt: skip
+def test_every_stage_that_reads_params_depends_on_their_check(
+    dvc_yaml: str, check: str, files: list[str]
+) -> None:
+    """The check stage of each dvc.yaml runs check-params on its files, depends on them and on
+    the command line's manifest, and writes a stamp (git-tracked) that every stage with
+    ``params:`` depends on, so that DVC runs the check before any of them empties its outputs."""
+    stages = yaml.safe_load((ROOT / dvc_yaml).read_text())["stages"]
+    manifests = "data/code/" + ("virtual" if dvc_yaml.startswith("virtual") else "lab")
+    (out,) = stages[check]["outs"]
+    ((stamp, options),) = out.items()
+    assert options == {"cache": False}
+    assert stages[check]["cmd"].split() == [
+        "python", "-m", "granular_impact.pipeline.cli", "check-params", *files, "--stamp", stamp
+    ]  # fmt: skip
+    assert stages[check]["deps"] == [*files, f"{manifests}/cli.txt"]
+    code = "code" if manifests.endswith("lab") else "virtual-code"
+    assert stages[code]["cmd"].split()[-1] == "granular_impact.pipeline.cli"
+    readers = [name for name, stage in stages.items() if "params" in stage]
+    assert len(readers) >= 6
+    assert [name for name in readers if stamp not in stages[name]["deps"]] == []
 
 
 def test_a_manifest_lists_exactly_what_the_notebook_runs(tmp_path: Path) -> None:

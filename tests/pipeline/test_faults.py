@@ -31,6 +31,7 @@ from tests.helpers import (
     dvc,
     linked_copy,
     linked_repository,
+    outputs_digest,
     run_cli,
     run_stage_refused,
     write_params,
@@ -352,19 +353,24 @@ def test_bad_params_in_a_stage_is_one_line(tmp_path: Path) -> None:
 
 
 def test_bad_params_in_dvc_repro(built_repo: Path, tmp_path: Path) -> None:
+    """The params stages refuse the file before any stage that reads it has emptied its outputs:
+    one line naming the file and the key, every output as built."""
     repo = tmp_path / "repo"
     linked_repository(built_repo, repo)
+    before = outputs_digest(repo)
     raw = yaml.safe_load((repo / "params.yaml").read_text())
     raw["smoothing"]["width_fraction"] = 1.5
     (repo / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     done = dvc(repo, "repro", check=False)
     assert done.returncode != 0
     message = "params.yaml: smoothing.width_fraction = 1.5 is out of range; it must be < 1.0"
-    assert f"kinematics: ../{message}\n" in done.stderr  # the path as the notebook names it
+    ours = [line for line in done.stderr.splitlines() if "smoothing.width_fraction" in line]
+    assert ours == [f"granular-impact check-params: error: {message}"], done.stderr
     assert "Traceback" not in done.stdout + done.stderr
-    # DVC empties a stage's outputs before its command runs (scripts/rebuild.sh checks the params
-    # before dvc repro, so through it nothing is deleted).
-    assert not (repo / "data" / "kinematics").exists(), "the failed stage left its output"
-    assert "Running stage 'drag'" not in done.stdout, "a stage ran after the refusal"
+    assert "Running stage 'track'" not in done.stdout, "a stage ran after the refusal"
+    stamps = {"reports/params/lab.txt", "reports/params/virtual.txt"}  # the refusing stage's own
+    assert {k: v for k, v in outputs_digest(repo).items() if k not in stamps} == {
+        k: v for k, v in before.items() if k not in stamps
+    }
     for lock in ("dvc.lock", "virtual/dvc.lock"):
         assert (repo / lock).read_bytes() == (built_repo / lock).read_bytes(), lock

@@ -31,9 +31,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # pandas only for the annotations: check-params writes its stamp here, fast
+    import pandas as pd
     from matplotlib.figure import Figure
 
 #: The file that marks a folder as written by the pipeline (it may then be replaced whole).

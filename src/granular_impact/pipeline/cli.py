@@ -90,6 +90,10 @@ def _check_params(args: argparse.Namespace) -> None:
     from granular_impact.experiment.config import LAB_PARAMS, VIRTUAL_PARAMS
 
     paths = args.params or [LAB_PARAMS, *([VIRTUAL_PARAMS] if VIRTUAL_PARAMS.exists() else [])]
+    if args.stamp:
+        from granular_impact.io.outputs import check_outputs, write_text
+
+        check_outputs([args.stamp], paths)
     lab_sections = {f.name for f in dataclasses.fields(_LabParams)}
     virtual_sections = {f.name for f in dataclasses.fields(checks.CheckParams)} - lab_sections
     found: set[str] = set()
@@ -108,7 +112,11 @@ def _check_params(args: argparse.Namespace) -> None:
         said.append(f"the virtual experiment's (campaign {virtual.synthesize.campaign!r})")
         if found & lab_sections:
             _check_selections(virtual, lab.collapse, lab.figures, paths[0])
-    print(f"{', '.join(map(str, paths))}: valid; {' and '.join(said) or 'no sections'}")
+    checked = ", ".join(map(str, paths))
+    print(f"{checked}: valid; {' and '.join(said) or 'no sections'}")
+    if args.stamp:
+        # The files' names only: a knob's edit re-runs the check, not every stage after it.
+        write_text(f"{checked}: valid (granular-impact check-params)\n", args.stamp)
 
 
 def _check_selections(
@@ -318,6 +326,13 @@ def _add_check_params(commands: argparse._SubParsersAction[argparse.ArgumentPars
         **_examples("check-params", "check-params my-params.yaml virtual/params.yaml"),
     )
     check.add_argument("params", nargs="*", type=Path, metavar="FILE", help="params files")
+    check.add_argument(
+        "--stamp",
+        type=Path,
+        metavar="PATH",
+        help="once valid, write PATH, whose bytes name the files but not their values (the "
+        "output of the DVC stage that checks the params before the stages that read them)",
+    )
     check.set_defaults(func=_check_params)
 
 
