@@ -28,7 +28,7 @@ OTHER = "drag"
 
 def _stand_in(stage: dict, deps: list[str], out: str) -> dict:
     """A stage with ``stage``'s params (and working folder), ``deps``, writing only ``out``."""
-    write = f"import pathlib; pathlib.Path('{out}').write_text('built')"  # DVC makes the folder
+    write = f"import pathlib; pathlib.Path('{out}').write_text('built')"
     return {
         **({"wdir": stage["wdir"]} if "wdir" in stage else {}),
         "cmd": f'python -c "{write}"',
@@ -52,14 +52,14 @@ def repo(tmp_path: Path) -> Path:
     dvc(repo, "init", "--no-scm", "-q")
     # As in the repository, the lab's stages are downstream of the virtual experiment's
     # (data/raw): a plain `dvc repro` (the lab's dvc.yaml) reaches both.
-    upstream = {"virtual": [], "lab": ["data/synthesize/out"]}
+    upstream = {"virtual": [], "lab": ["data/synthesize.out"]}
     for room, (file, check, real) in CHECKS.items():
         stages = yaml.safe_load((ROOT / file).read_text())["stages"]
         (stamp,) = stages[check]["outs"][0]
         written = {check: stages[check]}
         for name in (real, OTHER) if room == "lab" else (real,):
             deps = [d for d in stages[name]["deps"] if d == stamp] + upstream[room]
-            written[name] = _stand_in(stages[name], deps, f"data/{name}/out")
+            written[name] = _stand_in(stages[name], deps, f"data/{name}.out")
         (repo / file).write_text(yaml.safe_dump({"stages": written}, sort_keys=False))
     dvc(repo, "repro")
     return repo
@@ -67,7 +67,7 @@ def repo(tmp_path: Path) -> Path:
 
 def _outputs(repo: Path) -> dict[str, bytes]:
     """Every output file of the stand-ins, by path."""
-    return {str(p.relative_to(repo)): p.read_bytes() for p in sorted((repo / "data").rglob("out"))}
+    return {str(p.relative_to(repo)): p.read_bytes() for p in sorted((repo / "data").glob("*.out"))}
 
 
 @pytest.mark.parametrize(
