@@ -11,10 +11,11 @@ vars:
       --no-progress-bar --cwd notebooks -k granular-impact
 stages:
   code:
-    # granular_impact.manuscript.site: the stage `site` runs that module, not a notebook.
+    # The modules after the folders: the stages `site`, `params` and `plot_data` run them.
     cmd: >-
       python -m granular_impact.pipeline.code_deps notebooks data/code/lab
       granular_impact.manuscript.site granular_impact.pipeline.cli
+      granular_impact.manuscript.plot_data
     deps: [src/granular_impact, notebooks]
     outs: [data/code/lab]
   # The stages' own checks of params.yaml, before any of them runs: DVC empties a stage's
@@ -63,6 +64,16 @@ stages:
       - reports/stages/collapse.json: {cache: false}
       - reports/tables/fits.csv: {cache: false}
       - reports/tables/stops.csv: {cache: false}
+  # The columns the plots below draw, in small files git tracks: DVC's cache, which holds the
+  # stages' outputs, is not in a fresh clone (granular_impact.manuscript.plot_data).
+  plot_data:
+    cmd: >-
+      python -m granular_impact.manuscript.plot_data data/collapse/tip.csv
+      reports/plots/collapse/tip.csv slope h_plateau_kg_m h_scaled_1_plus_s2_kg_m
+      h_scaled_with_tip_kg_m
+    deps: [data/code/lab/plot_data.txt, data/collapse/tip.csv]
+    outs:
+      - reports/plots/collapse/tip.csv: {cache: false}
   # One stage per figure, so that each re-runs only on what it draws. (DVC's foreach cannot
   # give its items dependency lists of different lengths, and the figures read different data.)
   figure_1:
@@ -142,7 +153,7 @@ stages:
   # The reviewer's edition (granular_impact.manuscript.site): a page per figure of the text, every
   # executed notebook as HTML, the metrics and the plots. reports/notebooks and paper/figures are
   # folders, as for the manuscript, so that the virtual stages' notebooks and figures are
-  # dependencies where they exist; the plots' data are those of both plots sections below. The
+  # dependencies where they exist; reports/plots holds the data of both plots sections. The
   # pages quote the locks' input hashes, the code manifests' too: hence all of data/code (the
   # site's own manifest, data/code/lab/site.txt, among them), which a manifest edit that leaves
   # a figure's bytes unchanged still reaches.
@@ -150,10 +161,11 @@ stages:
     cmd: python -m granular_impact.manuscript.site --out site
     deps: [data/code, paper/main.pdf, paper/main.tex, paper/values.tex,
       paper/figures, reports/notebooks, metrics/summary.json, reports/tables/stops.csv,
-      data/collapse/tip.csv, data/kinematics, data/drag, .dvc/plots]
+      reports/plots, .dvc/plots]
     outs: [site]
 
-# `dvc plots show` / `dvc plots diff` between experiments; the templates in .dvc/plots/ are DVC's
+# `dvc plots show` / `dvc plots diff` between experiments (files git tracks: stage plot_data, and
+# reports/tables/stops.csv of collapse); the templates in .dvc/plots/ are DVC's
 # own `scatter` with the y scale reversed (a depth points down) and coloured by target and slope
 # (the `target_slope` column of reports/tables/stops.csv).
 plots:
@@ -172,4 +184,5 @@ plots:
       x_label: "cone slope s"
       y_label: "h (kg/m)"
       y:
-        data/collapse/tip.csv: [h_plateau_kg_m, h_scaled_1_plus_s2_kg_m, h_scaled_with_tip_kg_m]
+        reports/plots/collapse/tip.csv: [h_plateau_kg_m, h_scaled_1_plus_s2_kg_m,
+          h_scaled_with_tip_kg_m]

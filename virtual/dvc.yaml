@@ -12,7 +12,7 @@ stages:
     wdir: ..
     cmd: >-
       python -m granular_impact.pipeline.code_deps virtual/notebooks data/code/virtual
-      granular_impact.pipeline.cli
+      granular_impact.pipeline.cli granular_impact.manuscript.plot_data
     deps: [src/granular_impact, virtual/notebooks]
     outs: [data/code/virtual]
   # The stages' own checks of both params files and of the references between them, before any
@@ -171,6 +171,33 @@ stages:
     outs:
       - reports/notebooks/virtual_settings.ipynb
       - reports/stages/virtual_experiment.json
+  # The columns of the plots below, in files git tracks (see the lab's stage plot_data).
+  virtual_plot_data:
+    wdir: ..
+    cmd:
+      - >-
+        python -m granular_impact.manuscript.plot_data data/kinematics/sand_s0_w3.8_h90_1.csv
+        reports/plots/kinematics/sand_s0_w3.8_h90_1.csv t_s z_cm v_m_s a_m_s2
+      - >-
+        python -m granular_impact.manuscript.plot_data data/drag/sand_s0_w3.8.csv
+        reports/plots/drag/sand_s0_w3.8.csv z_cm int_h_kg
+      - >-
+        python -m granular_impact.manuscript.plot_data data/drag/sand_s2.1_w3.8.csv
+        reports/plots/drag/sand_s2.1_w3.8.csv z_cm int_h_kg
+      - >-
+        python -m granular_impact.manuscript.plot_data data/drag/couscous_s0_w3.8.csv
+        reports/plots/drag/couscous_s0_w3.8.csv z_cm int_h_kg
+    deps:
+      - data/code/virtual/plot_data.txt
+      - data/kinematics/sand_s0_w3.8_h90_1.csv
+      - data/drag/sand_s0_w3.8.csv
+      - data/drag/sand_s2.1_w3.8.csv
+      - data/drag/couscous_s0_w3.8.csv
+    outs:
+      - reports/plots/kinematics/sand_s0_w3.8_h90_1.csv: {cache: false}
+      - reports/plots/drag/sand_s0_w3.8.csv: {cache: false}
+      - reports/plots/drag/sand_s2.1_w3.8.csv: {cache: false}
+      - reports/plots/drag/couscous_s0_w3.8.csv: {cache: false}
 
 # Curves of named virtual runs and groups, to compare experiments (paths from this folder).
 plots:
@@ -181,7 +208,7 @@ plots:
       x_label: "t after impact (s)"
       y_label: "z, downward (cm)"
       y:
-        ../data/kinematics/sand_s0_w3.8_h90_1.csv: z_cm
+        ../reports/plots/kinematics/sand_s0_w3.8_h90_1.csv: z_cm
   - velocity:
       title: "Velocity of the flat intruder in sand (90 cm drop)"
       template: marked_linear
@@ -189,7 +216,7 @@ plots:
       x_label: "t after impact (s)"
       y_label: "v, downward (m/s)"
       y:
-        ../data/kinematics/sand_s0_w3.8_h90_1.csv: v_m_s
+        ../reports/plots/kinematics/sand_s0_w3.8_h90_1.csv: v_m_s
   - acceleration:
       title: "Acceleration of the flat intruder in sand (90 cm drop)"
       template: marked_linear
@@ -197,7 +224,7 @@ plots:
       x_label: "t after impact (s)"
       y_label: "a, downward (m/s^2)"
       y:
-        ../data/kinematics/sand_s0_w3.8_h90_1.csv: a_m_s2
+        ../reports/plots/kinematics/sand_s0_w3.8_h90_1.csv: a_m_s2
   - integral_of_drag:
       title: "Integral of h dz per intruder and target"
       template: marked_linear
@@ -205,6 +232,6 @@ plots:
       x_label: "z, downward (cm)"
       y_label: "int h dz (kg)"
       y:
-        ../data/drag/sand_s0_w3.8.csv: int_h_kg
-        ../data/drag/sand_s2.1_w3.8.csv: int_h_kg
-        ../data/drag/couscous_s0_w3.8.csv: int_h_kg
+        ../reports/plots/drag/sand_s0_w3.8.csv: int_h_kg
+        ../reports/plots/drag/sand_s2.1_w3.8.csv: int_h_kg
+        ../reports/plots/drag/couscous_s0_w3.8.csv: int_h_kg

@@ -80,7 +80,7 @@ def test_the_site_stage_depends_on_its_module_manifest() -> None:
     assert stages["site"]["cmd"].startswith(f"python -m {module} ")
     assert "data/code" in stages["site"]["deps"]  # data/code/lab/site.txt, and the hashes it quotes
     assert not [d for d in stages["site"]["deps"] if d.startswith("src/")]
-    assert stages["code"]["cmd"].split()[-2] == module
+    assert module in stages["code"]["cmd"].split()
     text = module_manifest(module)
     assert "src/granular_impact/manuscript/tex_html.py" in text
     assert "notebook_engine" not in text
