@@ -253,8 +253,9 @@ def notebook_stages(repo: Path = ROOT) -> list[NotebookStage]:
     stages = []
     with Repo(str(repo)) as dvc_repo:
         for stage in reversed(list(nx.topological_sort(dvc_repo.index.graph))):
-            found = re.search(r"(\S+\.ipynb) ", stage.cmd)
-            if found is None:
+            # A list of commands (virtual_plot_data) runs modules, not a notebook.
+            found = isinstance(stage.cmd, str) and re.search(r"(\S+\.ipynb) ", stage.cmd)
+            if not found:
                 continue
             params = {
                 str(Path(d.def_path)): list(d.params)

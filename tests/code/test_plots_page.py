@@ -141,3 +141,36 @@ def test_the_palette_has_a_colour_for_every_group_of_every_campaign() -> None:
             for width in series["widths_cm"]
         }
         assert len(groups) <= len(colours), name
+
+
+def _tracked(paths: list[Path]) -> list[Path]:
+    """Those of ``paths`` (in this repository) that git tracks."""
+    names = [str(p.relative_to(ROOT)) for p in paths]
+    done = subprocess.run(
+        ["git", "ls-files", "--", *names], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    return [ROOT / name for name in done.stdout.splitlines()]
+
+
+def test_the_plots_draw_in_a_fresh_clone_without_the_cache(tmp_path: Path) -> None:
+    """What a clone has before any build, nothing in DVC's cache: the files git tracks. Every
+    file a plot reads is among them (a ``cache: false`` output), so every plot has its data."""
+    plotted = sorted(_columns(ROOT))
+    tracked = _tracked([ROOT / ".dvc", *(ROOT / name for name in PLOTS_FILES), *plotted])
+    assert [p for p in plotted if p not in tracked] == [], "plots of files git does not track"
+    clone = tmp_path / "clone"
+    for path in tracked:
+        (clone / path.relative_to(ROOT)).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(path, clone / path.relative_to(ROOT))
+    git = ["git", "-c", "user.name=test", "-c", "user.email=test@example.org"]
+    for args in (["init", "-q"], ["add", "."], ["commit", "-q", "-m", "clone"]):
+        subprocess.run([*git, *args], cwd=clone, check=True)
+    done = dvc(clone, "plots", "show", "--json")
+    assert "failed to load" not in done.stderr + done.stdout
+    shown = json.loads(done.stdout)
+    assert not shown.get("errors"), shown.get("errors")
+    for name in PLOTS_FILES:
+        for entry in yaml.safe_load((ROOT / name).read_text())["plots"]:
+            ((plot_id, _),) = entry.items()
+            (content,) = shown["data"][plot_id]
+            assert content["content"]["data"]["values"], plot_id

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ast
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -86,6 +87,26 @@ def test_the_site_stage_depends_on_its_module_manifest() -> None:
     assert "notebook_engine" not in text
 
 
+@pytest.mark.parametrize("dvc_yaml", ["dvc.yaml", "virtual/dvc.yaml"])
+def test_every_module_stage_depends_on_its_module_manifest(dvc_yaml: str) -> None:
+    """A stage that runs a module of the package (``python -m granular_impact.X``), not a
+    notebook, depends on ``<manifests>/<X's last name>.txt``, which its code stage writes."""
+    stages = yaml.safe_load((ROOT / dvc_yaml).read_text())["stages"]
+    room = "virtual" if dvc_yaml.startswith("virtual") else "lab"
+    manifests, code = f"data/code/{room}", {"virtual": "virtual-code", "lab": "code"}[room]
+    found = 0
+    for name, stage in stages.items():
+        for cmd in [stage["cmd"]] if isinstance(stage["cmd"], str) else stage["cmd"]:
+            module = re.match(r"python -m (granular_impact\.\S+)", cmd)
+            if module and name != code:
+                found += 1
+                manifest = f"{manifests}/{module[1].rsplit('.', 1)[1]}.txt"
+                # The site depends on all of data/code (it quotes the manifests' hashes).
+                assert any(f"{manifest}/".startswith(f"{d}/") for d in stage["deps"]), name
+                assert module[1] in stages[code]["cmd"].split(), name
+    assert found >= 2
+
+
 @pytest.mark.parametrize(
     ("dvc_yaml", "check", "files"),
     [("dvc.yaml", "params", ["params.yaml"]),
@@ -107,7 +128,7 @@ def test_every_stage_that_reads_params_depends_on_their_check(
     ]  # fmt: skip
     assert stages[check]["deps"] == [*files, f"{manifests}/cli.txt"]
     code = "code" if manifests.endswith("lab") else "virtual-code"
-    assert stages[code]["cmd"].split()[-1] == "granular_impact.pipeline.cli"
+    assert "granular_impact.pipeline.cli" in stages[code]["cmd"].split()
     readers = [name for name, stage in stages.items() if "params" in stage]
     assert len(readers) >= 6
     assert [name for name in readers if stamp not in stages[name]["deps"]] == []
