@@ -16,6 +16,7 @@ from html.parser import HTMLParser
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
+import nbformat
 import pytest
 import yaml
 
@@ -104,6 +105,24 @@ def test_a_notebook_page_has_its_code_tables_and_plots(site_dir: Path) -> None:
     assert "jp-CodeCell" in page and "notebook_folder" in page  # code (highlighted)
     assert "<table" in page and 'src="data:image/png;base64,' in page  # tables and plots
     assert not re.search(r"<script[^>]+src=", page)  # no CDN script (require.js, MathJax)
+
+
+def test_a_markdown_formula_is_rendered_without_a_script(tmp_path: Path) -> None:
+    """Inline and display TeX of a Markdown cell become HTML as the captions' math does (no
+    MathJax offline); a code cell's TeX and an escaped dollar stay as written; the same bytes
+    twice."""
+    notebook = tmp_path / "stage.ipynb"
+    markdown = r"Stops at $z_{stop}$ in $\rho_g$ (costs \$2): $$\int h\,dz = \frac{K_i}{g}$$"
+    cells = [nbformat.v4.new_markdown_cell(markdown), nbformat.v4.new_code_cell('x = "$z$"')]
+    nbformat.write(nbformat.v4.new_notebook(cells=cells), notebook)
+    page = site.render_notebook(notebook)
+    assert (
+        '<p>Stops at <span class="math">z<sub>stop</sub></span> in <span class="math">ρ<sub>g'
+        '</sub></span> (costs $2): <span class="math display">∫ h\u2009dz = (K<sub>i</sub>)/(g)'
+        "</span></p>"
+    ) in page
+    assert '<span class="s2">"$z$"</span>' in page  # a code cell's text is code
+    assert site.render_notebook(notebook) == page
 
 
 def test_every_local_link_and_image_resolves(site_dir: Path) -> None:

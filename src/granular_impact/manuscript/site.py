@@ -8,7 +8,8 @@ of the other stages:
   from ``main.tex``, the params its stage read (the executed notebook's ``params_read``), the
   hashes of the stage's inputs from its lock file and a link to the notebook that drew it;
 - ``notebooks/<stage>.html``: every executed notebook of ``reports/notebooks`` (nbconvert's lab
-  template, its code, tables and plots; without the CDN scripts the template would load);
+  template, its code, tables and plots; without the CDN scripts the template would load, the
+  Markdown cells' formulas rendered as the captions' are);
 - ``metrics.html`` (``metrics/summary.json`` as a table) and ``plots/index.html`` (``dvc plots
   show`` over the offline page of ``.dvc/plots``).
 
@@ -236,21 +237,27 @@ def figure_html(fig: FigurePage) -> str:
 def render_notebook(notebook: Path) -> str:
     """An executed notebook as one offline HTML page: nbconvert's lab template (code, outputs
     and images inline) without the scripts it would load from a CDN (require.js, MathJax,
-    mermaid, widgets): a formula in a markdown cell stays as its TeX source."""
+    mermaid, widgets); the Markdown cells' formulas are rendered as HTML beforehand, as the
+    captions' are (``tex_html.markdown_math``)."""
     offline = (
         "{%- extends 'lab/index.html.j2' -%}\n"
         "{% block html_head_js %}{% endblock html_head_js %}\n"
         "{% block jupyter_widgets %}{% endblock jupyter_widgets %}\n"
         "{% block html_head_js_mathjax %}{% endblock html_head_js_mathjax %}\n"
         "{% block html_head_js_mermaidjs %}{% endblock html_head_js_mermaidjs %}\n"
+        "{% block extra_css %}<style>.math { font-style: italic; } "
+        ".display { display: block; text-align: center; }</style>"
+        "{% endblock extra_css %}\n"
     )
     exporter = HTMLExporter(
         template_file="offline.html.j2",
         extra_loaders=[jinja2.DictLoader({"offline.html.j2": offline})],
     )
-    body, _ = exporter.from_notebook_node(
-        nbformat.read(notebook, as_version=4), resources={"metadata": {"name": notebook.stem}}
-    )
+    nb = nbformat.read(notebook, as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "markdown":
+            cell.source = tex_html.markdown_math(cell.source)
+    body, _ = exporter.from_notebook_node(nb, resources={"metadata": {"name": notebook.stem}})
     return body
 
 

@@ -4,7 +4,8 @@ Not a LaTeX engine: enough of the paper's own markup for a reader (the numbers o
 ``values.tex`` and the paper's argument-free macros substituted, ``\\ifvirtual`` and
 ``\\virtualonly``/``\\labonly`` resolved as the build set them, emphasis, dashes, and inline
 math as Unicode with sub- and superscripts). A command it does not know keeps its argument and
-loses its name, so no backslash reaches the page.
+loses its name, so no backslash reaches the page. The executed notebooks' Markdown formulas are
+rendered the same way (``markdown_math``).
 """
 
 from __future__ import annotations
@@ -135,10 +136,30 @@ class PaperText:
         """A LaTeX passage as an HTML fragment (see the module's docstring for what is kept)."""
         text = expand(resolve_switches(strip_comments(tex), self.virtual), self.macros)
         text = html.escape(" ".join(text.split()), quote=False)
-        text = re.sub(
-            r"\$([^$]+)\$", lambda m: f'<span class="math">{_math(m.group(1))}</span>', text
-        )
+        text = re.sub(r"\$([^$]+)\$", lambda m: _math_span(m.group(1)), text)
         return _commands(_typography(text), self.labels)
+
+
+#: A formula of a Markdown cell: ``$$...$$`` (display) or ``$...$`` on one line, not ``\$``.
+MARKDOWN_MATH = re.compile(r"(?<!\\)\$\$(.+?)\$\$|(?<!\\)\$([^$\n]+)\$", re.DOTALL)
+
+
+def markdown_math(source: str) -> str:
+    """A Markdown cell's formulas as HTML, the way the captions' math is rendered (Unicode with
+    sub- and superscripts, no script needed), the rest of the cell left to Markdown."""
+
+    def rendered(found: re.Match[str]) -> str:
+        display, inline = found.groups()
+        # A span either way: a display formula sits inside the paragraph Markdown makes.
+        kind = "math display" if display is not None else "math"
+        return _commands(_math_span(html.escape(display or inline, quote=False), kind), {})
+
+    return MARKDOWN_MATH.sub(rendered, source)
+
+
+def _math_span(math: str, kind: str = "math") -> str:
+    """Math (HTML-escaped TeX) in its element, of class ``kind``."""
+    return f'<span class="{kind}">{_math(math)}</span>'
 
 
 def _math(math: str) -> str:
