@@ -21,7 +21,10 @@ outputs when it is edited; one listed but not read re-runs the stage for nothing
 from __future__ import annotations
 
 import re
+import shlex
 import shutil
+import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -74,6 +77,9 @@ pytestmark = [
 ]
 
 
+#: Stages that run a module of the package (``python -m ...``), not a notebook, each after
+#: the notebooks whose outputs it reads (the site is not compared).
+MODULE_STAGES = {"params", "virtual-params", "plot_data", "virtual_plot_data"}
 #: Stages whose outputs build B takes from build A (hard links): the session synthesises and
 #: tracks the small campaign once, under the params probe (``small_campaign``).
 TAKEN_FROM_A = {"synthesize": ("data/raw", "data/truth"), "track": ("data/tracks",)}
@@ -134,6 +140,14 @@ def by_hand(
                 cwd=str(notebook.parent)
             )
         reads[stage.name] = _read_keys(log, repo)
+    # The stages that run a module after the notebooks': the params stamps and the plots'
+    # copies (the committed ones are the paper campaign's).
+    for yaml_file in ("dvc.yaml", "virtual/dvc.yaml"):
+        stages = yaml.safe_load((repo / yaml_file).read_text())["stages"]
+        for name in MODULE_STAGES.intersection(stages):
+            cmds = stages[name]["cmd"]
+            for cmd in [cmds] if isinstance(cmds, str) else cmds:
+                subprocess.run([sys.executable, *shlex.split(cmd)[1:]], cwd=repo, check=True)
     yield repo, reads
     shutil.rmtree(base)
 
