@@ -10,15 +10,29 @@ vars:
 stages:
   virtual-code:
     wdir: ..
-    cmd: python -m granular_impact.pipeline.code_deps virtual/notebooks data/code/virtual
+    cmd: >-
+      python -m granular_impact.pipeline.code_deps virtual/notebooks data/code/virtual
+      granular_impact.pipeline.cli granular_impact.manuscript.plot_data
     deps: [src/granular_impact, virtual/notebooks]
     outs: [data/code/virtual]
+  # The stages' own checks of both params files and of the references between them, before any
+  # stage here runs (so before every lab stage too, all downstream of data/raw): see the lab's
+  # stage `params`.
+  virtual-params:
+    wdir: ..
+    cmd: >-
+      python -m granular_impact.pipeline.cli check-params params.yaml virtual/params.yaml
+      --stamp reports/params/virtual.txt
+    deps: [params.yaml, virtual/params.yaml, data/code/virtual/cli.txt]
+    outs:
+      - reports/params/virtual.txt: {cache: false}
   synthesize:
     wdir: ..
     cmd: >-
       ${papermill} virtual/notebooks/synthesize.ipynb reports/notebooks/synthesize.ipynb
       -p raw_dir ../../data/raw -p truth_dir ../../data/truth
-    deps: [virtual/notebooks/synthesize.ipynb, data/code/virtual/synthesize.txt]
+    deps: [reports/params/virtual.txt, virtual/notebooks/synthesize.ipynb,
+      data/code/virtual/synthesize.txt]
     params:
       - constants
       - virtual/params.yaml: [synthesize, campaigns, intruder, targets, physics, beds, scatter,
@@ -31,6 +45,7 @@ stages:
       -p report_path ../../reports/stages/validation.json
       -p tip_path ../../reports/stages/validation_tip.csv
     deps:
+      - reports/params/virtual.txt
       - virtual/notebooks/validation.ipynb
       - data/code/virtual/validation.txt
       - data/raw/runs.csv
@@ -52,6 +67,7 @@ stages:
       -p out_dir ../../paper/figures/numerics -p report_path ../../reports/stages/numerics.json
       -p tables_dir ../../reports/tables
     deps:
+      - reports/params/virtual.txt
       - virtual/notebooks/numerics.ipynb
       - data/code/virtual/numerics.txt
       - benchmarks/results/timings.json
@@ -81,6 +97,7 @@ stages:
       -p report_path ../../reports/stages/stability.json
       -p table_path ../../reports/tables/stability.csv
     deps:
+      - reports/params/virtual.txt
       - virtual/notebooks/stability.ipynb
       - data/code/virtual/stability.txt
       - data/raw/runs.csv
@@ -109,6 +126,7 @@ stages:
       -p table_path ../../reports/tables/ensemble.csv -p beds_path ../../reports/tables/beds.csv
       -p report_path ../../reports/stages/ensemble.json -p tex_path ../../paper/figures/beds.tex
     deps:
+      - reports/params/virtual.txt
       - virtual/notebooks/ensemble.ipynb
       - data/code/virtual/ensemble.txt
       - reports/stages/collapse.json
@@ -136,7 +154,8 @@ stages:
       ${papermill} virtual/notebooks/virtual_settings.ipynb
       reports/notebooks/virtual_settings.ipynb
       -p report_path ../../reports/stages/virtual_experiment.json
-    deps: [virtual/notebooks/virtual_settings.ipynb, data/code/virtual/virtual_settings.txt]
+    deps: [reports/params/virtual.txt, virtual/notebooks/virtual_settings.ipynb,
+      data/code/virtual/virtual_settings.txt]
     params:
       - params.yaml: [collapse.shape_target, collapse.shape_width_cm, constants.g_m_s2]
       - virtual/params.yaml: [targets, synthesize.bed, beds, intruder.mass_kg,
@@ -152,6 +171,33 @@ stages:
     outs:
       - reports/notebooks/virtual_settings.ipynb
       - reports/stages/virtual_experiment.json
+  # The columns of the plots below, in files git tracks (see the lab's stage plot_data).
+  virtual_plot_data:
+    wdir: ..
+    cmd:
+      - >-
+        python -m granular_impact.manuscript.plot_data data/kinematics/sand_s0_w3.8_h90_1.csv
+        reports/plots/kinematics/sand_s0_w3.8_h90_1.csv t_s z_cm v_m_s a_m_s2
+      - >-
+        python -m granular_impact.manuscript.plot_data data/drag/sand_s0_w3.8.csv
+        reports/plots/drag/sand_s0_w3.8.csv z_cm int_h_kg
+      - >-
+        python -m granular_impact.manuscript.plot_data data/drag/sand_s2.1_w3.8.csv
+        reports/plots/drag/sand_s2.1_w3.8.csv z_cm int_h_kg
+      - >-
+        python -m granular_impact.manuscript.plot_data data/drag/couscous_s0_w3.8.csv
+        reports/plots/drag/couscous_s0_w3.8.csv z_cm int_h_kg
+    deps:
+      - data/code/virtual/plot_data.txt
+      - data/kinematics/sand_s0_w3.8_h90_1.csv
+      - data/drag/sand_s0_w3.8.csv
+      - data/drag/sand_s2.1_w3.8.csv
+      - data/drag/couscous_s0_w3.8.csv
+    outs:
+      - reports/plots/kinematics/sand_s0_w3.8_h90_1.csv: {cache: false}
+      - reports/plots/drag/sand_s0_w3.8.csv: {cache: false}
+      - reports/plots/drag/sand_s2.1_w3.8.csv: {cache: false}
+      - reports/plots/drag/couscous_s0_w3.8.csv: {cache: false}
 
 # Curves of named virtual runs and groups, to compare experiments (paths from this folder).
 plots:
@@ -162,7 +208,7 @@ plots:
       x_label: "t after impact (s)"
       y_label: "z, downward (cm)"
       y:
-        ../data/kinematics/sand_s0_w3.8_h90_1.csv: z_cm
+        ../reports/plots/kinematics/sand_s0_w3.8_h90_1.csv: z_cm
   - velocity:
       title: "Velocity of the flat intruder in sand (90 cm drop)"
       template: marked_linear
@@ -170,7 +216,7 @@ plots:
       x_label: "t after impact (s)"
       y_label: "v, downward (m/s)"
       y:
-        ../data/kinematics/sand_s0_w3.8_h90_1.csv: v_m_s
+        ../reports/plots/kinematics/sand_s0_w3.8_h90_1.csv: v_m_s
   - acceleration:
       title: "Acceleration of the flat intruder in sand (90 cm drop)"
       template: marked_linear
@@ -178,7 +224,7 @@ plots:
       x_label: "t after impact (s)"
       y_label: "a, downward (m/s^2)"
       y:
-        ../data/kinematics/sand_s0_w3.8_h90_1.csv: a_m_s2
+        ../reports/plots/kinematics/sand_s0_w3.8_h90_1.csv: a_m_s2
   - integral_of_drag:
       title: "Integral of h dz per intruder and target"
       template: marked_linear
@@ -186,6 +232,6 @@ plots:
       x_label: "z, downward (cm)"
       y_label: "int h dz (kg)"
       y:
-        ../data/drag/sand_s0_w3.8.csv: int_h_kg
-        ../data/drag/sand_s2.1_w3.8.csv: int_h_kg
-        ../data/drag/couscous_s0_w3.8.csv: int_h_kg
+        ../reports/plots/drag/sand_s0_w3.8.csv: int_h_kg
+        ../reports/plots/drag/sand_s2.1_w3.8.csv: int_h_kg
+        ../reports/plots/drag/couscous_s0_w3.8.csv: int_h_kg
