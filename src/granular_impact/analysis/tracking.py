@@ -386,14 +386,47 @@ def marker_from(
 
 
 def _patched(image: np.ndarray, defects: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """A copy of ``image`` with each defective pixel replaced by its row neighbours' mean."""
-    rows, cols = defects
-    last = image.shape[1] - 1
+    """A copy of ``image`` with its defective pixels patched (``patch_defects``)."""
     out = image.astype(float, copy=True)
-    out[rows, cols] = 0.5 * (
-        image[rows, np.clip(cols - 1, 0, last)] + image[rows, np.clip(cols + 1, 0, last)]
-    )
+    patch_defects(out, *defects)
     return out
+
+
+def patch_defects(images: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> None:
+    """Replace the pixels (``rows``, ``cols``) of ``images`` (..., rows, columns) in place by the
+    interpolation of their eight neighbours that is exact for a product of a row profile and a
+    column profile: the row neighbours' mean plus the column's own departure from its row
+    neighbours, taken from the rows above and below.
+
+    A band crossing a rod is such a product: the band's level along the rows, the rod's blurred
+    edges across the columns. The row neighbours' mean alone, exact only where the columns are
+    straight, gave a hot pixel on the rod's flank the rod's occupancy of the next columns: as the
+    band's edges passed it, the paper campaign's s = 1 cone read 0.02 px off, 40 m/s^2 in z''.
+    This one is off by the product of both profiles' curvatures. Neighbours beyond the image's
+    border are mirrored back into it.
+    """
+    if rows.size == 0:
+        return
+    height, width = images.shape[-2:]
+    up, down = _neighbours(rows, height)
+    left, right = _neighbours(cols, width)
+    across = 0.5 * (images[..., rows, left] + images[..., rows, right])
+    along = 0.5 * (images[..., up, cols] + images[..., down, cols])
+    corners = 0.25 * (
+        images[..., up, left]
+        + images[..., up, right]
+        + images[..., down, left]
+        + images[..., down, right]
+    )
+    images[..., rows, cols] = across + along - corners
+
+
+def _neighbours(index: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The indices before and after ``index`` along an axis of ``size``, mirrored at its ends."""
+    before, after = index - 1, index + 1
+    before = np.where(before < 0, after, before)
+    after = np.where(after >= size, before, after)
+    return np.clip(before, 0, size - 1), np.clip(after, 0, size - 1)
 
 
 def _read_span(roi: Roi, marker: Marker, margin: int) -> tuple[int, int]:
@@ -421,8 +454,6 @@ def _blocks(
     bad_cols = bad_cols + roi.col_start - start
     inside = (bad_cols >= 0) & (bad_cols < stop - start)
     bad_rows, bad_cols = bad_rows[inside], bad_cols[inside]
-    left = np.clip(bad_cols - 1, 0, stop - start - 1)
-    right = np.clip(bad_cols + 1, 0, stop - start - 1)
     rows, cols = slice(roi.row_start, roi.row_stop), slice(start, stop)
     if frames is None:
         blocks = video.iter_chunks(chunk, rows=rows, cols=cols, dtype=np.float32)
@@ -431,8 +462,7 @@ def _blocks(
             (i, video.read(slice(k, k + 1), rows, cols, np.float32)) for i, k in enumerate(frames)
         )
     for at, block in blocks:
-        # Defects take their row neighbours' mean: the marker's edges run along the rows.
-        block[:, bad_rows, bad_cols] = 0.5 * (block[:, bad_rows, left] + block[:, bad_rows, right])
+        patch_defects(block, bad_rows, bad_cols)
         yield at, block
 
 
