@@ -195,3 +195,26 @@ def test_command_line(small_campaign, tmp_path: Path) -> None:
     bad = run_cli(*args, "--roi", "5:1,0:4", "-o", out)
     assert bad.returncode == 2
     assert "region of interest" in bad.stderr and str(video) in bad.stderr
+
+
+def test_hot_pixel_on_the_rods_flank_does_not_move_the_band(small_campaign, tmp_path) -> None:
+    """A hot pixel put on the rod's blurred side, where the band passes after the impact, moves
+    the track by little more than its noise (0.007 px) as the band's edges cross it.
+
+    Measured, 1 and 2 columns either side of the rod's axis: at most 0.0025-0.0084 px; with
+    the row neighbours' mean for a patch, 0.005-0.027 px (0.026 and 0.027 at two of them).
+    """
+    run = "sand_s0_w3.8_h90_1"
+    video = small_campaign["raw"] / "videos" / f"{run}.cih"
+    scene = pd.read_csv(small_campaign["truth"] / "runs.csv").set_index("run").loc[run]
+    row = int(round(scene.marker_row_at_impact_px)) + 20
+    clean = track_video(video, 0.04)["z_px"].to_numpy()
+    for side in (-2, -1, 1, 2):
+        col = int(round(scene.rod_col_px)) + side
+
+        def heat(first: int, block: np.ndarray, col: int = col) -> np.ndarray:
+            block[:, row, col] = 3972  # 0.97 of the 12-bit full scale, as the camera's
+            return block
+
+        moved = track_video(_copy_with(tmp_path, video, heat), 0.04)["z_px"].to_numpy() - clean
+        assert np.nanmax(np.abs(moved)) < 0.012, (side, np.nanmax(np.abs(moved)))
