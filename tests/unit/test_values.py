@@ -242,16 +242,18 @@ def test_the_power_says_whether_the_design_tells_the_alternative(
 
 def test_the_text_names_the_errors_that_include_outlying_campaigns() -> None:
     """One campaign far out makes the density collapse's error 19 points, the bulk's 2.7: the
-    sentence names it with its count and the bulk's error; a report without counts says nothing."""
+    sentence names it with how many of the reference bed's campaigns it is and the bulk's
+    error; a report without counts says nothing."""
     bulk = {"mean": 0.05, "std": 0.02, "median": 0.05, "outliers": 0, "std_bulk": 0.02}
     headline = {key: bulk for key in ENSEMBLE_ERRORS.values()}
     headline["density_spread_rho"] = bulk | {"std": 0.19, "outliers": 1, "std_bulk": 0.027}
-    sentence = ensemble_outlier_values({"outlier_mads": 5.0, "headline": headline})
+    sizes = {"campaigns": {"default": 50, "width_w1.5": 20}, "reference_bed": "default"}
+    sentence = ensemble_outlier_values({"outlier_mads": 5.0, "headline": headline} | sizes)
     assert sentence["EnsembleOutliers"] == (
         "The errors of some numbers include campaigns beyond 5 median absolute deviations of "
-        "the median: the density collapse (1 campaign; 2.7 points without it)."
+        "the median: the density collapse (1 of the 50 campaigns; 2.7 points without it)."
     )
-    clean = ensemble_outlier_values({"outlier_mads": 5.0, "headline": {"x": bulk}})
+    clean = ensemble_outlier_values({"outlier_mads": 5.0, "headline": {"x": bulk}} | sizes)
     assert clean["EnsembleOutliers"].startswith("No quoted error")
     assert ensemble_outlier_values({"headline": headline}) == {"EnsembleOutliers": ""}
     assert set(ENSEMBLE_ERRORS.values()) <= set(ENSEMBLE_ERROR_NAMES)

@@ -947,21 +947,22 @@ ENSEMBLE_ERROR_NAMES = {
 
 def ensemble_outlier_values(ensemble: dict) -> dict[str, str]:
     """``EnsembleOutliers``: the sentence that names the quoted ensemble errors that include
-    campaigns far out (beyond the report's ``outlier_mads`` of the median), each with their count
-    and its error without them; that none does, if none does. A report without the counts (from
-    before they were kept) gives no sentence."""
+    campaigns far out (beyond the report's ``outlier_mads`` of the median), each with how many
+    of the reference bed's campaigns they are and its error without them; that none does, if
+    none does. A report without the counts (from before they were kept) gives no sentence."""
     if "outlier_mads" not in ensemble:
         return {"EnsembleOutliers": ""}
     headline = ensemble["headline"]
+    total = ensemble["campaigns"][ensemble["reference_bed"]]
     outlying = []
     for key in ENSEMBLE_ERRORS.values():
         count = headline.get(key, {}).get("outliers", 0)
         if count:
             them = "it" if count == 1 else "them"
-            campaigns = "campaign" if count == 1 else "campaigns"
             bulk = _percent(headline[key]["std_bulk"], 1)
             outlying.append(
-                f"{ENSEMBLE_ERROR_NAMES[key]} ({count} {campaigns}; {bulk} points without {them})"
+                f"{ENSEMBLE_ERROR_NAMES[key]} ({count} of the {total} campaigns; {bulk} points "
+                f"without {them})"
             )
     beyond = f"beyond {ensemble['outlier_mads']:g} median absolute deviations of the median"
     if not outlying:
