@@ -103,8 +103,10 @@ def test_a_moved_trigger_gives_the_same_analysis(small_campaign, tmp_path: Path)
     frame = 1 / 30000
     np.testing.assert_allclose(moved_track["t_s"], track["t_s"] - 40 * frame, atol=1e-12)
     assert moved_events.pop("t_impact_s") == pytest.approx(events.pop("t_impact_s") - 40 * frame)
-    assert moved_events == pytest.approx(events, rel=1e-8)
-    # The fits see t shifted: their rounding moves z by nanometres (a pixel is 0.4 mm).
+    # The fits see t shifted, rounded to the CSV's digits: the change-point fits stop within
+    # 1e-4 frames (their xatol), which that rounding can move (measured: 6e-8 of t_stop and
+    # z_stop, 2 nm), and their rounding moves z by nanometres (a pixel is 0.4 mm).
+    assert moved_events == pytest.approx(events, rel=1e-6)
     pd.testing.assert_frame_equal(moved_kin, kin, check_exact=False, rtol=1e-6, atol=1e-6)
 
 
