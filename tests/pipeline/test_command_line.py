@@ -105,9 +105,14 @@ def test_a_moved_trigger_gives_the_same_analysis(small_campaign, tmp_path: Path)
     assert moved_events.pop("t_impact_s") == pytest.approx(events.pop("t_impact_s") - 40 * frame)
     # The fits see t shifted, rounded to the CSV's digits: the change-point fits stop within
     # 1e-4 frames (their xatol), which that rounding can move (measured: 6e-8 of t_stop and
-    # z_stop, 2 nm), and their rounding moves z by nanometres (a pixel is 0.4 mm).
+    # z_stop, 2 nm), and their rounding moves z by nanometres (a pixel is 0.4 mm). The
+    # penetration's start, continued from the impact's v, carries that into a (measured:
+    # 2.3e-4 m/s^2 at most, against the frames' noise of several m/s^2).
     assert moved_events == pytest.approx(events, rel=1e-6)
-    pd.testing.assert_frame_equal(moved_kin, kin, check_exact=False, rtol=1e-6, atol=1e-6)
+    pd.testing.assert_frame_equal(
+        moved_kin.drop(columns="a_m_s2"), kin.drop(columns="a_m_s2"), rtol=1e-6, atol=1e-6
+    )
+    np.testing.assert_allclose(moved_kin["a_m_s2"], kin["a_m_s2"], rtol=0.0, atol=1e-3)
 
 
 def test_kinematics_slope_and_gravity(tmp_path: Path) -> None:
