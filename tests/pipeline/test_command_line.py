@@ -110,7 +110,11 @@ def test_a_moved_trigger_gives_the_same_analysis(small_campaign, tmp_path: Path)
     # 2.3e-4 m/s^2 at most, against the frames' noise of several m/s^2).
     assert moved_events == pytest.approx(events, rel=1e-6)
     pd.testing.assert_frame_equal(
-        moved_kin.drop(columns="a_m_s2"), kin.drop(columns="a_m_s2"), rtol=1e-6, atol=1e-6
+        moved_kin.drop(columns="a_m_s2"),
+        kin.drop(columns="a_m_s2"),
+        check_exact=False,
+        rtol=1e-6,
+        atol=1e-6,
     )
     np.testing.assert_allclose(moved_kin["a_m_s2"], kin["a_m_s2"], rtol=0.0, atol=1e-3)
 
