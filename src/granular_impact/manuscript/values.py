@@ -1411,25 +1411,25 @@ ENSEMBLE_ERROR_NAMES = {
 
 def ensemble_outlier_values(ensemble: dict) -> dict[str, str]:
     """``EnsembleOutliers``: the sentence that names the quoted ensemble errors that include
-    campaigns far out (beyond the report's ``outlier_mads`` of the median), each with their count
-    and its error without them; that none does, if none does. A report without the counts (from
-    before they were kept) gives no sentence."""
+    campaigns far out (beyond the report's ``outlier_mads`` of the median), each with how many
+    of the reference bed's campaigns they are and its error without them; that none does, if
+    none does. A report without the counts (from before they were kept) gives no sentence."""
     if "outlier_mads" not in ensemble:
         return {"EnsembleOutliers": Clause("", decided=(Key("ensemble", "outlier_mads"),))}
     headline = ensemble["headline"]
     mads = Key("ensemble", "outlier_mads", digits=None)
+    total = Key("ensemble", f"campaigns.{ensemble['reference_bed']}")
     counts = tuple(Key("ensemble", f"headline.{k}.outliers") for k in ENSEMBLE_ERRORS.values())
     outlying, quotes = [], [mads]
     for key in ENSEMBLE_ERRORS.values():
         count = headline.get(key, {}).get("outliers", 0)
         if count:
             them = "it" if count == 1 else "them"
-            campaigns = "campaign" if count == 1 else "campaigns"
             bulk = Key("ensemble", f"headline.{key}.std_bulk", 100.0, 1)
-            quotes += [Key("ensemble", f"headline.{key}.outliers"), bulk]
+            quotes += [Key("ensemble", f"headline.{key}.outliers"), total, bulk]
             outlying.append(
-                f"{ENSEMBLE_ERROR_NAMES[key]} ({count} {campaigns}; "
-                f"{quote(bulk, ensemble)} points without {them})"
+                f"{ENSEMBLE_ERROR_NAMES[key]} ({count} of the {quote(total, ensemble)} "
+                f"campaigns; {quote(bulk, ensemble)} points without {them})"
             )
     beyond = f"beyond {quote(mads, ensemble)} median absolute deviations of the median"
     if not outlying:
