@@ -148,8 +148,18 @@ def test_a_switch_name_that_is_not_letters_is_refused(tmp_path: Path) -> None:
         (3, "which 3 runs reached", " (the remaining 3 reached the floor)"),
     ],
 )
-def test_floor_clauses_follow_the_count(floor_runs: int, clause: str, remainder: str) -> None:
-    assert floor_clauses(floor_runs) == {"FloorRunsClause": clause, "FloorRemainder": remainder}
+def test_floor_clauses_follow_the_count(
+    tmp_path: Path, floor_runs: int, clause: str, remainder: str
+) -> None:
+    """The count comes from the validation report's key, which the clauses quote: a campaign
+    with runs on the floor prints a number the tests trace."""
+    report = {"stops": {"floor_runs": floor_runs}}
+    values = floor_clauses(report)
+    assert values == {"FloorRunsClause": clause, "FloorRemainder": remainder}
+    (tmp_path / "reports" / "stages").mkdir(parents=True)
+    (tmp_path / "reports" / "stages" / "validation.json").write_text(json.dumps(report))
+    write_values(values, tmp_path / "values.tex", {})
+    assert macros_off_their_sources((tmp_path / "values.tex").read_text(), tmp_path) == []
 
 
 @pytest.mark.parametrize(

@@ -237,9 +237,10 @@ def validate(
     raw_dir, truth_dir, drag_dir = Path(raw_dir), Path(truth_dir), Path(drag_dir)
     columns = ("target", "slope", "width_cm", "grain_density_g_cm3", "frame_rate_hz")
     runs = read_runs(raw_dir / "runs.csv", columns)
+    truth = read_input(truth_dir / "runs.csv", TRUE_STOP_COLUMNS, "true runs table")
     stops = stop_errors(
         read_input(Path(kin_dir) / "summary.csv", STOP_COLUMNS, "kinematics summary"),
-        read_input(truth_dir / "runs.csv", TRUE_STOP_COLUMNS, "true runs table"),
+        truth,
         float(runs["frame_rate_hz"].iloc[0]),
     )
     groups = read_input(drag_dir / "summary.csv", ("group", "pairs_used"), "drag summary")
@@ -273,6 +274,8 @@ def validate(
         },
         "stops": {
             "runs": len(stops),
+            # The runs the virtual bed's floor stopped: the text says how many, from the truth.
+            "floor_runs": int((truth["outcome"] == "floor").sum()),
             "t_stop_max_abs_error_frames": float(stops["t_stop_error_frames"].abs().max()),
             "t_stop_mean_error_frames": float(stops["t_stop_error_frames"].mean()),
             "z_stop_mean_error_cm": float(stops["z_stop_error_cm"].mean()),

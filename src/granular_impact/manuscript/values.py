@@ -1014,7 +1014,7 @@ def validation_values(validation: dict) -> dict[str, str]:
     # The depth from which int h dz was scored; the validation stage records it with every group.
     from_cm = {group["from_cm"] for group in validation["drag"].values()}
     first = next(iter(validation["drag"]), None)
-    tracked, stopped = Key("validation", "tracking.runs"), Key("validation", "stops.runs")
+    stopped = Key("validation", "stops.runs")
     # As many decimals as it takes not to read a fraction short of one as 100.
     kept = percent_short_of_one(track["frames_kept_fraction"], 2)
     digits = len(kept.partition(".")[2])
@@ -1029,12 +1029,7 @@ def validation_values(validation: dict) -> dict[str, str]:
             validation, "validation", "tracking.frames_kept_fraction", 100, digits
         ),
         "NStopRuns": quote(stopped, validation),
-        # The count of runs on the floor is the difference of the two keys, which no key holds:
-        # a campaign with such runs prints a number that the tests find untraced.
-        **{
-            name: Clause(text, decided=(tracked, stopped))
-            for name, text in floor_clauses(track["runs"] - validation["stops"]["runs"]).items()
-        },
+        **floor_clauses(validation),
     }
 
 
@@ -1063,14 +1058,19 @@ def count_clause(count: int, noun: str) -> str:
     return f"{count} {noun} is" if count == 1 else f"{count} {noun}s are"
 
 
-def floor_clauses(floor_runs: int) -> dict[str, str]:
+def floor_clauses(validation: dict) -> dict[str, str]:
     """The clauses that say how many runs reached the container's floor (none left out when
     none did): after "a damped floor," and after "Of the N runs that stopped in the bed"."""
-    reached = "no run of this campaign" if floor_runs == 0 else f"{floor_runs} run"
+    key = Key("validation", "stops.floor_runs")
+    floor_runs = key.lookup(validation)
+    count = quote(key, validation)
+    reached = "no run of this campaign" if floor_runs == 0 else f"{count} run"
     plural = "s" if floor_runs > 1 else ""
+    remainder = f" (the remaining {count} reached the floor)" if floor_runs else ""
+    quotes = (key,) if floor_runs else ()
     return {
-        "FloorRunsClause": f"which {reached}{plural} reached",
-        "FloorRemainder": f" (the remaining {floor_runs} reached the floor)" if floor_runs else "",
+        "FloorRunsClause": Clause(f"which {reached}{plural} reached", (key,), quotes),
+        "FloorRemainder": Clause(remainder, (key,), quotes),
     }
 
 
