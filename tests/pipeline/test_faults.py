@@ -240,6 +240,32 @@ def test_contact_row_on_the_command_line_is_the_track_stage_s(
     assert np.interp(0.0, frame["t_s"], frame["z_cm"]) == pytest.approx(0.0, abs=0.01)
 
 
+def test_a_cone_without_a_still_gets_its_contact_row_on_the_command_line(
+    small_campaign, tmp_path: Path
+) -> None:
+    """track --cone, with no still, measures a cone's contact row from its own apex and bed as
+    the track stage does (which reads the apex first too); without --cone nothing is printed."""
+    from granular_impact.analysis.config import TrackerConfig
+    from granular_impact.analysis.surface import measure_contact
+    from granular_impact.analysis.tracking import lock_and_track
+
+    raw = small_campaign["raw"]
+    runs = pd.read_csv(raw / "runs.csv").set_index("run")
+    run = runs[runs["slope"] > 0].index[0]
+    video, scale = raw / runs.loc[run, "video"], float(runs.loc[run, "cm_per_px"])
+    done = run_cli("track", video, "--cm-per-px", scale, "--cone", "-o", tmp_path / "t.csv")
+    assert done.returncode == 0, done.stderr
+    assert "from tip+surface" in done.stdout
+    row = float(re.search(r"contact_row_px ([0-9.]+)", done.stdout).group(1))
+    expected = measure_contact(video, lock_and_track(video, scale), None, False, TrackerConfig())
+    assert row == pytest.approx(expected["contact_row_px"], abs=1e-4)
+    stage = pd.read_csv(small_campaign["tracks"] / "summary.csv").set_index("run").loc[run]
+    assert stage["contact_source"] == "tip+surface"
+    assert row == pytest.approx(stage["contact_row_px"], abs=1e-3)
+    plain = run_cli("track", video, "--cm-per-px", scale, "-o", tmp_path / "u.csv")
+    assert "contact_row_px" not in plain.stdout
+
+
 # --------------------------------------------------------------------------------------------
 # runs.csv and the videos it lists, through the track stage's notebook
 # --------------------------------------------------------------------------------------------

@@ -188,7 +188,7 @@ def _track(args: argparse.Namespace) -> None:
     )
     track = tracked.track
     contact = ""
-    if args.contact_video or args.flat:
+    if args.contact_video or args.flat or args.cone:
         from granular_impact.analysis.surface import measure_contact
 
         still = Path(args.contact_video) if args.contact_video else None
@@ -419,11 +419,19 @@ def _add_track(commands: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "(the band's height above the cone's tip in the opening frames, or else the still's, "
         "moved to this run's bed surface)",
     )
-    track.add_argument(
+    shape = track.add_mutually_exclusive_group()
+    shape.add_argument(
         "--flat",
         action="store_true",
         help="the intruder has a flat face (slope 0): the face's bottom edge in the opening "
         "frames gives the band's height above contact (the still's only where none shows)",
+    )
+    shape.add_argument(
+        "--cone",
+        action="store_true",
+        help="the intruder is a cone (slope > 0): its apex in the opening frames, where lines "
+        "fitted to its two flanks meet, gives the band's height above contact, with or "
+        "without --contact-video (the still's only where the frames show no apex)",
     )
     track.add_argument("-o", "--output", required=True, help="output CSV")
     track.add_argument(
