@@ -136,6 +136,9 @@ def small_campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         shutil.rmtree(folder, ignore_errors=True)  # what a failed attempt left
         repo = copy_repository(folder / "repo")
         (folder / "reads").mkdir()
+        # The params checks first, outside the probe: they read every key of both files, which
+        # the probe would put down to the stage that DVC ran them for.
+        dvc(repo, "repro", "params", "virtual/dvc.yaml:virtual-params")
         for stage, target in (("synthesize", "virtual/dvc.yaml:synthesize"), ("track", "track")):
             done = dvc(repo, "repro", target, env=probe_env(folder / "reads" / f"{stage}.keys"))
             (folder / f"repro-{stage}.log").write_text(done.stdout + done.stderr)

@@ -125,7 +125,15 @@ def test_lab_site_has_the_lab_pages_and_no_virtual_one(lab_repo: dict) -> None:
     assert figures == sorted(f"figure-{n}" for n in range(1, 10))
     stages = yaml.safe_load((lab_repo["repo"] / "dvc.lock").read_text())["stages"]
     notebooks = {p.stem for p in (site / "notebooks").glob("*.html")}
-    assert notebooks == {name for name in stages if name not in ("code", "site")}
+    # The stages that run a notebook (the checks of params, the plots' copies and the site run a
+    # module), each with its executed notebook among its outputs.
+    ran_notebooks = {
+        name
+        for name, stage in stages.items()
+        if any(out["path"] == f"reports/notebooks/{name}.ipynb" for out in stage.get("outs", []))
+    }
+    assert len(ran_notebooks) == 14
+    assert notebooks == ran_notebooks
     pages = "".join(p.read_text() for p in site.rglob("*.html") if p.parent.name != "notebooks")
     assert "numerics" not in pages and "virtual/dvc.lock" not in pages
     assert "on a virtual experiment" not in (site / "index.html").read_text()
