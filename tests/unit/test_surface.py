@@ -79,20 +79,31 @@ def test_the_impact_follows_the_runs_bed_not_the_still(
     assert summary["contact_shift_px"] == pytest.approx(shift, abs=0.15)
 
 
-def test_a_flat_drop_without_a_still_is_timed_from_its_face(tmp_path: Path) -> None:
-    """No still in runs.csv: the flat face's bottom edge in the opening frames gives the band's
-    height above contact, so the track stage still gives a contact row and the impact keeps to
-    the truth (achieved: 0.10 px, 0.64 frames)."""
-    raw, truth, true = _film(tmp_path, "sand_s0_w3.8_h16_1", 1)
-    runs = pd.read_csv(raw / "runs.csv").drop(columns="contact_video")
+def _timed_without_still(
+    tmp_path: Path, run_id: str, seed: int, campaign: str = "small", drop: bool = False
+) -> tuple[str, float, float]:
+    """The run filmed with no still in runs.csv (its ``contact_video`` empty, or the column
+    gone with ``drop``), tracked and timed: its contact source, its contact row's error (px)
+    and its impact's (frames) against the truth."""
+    raw, truth, true = _film(tmp_path, run_id, seed, campaign)
+    runs = pd.read_csv(raw / "runs.csv")
+    runs = runs.drop(columns="contact_video") if drop else runs.assign(contact_video="")
     runs.to_csv(raw / "runs.csv", index=False)
     tracks = tmp_path / "tracks"
     summary = track_campaign(raw, tracks, TrackerConfig(), workers=1).iloc[0]
     kin = kinematics_campaign(raw, tracks, tmp_path / "kin", SmoothingConfig(workers=1), G)
     error = summary["contact_row_px"] - true["marker_row_at_impact_px"]
-    frames = _impact_frames(tracks, truth, float(kin["t_impact_s"].iloc[0]), "sand_s0_w3.8_h16_1")
+    frames = _impact_frames(tracks, truth, float(kin["t_impact_s"].iloc[0]), run_id)
     print(f"{summary['contact_source']}: contact {error:+.4f} px, impact {frames:+.3f} frames")
-    assert summary["contact_source"] == "face+surface"
+    return summary["contact_source"], error, frames
+
+
+def test_a_flat_drop_without_a_still_is_timed_from_its_face(tmp_path: Path) -> None:
+    """No still in runs.csv: the flat face's bottom edge in the opening frames gives the band's
+    height above contact, so the track stage still gives a contact row and the impact keeps to
+    the truth (achieved: 0.10 px, 0.64 frames)."""
+    source, error, frames = _timed_without_still(tmp_path, "sand_s0_w3.8_h16_1", 1, drop=True)
+    assert source == "face+surface"
     assert abs(error) < 0.15
     assert abs(frames) < 1.0
 
@@ -113,16 +124,8 @@ def test_a_cone_without_a_still_is_timed_from_its_tip(
     band's height above contact, as the face does for a flat intruder (achieved: 0.007,
     0.033 and 0.105 px, impacts within 0.8 frames; before, no contact, and the departure from
     free fall, which a cone leaves like tau^4, put such impacts 7 to 53 frames off)."""
-    raw, truth, true = _film(tmp_path, run_id, seed, campaign)
-    runs = pd.read_csv(raw / "runs.csv").assign(contact_video="")
-    runs.to_csv(raw / "runs.csv", index=False)
-    tracks = tmp_path / "tracks"
-    summary = track_campaign(raw, tracks, TrackerConfig(), workers=1).iloc[0]
-    kin = kinematics_campaign(raw, tracks, tmp_path / "kin", SmoothingConfig(workers=1), G)
-    error = summary["contact_row_px"] - true["marker_row_at_impact_px"]
-    frames = _impact_frames(tracks, truth, float(kin["t_impact_s"].iloc[0]), run_id)
-    print(f"{summary['contact_source']}: contact {error:+.4f} px, impact {frames:+.3f} frames")
-    assert summary["contact_source"] == "tip+surface"
+    source, error, frames = _timed_without_still(tmp_path, run_id, seed, campaign)
+    assert source == "tip+surface"
     assert abs(error) < 0.15
     assert abs(frames) < 1.0
 
